@@ -17,7 +17,7 @@ pub use psd::Psd;
 use std::f64::consts::PI;
 
 /// Axis-aligned box: the inner faces of the six walls (SI units, metres).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Aabb {
     pub min: [f64; 3],
     pub max: [f64; 3],
