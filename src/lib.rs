@@ -3,3 +3,4 @@
 pub mod geometry;
 pub mod network;
 pub mod packing;
+pub mod study;

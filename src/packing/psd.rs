@@ -267,7 +267,8 @@ impl Psd {
     }
 
     /// Mass fraction per positive-mass segment of the given diameters: (segment, target, actual).
-    /// A diameter is counted in the first segment containing it.
+    /// A diameter is counted in the first segment containing it, else in the nearest segment
+    /// (in log-diameter): DEM packings scale their radii slightly (YADE's radius expansion).
     pub fn mass_fractions(&self, diameters: &[f64]) -> Vec<(Segment, f64, f64)> {
         let segs = self.segments();
         let mut mass = vec![0.0; segs.len()];
@@ -275,7 +276,19 @@ impl Psd {
         for &d in diameters {
             let m = d * d * d;
             total += m;
-            if let Some(i) = segs.iter().position(|s| s.contains(d)) {
+            let dist = |s: &Segment| {
+                if s.contains(d) {
+                    0.0
+                } else {
+                    (d / s.d_lo).ln().abs().min((d / s.d_hi).ln().abs())
+                }
+            };
+            let best = segs
+                .iter()
+                .enumerate()
+                .min_by(|a, b| dist(a.1).total_cmp(&dist(b.1)))
+                .map(|(i, _)| i);
+            if let Some(i) = best {
                 mass[i] += m;
             }
         }

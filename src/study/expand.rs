@@ -1,0 +1,304 @@
+//! Expansion of a study into configurations and runs; semantic validation.
+
+use super::schema::*;
+use super::{fnv1a, locate, splitmix64, Study, StudyError};
+use crate::packing::{GenerateSpec, OnUnreachable, PorosityTarget, Psd, SampleSize};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Where a run's packing comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PackingSource {
+    Generate(GenerateSpec),
+    /// A packing file (sample index = position in the expanded file list).
+    Files(Vec<PathBuf>),
+}
+
+/// One configuration: a point of the Cartesian product of all list-valued parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    pub id: usize,
+    pub packing: PackingSource,
+    /// Human-readable labels of the packing parameters (psd, n, box, aspect, porosity).
+    pub psd_label: String,
+    pub n_label: String,
+    pub aspect: f64,
+    pub porosity_label: String,
+    pub wall_throat: WallThroatSpec,
+    pub walls: WallsSpec,
+    pub gamma: f64,
+    pub trapping: TrappingSpec,
+    pub side: SideSpec,
+    pub cascade: CascadeSpec,
+    /// Canonical key of the packing parameters: runs with equal key and seed share a packing.
+    pub packing_key: String,
+    /// Canonical key of the whole configuration.
+    pub key: String,
+}
+
+/// One run: a configuration and a sample (seed) index.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// Stable id `c<config>-s<seed index>`, e.g. `c003-s0042`.
+    pub run_id: String,
+    pub config: Arc<Config>,
+    pub seed_index: u64,
+    /// Seed of the packing generator: hash of (study name, packing key, seed index), so the
+    /// open- and closed-side runs of one seed drain the same packing.
+    pub packing_seed: u64,
+}
+
+impl RunSpec {
+    /// The packing file of a file-based run.
+    pub fn packing_file(&self) -> Option<&PathBuf> {
+        match &self.config.packing {
+            PackingSource::Files(f) => f.get(self.seed_index as usize),
+            PackingSource::Generate(_) => None,
+        }
+    }
+}
+
+fn invalid(study: &Study, text: &str, section: &str, key: &str, value: String, reason: String) -> StudyError {
+    StudyError::Invalid {
+        file: study.source.clone(),
+        line: locate(text, section, key),
+        key: if section.is_empty() { key.to_string() } else { format!("{section}.{key}") },
+        value,
+        reason,
+    }
+}
+
+fn resolve_psd(study: &Study, text: &str, r: &PsdRef) -> Result<Psd, StudyError> {
+    match r {
+        PsdRef::Named(name) => {
+            if let Some(p) = Psd::builtin(name) {
+                return Ok(p);
+            }
+            let path = study.base_dir.join(name);
+            if name.ends_with(".csv") {
+                if !path.exists() {
+                    return Err(invalid(study, text, "packing", "psd", format!("\"{name}\""), format!("file {} does not exist", path.display())));
+                }
+                return Psd::from_csv(&path).map_err(|e| invalid(study, text, "packing", "psd", format!("\"{name}\""), e.to_string()));
+            }
+            Err(invalid(
+                study,
+                text,
+                "packing",
+                "psd",
+                format!("\"{name}\""),
+                format!("unknown PSD; allowed: {} or a path to a .csv file", Psd::BUILTIN.join(", ")),
+            ))
+        }
+        PsdRef::Inline(p) => Psd::new("inline", p.sizes_mm.iter().map(|d| d * 1e-3).collect(), p.cumulative_mass.clone())
+            .map_err(|e| invalid(study, text, "packing", "psd", "{ … }".into(), e.to_string())),
+    }
+}
+
+fn expand_files(study: &Study, text: &str, files: &[String]) -> Result<Vec<PathBuf>, StudyError> {
+    if files.is_empty() {
+        return Err(invalid(study, text, "packing", "files", "[]".into(), "empty list: give at least one file or glob".into()));
+    }
+    let mut out = Vec::new();
+    for f in files {
+        let pat = study.base_dir.join(f);
+        let pat_s = pat.display().to_string();
+        let mut matched: Vec<PathBuf> = glob::glob(&pat_s)
+            .map_err(|e| invalid(study, text, "packing", "files", format!("\"{f}\""), format!("bad glob: {e}")))?
+            .filter_map(Result::ok)
+            .collect();
+        matched.sort();
+        if matched.is_empty() {
+            return Err(invalid(study, text, "packing", "files", format!("\"{f}\""), format!("no file matches {pat_s}")));
+        }
+        out.extend(matched);
+    }
+    Ok(out)
+}
+
+/// Semantic checks that need more than one field (called by `Study::parse`).
+pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
+    configs(study, text).map(|_| ())
+}
+
+fn porosity_label(p: &PorositySpec) -> String {
+    match p {
+        PorositySpec::Box(v) => format!("box:{v}"),
+        PorositySpec::Core { value, margin } => format!("core:{value}@{margin}"),
+        PorositySpec::Densest => "densest".into(),
+    }
+}
+
+fn kebab<T: std::fmt::Debug>(v: &T) -> String {
+    let s = format!("{v:?}");
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if c.is_uppercase() {
+            if i > 0 {
+                out.push('-');
+            }
+            out.extend(c.to_lowercase());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// All configurations of the study, in a fixed order (packing axes outermost).
+pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
+    let f = &study.file;
+    let p = &f.packing;
+    // Packing alternatives: (source, psd label, n label, aspect, porosity label).
+    let mut packs: Vec<(PackingSource, String, String, f64, String)> = Vec::new();
+    if let Some(files) = &p.files {
+        for (k, present) in [("psd", p.psd.is_some()), ("n", p.n.is_some()), ("box_mm", p.box_mm.is_some()), ("porosity", p.porosity.is_some()), ("aspect", p.aspect.is_some())] {
+            if present {
+                return Err(invalid(study, text, "packing", k, "…".into(), "not allowed together with `files` (packings are read, not generated)".into()));
+            }
+        }
+        if f.seeds.is_some() {
+            return Err(invalid(study, text, "", "seeds", "…".into(), "not allowed with packing `files`: each file is one sample".into()));
+        }
+        let list = expand_files(study, text, files)?;
+        packs.push((PackingSource::Files(list), "file".into(), "file".into(), 0.0, "file".into()));
+    } else {
+        if f.seeds.is_none() {
+            return Err(invalid(study, text, "", "seeds", "(missing)".into(), "generated packings need `seeds = <count>` or a list of seed indices".into()));
+        }
+        let sizes: Vec<(SampleSize, String)> = match (&p.n, &p.box_mm) {
+            (Some(n), None) => n.0.iter().map(|c| (SampleSize::Count(c.0), c.0.to_string())).collect(),
+            (None, Some(b)) => b
+                .0
+                .iter()
+                .map(|b| (SampleSize::Box([b.0[0] * 1e-3, b.0[1] * 1e-3, b.0[2] * 1e-3]), format!("{}x{}x{}mm", b.0[0], b.0[1], b.0[2])))
+                .collect(),
+            (Some(_), Some(_)) => return Err(invalid(study, text, "packing", "box_mm", "…".into(), "give either `n` or `box_mm`, not both".into())),
+            (None, None) => return Err(invalid(study, text, "packing", "n", "(missing)".into(), "generated packings need `n` (number of spheres) or `box_mm`, or give `files`".into())),
+        };
+        let psds: Vec<(Psd, String)> = match &p.psd {
+            Some(list) => {
+                let mut v = Vec::new();
+                for r in &list.0 {
+                    let psd = resolve_psd(study, text, r)?;
+                    let label = match r {
+                        PsdRef::Named(n) => n.clone(),
+                        PsdRef::Inline(_) => format!("inline:{:016x}", fnv1a(format!("{:?}{:?}", psd.sizes, psd.cumm).as_bytes())),
+                    };
+                    v.push((psd, label));
+                }
+                v
+            }
+            None => vec![(Psd::glass_beads(), "glass-beads".into())],
+        };
+        let aspects: Vec<f64> = p.aspect.as_ref().map(|a| a.0.iter().map(|x| x.0).collect()).unwrap_or_else(|| vec![1.0]);
+        let porosities: Vec<PorositySpec> = p.porosity.as_ref().map(|v| v.0.clone()).unwrap_or_else(|| vec![PorositySpec::Densest]);
+        let on_unreachable = match p.on_unreachable.unwrap_or_default() {
+            OnUnreachableSpec::Fail => OnUnreachable::Fail,
+            OnUnreachableSpec::Densest => OnUnreachable::Densest,
+        };
+        for (psd, plabel) in &psds {
+            for (size, nlabel) in &sizes {
+                for &aspect in &aspects {
+                    for por in &porosities {
+                        let porosity = match *por {
+                            PorositySpec::Box(v) => PorosityTarget::Box(v),
+                            PorositySpec::Core { value, margin } => PorosityTarget::Core { value, margin },
+                            PorositySpec::Densest => PorosityTarget::Densest,
+                        };
+                        let spec = GenerateSpec { psd: psd.clone(), size: size.clone(), aspect, porosity, on_unreachable };
+                        packs.push((PackingSource::Generate(spec), plabel.clone(), nlabel.clone(), aspect, porosity_label(por)));
+                    }
+                }
+            }
+        }
+    }
+    let n = &f.network;
+    let d = &f.drainage;
+    let mut out = Vec::new();
+    for (src, plabel, nlabel, aspect, porl) in &packs {
+        let packing_key = format!("psd={plabel};n={nlabel};aspect={aspect};porosity={porl};on_unreachable={:?}", p.on_unreachable.unwrap_or_default());
+        for &wall_throat in &n.wall_throat.0 {
+            for &walls in &n.walls.0 {
+                for &trapping in &d.trapping.0 {
+                    for &side in &d.side.0 {
+                        for &cascade in &d.cascade.0 {
+                            let key = format!(
+                                "{packing_key};wall_throat={};walls={};gamma={};trapping={};side={};cascade={}",
+                                kebab(&wall_throat),
+                                kebab(&walls),
+                                n.gamma.0,
+                                kebab(&trapping),
+                                kebab(&side),
+                                kebab(&cascade)
+                            );
+                            out.push(Config {
+                                id: out.len(),
+                                packing: src.clone(),
+                                psd_label: plabel.clone(),
+                                n_label: nlabel.clone(),
+                                aspect: *aspect,
+                                porosity_label: porl.clone(),
+                                wall_throat,
+                                walls,
+                                gamma: n.gamma.0,
+                                trapping,
+                                side,
+                                cascade,
+                                packing_key: packing_key.clone(),
+                                key,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Every run of the study, grouped so that runs sharing a packing are adjacent:
+/// ordered by (packing alternative, seed index, configuration).
+pub fn runs(study: &Study) -> Result<Vec<RunSpec>, StudyError> {
+    let cfgs: Vec<Arc<Config>> = configs(study, "")?.into_iter().map(Arc::new).collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < cfgs.len() {
+        let mut j = i;
+        while j < cfgs.len() && cfgs[j].packing_key == cfgs[i].packing_key {
+            j += 1;
+        }
+        let seeds: Vec<u64> = match &cfgs[i].packing {
+            PackingSource::Files(f) => (0..f.len() as u64).collect(),
+            PackingSource::Generate(_) => study.file.seeds.as_ref().map(|s| s.0.clone()).unwrap_or_default(),
+        };
+        for &s in &seeds {
+            let packing_seed = splitmix64(fnv1a(format!("{}|{}", study.name(), cfgs[i].packing_key).as_bytes()) ^ splitmix64(s));
+            for c in &cfgs[i..j] {
+                out.push(RunSpec { run_id: format!("c{:03}-s{:04}", c.id, s), config: c.clone(), seed_index: s, packing_seed });
+            }
+        }
+        i = j;
+    }
+    Ok(out)
+}
+
+/// The i-th of n deterministic slices (0-based i), cut at packing-group boundaries so that a
+/// shard generates each of its packings once.
+pub fn shard(runs: &[RunSpec], i: usize, n: usize) -> Vec<RunSpec> {
+    // Groups of adjacent runs that share (packing key, seed).
+    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut a = 0;
+    for b in 1..=runs.len() {
+        if b == runs.len() || runs[b].packing_seed != runs[a].packing_seed || runs[b].seed_index != runs[a].seed_index {
+            groups.push(a..b);
+            a = b;
+        }
+    }
+    groups
+        .into_iter()
+        .enumerate()
+        .filter(|(g, _)| g % n == i)
+        .flat_map(|(_, r)| runs[r].iter().cloned())
+        .collect()
+}

@@ -1,0 +1,132 @@
+//! Study files: schema, validation with precise errors, expansion into runs, stable ids.
+//!
+//! A study names a grid of configurations (every list-valued parameter is an axis of a
+//! Cartesian product) and a set of seed indices; each (configuration, seed) pair is a run.
+
+pub mod expand;
+pub mod schema;
+
+pub use expand::{Config, PackingSource, RunSpec};
+pub use schema::StudyFile;
+
+use std::path::{Path, PathBuf};
+
+/// Errors of study loading and validation.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Syntax or schema error; `message` carries line, column and a snippet (from toml).
+    #[error("{file}: {message}")]
+    Parse { file: String, message: String },
+    /// A semantic error found after parsing.
+    #[error("{file}:{line}: {key} = {value}: {reason}")]
+    Invalid {
+        file: String,
+        line: usize,
+        key: String,
+        value: String,
+        reason: String,
+    },
+}
+
+/// A loaded, validated study.
+#[derive(Debug, Clone)]
+pub struct Study {
+    pub file: StudyFile,
+    /// Where the study was read from (`<embedded>` for the built-in quickstart).
+    pub source: String,
+    /// Folder against which relative paths (PSD CSVs, packing files) resolve.
+    pub base_dir: PathBuf,
+    /// Normalised text of the study (comments and layout removed) — what the spec hash covers.
+    pub canonical: String,
+    /// FNV-1a 64 hash of `canonical`, hex.
+    pub spec_hash: String,
+}
+
+/// The built-in quickstart study (`studies/quickstart.toml`), used when no study is given.
+pub const QUICKSTART: &str = include_str!("../../studies/quickstart.toml");
+
+impl Study {
+    /// Reads and validates a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| StudyError::Io { file: file.clone(), source })?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+        Self::parse(&text, &file, &base)
+    }
+
+    /// The embedded quickstart study (relative paths resolve against the current folder).
+    pub fn quickstart() -> Result<Study, StudyError> {
+        Self::parse(QUICKSTART, "<embedded quickstart.toml>", Path::new("."))
+    }
+
+    /// Parses and validates study text; `file` names it in errors, `base_dir` resolves paths.
+    pub fn parse(text: &str, file: &str, base_dir: &Path) -> Result<Study, StudyError> {
+        let parsed: StudyFile = toml::from_str(text).map_err(|e| StudyError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let value: toml::Value = toml::from_str(text).map_err(|e| StudyError::Parse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let canonical = toml::to_string(&value).unwrap_or_default();
+        let study = Study {
+            file: parsed,
+            source: file.to_string(),
+            base_dir: base_dir.to_path_buf(),
+            spec_hash: format!("{:016x}", fnv1a(canonical.as_bytes())),
+            canonical,
+        };
+        expand::validate(&study, text)?;
+        Ok(study)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.file.name.0
+    }
+}
+
+/// FNV-1a 64-bit hash (stable across platforms and versions; used for ids and seeds).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// SplitMix64 finaliser: decorrelates hashed seeds.
+pub fn splitmix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// 1-based line of `key = …` inside `[section]` (or at top level for an empty section), for
+/// error messages about values that pass the schema but fail later checks.
+pub fn locate(text: &str, section: &str, key: &str) -> usize {
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if let Some(s) = l.strip_prefix('[') {
+            current = s.trim_end_matches(']').trim().to_string();
+            continue;
+        }
+        if current == section {
+            if let Some(rest) = l.strip_prefix(key) {
+                if rest.trim_start().starts_with('=') {
+                    return i + 1;
+                }
+            }
+        }
+    }
+    1
+}

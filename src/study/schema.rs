@@ -1,0 +1,530 @@
+//! The study file schema (TOML, serde with `deny_unknown_fields`).
+//!
+//! Every parameter marked "list" may be a single value or a list; lists form a Cartesian
+//! product of configurations (see [`super::expand`]). Values are validated while they are
+//! deserialised, so errors carry the file, line and column of the bad value.
+
+use serde::de::{DeserializeOwned, Error as _};
+use serde::{Deserialize, Deserializer};
+
+/// One value or a non-empty list of values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OneOrMany<T>(pub Vec<T>);
+
+impl<T> OneOrMany<T> {
+    pub fn one(v: T) -> Self {
+        Self(vec![v])
+    }
+}
+
+impl<'de, T: DeserializeOwned> Deserialize<'de> for OneOrMany<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = toml::Value::deserialize(d)?;
+        // The whole value first (a T may itself be an array, e.g. box_mm = [5, 6, 5]).
+        let whole = T::deserialize(v.clone());
+        match (whole, v) {
+            (Ok(t), _) => Ok(Self(vec![t])),
+            (Err(_), toml::Value::Array(items)) => {
+                if items.is_empty() {
+                    return Err(D::Error::custom("empty list: give at least one value"));
+                }
+                let mut out = Vec::with_capacity(items.len());
+                for (i, it) in items.into_iter().enumerate() {
+                    out.push(
+                        T::deserialize(it).map_err(|e| D::Error::custom(format!("list item {}: {e}", i + 1)))?,
+                    );
+                }
+                Ok(Self(out))
+            }
+            (Err(e), _) => Err(D::Error::custom(e)),
+        }
+    }
+}
+
+/// The whole study file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Dataset name: data/<name>/, reports/<name>/. Letters, digits, `-`, `_`.
+    pub name: Name,
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Number of seeds (indices 0..n) or an explicit list of seed indices.
+    #[serde(default)]
+    pub seeds: Option<Seeds>,
+    pub packing: PackingSection,
+    #[serde(default)]
+    pub network: NetworkSection,
+    #[serde(default)]
+    pub drainage: DrainageSection,
+    #[serde(default)]
+    pub observe: ObserveSection,
+    /// Analysis stages (read by `porestudy analyze`).
+    #[serde(default)]
+    pub analysis: Option<toml::Table>,
+    /// Figures (read by `porestudy analyze`).
+    #[serde(default)]
+    pub figures: Option<toml::Value>,
+}
+
+/// A dataset name.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "String")]
+pub struct Name(pub String);
+
+impl TryFrom<String> for Name {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        if s.is_empty() || s.len() > 64 || !s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            return Err(format!(
+                "invalid name `{s}`: use 1–64 letters, digits, `-` or `_` (it names folders)"
+            ));
+        }
+        Ok(Name(s))
+    }
+}
+
+/// `seeds = 100` (indices 0..99) or `seeds = [0, 5, 7]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Seeds(pub Vec<u64>);
+
+impl<'de> Deserialize<'de> for Seeds {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match toml::Value::deserialize(d)? {
+            toml::Value::Integer(n) if (1..=1_000_000).contains(&n) => Ok(Seeds((0..n as u64).collect())),
+            toml::Value::Integer(n) => Err(D::Error::custom(format!(
+                "seeds = {n}: the number of seeds must be between 1 and 1000000"
+            ))),
+            toml::Value::Array(a) => {
+                if a.is_empty() {
+                    return Err(D::Error::custom("seeds = []: empty list, give at least one seed index"));
+                }
+                let mut v = Vec::new();
+                for x in a {
+                    match x {
+                        toml::Value::Integer(i) if i >= 0 => v.push(i as u64),
+                        other => {
+                            return Err(D::Error::custom(format!(
+                                "seed index {other} must be a non-negative integer"
+                            )))
+                        }
+                    }
+                }
+                let mut s = v.clone();
+                s.sort_unstable();
+                s.dedup();
+                if s.len() != v.len() {
+                    return Err(D::Error::custom("seed indices must be distinct"));
+                }
+                Ok(Seeds(v))
+            }
+            other => Err(D::Error::custom(format!(
+                "seeds = {other}: expected a count (e.g. 100) or a list of seed indices"
+            ))),
+        }
+    }
+}
+
+/// `[packing]`: generate (psd, n or box_mm, aspect, porosity) or read `files`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PackingSection {
+    /// List. Built-in name (`glass-beads`), a CSV path relative to the study file, or inline
+    /// `{ sizes_mm = [...], cumulative_mass = [...] }`.
+    #[serde(default)]
+    pub psd: Option<OneOrMany<PsdRef>>,
+    /// List. Number of spheres.
+    #[serde(default)]
+    pub n: Option<OneOrMany<Count>>,
+    /// List. Box edge lengths in mm along x, y, z (instead of `n`).
+    #[serde(default)]
+    pub box_mm: Option<OneOrMany<BoxMm>>,
+    /// List. Aspect ratio H/L (H along y); default 1.
+    #[serde(default)]
+    pub aspect: Option<OneOrMany<Positive>>,
+    /// List. A number (box porosity), `"densest"`, `{ box = 0.37 }` or `{ core = 0.35, margin = 2 }`.
+    #[serde(default)]
+    pub porosity: Option<OneOrMany<PorositySpec>>,
+    /// `"fail"` (default) or `"densest"`.
+    #[serde(default)]
+    pub on_unreachable: Option<OnUnreachableSpec>,
+    /// Packing files or globs (relative to the study file) instead of generating; each file is
+    /// one sample (its index plays the role of the seed index).
+    #[serde(default)]
+    pub files: Option<Vec<String>>,
+}
+
+/// A PSD reference.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum PsdRef {
+    Named(String),
+    Inline(InlinePsd),
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InlinePsd {
+    pub sizes_mm: Vec<f64>,
+    pub cumulative_mass: Vec<f64>,
+}
+
+/// A positive sphere count (1 ..= 10⁷).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "i64")]
+pub struct Count(pub usize);
+
+impl TryFrom<i64> for Count {
+    type Error = String;
+    fn try_from(n: i64) -> Result<Self, String> {
+        if !(1..=10_000_000).contains(&n) {
+            return Err(format!("n = {n}: the number of spheres must be between 1 and 10000000"));
+        }
+        Ok(Count(n as usize))
+    }
+}
+
+/// A positive finite number.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "f64")]
+pub struct Positive(pub f64);
+
+impl TryFrom<f64> for Positive {
+    type Error = String;
+    fn try_from(x: f64) -> Result<Self, String> {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!("{x}: must be a positive finite number"));
+        }
+        Ok(Positive(x))
+    }
+}
+
+/// Box edges in mm.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "Vec<f64>")]
+pub struct BoxMm(pub [f64; 3]);
+
+impl TryFrom<Vec<f64>> for BoxMm {
+    type Error = String;
+    fn try_from(v: Vec<f64>) -> Result<Self, String> {
+        if v.len() != 3 || !v.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(format!("box_mm = {v:?}: expected three positive edge lengths [x, y, z] in mm"));
+        }
+        Ok(BoxMm([v[0], v[1], v[2]]))
+    }
+}
+
+/// A porosity in (0, 1).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "f64")]
+pub struct Porosity(pub f64);
+
+impl TryFrom<f64> for Porosity {
+    type Error = String;
+    fn try_from(x: f64) -> Result<Self, String> {
+        if !(x.is_finite() && x > 0.0 && x < 1.0) {
+            return Err(format!("porosity {x} is impossible: it must lie strictly between 0 and 1"));
+        }
+        Ok(Porosity(x))
+    }
+}
+
+/// Porosity target of generated packings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PorositySpec {
+    Box(f64),
+    Core { value: f64, margin: f64 },
+    Densest,
+}
+
+impl<'de> Deserialize<'de> for PorositySpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Tbl {
+            #[serde(rename = "box")]
+            bx: Option<Porosity>,
+            core: Option<Porosity>,
+            margin: Option<f64>,
+        }
+        let v = toml::Value::deserialize(d)?;
+        let bad = || {
+            D::Error::custom(
+                "porosity: expected a number (box porosity), \"densest\", { box = φ } or { core = φ, margin = 2.0 }",
+            )
+        };
+        match v {
+            toml::Value::Float(_) | toml::Value::Integer(_) => {
+                let x = v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap_or(f64::NAN);
+                Porosity::try_from(x).map(|p| PorositySpec::Box(p.0)).map_err(D::Error::custom)
+            }
+            toml::Value::String(s) if s == "densest" => Ok(PorositySpec::Densest),
+            toml::Value::String(s) => Err(D::Error::custom(format!(
+                "porosity = \"{s}\": unknown value; allowed: a number, \"densest\", {{ box = φ }}, {{ core = φ, margin = m }}"
+            ))),
+            t @ toml::Value::Table(_) => {
+                let t = Tbl::deserialize(t).map_err(D::Error::custom)?;
+                match (t.bx, t.core, t.margin) {
+                    (Some(b), None, None) => Ok(PorositySpec::Box(b.0)),
+                    (None, Some(c), m) => {
+                        let margin = m.unwrap_or(2.0);
+                        if !(margin.is_finite() && margin >= 0.0) {
+                            return Err(D::Error::custom(format!("margin = {margin}: must be ≥ 0 (in mean diameters)")));
+                        }
+                        Ok(PorositySpec::Core { value: c.0, margin })
+                    }
+                    _ => Err(bad()),
+                }
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnUnreachableSpec {
+    #[default]
+    Fail,
+    Densest,
+}
+
+/// `[network]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkSection {
+    /// List. `inscribed` (YADE) or `msp`.
+    #[serde(default = "default_wall_throat")]
+    pub wall_throat: OneOrMany<WallThroatSpec>,
+    /// List. `file-box` (default) or `sphere-bounds` (YADE boundaryUseMaxMin).
+    #[serde(default = "default_walls")]
+    pub walls: OneOrMany<WallsSpec>,
+    /// Surface tension γ in N/m (default 0.0728, water–air).
+    #[serde(default = "default_gamma")]
+    pub gamma: Positive,
+}
+
+impl Default for NetworkSection {
+    fn default() -> Self {
+        Self { wall_throat: default_wall_throat(), walls: default_walls(), gamma: default_gamma() }
+    }
+}
+fn default_wall_throat() -> OneOrMany<WallThroatSpec> {
+    OneOrMany::one(WallThroatSpec::Inscribed)
+}
+fn default_walls() -> OneOrMany<WallsSpec> {
+    OneOrMany::one(WallsSpec::FileBox)
+}
+fn default_gamma() -> Positive {
+    Positive(0.0728)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallThroatSpec {
+    Inscribed,
+    Msp,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallsSpec {
+    FileBox,
+    SphereBounds,
+}
+
+/// `[drainage]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrainageSection {
+    /// List. `with` | `without` (thesis with-trap / without-trap).
+    #[serde(default = "default_trapping")]
+    pub trapping: OneOrMany<TrappingSpec>,
+    /// List. `open` | `closed` | `closed-throats`.
+    #[serde(default = "default_side")]
+    pub side: OneOrMany<SideSpec>,
+    /// List. `per-step` (YADE) | `continuous`.
+    #[serde(default = "default_cascade")]
+    pub cascade: OneOrMany<CascadeSpec>,
+    /// The imposed pc schedule.
+    #[serde(default)]
+    pub schedule: ScheduleSpec,
+}
+
+impl Default for DrainageSection {
+    fn default() -> Self {
+        Self {
+            trapping: default_trapping(),
+            side: default_side(),
+            cascade: default_cascade(),
+            schedule: ScheduleSpec::default(),
+        }
+    }
+}
+fn default_trapping() -> OneOrMany<TrappingSpec> {
+    OneOrMany::one(TrappingSpec::With)
+}
+fn default_side() -> OneOrMany<SideSpec> {
+    OneOrMany::one(SideSpec::Open)
+}
+fn default_cascade() -> OneOrMany<CascadeSpec> {
+    OneOrMany::one(CascadeSpec::PerStep)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrappingSpec {
+    With,
+    Without,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SideSpec {
+    Open,
+    Closed,
+    ClosedThroats,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CascadeSpec {
+    PerStep,
+    Continuous,
+}
+
+/// pc schedule: `{ pc_norm_max = 25, steps = 200 }` (p̄c = max(k·max/steps, 1e-5), k = 0..steps,
+/// the YADE fixtures' schedule), `{ pc_norm = [...] }` or `{ pc = [...] }` (Pa).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScheduleSpec {
+    Uniform { pc_norm_max: f64, steps: usize },
+    PcNorm(Vec<f64>),
+    Pc(Vec<f64>),
+}
+
+impl Default for ScheduleSpec {
+    fn default() -> Self {
+        ScheduleSpec::Uniform { pc_norm_max: 25.0, steps: 200 }
+    }
+}
+
+impl<'de> Deserialize<'de> for ScheduleSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Tbl {
+            pc_norm_max: Option<f64>,
+            steps: Option<i64>,
+            pc_norm: Option<Vec<f64>>,
+            pc: Option<Vec<f64>>,
+        }
+        let t = Tbl::deserialize(d)?;
+        let increasing = |v: &[f64], what: &str| -> Result<(), D::Error> {
+            if v.is_empty() {
+                return Err(D::Error::custom(format!("{what} = []: empty list")));
+            }
+            if v.iter().any(|x| !x.is_finite() || *x <= 0.0) || v.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(D::Error::custom(format!(
+                    "{what}: values must be positive, finite and strictly increasing"
+                )));
+            }
+            Ok(())
+        };
+        match (t.pc_norm_max, t.steps, t.pc_norm, t.pc) {
+            (Some(m), Some(s), None, None) => {
+                if !(m.is_finite() && m > 0.0) {
+                    return Err(D::Error::custom(format!("pc_norm_max = {m}: must be positive")));
+                }
+                if !(1..=100_000).contains(&s) {
+                    return Err(D::Error::custom(format!("steps = {s}: must be between 1 and 100000")));
+                }
+                Ok(ScheduleSpec::Uniform { pc_norm_max: m, steps: s as usize })
+            }
+            (None, None, Some(v), None) => {
+                increasing(&v, "pc_norm")?;
+                Ok(ScheduleSpec::PcNorm(v))
+            }
+            (None, None, None, Some(v)) => {
+                increasing(&v, "pc")?;
+                Ok(ScheduleSpec::Pc(v))
+            }
+            _ => Err(D::Error::custom(
+                "schedule: give either { pc_norm_max, steps }, { pc_norm = [...] } or { pc = [...] } (Pa)",
+            )),
+        }
+    }
+}
+
+impl ScheduleSpec {
+    /// The normalised schedule p̄c (or None for an absolute `pc` list).
+    pub fn pc_norm(&self) -> Option<Vec<f64>> {
+        match self {
+            ScheduleSpec::Uniform { pc_norm_max, steps } => Some(
+                (0..=*steps)
+                    .map(|k| (pc_norm_max * k as f64 / *steps as f64).max(1e-5))
+                    .collect(),
+            ),
+            ScheduleSpec::PcNorm(v) => Some(v.clone()),
+            ScheduleSpec::Pc(_) => None,
+        }
+    }
+    /// Number of steps (rows per curve).
+    pub fn len(&self) -> usize {
+        match self {
+            ScheduleSpec::Uniform { steps, .. } => steps + 1,
+            ScheduleSpec::PcNorm(v) | ScheduleSpec::Pc(v) => v.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// `[observe]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserveSection {
+    /// Number of layers along y for saturation profiles (default 10; 0 = none).
+    #[serde(default = "default_layers")]
+    pub layers: u32,
+    /// Subdomain statistics (thesis §5.3).
+    #[serde(default)]
+    pub subdomains: Option<SubdomainSpec>,
+    /// Write a legacy-VTK file of pore states at these p̄c values.
+    #[serde(default)]
+    pub vtk_at: Vec<f64>,
+    /// Write the per-pore table (large).
+    #[serde(default)]
+    pub pores: bool,
+    /// Steps (indices into the schedule) at which layers/subdomains are recorded; default all.
+    #[serde(default)]
+    pub at_steps: Option<Vec<usize>>,
+}
+
+impl Default for ObserveSection {
+    fn default() -> Self {
+        Self { layers: default_layers(), subdomains: None, vtk_at: Vec::new(), pores: false, at_steps: None }
+    }
+}
+fn default_layers() -> u32 {
+    10
+}
+
+/// Subdomains: an array of centres (`grid = [4, 4, 4]`, evenly spaced inside the core of the
+/// sample) and sizes (edge or diameter in mean diameters D̄).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubdomainSpec {
+    pub grid: [u32; 3],
+    pub sizes_dmean: Vec<Positive>,
+    #[serde(default)]
+    pub shape: SubdomainShape,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SubdomainShape {
+    #[default]
+    Cube,
+    Sphere,
+}
