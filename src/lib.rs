@@ -3,4 +3,6 @@
 pub mod geometry;
 pub mod network;
 pub mod packing;
+pub mod runner;
+pub mod store;
 pub mod study;

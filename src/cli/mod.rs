@@ -1,5 +1,6 @@
 //! clap subcommands.
 mod packing_cmd;
+mod run_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -18,11 +19,24 @@ enum Cmd {
         #[command(subcommand)]
         cmd: packing_cmd::PackingCmd,
     },
+    /// Run a study (default: the embedded quickstart) into a Parquet dataset; resumes.
+    Run(run_cmd::RunArgs),
+    /// `study check FILE` validates; `study FILE` runs and analyses.
+    #[command(args_conflicts_with_subcommands = true)]
+    Study {
+        #[command(subcommand)]
+        cmd: Option<run_cmd::StudyCmd>,
+        #[command(flatten)]
+        run: run_cmd::RunArgs,
+    },
 }
 
 pub fn run() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
         Cmd::Packing { cmd } => packing_cmd::run(cmd),
+        Cmd::Run(a) => run_cmd::run(&a),
+        Cmd::Study { cmd: Some(run_cmd::StudyCmd::Check { file }), .. } => run_cmd::check(&file),
+        Cmd::Study { cmd: None, run } => run_cmd::run(&run),
     }
 }

@@ -129,7 +129,7 @@ fn porosity_label(p: &PorositySpec) -> String {
     }
 }
 
-fn kebab<T: std::fmt::Debug>(v: &T) -> String {
+pub fn kebab<T: std::fmt::Debug>(v: &T) -> String {
     let s = format!("{v:?}");
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {

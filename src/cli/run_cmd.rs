@@ -1,0 +1,122 @@
+//! `porestudy run`, `porestudy study [check]`, `porestudy slurm`.
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand, ValueEnum};
+use porestudy::runner::{self, ProgressMode, RunOptions};
+use porestudy::study::expand::kebab;
+use porestudy::study::{expand, Study};
+use std::path::PathBuf;
+
+#[derive(Args, Clone)]
+pub struct RunArgs {
+    /// Study file (default: the embedded quickstart study).
+    pub study: Option<PathBuf>,
+    /// Dataset root: writes <OUT>/<study name>/<table>/part-*.parquet.
+    #[arg(long, default_value = "data")]
+    pub out: PathBuf,
+    /// Worker threads (0 = all cores).
+    #[arg(short, long, default_value_t = 0)]
+    pub jobs: usize,
+    /// Run only the i-th of n deterministic slices, e.g. 0/4.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Replace an existing dataset written with a different study specification.
+    #[arg(long)]
+    pub force: bool,
+    #[arg(long, value_enum, default_value_t = Progress::Auto)]
+    pub progress: Progress,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Progress {
+    Auto,
+    Plain,
+    Quiet,
+}
+
+#[derive(Subcommand)]
+pub enum StudyCmd {
+    /// Validate a study file and print its expansion (configurations, runs, time and disk estimate).
+    Check { file: PathBuf },
+}
+
+pub fn load(path: Option<&PathBuf>) -> Result<Study> {
+    Ok(match path {
+        Some(p) => Study::load(p)?,
+        None => Study::quickstart()?,
+    })
+}
+
+pub fn run(a: &RunArgs) -> Result<()> {
+    let study = load(a.study.as_ref())?;
+    let opts = RunOptions {
+        out: a.out.clone(),
+        jobs: a.jobs,
+        shard: a.shard.as_deref().map(runner::parse_shard).transpose()?,
+        force: a.force,
+        progress: match a.progress {
+            Progress::Auto => ProgressMode::Auto,
+            Progress::Plain => ProgressMode::Plain,
+            Progress::Quiet => ProgressMode::Quiet,
+        },
+    };
+    let rep = runner::run_study(&study, &opts).with_context(|| format!("running study {}", study.name()))?;
+    println!(
+        "study {}: {} runs ({} done before, {} executed) in {:.1} s → {}",
+        study.name(),
+        rep.total,
+        rep.skipped,
+        rep.executed,
+        rep.seconds,
+        rep.dataset.dir.display()
+    );
+    Ok(())
+}
+
+/// Rough cost model (this machine, one core): seconds per sphere of each stage, bytes per row.
+const SECONDS_PER_SPHERE: f64 = 4e-4;
+const BYTES_PER_CURVE_ROW: f64 = 40.0;
+
+pub fn check(file: &PathBuf) -> Result<()> {
+    let study = Study::load(file)?;
+    let cfgs = expand::configs(&study, "")?;
+    let runs = expand::runs(&study)?;
+    println!("study      {} — {}", study.name(), study.file.title.as_deref().unwrap_or(""));
+    println!("spec hash  {}", study.spec_hash);
+    println!("configurations {}:", cfgs.len());
+    for c in &cfgs {
+        println!(
+            "  c{:03}  psd={} n={} aspect={} porosity={} wall_throat={} walls={} trapping={} side={} cascade={}",
+            c.id,
+            c.psd_label,
+            c.n_label,
+            c.aspect,
+            c.porosity_label,
+            kebab(&c.wall_throat),
+            kebab(&c.walls),
+            kebab(&c.trapping),
+            kebab(&c.side),
+            kebab(&c.cascade)
+        );
+    }
+    let steps = study.file.drainage.schedule.len() as f64;
+    let mut spheres = 0.0;
+    for r in &runs {
+        spheres += match &r.config.packing {
+            porestudy::study::PackingSource::Generate(g) => match g.size {
+                porestudy::packing::SampleSize::Count(n) => n as f64,
+                porestudy::packing::SampleSize::Box(b) => b[0] * b[1] * b[2] * 0.63 / g.psd.mean_sphere_volume(),
+            },
+            porestudy::study::PackingSource::Files(_) => 1000.0,
+        };
+    }
+    let layers = study.file.observe.layers as f64;
+    let bytes = runs.len() as f64 * steps * BYTES_PER_CURVE_ROW * (1.0 + layers);
+    println!("runs       {} ({} configurations × {} samples)", runs.len(), cfgs.len(), runs.len() / cfgs.len().max(1));
+    println!(
+        "estimate   ≈ {:.0} CPU-s ({:.0} s on 2 cores), ≈ {:.1} MB of Parquet (rough; measure with a first shard)",
+        spheres * SECONDS_PER_SPHERE,
+        spheres * SECONDS_PER_SPHERE / 2.0,
+        bytes / 1e6
+    );
+    Ok(())
+}

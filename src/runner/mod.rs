@@ -1,0 +1,128 @@
+//! Executes the runs of a study on a rayon pool: sharding, resume, progress, timings.
+//!
+//! Runs that share a packing (same packing parameters and seed, e.g. the open- and closed-side
+//! runs of one seed) form a group: the group generates (or reads) its packing once and builds
+//! one network per network configuration. Groups run in parallel; every output depends only on
+//! the run's spec, never on the order, the shard or the thread count.
+
+pub mod pipeline;
+mod progress;
+
+use crate::store::{Dataset, StoreError};
+use crate::study::{expand, RunSpec, Study, StudyError};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Instant;
+
+pub use progress::ProgressMode;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunnerError {
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("thread pool: {0}")]
+    Pool(String),
+    #[error("invalid shard {0}: use i/n with 0 ≤ i < n, e.g. --shard 0/4")]
+    Shard(String),
+    #[error("{failed} of {total} runs failed; first: run {run_id}: {message}")]
+    RunsFailed {
+        failed: usize,
+        total: usize,
+        run_id: String,
+        message: String,
+    },
+}
+
+/// Options of `porestudy run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Dataset root; the study writes to `<out>/<study name>/`.
+    pub out: PathBuf,
+    /// Worker threads (0 = all cores).
+    pub jobs: usize,
+    /// Run only the i-th of n slices.
+    pub shard: Option<(usize, usize)>,
+    /// Replace an existing dataset of a different spec.
+    pub force: bool,
+    pub progress: ProgressMode,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self { out: PathBuf::from("data"), jobs: 0, shard: None, force: false, progress: ProgressMode::Auto }
+    }
+}
+
+/// Parses `i/n`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), RunnerError> {
+    let bad = || RunnerError::Shard(s.to_string());
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// What a study run did.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub dataset: Dataset,
+    pub total: usize,
+    pub skipped: usize,
+    pub executed: usize,
+    pub seconds: f64,
+}
+
+/// Runs (the selected shard of) a study, skipping runs already done.
+pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerError> {
+    let t0 = Instant::now();
+    let mut runs = expand::runs(study)?;
+    if let Some((i, n)) = opts.shard {
+        runs = expand::shard(&runs, i, n);
+    }
+    let ds = Dataset::open(&opts.out, study.name(), &study.spec_hash, &study.canonical, opts.force)?;
+    let done = ds.done_runs()?;
+    let total = runs.len();
+    let pending: Vec<RunSpec> = runs.into_iter().filter(|r| !done.contains(&r.run_id)).collect();
+    let skipped = total - pending.len();
+    // Groups of adjacent runs sharing a packing.
+    let mut groups: Vec<Vec<RunSpec>> = Vec::new();
+    for r in pending {
+        match groups.last_mut() {
+            Some(g) if g[0].packing_seed == r.packing_seed && g[0].seed_index == r.seed_index && g[0].config.packing_key == r.config.packing_key => g.push(r),
+            _ => groups.push(vec![r]),
+        }
+    }
+    let executed: usize = groups.iter().map(Vec::len).sum();
+    let progress = progress::Progress::new(opts.progress, executed, skipped);
+    let failures: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs).build().map_err(|e| RunnerError::Pool(e.to_string()))?;
+    pool.install(|| {
+        groups.par_iter().for_each(|g| {
+            let results = pipeline::run_group(study, &ds, g);
+            for (run, res) in g.iter().zip(results) {
+                match res {
+                    Ok(()) => progress.inc(&run.run_id),
+                    Err(e) => {
+                        progress.fail(&run.run_id, &e);
+                        if let Ok(mut f) = failures.lock() {
+                            f.push((run.run_id.clone(), e));
+                        }
+                    }
+                }
+            }
+        })
+    });
+    progress.finish();
+    let mut failures = failures.into_inner().unwrap_or_default();
+    if !failures.is_empty() {
+        failures.sort();
+        let (run_id, message) = failures[0].clone();
+        return Err(RunnerError::RunsFailed { failed: failures.len(), total: executed, run_id, message });
+    }
+    Ok(RunReport { dataset: ds, total, skipped, executed, seconds: t0.elapsed().as_secs_f64() })
+}

@@ -1,0 +1,189 @@
+//! Dataset storage: Parquet part files under `<root>/<study>/<table>/part-<run_id>.parquet`.
+//!
+//! Crash safety: every part is written to `.<name>.tmp` in the same folder, closed (footer
+//! written), fsynced and renamed, so a file with the final name is always complete. A run is
+//! done when its `runs` part exists; the runner writes that part last. A killed run may leave
+//! complete parts of other tables without a `runs` part: readers join on `runs` (analysis does),
+//! and the rerun overwrites them with identical content (runs are deterministic).
+
+pub mod tables;
+
+use arrow_array::RecordBatch;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::WriterProperties;
+use parquet::file::metadata::KeyValue;
+use std::collections::HashSet;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Toolkit version written into every file.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: parquet: {source}")]
+    Parquet {
+        path: String,
+        #[source]
+        source: parquet::errors::ParquetError,
+    },
+    #[error("arrow: {0}")]
+    Arrow(#[from] arrow_schema::ArrowError),
+    #[error(
+        "{path} holds a dataset of a different study specification (spec hash {found}, this study {expected}); \
+         use --force to replace it or --out to write elsewhere"
+    )]
+    SpecChanged {
+        path: String,
+        found: String,
+        expected: String,
+    },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
+    move |source| StoreError::Io { path: path.display().to_string(), source }
+}
+
+/// An open study dataset.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    pub dir: PathBuf,
+    pub spec_hash: String,
+    pub study: String,
+}
+
+/// Name of the manifest file in a dataset folder.
+pub const MANIFEST: &str = "manifest.toml";
+
+impl Dataset {
+    /// Opens (or creates) `<root>/<study>`. An existing dataset of a different spec hash is
+    /// refused unless `force`, which deletes it first. Leftover temporary files are removed.
+    pub fn open(root: &Path, study: &str, spec_hash: &str, canonical: &str, force: bool) -> Result<Dataset, StoreError> {
+        let dir = root.join(study);
+        let manifest = dir.join(MANIFEST);
+        if manifest.exists() {
+            let text = fs::read_to_string(&manifest).map_err(io_err(&manifest))?;
+            let found = text
+                .lines()
+                .find_map(|l| l.strip_prefix("spec_hash = \"").map(|r| r.trim_end_matches('"').to_string()))
+                .unwrap_or_default();
+            if found != spec_hash {
+                if !force {
+                    return Err(StoreError::SpecChanged { path: dir.display().to_string(), found, expected: spec_hash.to_string() });
+                }
+                fs::remove_dir_all(&dir).map_err(io_err(&dir))?;
+            }
+        }
+        fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+        if !manifest.exists() {
+            let body = format!(
+                "# porestudy dataset manifest\nstudy = \"{study}\"\nspec_hash = \"{spec_hash}\"\nversion = \"{VERSION}\"\n\n# the study specification (normalised)\n[spec]\n{}",
+                canonical.lines().map(|l| format!("# {l}\n")).collect::<String>()
+            );
+            write_atomic(&manifest, body.as_bytes())?;
+        }
+        let ds = Dataset { dir, spec_hash: spec_hash.to_string(), study: study.to_string() };
+        ds.remove_temporaries()?;
+        Ok(ds)
+    }
+
+    fn remove_temporaries(&self) -> Result<(), StoreError> {
+        for entry in fs::read_dir(&self.dir).map_err(io_err(&self.dir))?.flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                for e in fs::read_dir(&p).map_err(io_err(&p))?.flatten() {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    // Only old temporaries: another shard may be writing a fresh one right now.
+                    let old = e.metadata().and_then(|m| m.modified()).ok().and_then(|t| t.elapsed().ok()).is_some_and(|age| age.as_secs() > 3600);
+                    if name.starts_with('.') && name.ends_with(".tmp") && old {
+                        let _ = fs::remove_file(e.path());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Folder of a table.
+    pub fn table_dir(&self, table: &str) -> PathBuf {
+        self.dir.join(table)
+    }
+
+    /// Path of a run's part file.
+    pub fn part_path(&self, table: &str, run_id: &str) -> PathBuf {
+        self.table_dir(table).join(format!("part-{run_id}.parquet"))
+    }
+
+    /// Run ids whose `runs` part exists (done runs).
+    pub fn done_runs(&self) -> Result<HashSet<String>, StoreError> {
+        let dir = self.table_dir("runs");
+        let mut out = HashSet::new();
+        if !dir.exists() {
+            return Ok(out);
+        }
+        for e in fs::read_dir(&dir).map_err(io_err(&dir))?.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if let Some(id) = name.strip_prefix("part-").and_then(|s| s.strip_suffix(".parquet")) {
+                out.insert(id.to_string());
+            }
+        }
+        Ok(out)
+    }
+
+    /// Writes one part file atomically, with the spec hash and version in its metadata.
+    pub fn write_part(&self, table: &str, run_id: &str, batch: &RecordBatch) -> Result<PathBuf, StoreError> {
+        let dir = self.table_dir(table);
+        fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+        let path = self.part_path(table, run_id);
+        let tmp = dir.join(format!(".part-{run_id}.parquet.{}.tmp", std::process::id()));
+        let perr = |source| StoreError::Parquet { path: path.display().to_string(), source };
+        let props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(ZstdLevel::default()))
+            .set_created_by(format!("porestudy {VERSION}"))
+            .set_key_value_metadata(Some(vec![
+                KeyValue::new("porestudy.study".to_string(), self.study.clone()),
+                KeyValue::new("porestudy.spec_hash".to_string(), self.spec_hash.clone()),
+                KeyValue::new("porestudy.version".to_string(), VERSION.to_string()),
+                KeyValue::new("porestudy.table".to_string(), table.to_string()),
+            ]))
+            .build();
+        let file = fs::File::create(&tmp).map_err(io_err(&tmp))?;
+        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(perr)?;
+        w.write(batch).map_err(perr)?;
+        let file = w.into_inner().map_err(perr)?;
+        file.sync_all().map_err(io_err(&tmp))?;
+        drop(file);
+        fs::rename(&tmp, &path).map_err(io_err(&path))?;
+        Ok(path)
+    }
+}
+
+/// Writes bytes to `path` atomically (temporary file + fsync + rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    let tmp = path.with_file_name(format!(
+        ".{}.{}.tmp",
+        path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        std::process::id()
+    ));
+    let mut f = fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    f.write_all(bytes).map_err(io_err(&tmp))?;
+    f.sync_all().map_err(io_err(&tmp))?;
+    drop(f);
+    fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// Reads every record batch of a Parquet file (used by tests and checks).
+pub fn read_parquet(path: &Path) -> Result<Vec<RecordBatch>, StoreError> {
+    let perr = |source| StoreError::Parquet { path: path.display().to_string(), source };
+    let f = fs::File::open(path).map_err(io_err(path))?;
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).map_err(perr)?.build().map_err(perr)?;
+    reader.collect::<Result<Vec<_>, _>>().map_err(StoreError::Arrow)
+}
