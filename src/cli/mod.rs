@@ -29,6 +29,8 @@ enum Cmd {
         #[command(flatten)]
         run: run_cmd::RunArgs,
     },
+    /// Write (and optionally submit) a Slurm job-array script running the study in shards.
+    Slurm(run_cmd::SlurmArgs),
 }
 
 pub fn run() -> Result<()> {
@@ -38,5 +40,6 @@ pub fn run() -> Result<()> {
         Cmd::Run(a) => run_cmd::run(&a),
         Cmd::Study { cmd: Some(run_cmd::StudyCmd::Check { file }), .. } => run_cmd::check(&file),
         Cmd::Study { cmd: None, run } => run_cmd::run(&run),
+        Cmd::Slurm(a) => run_cmd::slurm(&a),
     }
 }

@@ -120,3 +120,53 @@ pub fn check(file: &PathBuf) -> Result<()> {
     );
     Ok(())
 }
+
+#[derive(Args)]
+pub struct SlurmArgs {
+    /// Study file.
+    pub study: PathBuf,
+    /// Number of array tasks (shards).
+    #[arg(long)]
+    pub tasks: usize,
+    /// Wall-time limit per task, e.g. 02:00:00.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// CPUs (threads) per task.
+    #[arg(long, default_value_t = 1)]
+    pub cpus: usize,
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Run at most K tasks at once.
+    #[arg(long)]
+    pub throttle: Option<usize>,
+    /// Dataset root shared by all tasks (must be on a shared filesystem).
+    #[arg(long, default_value = "data")]
+    pub out: PathBuf,
+    /// Script path (default: <out>/<study>/slurm/array.sh).
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+    /// Submit with sbatch and print the job id.
+    #[arg(long)]
+    pub submit: bool,
+}
+
+pub fn slurm(a: &SlurmArgs) -> Result<()> {
+    use porestudy::runner::slurm::{self, SlurmOptions};
+    anyhow::ensure!(a.tasks >= 1, "--tasks must be at least 1");
+    let study = Study::load(&a.study)?;
+    let out = slurm::absolute(&a.out);
+    let exe = std::env::current_exe().context("locating the porestudy executable")?;
+    let cwd = std::env::current_dir()?;
+    let opts = SlurmOptions { tasks: a.tasks, time: a.time.clone(), cpus: a.cpus, partition: a.partition.clone(), throttle: a.throttle };
+    let text = slurm::script(&exe, &slurm::absolute(&a.study), &out, &cwd, study.name(), &opts);
+    let log_dir = out.join(study.name()).join("slurm");
+    std::fs::create_dir_all(&log_dir).with_context(|| format!("creating {}", log_dir.display()))?;
+    let path = a.script.clone().unwrap_or_else(|| log_dir.join("array.sh"));
+    porestudy::store::write_atomic(&path, text.as_bytes())?;
+    println!("wrote {}", path.display());
+    if a.submit {
+        let id = slurm::submit(&path).map_err(anyhow::Error::msg)?;
+        println!("submitted job array {id} ({} tasks)", a.tasks);
+    }
+    Ok(())
+}

@@ -7,6 +7,7 @@
 
 pub mod pipeline;
 mod progress;
+pub mod slurm;
 
 use crate::store::{Dataset, StoreError};
 use crate::study::{expand, RunSpec, Study, StudyError};
