@@ -1,0 +1,80 @@
+//! Study → runs → Parquet dataset: determinism across threads and shards, resume, refusal of a
+//! changed spec.
+use porestudy::runner::{self, ProgressMode, RunOptions};
+use porestudy::store;
+use porestudy::study::Study;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn study(extra: &str) -> Study {
+    let text = format!(
+        "name = \"pipe\"\n[packing]\nfiles = [\"../shared/fixtures/yade/packing_N400.txt\", \"../shared/fixtures/yade/packing_N1000.txt\"]\n[drainage]\nside = [\"open\", \"closed\"]\n{extra}"
+    );
+    Study::parse(&text, "pipe.toml", Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn opts(out: &Path, jobs: usize, shard: Option<(usize, usize)>) -> RunOptions {
+    RunOptions { out: out.to_path_buf(), jobs, shard, force: false, progress: ProgressMode::Quiet }
+}
+
+/// Every part file of every table except `timings`, as (table/name → bytes).
+fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    for t in std::fs::read_dir(dir).unwrap().flatten() {
+        if !t.path().is_dir() || t.file_name() == "timings" {
+            continue;
+        }
+        for f in std::fs::read_dir(t.path()).unwrap().flatten() {
+            let name = f.file_name().to_string_lossy().into_owned();
+            assert!(!name.ends_with(".tmp"), "temporary file left: {name}");
+            m.insert(format!("{}/{name}", t.file_name().to_string_lossy()), std::fs::read(f.path()).unwrap());
+        }
+    }
+    m
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn threads_and_shards_give_identical_datasets() {
+    let s = study("");
+    let (a, b, c) = (tmp(), tmp(), tmp());
+    runner::run_study(&s, &opts(a.path(), 1, None)).unwrap();
+    runner::run_study(&s, &opts(b.path(), 2, None)).unwrap();
+    for i in 0..3 {
+        runner::run_study(&s, &opts(c.path(), 1, Some((i, 3)))).unwrap();
+    }
+    let (ca, cb, cc) = (contents(&a.path().join("pipe")), contents(&b.path().join("pipe")), contents(&c.path().join("pipe")));
+    assert_eq!(ca.keys().filter(|k| k.starts_with("runs/")).count(), 4);
+    assert_eq!(ca, cb, "1 vs 2 threads");
+    assert_eq!(ca, cc, "1 vs 3 shards");
+    // Every part has a valid footer and one row in runs.
+    for k in ca.keys().filter(|k| k.starts_with("runs/")) {
+        let batches = store::read_parquet(&a.path().join("pipe").join(k)).unwrap();
+        assert_eq!(batches.iter().map(|b| b.num_rows()).sum::<usize>(), 1);
+    }
+}
+
+#[test]
+fn rerun_skips_done_runs_and_changed_spec_is_refused() {
+    let s = study("");
+    let d = tmp();
+    let r1 = runner::run_study(&s, &opts(d.path(), 2, None)).unwrap();
+    assert_eq!((r1.executed, r1.skipped), (4, 0));
+    // Lose one run (as if killed before its runs part was renamed).
+    let runs_dir: PathBuf = d.path().join("pipe/runs");
+    let victim = std::fs::read_dir(&runs_dir).unwrap().flatten().next().unwrap().path();
+    std::fs::remove_file(&victim).unwrap();
+    let r2 = runner::run_study(&s, &opts(d.path(), 2, None)).unwrap();
+    assert_eq!((r2.executed, r2.skipped), (1, 3));
+    assert!(victim.exists());
+    let s2 = study("[observe]\nlayers = 5\n");
+    let e = runner::run_study(&s2, &opts(d.path(), 1, None)).unwrap_err().to_string();
+    assert!(e.contains("different study specification") && e.contains("--force"), "{e}");
+    let mut o = opts(d.path(), 1, None);
+    o.force = true;
+    let r3 = runner::run_study(&s2, &o).unwrap();
+    assert_eq!(r3.executed, 4);
+}
