@@ -29,6 +29,8 @@ enum Cmd {
         #[command(flatten)]
         run: run_cmd::RunArgs,
     },
+    /// Analyse an existing dataset: stages, SVG figures and reports/<study>/report.md.
+    Analyze(run_cmd::AnalyzeArgs),
     /// Write (and optionally submit) a Slurm job-array script running the study in shards.
     Slurm(run_cmd::SlurmArgs),
 }
@@ -39,7 +41,8 @@ pub fn run() -> Result<()> {
         Cmd::Packing { cmd } => packing_cmd::run(cmd),
         Cmd::Run(a) => run_cmd::run(&a),
         Cmd::Study { cmd: Some(run_cmd::StudyCmd::Check { file }), .. } => run_cmd::check(&file),
-        Cmd::Study { cmd: None, run } => run_cmd::run(&run),
+        Cmd::Study { cmd: None, run } => run_cmd::study_cmd(&run),
+        Cmd::Analyze(a) => run_cmd::analyze_cmd(&a),
         Cmd::Slurm(a) => run_cmd::slurm(&a),
     }
 }

@@ -170,3 +170,45 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[derive(Args)]
+pub struct AnalyzeArgs {
+    /// Study file (default: the embedded quickstart study).
+    pub study: Option<PathBuf>,
+    /// Dataset root (reads <OUT>/<study name>/).
+    #[arg(long, default_value = "data")]
+    pub out: PathBuf,
+    /// Reports root (writes <REPORTS>/<study name>/report.md).
+    #[arg(long, default_value = "reports")]
+    pub reports: PathBuf,
+}
+
+/// Analyses an existing dataset and writes the report; returns the report path.
+#[cfg(feature = "analysis")]
+pub fn analyze(study: &Study, out: &std::path::Path, reports: &std::path::Path) -> Result<PathBuf> {
+    let ds = out.join(study.name());
+    anyhow::ensure!(ds.join(porestudy::store::MANIFEST).exists(), "no dataset at {} — run the study first (porestudy run)", ds.display());
+    let path = porestudy::report::build(study, &ds, reports).with_context(|| format!("analysing {}", ds.display()))?;
+    Ok(path)
+}
+
+#[cfg(not(feature = "analysis"))]
+pub fn analyze(_study: &Study, _out: &std::path::Path, _reports: &std::path::Path) -> Result<PathBuf> {
+    anyhow::bail!("this porestudy was built without the `analysis` feature (polars); rebuild with default features")
+}
+
+pub fn analyze_cmd(a: &AnalyzeArgs) -> Result<()> {
+    let study = load(a.study.as_ref())?;
+    let p = analyze(&study, &a.out, &a.reports)?;
+    println!("report: {}", p.display());
+    Ok(())
+}
+
+/// `porestudy study [FILE]`: run, then analyse.
+pub fn study_cmd(a: &RunArgs) -> Result<()> {
+    run(a)?;
+    let study = load(a.study.as_ref())?;
+    let p = analyze(&study, &a.out, std::path::Path::new("reports"))?;
+    println!("report: {}", p.display());
+    Ok(())
+}

@@ -1,0 +1,588 @@
+//! The analysis stages. Inputs are the dataset tables joined with `runs`; outputs are plain
+//! structs (for figures and the report) and Parquet files in `analysis/`.
+
+use super::load::{self, f64s, strs, u64s};
+use super::stats::{ci95_half, crossing, fit_alpha_bootstrap, interp, mean_std};
+use super::{analysis_dir, AnalysisError, AnalysisOptions};
+use polars::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Per-run curves of one configuration (all runs share the study's pc grid).
+#[derive(Debug, Clone)]
+pub struct ConfigCurves {
+    pub config_id: u64,
+    /// Configuration key without the sample size: configurations of one family differ only by N.
+    pub family: String,
+    /// Sample size N (number of spheres; mean over runs for file-based studies).
+    pub n: f64,
+    pub side: String,
+    pub trapping: String,
+    pub aspect: f64,
+    pub pc_norm: Vec<f64>,
+    pub run_ids: Vec<String>,
+    /// [run][step]
+    pub sw: Vec<Vec<f64>>,
+    pub sw_with_side: Vec<Vec<f64>>,
+    pub depth: Vec<Vec<f64>>,
+}
+
+/// Mean curve of a configuration (stage `mean-curves`, also `depth`).
+#[derive(Debug, Clone)]
+pub struct MeanCurve {
+    pub config_id: u64,
+    pub pc_norm: Vec<f64>,
+    pub n_runs: Vec<u64>,
+    pub sw_mean: Vec<f64>,
+    pub sw_std: Vec<f64>,
+    pub sw_ci95: Vec<f64>,
+    pub sws_mean: Vec<f64>,
+    pub sws_std: Vec<f64>,
+    pub depth_mean: Vec<f64>,
+    pub depth_std: Vec<f64>,
+}
+
+/// σ(s_w) of one configuration at one target (stage `sigma-vs-n`).
+#[derive(Debug, Clone)]
+pub struct SigmaPoint {
+    pub family: String,
+    pub config_id: u64,
+    pub target: String,
+    pub n: f64,
+    pub pc_norm_at: f64,
+    pub sw_mean: f64,
+    pub sigma: f64,
+    pub n_seeds: usize,
+    /// Per-seed values at the target pc (for bootstrap fits).
+    pub samples: Vec<f64>,
+}
+
+/// α of σ = α/√N (thesis eq. 5.1) with a 95 % bootstrap interval.
+#[derive(Debug, Clone)]
+pub struct AlphaFit {
+    pub family: String,
+    pub target: String,
+    pub alpha: f64,
+    pub lo: f64,
+    pub hi: f64,
+    pub sizes: Vec<f64>,
+}
+
+/// Bias of the mean s_w of size N against the largest size at the same pc (stage `bias-vs-n`).
+#[derive(Debug, Clone)]
+pub struct BiasPoint {
+    pub family: String,
+    pub target: String,
+    pub n: f64,
+    pub pc_norm_at: f64,
+    pub bias: f64,
+    pub ci95: f64,
+}
+
+/// Mean layer saturation profile (stage `layers`).
+#[derive(Debug, Clone)]
+pub struct LayerProfile {
+    pub config_id: u64,
+    pub pc_norm: f64,
+    /// Layer mid-height / H.
+    pub y_mid: Vec<f64>,
+    pub sw_mean: Vec<f64>,
+    pub sw_std: Vec<f64>,
+}
+
+/// Subdomain statistics of one size at one global saturation (stage `subsampling`).
+#[derive(Debug, Clone)]
+pub struct SubPoint {
+    pub config_id: u64,
+    pub at_sw: f64,
+    pub size: f64,
+    pub n_spheres: f64,
+    pub phi_mean: f64,
+    pub phi_std: f64,
+    pub sw_mean: f64,
+    pub sw_std: f64,
+    pub phi_values: Vec<f64>,
+    pub sw_values: Vec<f64>,
+}
+
+/// Trapped-cluster statistics of a configuration (stage `clusters`).
+#[derive(Debug, Clone)]
+pub struct ClusterStats {
+    pub config_id: u64,
+    /// Local capillary pressure (p̄c) at trapping of every cluster.
+    pub trapped_at_norm: Vec<f64>,
+    pub n_pores: Vec<f64>,
+    pub volume_fraction: Vec<f64>,
+}
+
+/// Everything the figures and the report need.
+#[derive(Debug, Clone, Default)]
+pub struct Summary {
+    pub configs: Vec<ConfigCurves>,
+    pub mean: Vec<MeanCurve>,
+    pub sigma: Vec<SigmaPoint>,
+    pub alpha: Vec<AlphaFit>,
+    pub bias: Vec<BiasPoint>,
+    /// (family, target, smallest N with |bias| < threshold for it and every larger N).
+    pub representative_n: Vec<(String, String, Option<f64>)>,
+    pub layers: Vec<LayerProfile>,
+    pub subsampling: Vec<SubPoint>,
+    /// (config, at_sw, quantity "porosity"|"saturation", α, lo, hi) for σ_sub = α/√N_sub.
+    pub sub_alpha: Vec<(u64, f64, String, f64, f64, f64)>,
+    pub clusters: Vec<ClusterStats>,
+    pub n_runs: usize,
+    pub total_seconds: f64,
+}
+
+impl Summary {
+    pub fn config(&self, id: u64) -> Option<&ConfigCurves> {
+        self.configs.iter().find(|c| c.config_id == id)
+    }
+}
+
+fn target_label(t: Option<f64>) -> String {
+    t.map(|v| format!("sw={v}")).unwrap_or_else(|| "residual".into())
+}
+
+/// Loads per-run curves grouped by configuration.
+pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
+    let Some(df) = load::table(dataset, "curves")? else {
+        return Err(AnalysisError::Empty(format!("{}: no curves", dataset.display())));
+    };
+    let df = df.sort(["config_id", "run_id", "step"], Default::default())?;
+    let (cfg, run, pc, sw, sws, depth) = (
+        u64s(&df, "config_id")?,
+        strs(&df, "run_id")?,
+        f64s(&df, "pc_norm")?,
+        f64s(&df, "sw")?,
+        f64s(&df, "sw_with_side")?,
+        f64s(&df, "depth_norm")?,
+    );
+    let (family, side, trapping, aspect, n_sph) = (strs(&df, "family")?, strs(&df, "side")?, strs(&df, "trapping")?, f64s(&df, "aspect")?, f64s(&df, "n_spheres")?);
+    let mut out: Vec<ConfigCurves> = Vec::new();
+    let mut n_sum: Vec<(f64, usize)> = Vec::new();
+    for i in 0..cfg.len() {
+        if out.last().is_none_or(|c| c.config_id != cfg[i]) {
+            out.push(ConfigCurves {
+                config_id: cfg[i],
+                family: family[i].clone(),
+                n: 0.0,
+                side: side[i].clone(),
+                trapping: trapping[i].clone(),
+                aspect: aspect[i],
+                pc_norm: Vec::new(),
+                run_ids: Vec::new(),
+                sw: Vec::new(),
+                sw_with_side: Vec::new(),
+                depth: Vec::new(),
+            });
+            n_sum.push((0.0, 0));
+        }
+        let (c, ns) = (out.last_mut().expect("pushed above"), n_sum.last_mut().expect("pushed above"));
+        if c.run_ids.last() != Some(&run[i]) {
+            c.run_ids.push(run[i].clone());
+            c.sw.push(Vec::new());
+            c.sw_with_side.push(Vec::new());
+            c.depth.push(Vec::new());
+            ns.0 += n_sph[i];
+            ns.1 += 1;
+        }
+        let k = c.run_ids.len() - 1;
+        if k == 0 {
+            c.pc_norm.push(pc[i]);
+        }
+        c.sw[k].push(sw[i]);
+        c.sw_with_side[k].push(sws[i]);
+        c.depth[k].push(depth[i]);
+    }
+    for (c, (s, k)) in out.iter_mut().zip(n_sum) {
+        c.n = s / k.max(1) as f64;
+    }
+    Ok(out)
+}
+
+/// Stage `mean-curves` (and `depth`): per configuration and step, mean, σ, n and 95 % interval
+/// of s_w, sw_with_side and D*, computed by a polars group-by over the dataset.
+pub fn mean_curves(dataset: &Path) -> Result<(Vec<MeanCurve>, DataFrame), AnalysisError> {
+    let df = load::table(dataset, "curves")?.ok_or_else(|| AnalysisError::Empty("no curves".into()))?;
+    let mut agg = df
+        .lazy()
+        .group_by([col("config_id"), col("step")])
+        .agg([
+            col("pc_norm").mean().alias("pc_norm"),
+            len().alias("n_runs"),
+            col("sw").mean().alias("sw_mean"),
+            col("sw").std(1).alias("sw_std"),
+            col("sw_with_side").mean().alias("sws_mean"),
+            col("sw_with_side").std(1).alias("sws_std"),
+            col("depth_norm").mean().alias("depth_mean"),
+            col("depth_norm").std(1).alias("depth_std"),
+        ])
+        .sort(["config_id", "step"], Default::default())
+        .collect()?;
+    let (cfg, pc, n, swm, sws, swsm, swss, dm, ds) = (
+        u64s(&agg, "config_id")?,
+        f64s(&agg, "pc_norm")?,
+        u64s(&agg, "n_runs")?,
+        f64s(&agg, "sw_mean")?,
+        f64s(&agg, "sw_std")?,
+        f64s(&agg, "sws_mean")?,
+        f64s(&agg, "sws_std")?,
+        f64s(&agg, "depth_mean")?,
+        f64s(&agg, "depth_std")?,
+    );
+    let nz = |x: f64| if x.is_finite() { x } else { 0.0 };
+    let mut out: Vec<MeanCurve> = Vec::new();
+    let mut ci_col = Vec::with_capacity(cfg.len());
+    for i in 0..cfg.len() {
+        if out.last().is_none_or(|m| m.config_id != cfg[i]) {
+            out.push(MeanCurve {
+                config_id: cfg[i],
+                pc_norm: vec![],
+                n_runs: vec![],
+                sw_mean: vec![],
+                sw_std: vec![],
+                sw_ci95: vec![],
+                sws_mean: vec![],
+                sws_std: vec![],
+                depth_mean: vec![],
+                depth_std: vec![],
+            });
+        }
+        let m = out.last_mut().expect("pushed above");
+        let ci = ci95_half(nz(sws[i]), n[i] as usize);
+        ci_col.push(ci);
+        m.pc_norm.push(pc[i]);
+        m.n_runs.push(n[i]);
+        m.sw_mean.push(swm[i]);
+        m.sw_std.push(nz(sws[i]));
+        m.sw_ci95.push(ci);
+        m.sws_mean.push(swsm[i]);
+        m.sws_std.push(nz(swss[i]));
+        m.depth_mean.push(dm[i]);
+        m.depth_std.push(nz(ds[i]));
+    }
+    agg.with_column(Column::new("sw_ci95".into(), ci_col))?;
+    Ok((out, agg))
+}
+
+/// Stage `sigma-vs-n`: for each configuration and target mean saturation, the pc at which the
+/// mean curve reaches the target (linear interpolation), and the across-seed σ of s_w there
+/// (each seed's curve interpolated at that pc); `residual` uses the last step.
+pub fn sigma_vs_n(configs: &[ConfigCurves], means: &[MeanCurve], targets: &[Option<f64>]) -> Vec<SigmaPoint> {
+    let mut out = Vec::new();
+    for c in configs {
+        let Some(m) = means.iter().find(|m| m.config_id == c.config_id) else {
+            continue;
+        };
+        for &t in targets {
+            let pc_at = match t {
+                Some(v) => match crossing(&m.pc_norm, &m.sw_mean, v) {
+                    Some(p) => p,
+                    None => continue,
+                },
+                None => *m.pc_norm.last().unwrap_or(&f64::NAN),
+            };
+            let samples: Vec<f64> = c.sw.iter().map(|s| interp(&c.pc_norm, s, pc_at)).collect();
+            let (mean, sigma) = mean_std(&samples);
+            out.push(SigmaPoint {
+                family: c.family.clone(),
+                config_id: c.config_id,
+                target: target_label(t),
+                n: c.n,
+                pc_norm_at: pc_at,
+                sw_mean: mean,
+                sigma,
+                n_seeds: samples.len(),
+                samples,
+            });
+        }
+    }
+    out
+}
+
+/// α fits per (family, target) on the sizes N ≥ `min_n` (at least two sizes, else all sizes).
+pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<AlphaFit> {
+    let mut groups: BTreeMap<(String, String), Vec<&SigmaPoint>> = BTreeMap::new();
+    for s in sigma {
+        groups.entry((s.family.clone(), s.target.clone())).or_default().push(s);
+    }
+    let mut out = Vec::new();
+    for ((family, target), pts) in groups {
+        let mut use_pts: Vec<&SigmaPoint> = pts.iter().copied().filter(|p| p.n >= min_n && p.n_seeds >= 2).collect();
+        if use_pts.len() < 2 {
+            use_pts = pts.iter().copied().filter(|p| p.n_seeds >= 2).collect();
+        }
+        if use_pts.is_empty() {
+            continue;
+        }
+        let n: Vec<f64> = use_pts.iter().map(|p| p.n).collect();
+        let samples: Vec<Vec<f64>> = use_pts.iter().map(|p| p.samples.clone()).collect();
+        let (alpha, lo, hi) = fit_alpha_bootstrap(&n, &samples, bootstrap, 0x5eed);
+        out.push(AlphaFit { family, target, alpha, lo, hi, sizes: n });
+    }
+    out
+}
+
+/// Stage `bias-vs-n`: mean s_w of each size minus that of the largest size of its family, at the
+/// pc where the largest size's mean curve reaches the target; interval from Welch's standard
+/// error (normal quantile). Returns the points and, per (family, target), the smallest N whose
+/// |bias| and every larger size's |bias| stay below `threshold`.
+pub fn bias_vs_n(configs: &[ConfigCurves], sigma: &[SigmaPoint], threshold: f64) -> (Vec<BiasPoint>, Vec<(String, String, Option<f64>)>) {
+    let mut pts = Vec::new();
+    let mut rep = Vec::new();
+    let mut fams: BTreeMap<String, Vec<&ConfigCurves>> = BTreeMap::new();
+    for c in configs {
+        fams.entry(c.family.clone()).or_default().push(c);
+    }
+    for (fam, mut cs) in fams {
+        cs.sort_by(|a, b| a.n.total_cmp(&b.n));
+        let Some(big) = cs.last() else { continue };
+        let targets: Vec<String> = sigma.iter().filter(|s| s.config_id == big.config_id).map(|s| s.target.clone()).collect();
+        for t in targets {
+            let Some(ref_pt) = sigma.iter().find(|s| s.config_id == big.config_id && s.target == t) else { continue };
+            let pc = ref_pt.pc_norm_at;
+            let (m_big, s_big) = mean_std(&ref_pt.samples);
+            let mut fam_pts = Vec::new();
+            for c in &cs {
+                let v: Vec<f64> = c.sw.iter().map(|s| interp(&c.pc_norm, s, pc)).collect();
+                let (m, s) = mean_std(&v);
+                let se = (s * s / v.len().max(1) as f64 + s_big * s_big / ref_pt.samples.len().max(1) as f64).sqrt();
+                fam_pts.push(BiasPoint { family: fam.clone(), target: t.clone(), n: c.n, pc_norm_at: pc, bias: m - m_big, ci95: 1.96 * se });
+            }
+            // Smallest N from which on every size has |bias| < threshold (the largest has 0).
+            let mut rep_n = None;
+            for p in fam_pts.iter().rev() {
+                if p.bias.abs() < threshold {
+                    rep_n = Some(p.n);
+                } else {
+                    break;
+                }
+            }
+            rep.push((fam.clone(), t.clone(), if cs.len() > 1 { rep_n } else { None }));
+            pts.extend(fam_pts);
+        }
+    }
+    (pts, rep)
+}
+
+/// Stage `layers`: mean layer saturation per configuration at the recorded step nearest to
+/// each requested p̄c.
+pub fn layers(dataset: &Path, at: &[f64]) -> Result<Vec<LayerProfile>, AnalysisError> {
+    let Some(df) = load::table(dataset, "layers")? else {
+        return Ok(Vec::new());
+    };
+    let agg = df
+        .lazy()
+        .group_by([col("config_id"), col("step"), col("layer")])
+        .agg([
+            col("pc_norm").mean().alias("pc_norm"),
+            ((col("y_lo") + col("y_hi")) / lit(2.0)).mean().alias("y_mid"),
+            col("sw").mean().alias("sw_mean"),
+            col("sw").std(1).alias("sw_std"),
+        ])
+        .sort(["config_id", "step", "layer"], Default::default())
+        .collect()?;
+    let (cfg, step, pc, ym, swm, sws) = (u64s(&agg, "config_id")?, u64s(&agg, "step")?, f64s(&agg, "pc_norm")?, f64s(&agg, "y_mid")?, f64s(&agg, "sw_mean")?, f64s(&agg, "sw_std")?);
+    // Profiles per (config, step).
+    let mut profiles: Vec<(u64, u64, LayerProfile)> = Vec::new();
+    for i in 0..cfg.len() {
+        if profiles.last().is_none_or(|p| p.0 != cfg[i] || p.1 != step[i]) {
+            profiles.push((cfg[i], step[i], LayerProfile { config_id: cfg[i], pc_norm: pc[i], y_mid: vec![], sw_mean: vec![], sw_std: vec![] }));
+        }
+        let p = &mut profiles.last_mut().expect("pushed above").2;
+        p.y_mid.push(ym[i]);
+        p.sw_mean.push(swm[i]);
+        p.sw_std.push(if sws[i].is_finite() { sws[i] } else { 0.0 });
+    }
+    let mut out = Vec::new();
+    let mut ids: Vec<u64> = profiles.iter().map(|p| p.0).collect();
+    ids.dedup();
+    for id in ids {
+        for &a in at {
+            if let Some(best) = profiles.iter().filter(|p| p.0 == id).min_by(|x, y| (x.2.pc_norm - a).abs().total_cmp(&(y.2.pc_norm - a).abs())) {
+                if !out.iter().any(|p: &LayerProfile| p.config_id == id && p.pc_norm == best.2.pc_norm) {
+                    out.push(best.2.clone());
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Stage `subsampling`: per configuration and subdomain size, mean and σ of the subdomain
+/// porosity and saturation over centres and seeds, at the recorded steps where the global mean
+/// s_w is nearest to each requested value; α fits of σ = α/√N_sub (thesis eqs. 5.3–5.5) with
+/// N_sub the mean number of spheres in a subdomain.
+#[allow(clippy::type_complexity)]
+pub fn subsampling(dataset: &Path, means: &[MeanCurve], at_sw: &[f64], bootstrap: usize) -> Result<(Vec<SubPoint>, Vec<(u64, f64, String, f64, f64, f64)>), AnalysisError> {
+    let Some(df) = load::table(dataset, "subdomains")? else {
+        return Ok((Vec::new(), Vec::new()));
+    };
+    let df = df.sort(["config_id", "step", "size", "run_id", "center_id"], Default::default())?;
+    let (cfg, step, size, nsp, phi, sw) = (u64s(&df, "config_id")?, u64s(&df, "step")?, f64s(&df, "size")?, f64s(&df, "n_spheres")?, f64s(&df, "porosity")?, f64s(&df, "sw")?);
+    let mut out = Vec::new();
+    let mut fits = Vec::new();
+    let mut ids: Vec<u64> = cfg.clone();
+    ids.dedup();
+    ids.sort_unstable();
+    ids.dedup();
+    for id in ids {
+        let Some(m) = means.iter().find(|m| m.config_id == id) else { continue };
+        let steps: Vec<u64> = {
+            let mut s: Vec<u64> = (0..cfg.len()).filter(|&i| cfg[i] == id).map(|i| step[i]).collect();
+            s.dedup();
+            s
+        };
+        for &a in at_sw {
+            let Some(&st) = steps.iter().min_by(|x, y| {
+                let sx = m.sw_mean.get(**x as usize).copied().unwrap_or(f64::NAN);
+                let sy = m.sw_mean.get(**y as usize).copied().unwrap_or(f64::NAN);
+                (sx - a).abs().total_cmp(&(sy - a).abs())
+            }) else {
+                continue;
+            };
+            let mut by_size: BTreeMap<u64, (f64, Vec<f64>, Vec<f64>, Vec<f64>)> = BTreeMap::new();
+            for i in (0..cfg.len()).filter(|&i| cfg[i] == id && step[i] == st) {
+                let e = by_size.entry(size[i].to_bits()).or_insert((size[i], vec![], vec![], vec![]));
+                e.1.push(nsp[i]);
+                e.2.push(phi[i]);
+                if sw[i].is_finite() {
+                    e.3.push(sw[i]);
+                }
+            }
+            let mut ns = Vec::new();
+            let mut phis = Vec::new();
+            let mut sws = Vec::new();
+            for (_, (sz, n, p, s)) in by_size {
+                let (pm, ps) = mean_std(&p);
+                let (smn, ss) = mean_std(&s);
+                let nm = mean_std(&n).0;
+                ns.push(nm);
+                phis.push(p.clone());
+                sws.push(s.clone());
+                out.push(SubPoint { config_id: id, at_sw: a, size: sz, n_spheres: nm, phi_mean: pm, phi_std: ps, sw_mean: smn, sw_std: ss, phi_values: p, sw_values: s });
+            }
+            let ok: Vec<usize> = (0..ns.len()).filter(|&k| ns[k] > 0.0 && phis[k].len() > 1).collect();
+            if ok.len() >= 2 {
+                let n2: Vec<f64> = ok.iter().map(|&k| ns[k]).collect();
+                let (a_phi, lo, hi) = fit_alpha_bootstrap(&n2, &ok.iter().map(|&k| phis[k].clone()).collect::<Vec<_>>(), bootstrap, 0x5eed);
+                fits.push((id, a, "porosity".to_string(), a_phi, lo, hi));
+                let (a_sw, lo, hi) = fit_alpha_bootstrap(&n2, &ok.iter().map(|&k| sws[k].clone()).collect::<Vec<_>>(), bootstrap, 0x5eed);
+                fits.push((id, a, "saturation".to_string(), a_sw, lo, hi));
+            }
+        }
+    }
+    Ok((out, fits))
+}
+
+/// Stage `clusters`: trapped-cluster local capillary pressures and sizes per configuration.
+pub fn clusters(dataset: &Path) -> Result<Vec<ClusterStats>, AnalysisError> {
+    let Some(df) = load::table(dataset, "clusters")? else {
+        return Ok(Vec::new());
+    };
+    let df = df.sort(["config_id", "run_id", "cluster_id"], Default::default())?;
+    let (cfg, pc, np, vf) = (u64s(&df, "config_id")?, f64s(&df, "trapped_at_norm")?, f64s(&df, "n_pores")?, f64s(&df, "volume_fraction")?);
+    let mut out: Vec<ClusterStats> = Vec::new();
+    for i in 0..cfg.len() {
+        if out.last().is_none_or(|c| c.config_id != cfg[i]) {
+            out.push(ClusterStats { config_id: cfg[i], trapped_at_norm: vec![], n_pores: vec![], volume_fraction: vec![] });
+        }
+        let c = out.last_mut().expect("pushed above");
+        c.trapped_at_norm.push(pc[i]);
+        c.n_pores.push(np[i]);
+        c.volume_fraction.push(vf[i]);
+    }
+    Ok(out)
+}
+
+fn frame(cols: Vec<Column>) -> Result<DataFrame, AnalysisError> {
+    Ok(DataFrame::new_infer_height(cols)?)
+}
+
+/// Runs every stage and writes `analysis/*.parquet`.
+pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, AnalysisError> {
+    let out_dir = analysis_dir(dataset);
+    let configs = load_curves(dataset)?;
+    let (mean, mut mean_df) = mean_curves(dataset)?;
+    load::write(&mut mean_df, &out_dir.join("mean_curves.parquet"))?;
+    let sigma = sigma_vs_n(&configs, &mean, &opts.sigma_targets);
+    let alpha = alpha_fits(&sigma, opts.fit_min_n, opts.bootstrap);
+    let (bias, representative_n) = bias_vs_n(&configs, &sigma, opts.bias_threshold);
+    let mut df = frame(vec![
+        Column::new("family".into(), sigma.iter().map(|s| s.family.clone()).collect::<Vec<_>>()),
+        Column::new("config_id".into(), sigma.iter().map(|s| s.config_id).collect::<Vec<_>>()),
+        Column::new("target".into(), sigma.iter().map(|s| s.target.clone()).collect::<Vec<_>>()),
+        Column::new("n".into(), sigma.iter().map(|s| s.n).collect::<Vec<_>>()),
+        Column::new("pc_norm_at".into(), sigma.iter().map(|s| s.pc_norm_at).collect::<Vec<_>>()),
+        Column::new("sw_mean".into(), sigma.iter().map(|s| s.sw_mean).collect::<Vec<_>>()),
+        Column::new("sigma".into(), sigma.iter().map(|s| s.sigma).collect::<Vec<_>>()),
+        Column::new("n_seeds".into(), sigma.iter().map(|s| s.n_seeds as u64).collect::<Vec<_>>()),
+    ])?;
+    load::write(&mut df, &out_dir.join("sigma_vs_n.parquet"))?;
+    let mut df = frame(vec![
+        Column::new("family".into(), alpha.iter().map(|a| a.family.clone()).collect::<Vec<_>>()),
+        Column::new("target".into(), alpha.iter().map(|a| a.target.clone()).collect::<Vec<_>>()),
+        Column::new("alpha".into(), alpha.iter().map(|a| a.alpha).collect::<Vec<_>>()),
+        Column::new("alpha_lo".into(), alpha.iter().map(|a| a.lo).collect::<Vec<_>>()),
+        Column::new("alpha_hi".into(), alpha.iter().map(|a| a.hi).collect::<Vec<_>>()),
+        Column::new("n_sizes".into(), alpha.iter().map(|a| a.sizes.len() as u64).collect::<Vec<_>>()),
+    ])?;
+    load::write(&mut df, &out_dir.join("alpha_fits.parquet"))?;
+    let mut df = frame(vec![
+        Column::new("family".into(), bias.iter().map(|a| a.family.clone()).collect::<Vec<_>>()),
+        Column::new("target".into(), bias.iter().map(|a| a.target.clone()).collect::<Vec<_>>()),
+        Column::new("n".into(), bias.iter().map(|a| a.n).collect::<Vec<_>>()),
+        Column::new("pc_norm_at".into(), bias.iter().map(|a| a.pc_norm_at).collect::<Vec<_>>()),
+        Column::new("bias".into(), bias.iter().map(|a| a.bias).collect::<Vec<_>>()),
+        Column::new("bias_ci95".into(), bias.iter().map(|a| a.ci95).collect::<Vec<_>>()),
+    ])?;
+    load::write(&mut df, &out_dir.join("bias_vs_n.parquet"))?;
+    let layers = layers(dataset, &opts.layers_at)?;
+    if !layers.is_empty() {
+        let mut df = frame(vec![
+            Column::new("config_id".into(), layers.iter().flat_map(|l| vec![l.config_id; l.y_mid.len()]).collect::<Vec<_>>()),
+            Column::new("pc_norm".into(), layers.iter().flat_map(|l| vec![l.pc_norm; l.y_mid.len()]).collect::<Vec<_>>()),
+            Column::new("y_mid".into(), layers.iter().flat_map(|l| l.y_mid.clone()).collect::<Vec<_>>()),
+            Column::new("sw_mean".into(), layers.iter().flat_map(|l| l.sw_mean.clone()).collect::<Vec<_>>()),
+            Column::new("sw_std".into(), layers.iter().flat_map(|l| l.sw_std.clone()).collect::<Vec<_>>()),
+        ])?;
+        load::write(&mut df, &out_dir.join("layers.parquet"))?;
+    }
+    let (subsampling, sub_alpha) = subsampling(dataset, &mean, &opts.subsampling_at, opts.bootstrap)?;
+    if !subsampling.is_empty() {
+        let mut df = frame(vec![
+            Column::new("config_id".into(), subsampling.iter().map(|s| s.config_id).collect::<Vec<_>>()),
+            Column::new("at_sw".into(), subsampling.iter().map(|s| s.at_sw).collect::<Vec<_>>()),
+            Column::new("size".into(), subsampling.iter().map(|s| s.size).collect::<Vec<_>>()),
+            Column::new("n_spheres".into(), subsampling.iter().map(|s| s.n_spheres).collect::<Vec<_>>()),
+            Column::new("phi_mean".into(), subsampling.iter().map(|s| s.phi_mean).collect::<Vec<_>>()),
+            Column::new("phi_std".into(), subsampling.iter().map(|s| s.phi_std).collect::<Vec<_>>()),
+            Column::new("sw_mean".into(), subsampling.iter().map(|s| s.sw_mean).collect::<Vec<_>>()),
+            Column::new("sw_std".into(), subsampling.iter().map(|s| s.sw_std).collect::<Vec<_>>()),
+        ])?;
+        load::write(&mut df, &out_dir.join("subsampling.parquet"))?;
+    }
+    let clusters = clusters(dataset)?;
+    if !clusters.is_empty() {
+        let mut df = frame(vec![
+            Column::new("config_id".into(), clusters.iter().flat_map(|c| vec![c.config_id; c.n_pores.len()]).collect::<Vec<_>>()),
+            Column::new("trapped_at_norm".into(), clusters.iter().flat_map(|c| c.trapped_at_norm.clone()).collect::<Vec<_>>()),
+            Column::new("n_pores".into(), clusters.iter().flat_map(|c| c.n_pores.clone()).collect::<Vec<_>>()),
+        ])?;
+        load::write(&mut df, &out_dir.join("clusters.parquet"))?;
+    }
+    let runs = load::runs(dataset)?;
+    let total_seconds = load::table(dataset, "timings")?
+        .map(|t| -> Result<f64, AnalysisError> {
+            let cols = ["packing_s", "network_s", "drainage_s", "observe_s"];
+            let mut s = 0.0;
+            for c in cols {
+                s += f64s(&t, c)?.iter().sum::<f64>();
+            }
+            Ok(s)
+        })
+        .transpose()?
+        .unwrap_or(0.0);
+    Ok(Summary { n_runs: runs.height(), configs, mean, sigma, alpha, bias, representative_n, layers, subsampling, sub_alpha, clusters, total_seconds })
+}

@@ -1,0 +1,149 @@
+//! Small statistics used by the stages: sample moments, t intervals (statrs), interpolation,
+//! the σ = α/√N least-squares fit (thesis eqs. 5.1–5.5) and its bootstrap interval.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Sample mean and standard deviation (ddof = 1; 0 for a single value).
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / n as f64;
+    if n == 1 {
+        return (m, 0.0);
+    }
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+    (m, var.sqrt())
+}
+
+/// Half-width of the 95 % confidence interval of a mean: t_{0.975, n−1} · s/√n.
+pub fn ci95_half(std: f64, n: usize) -> f64 {
+    if n < 2 {
+        return 0.0;
+    }
+    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).map(|d| d.inverse_cdf(0.975)).unwrap_or(1.96);
+    t * std / (n as f64).sqrt()
+}
+
+/// Linear interpolation of y(x) at `x0` (x increasing); clamps outside the range.
+pub fn interp(x: &[f64], y: &[f64], x0: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    if x0 <= x[0] {
+        return y[0];
+    }
+    for i in 1..x.len() {
+        if x0 <= x[i] {
+            let t = if x[i] > x[i - 1] { (x0 - x[i - 1]) / (x[i] - x[i - 1]) } else { 1.0 };
+            return y[i - 1] + t * (y[i] - y[i - 1]);
+        }
+    }
+    y[y.len() - 1]
+}
+
+/// The x at which a non-increasing curve y(x) first reaches `target` (linear interpolation);
+/// None if it never does.
+pub fn crossing(x: &[f64], y: &[f64], target: f64) -> Option<f64> {
+    if y.first().is_some_and(|&y0| y0 <= target) {
+        return x.first().copied();
+    }
+    for i in 1..x.len() {
+        if y[i] <= target && y[i - 1] > target {
+            let t = (y[i - 1] - target) / (y[i - 1] - y[i]);
+            return Some(x[i - 1] + t * (x[i] - x[i - 1]));
+        }
+    }
+    None
+}
+
+/// Least-squares α of σ = α/√N through the origin (thesis eq. 5.1): α = Σ xσ / Σ x², x = 1/√N.
+pub fn fit_alpha(n: &[f64], sigma: &[f64]) -> f64 {
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (&n, &s) in n.iter().zip(sigma) {
+        let x = 1.0 / n.sqrt();
+        sxy += x * s;
+        sxx += x * x;
+    }
+    if sxx > 0.0 {
+        sxy / sxx
+    } else {
+        f64::NAN
+    }
+}
+
+/// α and its 95 % bootstrap interval: the seeds of each size are resampled with replacement
+/// `b` times (deterministic generator), σ recomputed per size, α refitted; percentiles 2.5/97.5.
+/// `samples[k]` holds the per-seed values of size `n[k]`.
+pub fn fit_alpha_bootstrap(n: &[f64], samples: &[Vec<f64>], b: usize, seed: u64) -> (f64, f64, f64) {
+    let sig: Vec<f64> = samples.iter().map(|s| mean_std(s).1).collect();
+    let alpha = fit_alpha(n, &sig);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut boots = Vec::with_capacity(b);
+    let mut buf = Vec::new();
+    for _ in 0..b {
+        let sig_b: Vec<f64> = samples
+            .iter()
+            .map(|s| {
+                buf.clear();
+                for _ in 0..s.len() {
+                    buf.push(s[rng.random_range(0..s.len())]);
+                }
+                mean_std(&buf).1
+            })
+            .collect();
+        boots.push(fit_alpha(n, &sig_b));
+    }
+    boots.retain(|x| x.is_finite());
+    boots.sort_by(f64::total_cmp);
+    if boots.is_empty() {
+        return (alpha, f64::NAN, f64::NAN);
+    }
+    let q = |p: f64| boots[((p * (boots.len() - 1) as f64).round() as usize).min(boots.len() - 1)];
+    (alpha, q(0.025), q(0.975))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moments_and_interval() {
+        let (m, s) = mean_std(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(m, 2.5);
+        assert!((s - 1.2909944487358056).abs() < 1e-15);
+        // t_{0.975, 3} = 3.182446…
+        assert!((ci95_half(1.0, 4) - 3.182446305284263 / 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn crossing_and_interp() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let y = [1.0, 0.8, 0.4, 0.2];
+        assert!((crossing(&x, &y, 0.6).unwrap() - 1.5).abs() < 1e-15);
+        assert_eq!(crossing(&x, &y, 0.1), None);
+        assert!((interp(&x, &y, 2.5) - 0.3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn alpha_fit_recovers_exact_law() {
+        let n = [1000.0, 4000.0, 16000.0];
+        let sig: Vec<f64> = n.iter().map(|n: &f64| 1.7 / n.sqrt()).collect();
+        assert!((fit_alpha(&n, &sig) - 1.7).abs() < 1e-12);
+        // Bootstrap of samples whose σ follow the law: interval contains α.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let samples: Vec<Vec<f64>> = n
+            .iter()
+            .map(|n| {
+                let s = 1.7 / n.sqrt();
+                (0..200).map(|_| 0.5 + s * 3f64.sqrt() * (2.0 * rng.random::<f64>() - 1.0)).collect()
+            })
+            .collect();
+        let (a, lo, hi) = fit_alpha_bootstrap(&n, &samples, 400, 1);
+        assert!(lo < 1.7 && 1.7 < hi && lo < a && a < hi, "{lo} {a} {hi}");
+        assert!((a - 1.7).abs() < 0.2, "{a}");
+    }
+}
