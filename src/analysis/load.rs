@@ -42,18 +42,18 @@ pub fn table(dir: &Path, name: &str) -> Result<Option<DataFrame>, AnalysisError>
 /// A float column as a Vec.
 pub fn f64s(df: &DataFrame, name: &str) -> Result<Vec<f64>, AnalysisError> {
     let c = df.column(name)?.cast(&DataType::Float64)?;
-    Ok(c.f64()?.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+    Ok(c.f64()?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 /// An unsigned column as a Vec<u64>.
 pub fn u64s(df: &DataFrame, name: &str) -> Result<Vec<u64>, AnalysisError> {
     let c = df.column(name)?.cast(&DataType::UInt64)?;
-    Ok(c.u64()?.into_iter().map(|v| v.unwrap_or(0)).collect())
+    Ok(c.u64()?.iter().map(|v| v.unwrap_or(0)).collect())
 }
 
 /// A string column as a Vec.
 pub fn strs(df: &DataFrame, name: &str) -> Result<Vec<String>, AnalysisError> {
-    Ok(df.column(name)?.str()?.into_iter().map(|v| v.unwrap_or("").to_string()).collect())
+    Ok(df.column(name)?.str()?.iter().map(|v| v.unwrap_or("").to_string()).collect())
 }
 
 /// Writes a DataFrame atomically as Parquet.
