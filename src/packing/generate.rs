@@ -1,6 +1,48 @@
-//! Dense random packings at a target porosity (implementation: see `generate()` docs).
+//! Dense random packings at a target porosity.
+//!
+//! # Algorithm: soft-sphere jamming with FIRE
+//!
+//! 1. **Sizes.** `n` diameters from [`Psd::sample`] (stratified in the number CDF, so the mass
+//!    fractions match the PSD). Internally lengths are in units of their number mean D̄.
+//! 2. **Box.** For [`SampleSize::Count`] the box (edges L, H = aspect·L, L) is sized so that the
+//!    spheres at full size fill it to the target box porosity; for [`SampleSize::Box`] the box is
+//!    given and `n` is the count whose solid volume best matches the target.
+//! 3. **Quench.** Centres uniformly at random in the box (a Poisson configuration, statistically
+//!    homogeneous and isotropic, with large overlaps), then the harmonic overlap energy
+//!    E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97, 170201 (2006); FIRE 2.0 form,
+//!    Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)), walls being hard constraints
+//!    (projected gradient). Below the jamming density the energy relaxes to zero; we stop when
+//!    the largest pair overlap is below [`RELAX_TOLERANCE`] of the smaller radius. This is the
+//!    "jamming from a random quench" protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306
+//!    (2003), who show that it gives the maximally random jammed state at φ_J.
+//! 4. **Jammed ⇒ decompress.** If the minimisation ends at forces in balance with overlaps left
+//!    (a local minimum with E > 0), the target is denser than the jamming point reached from
+//!    this configuration. The radii are then shrunk by a factor s < 1 in secant steps on the
+//!    (linear, for harmonic spheres) pressure–density relation until the packing relaxes: this is
+//!    the densest state of the method, the jamming point approached from above (Chaudhuri,
+//!    Berthier & Sastry, PRL 104, 165701 (2010)). [`PorosityTarget::Densest`] quenches at box
+//!    porosity [`DENSEST_START`] and decompresses.
+//! 5. **Core targets.** The walls loosen the first layers, so the box porosity exceeds the core
+//!    porosity. A [`PorosityTarget::Core`] run starts from a box porosity estimated with a wall
+//!    layer of excess void thickness ≈ 0.1 D̄, measures the core porosity exactly
+//!    ([`super::info::region_porosity`]) and re-scales the radii in secant steps (re-minimising
+//!    each time) until the core porosity is within [`CORE_ITERATION_TOLERANCE`].
+//! 6. **Output.** The state is rescaled by 1/s so that the spheres have exactly the sampled
+//!    diameters (the box shrinks or grows with it); box porosity = 1 − s³ Σ v_i / V at scale s.
+//!
+//! Parameters: overlap tolerance [`RELAX_TOLERANCE`] (0.4 % of the smaller radius, below the
+//! guaranteed [`MAX_OVERLAP`] 0.5 %), Verlet skin 0.25 D̄, FIRE constants in `fire.rs`, porosity
+//! tolerance [`POROSITY_TOLERANCE`] (±0.002). Everything runs on one thread in index order: the
+//! same spec and seed give bit-identical packings.
+//!
+//! Measured (glass-beads PSD, cube, release, one core): see BENCHMARKS.md ("packing").
 
-use super::{Packing, PackingError, Psd};
+mod fire;
+
+use super::{info, sphere_volume, Aabb, Packing, PackingError, Psd};
+use fire::{Outcome, Stats, System};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// How big the sample is.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,12 +85,475 @@ pub struct GenerateSpec {
     pub on_unreachable: OnUnreachable,
 }
 
+/// Guaranteed bound on pair overlaps, as a fraction of the smaller radius.
+pub const MAX_OVERLAP: f64 = 0.005;
+/// Overlap at which a minimisation counts as relaxed (fraction of the smaller radius).
+pub const RELAX_TOLERANCE: f64 = 0.004;
+/// A reachable target is met within ± this porosity.
+pub const POROSITY_TOLERANCE: f64 = 0.002;
+/// Core-porosity iterations stop within ± this of the target.
+pub const CORE_ITERATION_TOLERANCE: f64 = 0.0007;
+/// Porosity targets accepted by the validation (random sphere packings never reach < 0.25).
+pub const POROSITY_RANGE: (f64, f64) = (0.25, 0.9);
+/// Largest sphere count accepted.
+pub const MAX_SPHERES: usize = 5_000_000;
+/// Box porosity of the over-compressed quench of [`PorosityTarget::Densest`].
+pub const DENSEST_START: f64 = 0.30;
+/// Aspect ratios accepted.
+pub const ASPECT_RANGE: (f64, f64) = (0.05, 20.0);
+
+/// FIRE step budget of one minimisation.
+const MAX_STEPS: usize = 60_000;
+/// Excess void thickness of a wall layer, in D̄ (first guess of the wall effect; from YADE's
+/// N4000: box 0.374 vs core ≈ 0.35 at L ≈ 15 D̄).
+const WALL_LAYER: f64 = 0.1;
+
 /// Generates a packing for `spec` with random seed `seed`.
 pub fn generate(spec: &GenerateSpec, seed: u64) -> Result<Packing, PackingError> {
-    let _ = (spec, seed);
-    Err(PackingError::Spec {
-        field: "generate".into(),
-        value: String::new(),
-        reason: "not implemented yet".into(),
-    })
+    validate(spec)?;
+    match &spec.size {
+        SampleSize::Count(n) => {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let d = spec.psd.sample(*n, &mut rng);
+            let run = count_mode(d, [1.0, spec.aspect, 1.0], &spec.porosity, spec.on_unreachable, &mut rng)?;
+            Ok(run.finish())
+        }
+        SampleSize::Box(edges) => box_mode(spec, *edges, seed),
+    }
+}
+
+fn spec_err(field: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> PackingError {
+    PackingError::Spec {
+        field: field.into(),
+        value: value.to_string(),
+        reason: reason.into(),
+    }
+}
+
+fn check_porosity(field: &str, p: f64) -> Result<(), PackingError> {
+    if !p.is_finite() || p <= 0.0 || p >= 1.0 {
+        return Err(spec_err(field, p, "porosity must be a finite number in (0, 1)"));
+    }
+    let (lo, hi) = POROSITY_RANGE;
+    if p < lo {
+        return Err(spec_err(
+            field,
+            p,
+            format!("random sphere packings cannot be denser than porosity ≈ 0.26; targets below {lo} are rejected"),
+        ));
+    }
+    if p > hi {
+        return Err(spec_err(field, p, format!("porosity above {hi} does not make a packing of touching spheres")));
+    }
+    Ok(())
+}
+
+/// Checks the specification (independent of the seed).
+pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
+    Psd::new(&spec.psd.name, spec.psd.sizes.clone(), spec.psd.cumm.clone())?;
+    let (_, dmax) = spec.psd.range();
+    let dmean = spec.psd.mean_diameter();
+    match &spec.porosity {
+        PorosityTarget::Box(p) => check_porosity("porosity", *p)?,
+        PorosityTarget::Core { value, margin } => {
+            check_porosity("porosity.core", *value)?;
+            if !margin.is_finite() || *margin < 0.0 {
+                return Err(spec_err("porosity.margin", margin, "margin must be finite and ≥ 0 (in mean diameters)"));
+            }
+        }
+        PorosityTarget::Densest => {}
+    }
+    // Box edges (m) at the target (or, for Densest / Core, at a typical dense porosity 0.36).
+    let edges = match &spec.size {
+        SampleSize::Count(n) => {
+            if *n == 0 || *n > MAX_SPHERES {
+                return Err(spec_err("n", n, format!("the sphere count must be in 1..={MAX_SPHERES}")));
+            }
+            let a = spec.aspect;
+            if !a.is_finite() || a <= 0.0 {
+                return Err(spec_err("aspect", a, "the aspect ratio H/L must be a positive finite number"));
+            }
+            if a < ASPECT_RANGE.0 || a > ASPECT_RANGE.1 {
+                return Err(spec_err(
+                    "aspect",
+                    a,
+                    format!("the aspect ratio H/L must lie in [{}, {}]", ASPECT_RANGE.0, ASPECT_RANGE.1),
+                ));
+            }
+            let phi = match spec.porosity {
+                PorosityTarget::Box(p) => p,
+                _ => 0.36,
+            };
+            let vol = *n as f64 * spec.psd.mean_sphere_volume() / (1.0 - phi);
+            let l = (vol / a).cbrt();
+            [l, a * l, l]
+        }
+        SampleSize::Box(e) => {
+            for (k, v) in e.iter().enumerate() {
+                if !v.is_finite() || *v <= 0.0 {
+                    return Err(spec_err(["box.x", "box.y", "box.z"][k], v, "box edges must be positive finite lengths (m)"));
+                }
+            }
+            let phi = match spec.porosity {
+                PorosityTarget::Box(p) => p,
+                _ => 0.36,
+            };
+            let n = (1.0 - phi) * e[0] * e[1] * e[2] / spec.psd.mean_sphere_volume();
+            if n > MAX_SPHERES as f64 {
+                return Err(spec_err("box", format!("{e:?}"), format!("the box would hold {n:.0} spheres, more than {MAX_SPHERES}")));
+            }
+            *e
+        }
+    };
+    for (k, &l) in edges.iter().enumerate() {
+        if l < 2.0 * dmax {
+            let field = ["box.x", "box.y", "box.z"][k];
+            return Err(spec_err(
+                field,
+                format!("{l:.4e} m"),
+                format!("the box edge must be at least two largest diameters ({:.4e} m): use more spheres", 2.0 * dmax),
+            ));
+        }
+    }
+    if let PorosityTarget::Core { margin, .. } = spec.porosity {
+        let core_min = edges.iter().cloned().fold(f64::INFINITY, f64::min) - 2.0 * margin * dmean;
+        if core_min < 2.0 * dmax {
+            return Err(spec_err(
+                "porosity.margin",
+                margin,
+                format!(
+                    "the core region (box minus {margin} D̄ on each side) must be at least two largest diameters wide; it is {core_min:.3e} m"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A running compaction: the soft-sphere system and the true sizes.
+struct Run {
+    sys: System,
+    /// True diameters (m) in system order.
+    d: Vec<f64>,
+    /// Unit of length (m): the number-mean diameter.
+    dbar: f64,
+    /// Σ 4/3 π r³ at s = 1 (units of D̄³).
+    vs: f64,
+}
+
+impl Run {
+    /// Random (Poisson) start in a box of edges `edges` (units of D̄), spheres at scale 1,
+    /// relabelled in cell order for memory locality.
+    fn start<R: Rng>(d: Vec<f64>, edges: [f64; 3], rng: &mut R) -> Run {
+        let n = d.len();
+        let dbar = d.iter().sum::<f64>() / n as f64;
+        let base_r: Vec<f64> = d.iter().map(|x| 0.5 * x / dbar).collect();
+        let mut x: Vec<[f64; 3]> = Vec::with_capacity(n);
+        for r in &base_r {
+            let mut c = [0.0; 3];
+            for k in 0..3 {
+                let span = (edges[k] - 2.0 * r).max(0.0);
+                c[k] = r + span * rng.random::<f64>();
+            }
+            x.push(c);
+        }
+        // Relabel in the order of 2-D̄ cells (x fastest): the neighbours of a sphere are then
+        // close in memory. The permutation is a deterministic function of the positions.
+        let dims: Vec<usize> = edges.iter().map(|e| ((e / 2.0).ceil() as usize).max(1)).collect();
+        let key = |c: &[f64; 3]| {
+            let ijk: Vec<usize> = (0..3).map(|k| ((c[k] / 2.0) as usize).min(dims[k] - 1)).collect();
+            (ijk[2] * dims[1] + ijk[1]) * dims[0] + ijk[0]
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| key(&x[i]));
+        let d: Vec<f64> = order.iter().map(|&i| d[i]).collect();
+        let base_r: Vec<f64> = order.iter().map(|&i| base_r[i]).collect();
+        let x: Vec<[f64; 3]> = order.iter().map(|&i| x[i]).collect();
+        let vs = base_r.iter().map(|r| sphere_volume(*r)).sum();
+        Run {
+            sys: System::new([0.0; 3], edges, base_r, x, 1.0),
+            d,
+            dbar,
+            vs,
+        }
+    }
+
+    fn box_volume(&self) -> f64 {
+        (0..3).map(|k| self.sys.hi[k] - self.sys.lo[k]).product()
+    }
+
+    /// Box porosity at the current scale.
+    fn box_porosity(&self) -> f64 {
+        1.0 - self.sys.s.powi(3) * self.vs / self.box_volume()
+    }
+
+    /// Core porosity (region farther than margin·D̄ from the walls) at the current scale.
+    fn core_porosity(&self, margin: f64) -> f64 {
+        let p = Packing {
+            bbox: Aabb::new(self.sys.lo, self.sys.hi),
+            centers: self.sys.x.clone(),
+            radii: self.sys.r.clone(),
+        };
+        match info::core_box(&p.bbox, margin * self.sys.s) {
+            Some(c) => info::region_porosity(&p, &c),
+            None => p.box_porosity(),
+        }
+    }
+
+    /// The packing in SI units with the true diameters; the box follows the scale.
+    fn finish(self) -> Packing {
+        let f = self.dbar / self.sys.s;
+        let size: Vec<f64> = (0..3).map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f).collect();
+        let radii: Vec<f64> = self.d.iter().map(|d| 0.5 * d).collect();
+        let centers = self
+            .sys
+            .x
+            .iter()
+            .zip(&radii)
+            .map(|(c, &r)| {
+                let mut o = [0.0; 3];
+                for k in 0..3 {
+                    // Clamp against rounding: every sphere stays inside the box.
+                    o[k] = ((c[k] - self.sys.lo[k]) * f).clamp(r, (size[k] - r).max(r));
+                }
+                o
+            })
+            .collect();
+        Packing {
+            bbox: Aabb::new([0.0; 3], [size[0], size[1], size[2]]),
+            centers,
+            radii,
+        }
+    }
+
+    /// Minimises at the current scale.
+    fn relax(&mut self) -> (Outcome, Stats) {
+        self.sys.minimise(RELAX_TOLERANCE, MAX_STEPS)
+    }
+
+    /// From a jammed (or stalled) state, shrinks the radii until the packing relaxes: the
+    /// densest state of the method. Secant steps on the pressure, which is linear in s − s_J
+    /// above jamming for harmonic spheres (O'Hern et al. 2003).
+    fn decompress(&mut self, mut st: Stats) {
+        let aim = 0.5 * RELAX_TOLERANCE;
+        let n = self.sys.r.len() as f64;
+        let mut prev: Option<(f64, f64)> = None;
+        for _ in 0..60 {
+            let s = self.sys.s;
+            // Pressure at which the max overlap would be `aim` (max overlap ∝ pressure).
+            let p_aim = if st.max_ratio > 0.0 { st.pressure * (aim / st.max_ratio).min(1.0) } else { 0.0 };
+            // Affine estimate dP/ds ≈ z/(2s) (z = mean contact number), or the secant.
+            let affine = (2.0 * st.contacts as f64 / n).max(1.0) / (2.0 * s);
+            let slope = match prev {
+                Some((s0, p0)) if s0 > s && p0 > st.pressure => (p0 - st.pressure) / (s0 - s),
+                _ => affine,
+            };
+            let ds = ((st.pressure - p_aim) / slope).clamp(1e-6 * s, 0.03 * s);
+            prev = Some((s, st.pressure));
+            self.sys.set_scale(s - ds);
+            let (out, st2) = self.relax();
+            if out == Outcome::Relaxed {
+                return;
+            }
+            st = st2;
+        }
+        // Not relaxed after many steps (should not happen): shrink until it does.
+        loop {
+            let s = self.sys.s * 0.99;
+            self.sys.set_scale(s);
+            if self.relax().0 == Outcome::Relaxed {
+                return;
+            }
+        }
+    }
+}
+
+/// Generation with a fixed sphere set; the box (edge ratios `shape`) follows the target.
+fn count_mode<R: Rng>(
+    d: Vec<f64>,
+    shape: [f64; 3],
+    target: &PorosityTarget,
+    on_unreachable: OnUnreachable,
+    rng: &mut R,
+) -> Result<Run, PackingError> {
+    let n = d.len() as f64;
+    let dbar = d.iter().sum::<f64>() / n;
+    let vs: f64 = d.iter().map(|x| sphere_volume(0.5 * x / dbar)).sum();
+    let edges_for = |phi: f64| {
+        let unit = (vs / (1.0 - phi) / (shape[0] * shape[1] * shape[2])).cbrt();
+        [shape[0] * unit, shape[1] * unit, shape[2] * unit]
+    };
+    match *target {
+        PorosityTarget::Box(phi) => {
+            let mut run = Run::start(d, edges_for(phi), rng);
+            let (out, st) = run.relax();
+            if out != Outcome::Relaxed {
+                run.decompress(st);
+                let reached = run.box_porosity();
+                if reached - phi > 0.75 * POROSITY_TOLERANCE && on_unreachable == OnUnreachable::Fail {
+                    return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
+                }
+            }
+            Ok(run)
+        }
+        PorosityTarget::Densest => {
+            let mut run = Run::start(d, edges_for(DENSEST_START), rng);
+            let (out, st) = run.relax();
+            if out != Outcome::Relaxed {
+                run.decompress(st);
+            }
+            Ok(run)
+        }
+        PorosityTarget::Core { value, margin } => {
+            // First guess of the box porosity: wall layers of excess void WALL_LAYER·D̄.
+            let e0 = edges_for(value);
+            let area = 2.0 * (e0[0] * e0[1] + e0[1] * e0[2] + e0[0] * e0[2]);
+            let vol = e0[0] * e0[1] * e0[2];
+            let phi0 = 1.0 - (1.0 - value) * (1.0 - WALL_LAYER * area / vol).max(0.5);
+            let mut run = Run::start(d, edges_for(phi0), rng);
+            let (out, st) = run.relax();
+            let mut jammed_at: Option<f64> = None;
+            if out != Outcome::Relaxed {
+                run.decompress(st);
+                jammed_at = Some(run.sys.s);
+            }
+            // Secant iteration on s ↦ core porosity.
+            let mut prev: Option<(f64, f64)> = None;
+            for _ in 0..20 {
+                let s = run.sys.s;
+                let c = run.core_porosity(margin);
+                if (c - value).abs() < CORE_ITERATION_TOLERANCE {
+                    return Ok(run);
+                }
+                if c > value {
+                    if let Some(sj) = jammed_at {
+                        if s >= sj {
+                            // Already at the densest state and still too loose.
+                            return match on_unreachable {
+                                OnUnreachable::Fail => Err(PackingError::Unreachable { kind: "core", target: value, reached: c }),
+                                OnUnreachable::Densest => Ok(run),
+                            };
+                        }
+                    }
+                }
+                // Solid fraction of the core ∝ s³ to first order.
+                let guess = s * ((1.0 - value) / (1.0 - c)).cbrt();
+                let mut s_new = match prev {
+                    Some((s0, c0)) if (c0 - c).abs() > 1e-9 => s + (value - c) * (s - s0) / (c - c0),
+                    _ => guess,
+                };
+                if !(s_new.is_finite()) || (s_new - s).abs() > 0.05 * s {
+                    s_new = guess;
+                }
+                if let Some(sj) = jammed_at {
+                    s_new = s_new.min(sj);
+                }
+                prev = Some((s, c));
+                run.sys.set_scale(s_new);
+                let (out, st) = run.relax();
+                if out != Outcome::Relaxed {
+                    run.decompress(st);
+                    jammed_at = Some(run.sys.s);
+                    prev = None;
+                }
+            }
+            let c = run.core_porosity(margin);
+            if (c - value).abs() <= POROSITY_TOLERANCE || on_unreachable == OnUnreachable::Densest {
+                Ok(run)
+            } else {
+                Err(PackingError::Unreachable { kind: "core", target: value, reached: c })
+            }
+        }
+    }
+}
+
+/// Diameters for `n` spheres and the generator state after sampling.
+fn sample(psd: &Psd, n: usize, seed: u64) -> (Vec<f64>, ChaCha8Rng) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let d = psd.sample(n, &mut rng);
+    (d, rng)
+}
+
+fn solid(d: &[f64]) -> f64 {
+    d.iter().map(|x| sphere_volume(0.5 * x)).sum()
+}
+
+/// The count whose sampled solid volume gives the box porosity closest to `phi` in volume `vol`.
+fn best_count(psd: &Psd, vol: f64, phi: f64, seed: u64) -> (Vec<f64>, ChaCha8Rng) {
+    let por = |d: &[f64]| 1.0 - solid(d) / vol;
+    let mut n = (((1.0 - phi) * vol / psd.mean_sphere_volume()).round() as usize).max(1);
+    let mut best = sample(psd, n, seed);
+    let mut err = por(&best.0) - phi;
+    for _ in 0..200 {
+        // Porosity too high → more spheres.
+        let m = if err > 0.0 { n + 1 } else if n > 1 { n - 1 } else { break };
+        let cand = sample(psd, m, seed);
+        let e = por(&cand.0) - phi;
+        if e.abs() >= err.abs() {
+            break;
+        }
+        (n, best, err) = (m, cand, e);
+    }
+    best
+}
+
+/// Generation in a given box: the sphere count follows the target.
+fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing, PackingError> {
+    let vol = edges_m[0] * edges_m[1] * edges_m[2];
+    let shape = [1.0, edges_m[1] / edges_m[0], edges_m[2] / edges_m[0]];
+    // Box porosity to aim at: given, or from a pre-pass in count mode with a similar count.
+    let (phi, core) = match spec.porosity {
+        PorosityTarget::Box(p) => (p, None),
+        ref t => {
+            let (d, mut rng) = best_count(&spec.psd, vol, 0.36, seed ^ 0x9e37_79b9_7f4a_7c15);
+            let pre = count_mode(d, shape, t, spec.on_unreachable, &mut rng)?;
+            let phi = pre.box_porosity();
+            let core = match *t {
+                PorosityTarget::Core { value, margin } => Some((value, margin)),
+                _ => None,
+            };
+            // Densest: aim a little looser than the pre-pass, which a new realisation may miss.
+            (if core.is_none() { phi + 0.5 * POROSITY_TOLERANCE } else { phi }, core)
+        }
+    };
+    let mut aim = phi;
+    let mut last: Option<Run> = None;
+    for attempt in 0..4 {
+        let (d, mut rng) = best_count(&spec.psd, vol, aim, seed);
+        let dbar = d.iter().sum::<f64>() / d.len() as f64;
+        let edges = [edges_m[0] / dbar, edges_m[1] / dbar, edges_m[2] / dbar];
+        let mut run = Run::start(d, edges, &mut rng);
+        let (out, st) = run.relax();
+        if out == Outcome::Relaxed {
+            let got = run.box_porosity();
+            if let Some((value, margin)) = core {
+                let c = run.core_porosity(margin);
+                if (c - value).abs() > POROSITY_TOLERANCE && attempt < 3 {
+                    aim = got + (value - c);
+                    last = Some(run);
+                    continue;
+                }
+            } else if (got - phi).abs() > POROSITY_TOLERANCE {
+                return Err(spec_err(
+                    "box",
+                    format!("{edges_m:?}"),
+                    format!("the box is too small to reach porosity {phi} within ±{POROSITY_TOLERANCE} with whole spheres (best {got:.4})"),
+                ));
+            }
+            return Ok(run.finish());
+        }
+        run.decompress(st);
+        let reached = run.box_porosity();
+        if matches!(spec.porosity, PorosityTarget::Box(_)) && spec.on_unreachable == OnUnreachable::Fail {
+            return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
+        }
+        // Fewer spheres: aim just looser than what this realisation reached.
+        aim = reached + 0.5 * POROSITY_TOLERANCE;
+        last = Some(run);
+    }
+    // Give back the densest state reached (its box is the requested one scaled by 1/s).
+    match last {
+        Some(run) => Ok(run.finish()),
+        None => Err(spec_err("box", format!("{edges_m:?}"), "no packing could be generated")),
+    }
 }
