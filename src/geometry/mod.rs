@@ -2,25 +2,54 @@
 //! of the spheres plus the six walls (thesis §3.1, figs. 3.7–3.9).
 //!
 //! Vertex numbering (YADE's): 0–5 are the walls x_min, x_max, y_min, y_max, z_min, z_max;
-//! sphere k of the packing is vertex 6 + k.
+//! sphere k of the packing is vertex 6 + k. Weights are r².
+//!
+//! **Walls** are YADE's six fictitious huge spheres (thesis fig. 3.7; YADE
+//! `Network::addBoundingPlane`, see research/yade-2pfv.md §1.1): for wall k with inward normal n
+//! along axis a, radius R_f = 50000·(y_max − y_min) (the same y-extent for all six walls, as in
+//! YADE), weight fl(R_f²), centre = box mid-point along the two other axes and w − n_a·R_f along
+//! axis a, so the sphere surface is the wall plane. With exact predicates this reproduces the
+//! topology CGAL builds for YADE (up to the tie-breaking of exactly degenerate configurations,
+//! see [`predicates`]). The positions are only combinatorial devices: the geometry of wall cells
+//! must be computed with plane formulas (the `network` module does).
+//!
+//! **Duplicate centres** are not an error: the symbolic perturbation makes one of the two
+//! hidden (the heavier one wins; with equal radii the one with the larger vertex id is kept and
+//! the other listed in `hidden`, see the tests).
+
+pub mod predicates;
+mod regular;
+pub mod sort;
+
+use crate::packing::Aabb;
+pub use predicates::PredicateStats;
 
 /// Marker for "no neighbour" (a hull facet) in [`Triangulation::neighbors`].
 pub const NO_CELL: u32 = u32::MAX;
 /// Number of wall vertices; sphere k is vertex `WALLS + k`.
 pub const WALLS: u32 = 6;
+/// YADE's `FAR`: wall-sphere radius / y-extent of the box.
+pub const WALL_SPHERE_FACTOR: f64 = 50000.0;
 
 /// The finite cells of the regular triangulation of spheres + walls.
 ///
 /// Contract used by `network`: every cell lists 4 vertex ids, positively oriented
-/// (orient3d(v0, v1, v2, v3) > 0 with wall vertices at their fictitious positions);
+/// (orient3d(v0, v1, v2, v3) = det(v1 − v0, v2 − v0, v3 − v0) > 0 with wall vertices at their
+/// fictitious positions [`wall_vertices`]);
 /// `neighbors[c][i]` is the cell across the facet opposite vertex i (`NO_CELL` on the hull);
 /// cells whose 4 vertices are all walls are omitted (their facets then have NO_CELL);
-/// `hidden` lists the spheres whose power cell is empty (not vertices of any cell).
+/// `hidden` lists the spheres whose power cell is empty (not vertices of any cell), as vertex
+/// ids (6 + k), sorted.
 #[derive(Debug, Clone, Default)]
 pub struct Triangulation {
     pub cells: Vec<[u32; 4]>,
     pub neighbors: Vec<[u32; 4]>,
     pub hidden: Vec<u32>,
+    /// The omitted all-wall cells (same orientation convention), for completeness checks
+    /// (e.g. the Euler relation of the full triangulation).
+    pub wall_cells: Vec<[u32; 4]>,
+    /// Predicate counters of the build (filter success, exact fallbacks).
+    pub stats: PredicateStats,
 }
 
 /// Geometry errors.
@@ -28,4 +57,138 @@ pub struct Triangulation {
 pub enum GeometryError {
     #[error("triangulation failed: {0}")]
     Triangulation(String),
+    #[error("invalid triangulation input: {0}")]
+    Input(String),
+}
+
+/// The six fictitious wall vertices (position, weight) in wall order x_min, x_max, y_min,
+/// y_max, z_min, z_max, computed exactly as YADE's `Network::addBoundingPlane` does in double
+/// precision: R_f = 50000·(y_max − y_min), weight R_f·R_f.
+pub fn wall_vertices(walls: &Aabb) -> [([f64; 3], f64); 6] {
+    let rf = WALL_SPHERE_FACTOR * (walls.max[1] - walls.min[1]);
+    let mid = [
+        (walls.max[0] + walls.min[0]) * 0.5,
+        (walls.max[1] + walls.min[1]) * 0.5,
+        (walls.max[2] + walls.min[2]) * 0.5,
+    ];
+    let mut out = [([0.0; 3], rf * rf); 6];
+    for (k, o) in out.iter_mut().enumerate() {
+        let axis = k / 2;
+        // Inward normal component: +1 on the min wall, −1 on the max wall.
+        let (plane, n) = if k % 2 == 0 {
+            (walls.min[axis], 1.0)
+        } else {
+            (walls.max[axis], -1.0)
+        };
+        let mut c = mid;
+        c[axis] = plane - n * rf;
+        o.0 = c;
+    }
+    out
+}
+
+/// Regular triangulation of the spheres (weights r²) and the six wall spheres.
+///
+/// Errors: mismatched lengths, non-finite or negative input, an invalid box, a centre outside
+/// the wall octahedron (far outside the box), or an internal inconsistency (never expected).
+pub fn triangulate(
+    centers: &[[f64; 3]],
+    radii: &[f64],
+    walls: &Aabb,
+) -> Result<Triangulation, GeometryError> {
+    validate(centers, radii, walls)?;
+    let w = wall_vertices(walls);
+    let nv = WALLS as usize + centers.len();
+    let mut pts = Vec::with_capacity(nv);
+    let mut h = Vec::with_capacity(nv);
+    for (c, wt) in w.iter() {
+        pts.push(*c);
+        h.push(predicates::height(c, *wt));
+    }
+    for (c, r) in centers.iter().zip(radii) {
+        pts.push(*c);
+        h.push(predicates::height(c, r * r));
+    }
+    let mut b = regular::Builder::new(&pts, &h, 8 * nv)?;
+    let mut hidden = Vec::new();
+    for k in sort::brio_order(centers) {
+        let v = k + WALLS;
+        if !b.insert(v)? {
+            hidden.push(v);
+        }
+    }
+    hidden.extend_from_slice(&b.removed);
+    hidden.sort_unstable();
+    // Compact: drop dead cells and all-wall cells.
+    let mut map = vec![NO_CELL; b.cv.len()];
+    let mut cells = Vec::with_capacity(b.cv.len());
+    let mut wall_cells = Vec::new();
+    for c in 0..b.cv.len() {
+        if !b.alive(c) {
+            continue;
+        }
+        let t = b.cv[c];
+        if t.iter().all(|&v| v < WALLS) {
+            wall_cells.push(t);
+        } else {
+            map[c] = cells.len() as u32;
+            cells.push(t);
+        }
+    }
+    let mut neighbors = Vec::with_capacity(cells.len());
+    for c in 0..b.cv.len() {
+        if map[c] != NO_CELL {
+            let n = b.cn[c];
+            neighbors.push(n.map(|x| if x == NO_CELL { NO_CELL } else { map[x as usize] }));
+        }
+    }
+    Ok(Triangulation {
+        cells,
+        neighbors,
+        hidden,
+        wall_cells,
+        stats: b.stats(),
+    })
+}
+
+fn validate(centers: &[[f64; 3]], radii: &[f64], walls: &Aabb) -> Result<(), GeometryError> {
+    if centers.len() != radii.len() {
+        return Err(GeometryError::Input(format!(
+            "{} centres but {} radii",
+            centers.len(),
+            radii.len()
+        )));
+    }
+    if centers.len() > (u32::MAX - WALLS - 1) as usize / 8 {
+        return Err(GeometryError::Input(format!(
+            "{} spheres exceed the u32 cell index range",
+            centers.len()
+        )));
+    }
+    if !walls.is_valid() {
+        return Err(GeometryError::Input(format!("invalid wall box {walls:?}")));
+    }
+    let w = wall_vertices(walls);
+    let mid = [
+        (walls.max[0] + walls.min[0]) * 0.5,
+        (walls.max[1] + walls.min[1]) * 0.5,
+        (walls.max[2] + walls.min[2]) * 0.5,
+    ];
+    // Half-diagonals of the wall octahedron along x, y, z.
+    let half = [w[1].0[0] - mid[0], w[3].0[1] - mid[1], w[5].0[2] - mid[2]];
+    for (k, (c, r)) in centers.iter().zip(radii).enumerate() {
+        if !(c.iter().all(|x| x.is_finite()) && r.is_finite() && *r >= 0.0) {
+            return Err(GeometryError::Input(format!(
+                "sphere {k}: non-finite centre or negative radius ({c:?}, {r})"
+            )));
+        }
+        // Inside the octahedron Σ |x_a − mid_a| / half_a < 1, with a wide safety margin.
+        let s: f64 = (0..3).map(|a| (c[a] - mid[a]).abs() / half[a]).sum();
+        if !(s < 0.5) {
+            return Err(GeometryError::Input(format!(
+                "sphere {k} at {c:?} is too far outside the wall box {walls:?}"
+            )));
+        }
+    }
+    Ok(())
 }
