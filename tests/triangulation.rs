@@ -201,11 +201,11 @@ fn hidden_spheres_small_inside_big_match_brute_force() {
     let walls = unit_box();
     let c = vec![
         [0.3, 0.3, 0.3],
-        [0.31, 0.32, 0.29], // inside the first, hidden
+        [0.31, 0.305, 0.3], // inside the first, near its centre: hidden
         [0.7, 0.6, 0.5],
-        [0.5, 0.45, 0.4], // between: small, in the power cells of big neighbours
+        [0.5, 0.45, 0.4], // small, between big neighbours: keeps a (small) power cell
         [0.3, 0.7, 0.7],
-        [0.65, 0.62, 0.52], // inside the second
+        [0.69, 0.6, 0.5], // inside the second, near its centre: hidden
         [0.8, 0.2, 0.8],
         [0.1, 0.9, 0.1],
     ];
@@ -213,16 +213,17 @@ fn hidden_spheres_small_inside_big_match_brute_force() {
     let tri = triangulate(&c, &r, &walls).unwrap();
     check(&tri, &c, &r, &walls);
     assert_eq!(full_set(&tri), brute_force(&c, &r, &walls));
-    for k in [1u32, 3, 5] {
-        assert!(tri.hidden.contains(&(WALLS + k)), "sphere {k} should be hidden");
-    }
-    assert_eq!(tri.hidden.len(), 3);
+    // For a sphere at offset δ from the centre of a bigger one, pow_big − pow_small < 0 within
+    // (R² − r² + δ²)/(2δ) ≥ 2.8 of the centre along δ: the whole box, so it is hidden.
+    assert_eq!(tri.hidden, vec![WALLS + 1, WALLS + 5]);
 }
 
 #[test]
 fn many_hidden_spheres_some_removed_after_insertion() {
-    // 40 big spheres on a jittered grid, each with 3 tiny spheres inside: whatever the
-    // insertion order, all tiny ones end hidden (some are inserted first and removed later).
+    // 40 big spheres on a jittered grid, each with 3 tiny spheres within 0.0087 of its centre:
+    // pow_big < pow_tiny within (R² − r²)/(2δ) > 0.57 of the centre, beyond the big sphere's
+    // power cell, so every tiny one ends hidden, whatever the insertion order (some are inserted
+    // first and removed when their big sphere arrives).
     let walls = unit_box();
     let mut rng = Lcg(7);
     let mut c = Vec::new();
@@ -241,9 +242,9 @@ fn many_hidden_spheres_some_removed_after_insertion() {
                 for _ in 0..3 {
                     tiny.push(c.len() as u32 + WALLS);
                     c.push([
-                        p[0] + 0.05 * (rng.next() - 0.5),
-                        p[1] + 0.05 * (rng.next() - 0.5),
-                        p[2] + 0.05 * (rng.next() - 0.5),
+                        p[0] + 0.01 * (rng.next() - 0.5),
+                        p[1] + 0.01 * (rng.next() - 0.5),
+                        p[2] + 0.01 * (rng.next() - 0.5),
                     ]);
                     r.push(0.01);
                 }
@@ -253,6 +254,7 @@ fn many_hidden_spheres_some_removed_after_insertion() {
     let tri = triangulate(&c, &r, &walls).unwrap();
     check(&tri, &c, &r, &walls);
     assert_eq!(tri.hidden, tiny);
+    assert!(tri.stats.removed > 0, "no vertex was removed after insertion");
 }
 
 fn cubic_lattice(m: usize, a: f64) -> (Vec<[f64; 3]>, Vec<f64>, Aabb) {

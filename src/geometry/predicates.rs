@@ -45,6 +45,10 @@ pub struct PredicateStats {
     pub power_calls: u64,
     /// Power tests that needed the exact (SoS) path.
     pub power_exact: u64,
+    /// Vertices inserted and later removed (hidden by a heavier neighbour inserted after them).
+    pub removed: u64,
+    /// Cells visited by point location.
+    pub walk_steps: u64,
 }
 
 impl PredicateStats {

@@ -138,7 +138,11 @@ impl<'a> Builder<'a> {
     }
 
     pub fn stats(&self) -> PredicateStats {
-        self.pr.stats
+        PredicateStats {
+            removed: self.removed.len() as u64,
+            walk_steps: self.walk_steps,
+            ..self.pr.stats
+        }
     }
 
     /// Finds a live cell containing the point of vertex p (on its closure), walking from the
