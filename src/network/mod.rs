@@ -1,5 +1,41 @@
 //! The pore network of the 2PFV model: pores = finite tetrahedra of the regular triangulation of
 //! spheres + walls, throats = their shared facets (ARCHITECTURE.md §4).
+//!
+//! * [`build`] / [`build_from_triangulation`]: the network of a packing (thesis §3.1–3.2).
+//! * [`msp`]: entry radii (MS-P force balance, inscribed circle; thesis eqs. 3.3–3.10,
+//!   appendix eqs. 7.9–7.18).
+//! * [`validate()`] and [`NetworkSummary`]: invariants and a printable summary.
+//!
+//! Walls are planes in every formula (the limit of YADE's fictitious spheres); see
+//! `walls.rs`, `cell.rs`, `facet.rs` for the decomposition and its differences from YADE.
+
+mod build;
+pub mod cell;
+pub mod csv;
+pub mod facet;
+pub mod msp;
+mod summary;
+mod validate;
+mod vec3;
+pub mod walls;
+
+pub use build::{build, build_from_triangulation, wall_box};
+pub use msp::MspSolver;
+pub use summary::NetworkSummary;
+pub use validate::{validate, violations};
+
+/// Network errors.
+#[derive(Debug, thiserror::Error)]
+pub enum NetworkError {
+    #[error(transparent)]
+    Geometry(#[from] crate::geometry::GeometryError),
+    #[error("invalid packing: {0}")]
+    Packing(String),
+    #[error("invalid triangulation: {0}")]
+    Triangulation(String),
+    #[error("network invariants violated ({} problems), first: {}", .0.len(), .0.first().map(String::as_str).unwrap_or(""))]
+    Invalid(Vec<String>),
+}
 
 /// Pore class (thesis §3.2.2; YADE `Pcondition`/`isFictious`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -36,13 +72,29 @@ pub enum WallPlacement {
 }
 
 /// Network build options.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NetworkOptions {
     pub wall_throat: WallThroat,
     pub walls: WallPlacement,
-    /// Surface tension γ (N/m) for p_e = γ / r_e.
+    /// Surface tension γ (N/m) for p_e = γ / r_e (default 0.0728, YADE `surfaceTension`).
     pub gamma: f64,
+    /// MS-P root finder (default Brent; `YadeBisection` for bit-parity with YADE).
+    pub msp_solver: MspSolver,
 }
+
+impl Default for NetworkOptions {
+    fn default() -> Self {
+        Self {
+            wall_throat: WallThroat::default(),
+            walls: WallPlacement::default(),
+            gamma: 0.0728,
+            msp_solver: MspSolver::default(),
+        }
+    }
+}
+
+/// Marker for "no throat" in [`PoreNetwork::pore_throats`] (a hull facet).
+pub const NO_THROAT: u32 = u32::MAX;
 
 /// The pore network in struct-of-arrays form. Pore p and throat t index the vectors.
 #[derive(Debug, Clone, Default)]
@@ -78,8 +130,22 @@ pub struct PoreNetwork {
     pub throat_solid_length: Vec<[f64; 3]>,
     /// MS-P (or inscribed) entry radius r_e (m).
     pub throat_entry_radius: Vec<f64>,
-    /// Entry capillary pressure p_e = γ / r_e (Pa) (thesis eq. 3.10).
+    /// Entry capillary pressure p_e = γ / r_e (Pa) (thesis eq. 3.4); +∞ when r_e = 0.
     pub throat_entry_pressure: Vec<f64>,
+    /// Inscribed-circle radius (the MS-P upper bound r_max; appendix).
+    pub throat_inscribed_radius: Vec<f64>,
+    /// Bit k set when wall k is a vertex of the throat.
+    pub throat_walls: Vec<u8>,
+    // --- per sphere pair (triangulation edge), CSR ---
+    /// Edge e joins vertices `edge_vertices[e]` (ids as above, smaller first), walls included.
+    pub edge_vertices: Vec<[u32; 2]>,
+    /// Pores around edge e: `edge_pores[edge_pore_offsets[e]..edge_pore_offsets[e + 1]]`.
+    pub edge_pore_offsets: Vec<u32>,
+    pub edge_pores: Vec<u32>,
+    /// Surface tension used for the entry pressures.
+    pub gamma: f64,
+    /// Number-mean sphere diameter D̄ (for p̄ = p·D̄/γ, thesis eq. 4.1).
+    pub d_mean: f64,
 }
 
 impl PoreNetwork {
@@ -88,5 +154,20 @@ impl PoreNetwork {
     }
     pub fn n_throats(&self) -> usize {
         self.throat_pores.len()
+    }
+    pub fn n_edges(&self) -> usize {
+        self.edge_vertices.len()
+    }
+    /// Pores incident to edge e (sphere pair).
+    pub fn edge_pores(&self, e: usize) -> &[u32] {
+        &self.edge_pores[self.edge_pore_offsets[e] as usize..self.edge_pore_offsets[e + 1] as usize]
+    }
+    /// Σ pore void volume.
+    pub fn void_volume(&self) -> f64 {
+        self.pore_volume.iter().sum()
+    }
+    /// Σ pore total volume (= box volume when the decomposition tiles the box).
+    pub fn total_volume(&self) -> f64 {
+        self.pore_total_volume.iter().sum()
     }
 }

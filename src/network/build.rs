@@ -1,0 +1,241 @@
+//! Assembly of the [`PoreNetwork`] from a packing and its regular triangulation.
+
+use super::cell::pore_geometry;
+use super::facet::throat_geometry;
+use super::walls::{vertex, Walls};
+use super::{NetworkError, NetworkOptions, PoreClass, PoreNetwork, WallPlacement, NO_THROAT};
+use crate::geometry::{Triangulation, NO_CELL, WALLS};
+use crate::packing::{Aabb, Packing};
+use rayon::prelude::*;
+
+/// Local vertex lists of the facets (facet j is opposite vertex j; YADE `facetVertices`).
+pub const FACET_VERTICES: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+
+/// The wall planes for a packing: its file box, or the spheres' bounding box (YADE
+/// `boundaryUseMaxMin`, yade-2pfv.md §1.1).
+pub fn wall_box(packing: &Packing, placement: WallPlacement) -> Aabb {
+    match placement {
+        WallPlacement::FileBox => packing.bbox,
+        WallPlacement::SphereBounds => packing.sphere_bounds(),
+    }
+}
+
+/// Build the pore network of a packing: walls, regular triangulation, pore and throat
+/// geometry, entry radii (thesis §3.1–3.2).
+pub fn build(packing: &Packing, opts: &NetworkOptions) -> Result<PoreNetwork, NetworkError> {
+    let bbox = wall_box(packing, opts.walls);
+    check_input(&packing.centers, &packing.radii, &bbox, opts)?;
+    let tri = triangulate(&packing.centers, &packing.radii, &bbox)?;
+    build_from_triangulation(&packing.centers, &packing.radii, &bbox, &tri, opts)
+}
+
+// TEMPORARY until branch `tri` lands: geometry::triangulate.
+fn triangulate(_c: &[[f64; 3]], _r: &[f64], _b: &Aabb) -> Result<Triangulation, NetworkError> {
+    Err(NetworkError::Triangulation("geometry::triangulate not available yet".into()))
+}
+
+fn check_input(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb, opts: &NetworkOptions) -> Result<(), NetworkError> {
+    if !bbox.is_valid() {
+        return Err(NetworkError::Packing(format!("invalid wall box {bbox:?}")));
+    }
+    if centers.len() != radii.len() {
+        return Err(NetworkError::Packing(format!(
+            "{} centres but {} radii",
+            centers.len(),
+            radii.len()
+        )));
+    }
+    if centers.len() > (u32::MAX - WALLS - 1) as usize {
+        return Err(NetworkError::Packing("too many spheres".into()));
+    }
+    if let Some(k) = (0..radii.len()).find(|&k| {
+        !(radii[k].is_finite() && radii[k] > 0.0) || !centers[k].iter().all(|x| x.is_finite())
+    }) {
+        return Err(NetworkError::Packing(format!(
+            "sphere {k}: non-finite centre or non-positive radius"
+        )));
+    }
+    if !(opts.gamma.is_finite() && opts.gamma >= 0.0) {
+        return Err(NetworkError::Packing(format!("invalid surface tension {}", opts.gamma)));
+    }
+    Ok(())
+}
+
+/// Build the network from a given triangulation (vertex ids 0–5 walls, 6 + k sphere k).
+pub fn build_from_triangulation(
+    centers: &[[f64; 3]],
+    radii: &[f64],
+    bbox: &Aabb,
+    tri: &Triangulation,
+    opts: &NetworkOptions,
+) -> Result<PoreNetwork, NetworkError> {
+    check_input(centers, radii, bbox, opts)?;
+    let n = centers.len();
+    let nc = tri.cells.len();
+    if tri.neighbors.len() != nc {
+        return Err(NetworkError::Triangulation(format!(
+            "{} cells but {} neighbour rows",
+            nc,
+            tri.neighbors.len()
+        )));
+    }
+    if nc >= u32::MAX as usize {
+        return Err(NetworkError::Triangulation("too many cells".into()));
+    }
+    let nv = n as u32 + WALLS;
+    for (c, cell) in tri.cells.iter().enumerate() {
+        if cell.iter().any(|&v| v >= nv) {
+            return Err(NetworkError::Triangulation(format!("cell {c}: vertex id out of range {cell:?}")));
+        }
+        if (0..4).any(|i| (i + 1..4).any(|j| cell[i] == cell[j])) {
+            return Err(NetworkError::Triangulation(format!("cell {c}: repeated vertex {cell:?}")));
+        }
+        if cell.iter().all(|&v| v < WALLS) {
+            return Err(NetworkError::Triangulation(format!("cell {c}: only wall vertices")));
+        }
+    }
+    let walls = Walls::new(bbox);
+    let resolve = |v: u32| vertex(v, centers, radii);
+
+    // --- pores (parallel, order-preserving: bit-identical for any thread count) ---
+    let pores: Vec<_> = tri
+        .cells
+        .par_iter()
+        .map(|cell| {
+            let v = [resolve(cell[0]), resolve(cell[1]), resolve(cell[2]), resolve(cell[3])];
+            pore_geometry(&v, &walls)
+        })
+        .collect();
+
+    // --- throats: one per facet shared by two cells, created from the lower cell id ---
+    let mut pore_throats = vec![[NO_THROAT; 4]; nc];
+    let mut throat_pores: Vec<[u32; 2]> = Vec::with_capacity(2 * nc + 16);
+    let mut throat_vertices: Vec<[u32; 3]> = Vec::with_capacity(2 * nc + 16);
+    for c in 0..nc {
+        for j in 0..4 {
+            let nb = tri.neighbors[c][j];
+            if nb == NO_CELL {
+                continue;
+            }
+            let nbu = nb as usize;
+            if nbu >= nc || nbu == c {
+                return Err(NetworkError::Triangulation(format!("cell {c}: bad neighbour {nb}")));
+            }
+            if nbu < c {
+                continue; // created from the other side
+            }
+            let m = (0..4).find(|&m| tri.neighbors[nbu][m] == c as u32).ok_or_else(|| {
+                NetworkError::Triangulation(format!("cells {c} and {nb} are not mutual neighbours"))
+            })?;
+            let fv = FACET_VERTICES[j].map(|i| tri.cells[c][i]);
+            let mut a = fv;
+            let mut b = FACET_VERTICES[m].map(|i| tri.cells[nbu][i]);
+            a.sort_unstable();
+            b.sort_unstable();
+            if a != b {
+                return Err(NetworkError::Triangulation(format!(
+                    "cells {c} and {nb} do not share facet {fv:?}"
+                )));
+            }
+            let t = throat_pores.len() as u32;
+            if pore_throats[nbu][m] != NO_THROAT {
+                return Err(NetworkError::Triangulation(format!("cell {nb}: facet {m} shared twice")));
+            }
+            pore_throats[c][j] = t;
+            pore_throats[nbu][m] = t;
+            throat_pores.push([c as u32, nb]);
+            throat_vertices.push(fv);
+        }
+    }
+    let throats: Vec<_> = throat_vertices
+        .par_iter()
+        .map(|fv| {
+            let v = [resolve(fv[0]), resolve(fv[1]), resolve(fv[2])];
+            throat_geometry(&v, &walls, opts.wall_throat, opts.msp_solver)
+        })
+        .collect();
+
+    // --- edges (sphere pairs incl. walls) with their incident pores, CSR ---
+    let mut incid: Vec<(u64, u32)> = Vec::with_capacity(6 * nc);
+    for (c, cell) in tri.cells.iter().enumerate() {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let (a, b) = (cell[i].min(cell[j]), cell[i].max(cell[j]));
+                incid.push((((a as u64) << 32) | b as u64, c as u32));
+            }
+        }
+    }
+    // Keys (edge, cell) are unique, so the sorted order is unique: deterministic.
+    incid.par_sort_unstable();
+    let mut edge_vertices = Vec::new();
+    let mut edge_pore_offsets = vec![0u32];
+    let mut edge_pores = Vec::with_capacity(incid.len());
+    for (i, &(key, c)) in incid.iter().enumerate() {
+        if i > 0 && incid[i - 1].0 != key {
+            edge_pore_offsets.push(edge_pores.len() as u32);
+        }
+        if i == 0 || incid[i - 1].0 != key {
+            edge_vertices.push([(key >> 32) as u32, key as u32]);
+        }
+        edge_pores.push(c);
+    }
+    if !incid.is_empty() {
+        edge_pore_offsets.push(edge_pores.len() as u32);
+    }
+
+    let gamma = opts.gamma;
+    Ok(PoreNetwork {
+        bbox: *bbox,
+        n_spheres: n,
+        pore_class: pores.iter().map(|p| classify(p.walls)).collect(),
+        pore_total_volume: pores.iter().map(|p| p.total).collect(),
+        pore_volume: pores.iter().map(|p| p.total - p.solid).collect(),
+        pore_center: pores.iter().map(|p| p.center).collect(),
+        pore_barycenter: pores.iter().map(|p| p.barycenter).collect(),
+        pore_walls: pores.iter().map(|p| p.walls).collect(),
+        pore_vertices: tri.cells.clone(),
+        pore_throats,
+        throat_walls: throat_vertices
+            .iter()
+            .map(|fv| fv.iter().filter(|&&v| v < WALLS).fold(0u8, |m, &v| m | (1 << v)))
+            .collect(),
+        throat_pores,
+        throat_vertices,
+        throat_area: throats.iter().map(|t| t.area).collect(),
+        throat_void_area: throats.iter().map(|t| t.area - t.sector.iter().sum::<f64>()).collect(),
+        throat_sector_area: throats.iter().map(|t| t.sector).collect(),
+        throat_solid_length: throats.iter().map(|t| t.solid_length).collect(),
+        throat_entry_radius: throats.iter().map(|t| t.entry_radius).collect(),
+        throat_entry_pressure: throats.iter().map(|t| entry_pressure(gamma, t.entry_radius)).collect(),
+        throat_inscribed_radius: throats.iter().map(|t| t.inscribed_radius).collect(),
+        edge_vertices,
+        edge_pore_offsets,
+        edge_pores,
+        gamma,
+        d_mean: if n > 0 { 2.0 * radii.iter().sum::<f64>() / n as f64 } else { 0.0 },
+    })
+}
+
+/// p_e = γ / r_e (thesis eq. 3.4; no factor 2, θ = 0); +∞ for a closed throat (r_e = 0).
+pub fn entry_pressure(gamma: f64, r: f64) -> f64 {
+    if r > 0.0 {
+        gamma / r
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Pore class from the wall bitmask (thesis §3.2.2 boundary conditions; YADE
+/// `boundingCells[2|3]`). A cell touching both y walls (only in a sample one grain thick) is
+/// put in the NW reservoir: YADE's `initializeReservoirs` assigns `boundingCells[3]` last.
+pub fn classify(walls: u8) -> PoreClass {
+    if walls & (1 << 3) != 0 {
+        PoreClass::NwReservoir
+    } else if walls & (1 << 2) != 0 {
+        PoreClass::WReservoir
+    } else if walls != 0 {
+        PoreClass::Side
+    } else {
+        PoreClass::Interior
+    }
+}
