@@ -23,7 +23,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// Root finder of the MS-P balance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MspSolver {
-    /// Brent's method on the bracket [r_min, r_max], relative tolerance ≤ 1e-13.
+    /// Brent's method on the bracket [r_min, r_max], relative tolerance ≈ 4ε + 1e-14.
     #[default]
     Brent,
     /// YADE's bisection (tolerance 1e-6·r_max), reproduced exactly.
@@ -183,7 +183,7 @@ pub fn solve_balance<F: Fn(f64) -> f64>(f: F, r_min: f64, r_max: f64, solver: Ms
     } else {
         match solver {
             MspSolver::YadeBisection => yade_bisection(&f, r_min, r_max, r_max * 1.0e-6),
-            MspSolver::Brent => brent(&f, r_min, f_min, r_max, f_max, 1e-13 * r_max),
+            MspSolver::Brent => brent(&f, r_min, f_min, r_max, f_max, 1e-14 * r_min.min(r_max)),
         }
     }
 }
