@@ -25,13 +25,8 @@ pub fn wall_box(packing: &Packing, placement: WallPlacement) -> Aabb {
 pub fn build(packing: &Packing, opts: &NetworkOptions) -> Result<PoreNetwork, NetworkError> {
     let bbox = wall_box(packing, opts.walls);
     check_input(&packing.centers, &packing.radii, &bbox, opts)?;
-    let tri = triangulate(&packing.centers, &packing.radii, &bbox)?;
+    let tri = crate::geometry::triangulate(&packing.centers, &packing.radii, &bbox)?;
     build_from_triangulation(&packing.centers, &packing.radii, &bbox, &tri, opts)
-}
-
-// TEMPORARY until branch `tri` lands: geometry::triangulate.
-fn triangulate(_c: &[[f64; 3]], _r: &[f64], _b: &Aabb) -> Result<Triangulation, NetworkError> {
-    Err(NetworkError::Triangulation("geometry::triangulate not available yet".into()))
 }
 
 fn check_input(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb, opts: &NetworkOptions) -> Result<(), NetworkError> {
