@@ -356,7 +356,7 @@ fn brute_triangulation(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb) -> Tria
         }
     }
     let neighbors = neighbours(&cells);
-    Triangulation { cells, neighbors, hidden: vec![] }
+    Triangulation { cells, neighbors, ..Default::default() }
 }
 
 fn neighbours(cells: &[[u32; 4]]) -> Vec<[u32; 4]> {
