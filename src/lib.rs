@@ -3,3 +3,5 @@
 pub mod geometry;
 pub mod network;
 pub mod packing;
+pub mod drainage;
+pub mod observe;

@@ -1,0 +1,157 @@
+//! Drainage events + all observables on synthetic networks of the sizes of 10k- and
+//! 64k-sphere packings (~65k and ~420k pores) and on a 250,000-pore network (OpenPNM's
+//! benchmark size). Network build excluded.
+//!
+//! Synthetic network: jittered cubic lattice of pores in a cube, each lattice edge kept with
+//! probability 2/3 (mean degree 4, as the tetrahedra of a regular triangulation), p̄_e = p_e·D̄/γ
+//! log-normal with median 8 and σ_ln = 0.25 (interior MS-P throats, thesis fig. 4.3 range),
+//! throats between two wall pores median 5 (wall effect, thesis §5.4.1).
+//!
+//! Run: `cargo bench --no-default-features --bench drainage`
+
+use porestudy::drainage::{solve, Cascade, DrainageSpec, Side, Trapping};
+use porestudy::network::{PoreClass, PoreNetwork};
+use porestudy::observe::{self, LayerOptions, Shape, Subdomain};
+use porestudy::packing::Aabb;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+const GAMMA: f64 = 0.0728;
+const D_MEAN: f64 = 7.0e-4;
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    // Box–Muller.
+    let (u, v): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+fn synthetic(target_pores: usize, seed: u64) -> PoreNetwork {
+    let m = (target_pores as f64).cbrt().round() as usize;
+    let (nx, ny, nz) = (m, m, m);
+    let l = m as f64 * 0.5 * D_MEAN;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut net = PoreNetwork {
+        bbox: Aabb::new([0.0; 3], [l; 3]),
+        ..Default::default()
+    };
+    let id = |i: usize, j: usize, k: usize| (i + nx * (j + ny * k)) as u32;
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let mut walls = 0u8;
+                for (b, on) in [
+                    (0, i == 0),
+                    (1, i + 1 == nx),
+                    (2, j == 0),
+                    (3, j + 1 == ny),
+                    (4, k == 0),
+                    (5, k + 1 == nz),
+                ] {
+                    if on {
+                        walls |= 1 << b;
+                    }
+                }
+                let class = if walls & 8 != 0 {
+                    PoreClass::NwReservoir
+                } else if walls & 4 != 0 {
+                    PoreClass::WReservoir
+                } else if walls != 0 {
+                    PoreClass::Side
+                } else {
+                    PoreClass::Interior
+                };
+                let h = l / m as f64;
+                let c = [i, j, k].map(|x| (x as f64 + 0.5 + 0.4 * (rng.random::<f64>() - 0.5)) * h);
+                let v = h * h * h * (0.2 + 0.4 * rng.random::<f64>());
+                net.pore_vertices.push([0; 4]);
+                net.pore_volume.push(v);
+                net.pore_total_volume.push(h * h * h);
+                net.pore_center.push(c);
+                net.pore_barycenter.push(c);
+                net.pore_walls.push(walls);
+                net.pore_class.push(class);
+                net.pore_throats.push([u32::MAX; 4]);
+            }
+        }
+    }
+    let unit = GAMMA / D_MEAN;
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let a = id(i, j, k);
+                for (ok, b) in [
+                    (i + 1 < nx, (i + 1, j, k)),
+                    (j + 1 < ny, (i, j + 1, k)),
+                    (k + 1 < nz, (i, j, k + 1)),
+                ] {
+                    if !ok || rng.random::<f64>() >= 2.0 / 3.0 {
+                        continue;
+                    }
+                    let b = id(b.0, b.1, b.2);
+                    let wall = net.pore_walls[a as usize] != 0 && net.pore_walls[b as usize] != 0;
+                    let median = if wall { 5.0 } else { 8.0 };
+                    let pe = unit * median * (0.25 * normal(&mut rng)).exp();
+                    net.throat_pores.push([a, b]);
+                    net.throat_entry_pressure.push(pe);
+                    net.throat_entry_radius.push(GAMMA / pe);
+                }
+            }
+        }
+    }
+    net
+}
+
+fn median_ms(mut f: impl FnMut(), reps: usize) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+fn main() {
+    println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for (label, n) in [("10k spheres", 65_000), ("64k spheres", 420_000), ("OpenPNM size", 250_000)] {
+        let net = synthetic(n, 1);
+        let centers = observe::lattice_centers(&net.bbox, 4);
+        let l = net.bbox.size()[0];
+        let doms: Vec<Subdomain> = [0.1, 0.2, 0.25]
+            .iter()
+            .flat_map(|&f| centers.iter().map(move |&c| Subdomain { center: c, shape: Shape::Cube { side: f * l } }))
+            .collect();
+        for (mode, trapping, cascade) in [
+            ("with-trap per-step 201", Trapping::With, Cascade::PerStep),
+            ("without-trap per-step 201", Trapping::Without, Cascade::PerStep),
+            ("with-trap continuous", Trapping::With, Cascade::Continuous),
+        ] {
+            let mut spec = DrainageSpec::yade(trapping, Side::Open, D_MEAN);
+            spec.cascade = cascade;
+            let reps = if n > 300_000 { 5 } else { 9 };
+            let mut ev = solve(&net, &spec).unwrap();
+            let t_solve = median_ms(|| ev = solve(&net, &spec).unwrap(), reps);
+            let t_curve = median_ms(|| { std::hint::black_box(observe::curve(&net, &ev).unwrap()); }, reps);
+            let t_layers = median_ms(|| { std::hint::black_box(observe::layers(&net, &ev, &LayerOptions::default()).unwrap()); }, reps);
+            let t_sub = median_ms(|| { std::hint::black_box(observe::subdomains(&net, &ev, &doms, false).unwrap()); }, reps);
+            let t_cl = median_ms(|| { std::hint::black_box(observe::trapped_clusters(&net, &ev).unwrap()); }, reps);
+            let t_vtk = median_ms(|| {
+                let mut buf = Vec::with_capacity(64 << 20);
+                observe::vtk::write_vtk(&mut buf, &net, &ev, ev.schedule.pc[120]).unwrap();
+                std::hint::black_box(buf);
+            }, 3);
+            let c = observe::curve(&net, &ev).unwrap();
+            eprintln!("{label} {mode}: final sw {:.3}, D* at step 120 {:.3}", c.sw.last().unwrap(), c.depth_norm[120]);
+            println!(
+                "| {label} | {} | {} | {mode} | {t_solve:.1} | {t_curve:.1} | {t_layers:.1} | {t_sub:.1} | {t_cl:.1} | {:.1} | {t_vtk:.0} |",
+                net.n_pores(),
+                net.n_throats(),
+                t_solve + t_curve + t_layers + t_sub + t_cl
+            );
+        }
+    }
+}

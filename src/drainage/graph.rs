@@ -1,0 +1,145 @@
+//! Adjacency (CSR) of the two graphs drainage walks: the invasion graph (throats open to NW,
+//! with their entry pressures) and the W-connectivity graph (throats that carry W connectivity
+//! to the W reservoir), both as the side mode defines them ([`Side`]).
+
+use super::{DrainageError, Side};
+use crate::network::{PoreClass, PoreNetwork};
+
+/// Compressed adjacency: neighbours of pore p are `nbr[start[p]..start[p+1]]`.
+#[derive(Debug, Clone, Default)]
+pub struct Csr<T> {
+    pub start: Vec<u32>,
+    pub nbr: Vec<(u32, T)>,
+}
+
+impl<T: Copy + Default> Csr<T> {
+    fn from_edges(n: usize, edges: &[(u32, u32, T)]) -> Self {
+        let mut start = vec![0u32; n + 1];
+        for &(a, _, _) in edges {
+            start[a as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill: Vec<u32> = start[..n].to_vec();
+        // Counting sort keeps the neighbour order = edge order (deterministic).
+        let mut nbr = vec![(0u32, T::default()); edges.len()];
+        for &(a, b, w) in edges {
+            let slot = &mut fill[a as usize];
+            nbr[*slot as usize] = (b, w);
+            *slot += 1;
+        }
+        Self { start, nbr }
+    }
+    #[inline]
+    pub fn of(&self, p: usize) -> &[(u32, T)] {
+        &self.nbr[self.start[p] as usize..self.start[p + 1] as usize]
+    }
+}
+
+/// Both graphs plus pore roles.
+#[derive(Debug, Clone)]
+pub struct Graphs {
+    /// Edge a→b with p_e, for every throat open to invasion whose pore b can be invaded.
+    pub invade: Csr<f64>,
+    /// Throats carrying W connectivity, both directions, between W-graph members.
+    pub wconn: Csr<()>,
+    /// Pore takes part in the W phase (Interior, WReservoir, Side unless closed-inert).
+    pub w_member: Vec<bool>,
+    /// Pore is a W-reservoir pore.
+    pub w_reservoir: Vec<bool>,
+}
+
+/// Check the columns drainage reads.
+pub fn validate(network: &PoreNetwork) -> Result<(), DrainageError> {
+    let n = network.n_pores();
+    let nt = network.n_throats();
+    let check = |column: &'static str, len: usize, expected: usize| {
+        if len == expected {
+            Ok(())
+        } else {
+            Err(DrainageError::ColumnLength {
+                column,
+                len,
+                expected,
+            })
+        }
+    };
+    check("pore_class", network.pore_class.len(), n)?;
+    check("pore_walls", network.pore_walls.len(), n)?;
+    check("pore_volume", network.pore_volume.len(), n)?;
+    check("pore_center", network.pore_center.len(), n)?;
+    check(
+        "throat_entry_pressure",
+        network.throat_entry_pressure.len(),
+        nt,
+    )?;
+    for (t, tp) in network.throat_pores.iter().enumerate() {
+        for &p in tp {
+            if p as usize >= n {
+                return Err(DrainageError::ThroatPore {
+                    throat: t,
+                    pore: p,
+                    n_pores: n,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Graphs {
+    pub fn build(network: &PoreNetwork, side: Side) -> Result<Self, DrainageError> {
+        validate(network)?;
+        let n = network.n_pores();
+        let class = &network.pore_class;
+        let inert = |p: usize| side == Side::Closed && class[p] == PoreClass::Side;
+        let invadable =
+            |p: usize| matches!(class[p], PoreClass::Interior | PoreClass::Side) && !inert(p);
+        let w_member: Vec<bool> = (0..n)
+            .map(|p| class[p] != PoreClass::NwReservoir && !inert(p))
+            .collect();
+        let w_reservoir: Vec<bool> = class.iter().map(|c| *c == PoreClass::WReservoir).collect();
+
+        let mut inv_edges = Vec::with_capacity(2 * network.n_throats());
+        let mut w_edges = Vec::with_capacity(2 * network.n_throats());
+        for (t, &[a, b]) in network.throat_pores.iter().enumerate() {
+            let (ai, bi) = (a as usize, b as usize);
+            if ai == bi {
+                continue;
+            }
+            if w_member[ai] && w_member[bi] {
+                w_edges.push((a, b, ()));
+                w_edges.push((b, a, ()));
+            }
+            let pe = network.throat_entry_pressure[t];
+            // NaN or +∞: never invadable (YADE: NaN radii are impermeable, yade-2pfv.md §7.9).
+            if pe.is_nan() || pe == f64::INFINITY {
+                continue;
+            }
+            let open = match side {
+                Side::Open => true,
+                Side::Closed => !inert(ai) && !inert(bi),
+                // Closed when both pores have a wall vertex (yade-2pfv.md §3).
+                Side::ClosedThroats => {
+                    network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0
+                }
+            };
+            if !open {
+                continue;
+            }
+            if invadable(bi) {
+                inv_edges.push((a, b, pe));
+            }
+            if invadable(ai) {
+                inv_edges.push((b, a, pe));
+            }
+        }
+        Ok(Self {
+            invade: Csr::from_edges(n, &inv_edges),
+            wconn: Csr::from_edges(n, &w_edges),
+            w_member,
+            w_reservoir,
+        })
+    }
+}

@@ -1,0 +1,80 @@
+//! Bottleneck (minimax) invasion from the NW reservoir: Prim's algorithm, i.e. Dijkstra with
+//! `max` instead of `+` (survey.md §4.1). The pop order is the pore-by-pore invasion-percolation
+//! order (always the accessible throat of smallest p_e; ties by lowest pore id), and the running
+//! maximum of the popped keys is each pore's bottleneck entry pressure: the smallest pc at which
+//! a path of throats with p_e ≤ pc joins it to the NW reservoir. O((n + t) log t).
+
+use super::graph::Csr;
+use crate::network::PoreClass;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Invasion order and bottleneck pressures (no trapping).
+#[derive(Debug, Clone, Default)]
+pub struct Invasion {
+    /// Invadable pores reachable from the NW reservoir, in invasion-percolation order.
+    pub order: Vec<u32>,
+    /// Bottleneck entry pressure per pore (+∞ if unreachable, −∞ for NW-reservoir pores).
+    pub bottleneck: Vec<f64>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Key(f64, u32);
+
+impl PartialEq for Key {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Key {
+    // Reversed so that BinaryHeap (a max-heap) pops the smallest (p_e, pore).
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+/// Prim from every NW-reservoir pore over `invade` (edges only lead into invadable pores).
+pub fn bottleneck_order(invade: &Csr<f64>, class: &[PoreClass], n: usize) -> Invasion {
+    let mut bottleneck = vec![f64::INFINITY; n];
+    let mut done = vec![false; n];
+    let mut heap = BinaryHeap::new();
+    for p in 0..n {
+        if class[p] == PoreClass::NwReservoir {
+            bottleneck[p] = f64::NEG_INFINITY;
+            done[p] = true;
+        }
+    }
+    for p in 0..n {
+        if done[p] {
+            for &(q, pe) in invade.of(p) {
+                if !done[q as usize] {
+                    heap.push(Key(pe, q));
+                }
+            }
+        }
+    }
+    let mut order = Vec::new();
+    let mut running = f64::NEG_INFINITY;
+    while let Some(Key(pe, q)) = heap.pop() {
+        let qi = q as usize;
+        if done[qi] {
+            continue;
+        }
+        done[qi] = true;
+        running = running.max(pe);
+        bottleneck[qi] = running;
+        order.push(q);
+        for &(r, pe_r) in invade.of(qi) {
+            if !done[r as usize] {
+                heap.push(Key(pe_r, r));
+            }
+        }
+    }
+    Invasion { order, bottleneck }
+}
