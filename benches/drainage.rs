@@ -117,17 +117,30 @@ fn median_ms(mut f: impl FnMut(), reps: usize) -> f64 {
 fn main() {
     println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for (label, n) in [("10k spheres", 65_000), ("64k spheres", 420_000), ("OpenPNM size", 250_000)] {
+    for (label, n) in [
+        ("10k spheres", 65_000),
+        ("64k spheres", 420_000),
+        ("OpenPNM size", 250_000),
+    ] {
         let net = synthetic(n, 1);
         let centers = observe::lattice_centers(&net.bbox, 4);
         let l = net.bbox.size()[0];
         let doms: Vec<Subdomain> = [0.1, 0.2, 0.25]
             .iter()
-            .flat_map(|&f| centers.iter().map(move |&c| Subdomain { center: c, shape: Shape::Cube { side: f * l } }))
+            .flat_map(|&f| {
+                centers.iter().map(move |&c| Subdomain {
+                    center: c,
+                    shape: Shape::Cube { side: f * l },
+                })
+            })
             .collect();
         for (mode, trapping, cascade) in [
             ("with-trap per-step 201", Trapping::With, Cascade::PerStep),
-            ("without-trap per-step 201", Trapping::Without, Cascade::PerStep),
+            (
+                "without-trap per-step 201",
+                Trapping::Without,
+                Cascade::PerStep,
+            ),
             ("with-trap continuous", Trapping::With, Cascade::Continuous),
         ] {
             let mut spec = DrainageSpec::yade(trapping, Side::Open, D_MEAN);
@@ -135,17 +148,46 @@ fn main() {
             let reps = if n > 300_000 { 5 } else { 9 };
             let mut ev = solve(&net, &spec).unwrap();
             let t_solve = median_ms(|| ev = solve(&net, &spec).unwrap(), reps);
-            let t_curve = median_ms(|| { std::hint::black_box(observe::curve(&net, &ev).unwrap()); }, reps);
-            let t_layers = median_ms(|| { std::hint::black_box(observe::layers(&net, &ev, &LayerOptions::default()).unwrap()); }, reps);
-            let t_sub = median_ms(|| { std::hint::black_box(observe::subdomains(&net, &ev, &doms, false).unwrap()); }, reps);
-            let t_cl = median_ms(|| { std::hint::black_box(observe::trapped_clusters(&net, &ev).unwrap()); }, reps);
-            let t_vtk = median_ms(|| {
-                let mut buf = Vec::with_capacity(64 << 20);
-                observe::vtk::write_vtk(&mut buf, &net, &ev, ev.schedule.pc[120]).unwrap();
-                std::hint::black_box(buf);
-            }, 3);
+            let t_curve = median_ms(
+                || {
+                    std::hint::black_box(observe::curve(&net, &ev).unwrap());
+                },
+                reps,
+            );
+            let t_layers = median_ms(
+                || {
+                    std::hint::black_box(
+                        observe::layers(&net, &ev, &LayerOptions::default()).unwrap(),
+                    );
+                },
+                reps,
+            );
+            let t_sub = median_ms(
+                || {
+                    std::hint::black_box(observe::subdomains(&net, &ev, &doms, false).unwrap());
+                },
+                reps,
+            );
+            let t_cl = median_ms(
+                || {
+                    std::hint::black_box(observe::trapped_clusters(&net, &ev).unwrap());
+                },
+                reps,
+            );
+            let t_vtk = median_ms(
+                || {
+                    let mut buf = Vec::with_capacity(64 << 20);
+                    observe::vtk::write_vtk(&mut buf, &net, &ev, ev.schedule.pc[120]).unwrap();
+                    std::hint::black_box(buf);
+                },
+                3,
+            );
             let c = observe::curve(&net, &ev).unwrap();
-            eprintln!("{label} {mode}: final sw {:.3}, D* at step 120 {:.3}", c.sw.last().unwrap(), c.depth_norm[120]);
+            eprintln!(
+                "{label} {mode}: final sw {:.3}, D* at step 120 {:.3}",
+                c.sw.last().unwrap(),
+                c.depth_norm[120]
+            );
             println!(
                 "| {label} | {} | {} | {mode} | {t_solve:.1} | {t_curve:.1} | {t_layers:.1} | {t_sub:.1} | {t_cl:.1} | {:.1} | {t_vtk:.0} |",
                 net.n_pores(),

@@ -101,7 +101,11 @@ fn random_graph(n: usize, deg: usize, seed: u64) -> PoreNetwork {
         ..Default::default()
     };
     for _ in 0..n {
-        let c = [rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()];
+        let c = [
+            rng.random::<f64>(),
+            rng.random::<f64>(),
+            rng.random::<f64>(),
+        ];
         let mut walls = 0u8;
         for (d, bits) in [(0usize, (1u8, 2u8)), (2, (16, 32))] {
             if c[d] < 0.1 {
@@ -194,6 +198,7 @@ fn spec(trapping: Trapping, cascade: Cascade, side: Side, schedule: Schedule) ->
         schedule,
         gamma: 1.0,
         d_mean: 1.0,
+        pore_body_pressure: None,
     }
 }
 
@@ -242,7 +247,12 @@ impl Rules<'_> {
         v
     }
     /// W pores (not NW, not inert, not trapped) reached from the W reservoir through W pores.
-    fn w_connected(&self, nw: &[bool], trapped: &[bool], nbrs: &[Vec<(usize, usize)>]) -> Vec<bool> {
+    fn w_connected(
+        &self,
+        nw: &[bool],
+        trapped: &[bool],
+        nbrs: &[Vec<(usize, usize)>],
+    ) -> Vec<bool> {
         let n = self.net.n_pores();
         let mut seen = vec![false; n];
         let mut queue = VecDeque::new();
@@ -267,11 +277,20 @@ impl Rules<'_> {
 
 /// YADE per-step drainage, brute force: at each pc, cascade by queue until no change, then
 /// flood from the W reservoir and trap every unreached W pore.
-fn brute_per_step(net: &PoreNetwork, side: Side, trapping: Trapping, pcs: &[f64]) -> (Vec<f64>, Vec<f64>) {
+fn brute_per_step(
+    net: &PoreNetwork,
+    side: Side,
+    trapping: Trapping,
+    pcs: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
     let n = net.n_pores();
     let rules = Rules { net, side };
     let nbrs = rules.nbrs();
-    let mut nw: Vec<bool> = net.pore_class.iter().map(|c| *c == PoreClass::NwReservoir).collect();
+    let mut nw: Vec<bool> = net
+        .pore_class
+        .iter()
+        .map(|c| *c == PoreClass::NwReservoir)
+        .collect();
     let mut trapped = vec![false; n];
     let mut inv = vec![f64::INFINITY; n];
     let mut trap = vec![f64::INFINITY; n];
@@ -313,7 +332,11 @@ fn brute_ip(net: &PoreNetwork, side: Side, trapping: Trapping) -> (Vec<f64>, Vec
     let n = net.n_pores();
     let rules = Rules { net, side };
     let nbrs = rules.nbrs();
-    let mut nw: Vec<bool> = net.pore_class.iter().map(|c| *c == PoreClass::NwReservoir).collect();
+    let mut nw: Vec<bool> = net
+        .pore_class
+        .iter()
+        .map(|c| *c == PoreClass::NwReservoir)
+        .collect();
     let mut trapped = vec![false; n];
     let mut inv = vec![f64::INFINITY; n];
     let mut trap = vec![f64::INFINITY; n];
@@ -387,16 +410,29 @@ fn per_step_agrees_with_brute_force_pore_for_pore() {
                     random_schedule(&mut rng, 40),
                     vec![0.5, 3.0, 3.0, 5.0, 7.0, 12.0],
                 ] {
-                    let sp = spec(trapping, Cascade::PerStep, side, Schedule::Pascal(pcs.clone()));
+                    let sp = spec(
+                        trapping,
+                        Cascade::PerStep,
+                        side,
+                        Schedule::Pascal(pcs.clone()),
+                    );
                     let ev = solve(&net, &sp).unwrap();
                     let (inv, trap) = brute_per_step(&net, side, trapping, &pcs);
-                    assert_same(&format!("{name} {trapping:?} {side:?} {pcs:?}"), &ev, &inv, &trap);
+                    assert_same(
+                        &format!("{name} {trapping:?} {side:?} {pcs:?}"),
+                        &ev,
+                        &inv,
+                        &trap,
+                    );
                     n_trapped += trap.iter().filter(|t| t.is_finite()).count();
                 }
             }
         }
     }
-    assert!(n_trapped > 1000, "the cases must exercise trapping ({n_trapped})");
+    assert!(
+        n_trapped > 1000,
+        "the cases must exercise trapping ({n_trapped})"
+    );
 }
 
 #[test]
@@ -405,7 +441,12 @@ fn continuous_agrees_with_pore_by_pore_invasion_percolation() {
     for (name, net) in networks().into_iter().filter(|(_, n)| n.n_pores() <= 250) {
         for &trapping in &TRAPS {
             for &side in &SIDES {
-                let sp = spec(trapping, Cascade::Continuous, side, Schedule::Pascal(vec![1.0]));
+                let sp = spec(
+                    trapping,
+                    Cascade::Continuous,
+                    side,
+                    Schedule::Pascal(vec![1.0]),
+                );
                 let ev = solve(&net, &sp).unwrap();
                 let (inv, trap) = brute_ip(&net, side, trapping);
                 assert_same(&format!("{name} {trapping:?} {side:?}"), &ev, &inv, &trap);
@@ -413,7 +454,10 @@ fn continuous_agrees_with_pore_by_pore_invasion_percolation() {
             }
         }
     }
-    assert!(n_trapped > 500, "the cases must exercise trapping ({n_trapped})");
+    assert!(
+        n_trapped > 500,
+        "the cases must exercise trapping ({n_trapped})"
+    );
 }
 
 /// Pore states at every pc of a schedule.
@@ -429,21 +473,52 @@ fn fine_steps_converge_and_bracket_continuous() {
         for &side in &SIDES {
             // Without trapping, PerStep and Continuous agree at every schedule pc.
             let coarse: Vec<f64> = (0..12).map(|k| k as f64).collect();
-            let a = solve(&net, &spec(Trapping::Without, Cascade::PerStep, side, Schedule::Pascal(coarse.clone()))).unwrap();
-            let b = solve(&net, &spec(Trapping::Without, Cascade::Continuous, side, Schedule::Pascal(coarse.clone()))).unwrap();
-            assert_eq!(states(&a, &net, &coarse), states(&b, &net, &coarse), "{name}");
+            let a = solve(
+                &net,
+                &spec(
+                    Trapping::Without,
+                    Cascade::PerStep,
+                    side,
+                    Schedule::Pascal(coarse.clone()),
+                ),
+            )
+            .unwrap();
+            let b = solve(
+                &net,
+                &spec(
+                    Trapping::Without,
+                    Cascade::Continuous,
+                    side,
+                    Schedule::Pascal(coarse.clone()),
+                ),
+            )
+            .unwrap();
+            assert_eq!(
+                states(&a, &net, &coarse),
+                states(&b, &net, &coarse),
+                "{name}"
+            );
 
             // With trapping: refining a schedule only adds trapping; the limit is reached once
             // every distinct p_e has its own step, and it traps no more than pore-by-pore IP.
             let mut pe: Vec<f64> = net.throat_entry_pressure.clone();
             pe.sort_by(f64::total_cmp);
             pe.dedup();
+            // `fine` refines `coarse` (YADE traps after the cascade, so an initially
+            // disconnected pore is invaded rather than trapped if the first step already
+            // reaches it: only true refinements are comparable).
             let mut fine: Vec<f64> = pe.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
             fine.push(pe.last().unwrap() + 1.0);
+            fine.extend_from_slice(&coarse);
+            fine.sort_by(f64::total_cmp);
             let mut finer: Vec<f64> = fine.iter().flat_map(|&x| [x - 1e-9, x]).collect();
             finer.sort_by(f64::total_cmp);
             let run = |pcs: &[f64], c: Cascade| {
-                solve(&net, &spec(Trapping::With, c, side, Schedule::Pascal(pcs.to_vec()))).unwrap()
+                solve(
+                    &net,
+                    &spec(Trapping::With, c, side, Schedule::Pascal(pcs.to_vec())),
+                )
+                .unwrap()
             };
             let (ec, ef, eff, ip) = (
                 run(&coarse, Cascade::PerStep),
@@ -454,9 +529,19 @@ fn fine_steps_converge_and_bracket_continuous() {
             let end = f64::INFINITY;
             for p in 0..net.n_pores() {
                 let t = |e: &Events| e.trapped_at[p].is_finite();
-                assert!(!t(&ec) || t(&ef), "{name} {side:?}: pore {p} trapped coarse, not fine");
-                assert!(!t(&ef) || t(&ip), "{name} {side:?}: pore {p} trapped fine, not IP");
-                assert_eq!(ef.state(p, end), eff.state(p, end), "{name} {side:?}: fine limit not converged at pore {p}");
+                assert!(
+                    !t(&ec) || t(&ef),
+                    "{name} {side:?}: pore {p} trapped coarse, not fine"
+                );
+                assert!(
+                    !t(&ef) || t(&ip),
+                    "{name} {side:?}: pore {p} trapped fine, not IP"
+                );
+                assert_eq!(
+                    ef.state(p, end),
+                    eff.state(p, end),
+                    "{name} {side:?}: fine limit not converged at pore {p}"
+                );
             }
         }
     }
@@ -473,7 +558,11 @@ fn curve_conserves_volume_and_matches_direct_sums() {
         for &trapping in &TRAPS {
             for &side in &SIDES {
                 for &cascade in &[Cascade::PerStep, Cascade::Continuous] {
-                    let ev = solve(&net, &spec(trapping, cascade, side, Schedule::Pascal(pcs.clone()))).unwrap();
+                    let ev = solve(
+                        &net,
+                        &spec(trapping, cascade, side, Schedule::Pascal(pcs.clone())),
+                    )
+                    .unwrap();
                     let c = observe::curve(&net, &ev).unwrap();
                     let h = net.bbox.max[1] - net.bbox.min[1];
                     let mut prev_trapped: Vec<bool> = vec![false; net.n_pores()];
@@ -489,7 +578,8 @@ fn curve_conserves_volume_and_matches_direct_sums() {
                                 ymax = ymax.max(net.pore_center[p][1]);
                             }
                             let class = net.pore_class[p];
-                            let res = matches!(class, PoreClass::WReservoir | PoreClass::NwReservoir);
+                            let res =
+                                matches!(class, PoreClass::WReservoir | PoreClass::NwReservoir);
                             if !res && s == PoreState::NonWet {
                                 ninv += 1;
                             }
@@ -508,11 +598,22 @@ fn curve_conserves_volume_and_matches_direct_sums() {
                                 }
                             }
                         }
-                        assert!(((w + nw) - tot).abs() <= 1e-12 * tot, "{name}: W + NW ≠ total");
-                        assert!((c.sw[k] - w / tot).abs() < 1e-12, "{name} step {k}: sw {} vs {}", c.sw[k], w / tot);
+                        assert!(
+                            ((w + nw) - tot).abs() <= 1e-12 * tot,
+                            "{name}: W + NW ≠ total"
+                        );
+                        assert!(
+                            (c.sw[k] - w / tot).abs() < 1e-12,
+                            "{name} step {k}: sw {} vs {}",
+                            c.sw[k],
+                            w / tot
+                        );
                         assert_eq!(c.n_invaded[k], ninv, "{name} step {k}");
                         assert_eq!(c.n_trapped[k], ntrap, "{name} step {k}");
-                        assert!((c.depth_norm[k] - (ymax - ymin) / h).abs() < 1e-12, "{name} step {k}: depth");
+                        assert!(
+                            (c.depth_norm[k] - (ymax - ymin) / h).abs() < 1e-12,
+                            "{name} step {k}: depth"
+                        );
                         if side == Side::Closed {
                             assert!(c.sw_with_side[k].is_nan());
                         }
@@ -533,11 +634,29 @@ fn without_trap_drains_everything_reachable() {
         let net = lattice(6, 7, 5, 1.0, seed);
         for &side in &[Side::Open, Side::Closed, Side::ClosedThroats] {
             for &cascade in &[Cascade::PerStep, Cascade::Continuous] {
-                let ev = solve(&net, &spec(Trapping::Without, cascade, side, Schedule::Pascal(vec![5.0, 10.5]))).unwrap();
+                let ev = solve(
+                    &net,
+                    &spec(
+                        Trapping::Without,
+                        cascade,
+                        side,
+                        Schedule::Pascal(vec![5.0, 10.5]),
+                    ),
+                )
+                .unwrap();
                 let c = observe::curve(&net, &ev).unwrap();
                 assert_eq!(c.sw[1], 0.0, "{side:?} {cascade:?}");
                 assert!(c.sw[0] > 0.0 && c.sw[0] < 1.0);
-                let with = solve(&net, &spec(Trapping::With, cascade, side, Schedule::Pascal(vec![5.0, 10.5]))).unwrap();
+                let with = solve(
+                    &net,
+                    &spec(
+                        Trapping::With,
+                        cascade,
+                        side,
+                        Schedule::Pascal(vec![5.0, 10.5]),
+                    ),
+                )
+                .unwrap();
                 let cw = observe::curve(&net, &with).unwrap();
                 assert!(cw.sw[1] >= c.sw[1]);
             }
@@ -550,7 +669,16 @@ fn trapped_clusters_are_enclosed_and_keep_their_pressure() {
     for (name, net) in networks().into_iter().step_by(2) {
         for &side in &SIDES {
             let pcs: Vec<f64> = (0..=22).map(|k| 0.5 * k as f64).collect();
-            let ev = solve(&net, &spec(Trapping::With, Cascade::PerStep, side, Schedule::Pascal(pcs))).unwrap();
+            let ev = solve(
+                &net,
+                &spec(
+                    Trapping::With,
+                    Cascade::PerStep,
+                    side,
+                    Schedule::Pascal(pcs),
+                ),
+            )
+            .unwrap();
             let cl = observe::trapped_clusters(&net, &ev).unwrap();
             let n_tr = ev.trapped_at.iter().filter(|t| t.is_finite()).count();
             assert_eq!(cl.n_pores.iter().map(|&m| m as usize).sum::<usize>(), n_tr);
@@ -558,27 +686,39 @@ fn trapped_clusters_are_enclosed_and_keep_their_pressure() {
                 let (ca, cb) = (cl.pore_cluster[a as usize], cl.pore_cluster[b as usize]);
                 let _ = t;
                 if ca != u32::MAX && cb != u32::MAX {
-                    let inert = |p: u32| side == Side::Closed && net.pore_class[p as usize] == PoreClass::Side;
+                    let inert = |p: u32| {
+                        side == Side::Closed && net.pore_class[p as usize] == PoreClass::Side
+                    };
                     if !inert(a) && !inert(b) {
-                        assert_eq!(ca, cb, "{name}: adjacent trapped pores in different clusters");
+                        assert_eq!(
+                            ca, cb,
+                            "{name}: adjacent trapped pores in different clusters"
+                        );
                     }
                 }
                 // A trapped pore's non-trapped W neighbours are impossible (it would be linked).
                 for (p, q) in [(a, b), (b, a)] {
                     let (p, q) = (p as usize, q as usize);
-                    let inert = |x: usize| side == Side::Closed && net.pore_class[x] == PoreClass::Side;
+                    let inert =
+                        |x: usize| side == Side::Closed && net.pore_class[x] == PoreClass::Side;
                     if cl.pore_cluster[p] != u32::MAX && !inert(q) && !inert(p) {
-                        let q_w = ev.invaded_at[q] == f64::INFINITY && ev.trapped_at[q] == f64::INFINITY;
+                        let q_w =
+                            ev.invaded_at[q] == f64::INFINITY && ev.trapped_at[q] == f64::INFINITY;
                         assert!(!q_w, "{name} {side:?}: trapped pore {p} touches W pore {q}");
                     }
                 }
             }
             for i in 0..cl.cluster_id.len() {
-                let members: Vec<usize> = (0..net.n_pores()).filter(|&p| cl.pore_cluster[p] == i as u32).collect();
+                let members: Vec<usize> = (0..net.n_pores())
+                    .filter(|&p| cl.pore_cluster[p] == i as u32)
+                    .collect();
                 let v: f64 = members.iter().map(|&p| net.pore_volume[p]).sum();
                 assert!((v - cl.volume[i]).abs() < 1e-12 * v.max(1.0));
                 for &p in &members {
-                    assert_eq!(ev.trapped_at[p], cl.trapped_at[i], "{name}: one pressure per cluster");
+                    assert_eq!(
+                        ev.trapped_at[p], cl.trapped_at[i],
+                        "{name}: one pressure per cluster"
+                    );
                 }
                 assert!(cl.centroid_y[i] >= 0.0 && cl.centroid_y[i] <= 1.0);
             }
@@ -590,14 +730,32 @@ fn trapped_clusters_are_enclosed_and_keep_their_pressure() {
 fn layers_and_subdomains_match_direct_sums() {
     let net = random_graph(400, 4, 99);
     let pcs: Vec<f64> = (0..=20).map(|k| 0.55 * k as f64).collect();
-    let ev = solve(&net, &spec(Trapping::With, Cascade::PerStep, Side::Open, Schedule::Pascal(pcs.clone()))).unwrap();
+    let ev = solve(
+        &net,
+        &spec(
+            Trapping::With,
+            Cascade::PerStep,
+            Side::Open,
+            Schedule::Pascal(pcs.clone()),
+        ),
+    )
+    .unwrap();
     for include_side in [false, true] {
-        let opts = observe::LayerOptions { n_layers: 7, include_side };
+        let opts = observe::LayerOptions {
+            n_layers: 7,
+            include_side,
+        };
         let l = observe::layers(&net, &ev, &opts).unwrap();
         assert_eq!(l.step.len(), 7 * pcs.len());
         let doms = vec![
-            observe::Subdomain { center: [0.5, 0.5, 0.5], shape: observe::Shape::Cube { side: 0.6 } },
-            observe::Subdomain { center: [0.3, 0.6, 0.4], shape: observe::Shape::Sphere { radius: 0.25 } },
+            observe::Subdomain {
+                center: [0.5, 0.5, 0.5],
+                shape: observe::Shape::Cube { side: 0.6 },
+            },
+            observe::Subdomain {
+                center: [0.3, 0.6, 0.4],
+                shape: observe::Shape::Sphere { radius: 0.25 },
+            },
         ];
         let s = observe::subdomains(&net, &ev, &doms, include_side).unwrap();
         let count = |p: usize| match net.pore_class[p] {
@@ -608,7 +766,8 @@ fn layers_and_subdomains_match_direct_sums() {
         for (k, &pc) in pcs.iter().enumerate() {
             for i in 0..7 {
                 let (lo, hi) = (i as f64 / 7.0, (i + 1) as f64 / 7.0);
-                let in_layer = |p: usize| count(p) && net.pore_center[p][1] > lo && net.pore_center[p][1] < hi;
+                let in_layer =
+                    |p: usize| count(p) && net.pore_center[p][1] > lo && net.pore_center[p][1] < hi;
                 let (mut w, mut t, mut tt) = (0.0, 0.0, 0.0);
                 for p in (0..net.n_pores()).filter(|&p| in_layer(p)) {
                     t += net.pore_volume[p];
@@ -627,7 +786,9 @@ fn layers_and_subdomains_match_direct_sums() {
                     let dx: Vec<f64> = (0..3).map(|j| c[j] - d.center[j]).collect();
                     match d.shape {
                         observe::Shape::Cube { side } => dx.iter().all(|x| x.abs() < side / 2.0),
-                        observe::Shape::Sphere { radius } => dx.iter().map(|x| x * x).sum::<f64>() <= radius * radius,
+                        observe::Shape::Sphere { radius } => {
+                            dx.iter().map(|x| x * x).sum::<f64>() <= radius * radius
+                        }
                     }
                 };
                 let (mut w, mut t, mut m) = (0.0, 0.0, 0);
@@ -645,20 +806,38 @@ fn layers_and_subdomains_match_direct_sums() {
         }
     }
     assert_eq!(observe::lattice_centers(&net.bbox, 4).len(), 64);
-    assert_eq!(observe::lattice_centers(&net.bbox, 4)[0], [0.125, 0.125, 0.125]);
+    assert_eq!(
+        observe::lattice_centers(&net.bbox, 4)[0],
+        [0.125, 0.125, 0.125]
+    );
 }
 
 #[test]
 fn vtk_export_lists_every_pore_state() {
     let net = lattice(4, 5, 4, 0.8, 3);
-    let ev = solve(&net, &spec(Trapping::With, Cascade::PerStep, Side::Open, Schedule::Pascal(vec![4.0, 8.0]))).unwrap();
+    let ev = solve(
+        &net,
+        &spec(
+            Trapping::With,
+            Cascade::PerStep,
+            Side::Open,
+            Schedule::Pascal(vec![4.0, 8.0]),
+        ),
+    )
+    .unwrap();
     let mut buf = Vec::new();
     observe::vtk::write_vtk(&mut buf, &net, &ev, 8.0).unwrap();
     let s = String::from_utf8(buf).unwrap();
     assert!(s.starts_with("# vtk DataFile Version 3.0\n"));
     assert!(!s.contains("inf") && !s.contains("NaN"));
     let n = net.n_pores();
-    let state_block: Vec<&str> = s.split("SCALARS state int 1\nLOOKUP_TABLE default\n").nth(1).unwrap().lines().take(n).collect();
+    let state_block: Vec<&str> = s
+        .split("SCALARS state int 1\nLOOKUP_TABLE default\n")
+        .nth(1)
+        .unwrap()
+        .lines()
+        .take(n)
+        .collect();
     for (p, line) in state_block.iter().enumerate() {
         assert_eq!(line.parse::<u8>().unwrap(), ev.state(p, 8.0) as u8);
     }
@@ -668,25 +847,57 @@ fn vtk_export_lists_every_pore_state() {
 #[test]
 fn invalid_input_gives_typed_errors() {
     let mut net = lattice(3, 3, 3, 1.0, 1);
-    let ok = spec(Trapping::With, Cascade::PerStep, Side::Open, Schedule::Pascal(vec![1.0, 2.0]));
+    let ok = spec(
+        Trapping::With,
+        Cascade::PerStep,
+        Side::Open,
+        Schedule::Pascal(vec![1.0, 2.0]),
+    );
     assert!(solve(&net, &ok).is_ok());
-    let bad = spec(Trapping::With, Cascade::PerStep, Side::Open, Schedule::Pascal(vec![2.0, 1.0]));
-    assert!(matches!(solve(&net, &bad), Err(DrainageError::DecreasingSchedule { index: 1, .. })));
-    let empty = spec(Trapping::With, Cascade::PerStep, Side::Open, Schedule::Pascal(vec![]));
+    let bad = spec(
+        Trapping::With,
+        Cascade::PerStep,
+        Side::Open,
+        Schedule::Pascal(vec![2.0, 1.0]),
+    );
+    assert!(matches!(
+        solve(&net, &bad),
+        Err(DrainageError::DecreasingSchedule { index: 1, .. })
+    ));
+    let empty = spec(
+        Trapping::With,
+        Cascade::PerStep,
+        Side::Open,
+        Schedule::Pascal(vec![]),
+    );
     assert_eq!(solve(&net, &empty), Err(DrainageError::EmptySchedule));
     let mut g = ok.clone();
     g.gamma = f64::NAN;
-    assert!(matches!(solve(&net, &g), Err(DrainageError::NonPositive { .. })));
+    assert!(matches!(
+        solve(&net, &g),
+        Err(DrainageError::NonPositive { .. })
+    ));
     net.throat_pores[0] = [0, 10_000];
-    assert!(matches!(solve(&net, &ok), Err(DrainageError::ThroatPore { throat: 0, .. })));
+    assert!(matches!(
+        solve(&net, &ok),
+        Err(DrainageError::ThroatPore { throat: 0, .. })
+    ));
     net.throat_pores[0] = [0, 1];
     net.pore_volume.pop();
-    assert!(matches!(solve(&net, &ok), Err(DrainageError::ColumnLength { column: "pore_volume", .. })));
+    assert!(matches!(
+        solve(&net, &ok),
+        Err(DrainageError::ColumnLength {
+            column: "pore_volume",
+            ..
+        })
+    ));
 }
 
 #[test]
 fn normalised_schedule_is_yades() {
-    let s = Schedule::yade_fixture().resolve(0.0728, 7.021327183645993e-4).unwrap();
+    let s = Schedule::yade_fixture()
+        .resolve(0.0728, 7.021327183645993e-4)
+        .unwrap();
     assert_eq!(s.len(), 201);
     assert_eq!(s.pc_norm[0], 1e-5);
     assert_eq!(s.pc_norm[200], 25.0);
@@ -729,7 +940,9 @@ fn json_number(name: &str, key: &str) -> f64 {
 /// Solve a 3×3 system by Gaussian elimination with partial pivoting.
 fn solve3(mut a: [[f64; 4]; 3]) -> [f64; 3] {
     for c in 0..3 {
-        let piv = (c..3).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap();
+        let piv = (c..3)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap();
         a.swap(c, piv);
         for r in 0..3 {
             if r != c {
@@ -751,7 +964,12 @@ fn yade_network(n: usize) -> (PoreNetwork, Vec<Vec<String>>, Vec<String>) {
     let header = lines.next().unwrap();
     let field = |k: &str| -> f64 {
         let i = header.find(&format!("{k}=")).unwrap() + k.len() + 1;
-        header[i..].split_whitespace().next().unwrap().parse().unwrap()
+        header[i..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
     };
     let bbox = Aabb::new(
         [field("xmin"), field("ymin"), field("zmin")],
@@ -785,7 +1003,11 @@ fn yade_network(n: usize) -> (PoreNetwork, Vec<Vec<String>>, Vec<String>) {
             if id < 6 {
                 walls |= 1 << id;
                 let axis = (id / 2) as usize;
-                let w = if id % 2 == 0 { bbox.min[axis] } else { bbox.max[axis] };
+                let w = if id % 2 == 0 {
+                    bbox.min[axis]
+                } else {
+                    bbox.max[axis]
+                };
                 let mut e = [0.0; 4];
                 e[axis] = 1.0;
                 e[3] = w;
@@ -841,7 +1063,8 @@ fn yade_network(n: usize) -> (PoreNetwork, Vec<Vec<String>>, Vec<String>) {
             net.throat_pores.push([ci as u32, m as u32]);
             net.throat_entry_radius.push(rt);
             // p_e = γ/r_t (thesis eq. 3.10); r_t ≤ 0 marks a closed facet in YADE.
-            net.throat_entry_pressure.push(if rt > 0.0 { GAMMA / rt } else { f64::INFINITY });
+            net.throat_entry_pressure
+                .push(if rt > 0.0 { GAMMA / rt } else { f64::INFINITY });
             net.pore_throats[ci][j] = t;
         }
     }
@@ -855,11 +1078,31 @@ struct YadeCase {
     side: Side,
 }
 
-fn check_yade(case: &YadeCase, net: &PoreNetwork) -> (f64, f64) {
+/// γ/R_body per cell from YADE's cells file (its pore-body criterion).
+fn yade_body_pressure(rows: &[Vec<String>], head: &[String]) -> Vec<f64> {
+    rows.iter()
+        .map(|r| {
+            let rb: f64 = r[col(head, "body_r")].parse().unwrap();
+            if rb > 0.0 {
+                GAMMA / rb
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+fn check_yade(
+    case: &YadeCase,
+    net: &PoreNetwork,
+    body: Option<Vec<f64>>,
+    tol_sw: f64,
+) -> (f64, f64) {
     let file = format!("drainage_N{}_{}.csv", case.n, case.run);
     let (head, rows) = read_csv(&file);
     let d_mean = json_number(&format!("{file}.json"), "mean_diameter_number");
-    let sp = DrainageSpec::yade(case.trapping, case.side, d_mean);
+    let mut sp = DrainageSpec::yade(case.trapping, case.side, d_mean);
+    sp.pore_body_pressure = body;
     let ev = solve(net, &sp).unwrap();
     let c = observe::curve(net, &ev).unwrap();
     assert_eq!(rows.len(), c.sw.len());
@@ -867,7 +1110,11 @@ fn check_yade(case: &YadeCase, net: &PoreNetwork) -> (f64, f64) {
     let (mut worst_sw, mut worst_depth) = (0.0f64, 0.0f64);
     for (k, r) in rows.iter().enumerate() {
         let pc: f64 = r[col(&head, "pc")].parse().unwrap();
-        assert!((pc - c.pc[k]).abs() <= 1e-6 * pc.max(1.0), "{file} step {k}: pc {pc} vs {}", c.pc[k]);
+        assert!(
+            (pc - c.pc[k]).abs() <= 1e-6 * pc.max(1.0),
+            "{file} step {k}: pc {pc} vs {}",
+            c.pc[k]
+        );
         let sw: f64 = r[col(&head, "sw")].parse().unwrap();
         worst_sw = worst_sw.max((sw - c.sw[k]).abs());
         if case.side == Side::Open {
@@ -878,26 +1125,68 @@ fn check_yade(case: &YadeCase, net: &PoreNetwork) -> (f64, f64) {
         worst_depth = worst_depth.max((depth / h - c.depth_norm[k]).abs());
     }
     let tol_depth = d_mean / h; // one pore size
-    assert!(worst_sw <= 0.002, "{file}: worst |Δsw| = {worst_sw}");
-    assert!(worst_depth <= tol_depth, "{file}: worst |ΔD*| = {worst_depth} > {tol_depth}");
+    assert!(
+        worst_sw <= tol_sw,
+        "{file}: worst |Δsw| = {worst_sw} > {tol_sw}"
+    );
+    assert!(
+        worst_depth <= tol_depth,
+        "{file}: worst |ΔD*| = {worst_depth} > {tol_depth}"
+    );
     (worst_sw, worst_depth)
 }
 
 #[test]
 fn yade_curves_on_yades_networks() {
     let cases = [
-        YadeCase { n: 400, run: "trap_open", trapping: Trapping::With, side: Side::Open },
-        YadeCase { n: 1000, run: "trap_open", trapping: Trapping::With, side: Side::Open },
-        YadeCase { n: 1000, run: "notrap_open", trapping: Trapping::Without, side: Side::Open },
-        YadeCase { n: 1000, run: "trap_closed", trapping: Trapping::With, side: Side::ClosedThroats },
-        YadeCase { n: 1000, run: "notrap_closed", trapping: Trapping::Without, side: Side::ClosedThroats },
+        YadeCase {
+            n: 400,
+            run: "trap_open",
+            trapping: Trapping::With,
+            side: Side::Open,
+        },
+        YadeCase {
+            n: 1000,
+            run: "trap_open",
+            trapping: Trapping::With,
+            side: Side::Open,
+        },
+        YadeCase {
+            n: 1000,
+            run: "notrap_open",
+            trapping: Trapping::Without,
+            side: Side::Open,
+        },
+        YadeCase {
+            n: 1000,
+            run: "trap_closed",
+            trapping: Trapping::With,
+            side: Side::ClosedThroats,
+        },
+        YadeCase {
+            n: 1000,
+            run: "notrap_closed",
+            trapping: Trapping::Without,
+            side: Side::ClosedThroats,
+        },
     ];
-    let (n400, _, _) = yade_network(400);
-    let (n1000, _, _) = yade_network(1000);
+    let (n400, r400, h400) = yade_network(400);
+    let (n1000, r1000, h1000) = yade_network(1000);
     for case in &cases {
-        let net = if case.n == 400 { &n400 } else { &n1000 };
-        let (sw, d) = check_yade(case, net);
-        eprintln!("N{} {}: worst |Δsw| {sw:.2e}, worst |ΔD*| {d:.2e}", case.n, case.run);
+        let (net, body) = if case.n == 400 {
+            (&n400, yade_body_pressure(&r400, &h400))
+        } else {
+            (&n1000, yade_body_pressure(&r1000, &h1000))
+        };
+        // Default (no pore-body criterion): within 0.002 at every step.
+        let (sw, d) = check_yade(case, net, None, 0.002);
+        eprintln!(
+            "N{} {}: worst |Δsw| {sw:.2e}, worst |ΔD*| {d:.2e}",
+            case.n, case.run
+        );
+        // With YADE's γ/R_body criterion: equal to YADE's printed 8 decimals.
+        let (sw, _) = check_yade(case, net, Some(body), 1e-8);
+        eprintln!("  with pore-body criterion: worst |Δsw| {sw:.2e}");
     }
 }
 
@@ -905,8 +1194,15 @@ fn yade_curves_on_yades_networks() {
 fn yade_final_pore_states_on_yades_networks() {
     for n in [400, 1000] {
         let (net, rows, head) = yade_network(n);
-        let d_mean = json_number(&format!("drainage_N{n}_trap_open.csv.json"), "mean_diameter_number");
-        let ev = solve(&net, &DrainageSpec::yade(Trapping::With, Side::Open, d_mean)).unwrap();
+        let d_mean = json_number(
+            &format!("drainage_N{n}_trap_open.csv.json"),
+            "mean_diameter_number",
+        );
+        let ev = solve(
+            &net,
+            &DrainageSpec::yade(Trapping::With, Side::Open, d_mean),
+        )
+        .unwrap();
         let last = *ev.schedule.pc.last().unwrap();
         let mut mismatches = 0;
         for (p, r) in rows.iter().enumerate() {
@@ -919,6 +1215,11 @@ fn yade_final_pore_states_on_yades_networks() {
                 mismatches += 1;
             }
         }
-        assert_eq!(mismatches, 0, "N{n}: {mismatches} of {} pores differ from YADE's final state", rows.len());
+        assert_eq!(
+            mismatches,
+            0,
+            "N{n}: {mismatches} of {} pores differ from YADE's final state",
+            rows.len()
+        );
     }
 }

@@ -89,9 +89,28 @@ pub fn validate(network: &PoreNetwork) -> Result<(), DrainageError> {
 }
 
 impl Graphs {
-    pub fn build(network: &PoreNetwork, side: Side) -> Result<Self, DrainageError> {
+    pub fn build(
+        network: &PoreNetwork,
+        side: Side,
+        body: Option<&[f64]>,
+    ) -> Result<Self, DrainageError> {
         validate(network)?;
         let n = network.n_pores();
+        if let Some(b) = body {
+            if b.len() != n {
+                return Err(DrainageError::ColumnLength {
+                    column: "pore_body_pressure",
+                    len: b.len(),
+                    expected: n,
+                });
+            }
+        }
+        // Entry threshold into pore q through a throat: max(p_e, γ/R_body(q)) (YADE's two
+        // strict criteria, yade-2pfv.md §4); NaN body values are ignored.
+        let into = |q: usize, pe: f64| match body {
+            Some(b) if b[q] > pe => b[q],
+            _ => pe,
+        };
         let class = &network.pore_class;
         let inert = |p: usize| side == Side::Closed && class[p] == PoreClass::Side;
         let invadable =
@@ -121,18 +140,16 @@ impl Graphs {
                 Side::Open => true,
                 Side::Closed => !inert(ai) && !inert(bi),
                 // Closed when both pores have a wall vertex (yade-2pfv.md §3).
-                Side::ClosedThroats => {
-                    network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0
-                }
+                Side::ClosedThroats => network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0,
             };
             if !open {
                 continue;
             }
             if invadable(bi) {
-                inv_edges.push((a, b, pe));
+                inv_edges.push((a, b, into(bi, pe)));
             }
             if invadable(ai) {
-                inv_edges.push((b, a, pe));
+                inv_edges.push((b, a, into(ai, pe)));
             }
         }
         Ok(Self {

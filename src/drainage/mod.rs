@@ -20,9 +20,13 @@
 //! property"). The cost does not depend on the number of pressure steps (beyond one binary search
 //! per pore).
 //!
-//! YADE's pore-body criterion (drain only if also pc > γ/R_body, yade-2pfv.md §4) is **not**
-//! applied: R_body > r_t almost always, and the network contract has no R_body column. The YADE
-//! comparison tests (tests/drainage.rs) reproduce YADE's curves without it.
+//! YADE's pore-body criterion (drain pore n only if also pc > γ/R_body(n), yade-2pfv.md §4) is
+//! **off by default**: R_body > r_t almost always, and the network contract has no R_body
+//! column. On YADE's own N400/N1000 networks (tests/drainage.rs, all five fixture runs) leaving
+//! it out changes a few pores: worst |Δs_w| over the 201 steps 1.5e-3 (N400, s_w with side
+//! pores; one side pore at step 30) and 6.4e-4 (N1000), inside the 0.002 tolerance; with it
+//! ([`DrainageSpec::pore_body_pressure`] = γ/R_body from YADE's cells) the curves equal YADE's
+//! to print precision at every step.
 
 mod graph;
 pub mod invasion;
@@ -96,6 +100,9 @@ pub struct DrainageSpec {
     pub gamma: f64,
     /// Reference diameter D̄ (m), number-mean diameter unless a study says otherwise.
     pub d_mean: f64,
+    /// Optional YADE pore-body criterion: per pore a pressure γ/R_body (Pa) that pc must also
+    /// exceed (strictly) to invade it (yade-2pfv.md §4). `None` (default): pure throat control.
+    pub pore_body_pressure: Option<Vec<f64>>,
 }
 
 impl DrainageSpec {
@@ -109,6 +116,7 @@ impl DrainageSpec {
             schedule: Schedule::yade_fixture(),
             gamma: 0.0728,
             d_mean,
+            pore_body_pressure: None,
         }
     }
 }
@@ -208,7 +216,7 @@ pub enum DrainageError {
 /// connectivity.
 pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, DrainageError> {
     let schedule = spec.schedule.resolve(spec.gamma, spec.d_mean)?;
-    let g = graph::Graphs::build(network, spec.side)?;
+    let g = graph::Graphs::build(network, spec.side, spec.pore_body_pressure.as_deref())?;
     let n = network.n_pores();
     let inv = invasion::bottleneck_order(&g.invade, &network.pore_class, n);
 

@@ -32,7 +32,11 @@ pub fn trapped_clusters(
 ) -> Result<TrappedClusters, DrainageError> {
     check(network, events)?;
     let n = network.n_pores();
-    let trapped: Vec<bool> = events.trapped_at.iter().map(|t| *t < f64::INFINITY).collect();
+    let trapped: Vec<bool> = events
+        .trapped_at
+        .iter()
+        .map(|t| *t < f64::INFINITY)
+        .collect();
     let inert = |p: usize| events.side == Side::Closed && network.pore_class[p] == PoreClass::Side;
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(parent: &mut [u32], mut x: u32) -> u32 {

@@ -83,7 +83,10 @@ pub fn layers(
         .iter()
         .map(|m| {
             let void: f64 = m.iter().map(|&p| network.pore_volume[p as usize]).sum();
-            let total: f64 = m.iter().map(|&p| network.pore_total_volume[p as usize]).sum();
+            let total: f64 = m
+                .iter()
+                .map(|&p| network.pore_total_volume[p as usize])
+                .sum();
             if total > 0.0 {
                 void / total
             } else {

@@ -24,7 +24,12 @@ use crate::drainage::{DrainageError, Events, Side};
 use crate::network::{PoreClass, PoreNetwork};
 
 /// Whether pore `p` counts in a saturation.
-pub(crate) fn counted(network: &PoreNetwork, events: &Events, p: usize, include_side: bool) -> bool {
+pub(crate) fn counted(
+    network: &PoreNetwork,
+    events: &Events,
+    p: usize,
+    include_side: bool,
+) -> bool {
     match network.pore_class[p] {
         PoreClass::Interior => true,
         PoreClass::Side => include_side && events.side != Side::Closed,

@@ -117,7 +117,10 @@ pub fn subdomains(
             .map(|&p| p as u32)
             .collect();
         inside.sort_unstable(); // pore-id order: fixed summation order
-        let void: f64 = inside.iter().map(|&p| network.pore_volume[p as usize]).sum();
+        let void: f64 = inside
+            .iter()
+            .map(|&p| network.pore_volume[p as usize])
+            .sum();
         let total: f64 = inside
             .iter()
             .map(|&p| network.pore_total_volume[p as usize])
