@@ -7,8 +7,10 @@
 pub mod analysis;
 #[cfg(feature = "analysis")]
 pub mod figures;
+pub mod drainage;
 pub mod geometry;
 pub mod network;
+pub mod observe;
 pub mod packing;
 #[cfg(feature = "analysis")]
 pub mod report;
