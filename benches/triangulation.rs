@@ -41,24 +41,38 @@ fn jittered_packing(n_target: usize, seed: u64) -> (Vec<[f64; 3]>, Vec<f64>, Aab
     (c, r, Aabb::new([0.0; 3], [l; 3]))
 }
 
+/// CPU time of this thread (s) from /proc/thread-self/schedstat (Linux), if available: on a
+/// shared, oversubscribed machine it is less affected by other jobs than wall time.
+fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 fn bench(name: &str, c: &[[f64; 3]], r: &[f64], walls: &Aabb, reps: usize) {
     let mut best = f64::INFINITY;
+    let mut best_cpu = f64::INFINITY;
     let mut tri = None;
     for _ in 0..reps {
+        let c0 = thread_cpu();
         let t0 = Instant::now();
         let t = triangulate(c, r, walls).expect("triangulation");
         best = best.min(t0.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (c0, thread_cpu()) {
+            best_cpu = best_cpu.min(b - a);
+        }
         tri = Some(t);
     }
     let t = tri.expect("at least one rep");
     let s = t.stats;
     println!(
-        "| {name} | {} | {} | {} | {:.4} | {:.0} | {} / {} | {} / {} | {:.6} |",
+        "| {name} | {} | {} | {} | {:.4} | {:.4} | {:.0} | {} / {} | {} / {} | {:.6} |",
         c.len(),
         t.cells.len(),
         t.hidden.len(),
         best,
-        c.len() as f64 / best,
+        best_cpu,
+        c.len() as f64 / best_cpu.min(best),
         s.orient_exact,
         s.orient_calls,
         s.power_exact,
@@ -69,14 +83,17 @@ fn bench(name: &str, c: &[[f64; 3]], r: &[f64], walls: &Aabb, reps: usize) {
 
 fn main() {
     println!(
-        "| packing | spheres | cells | hidden | best time (s) | points/s | orient exact / calls | power exact / calls | filter success |"
+        "| packing | spheres | cells | hidden | best wall (s) | best CPU (s) | points/CPU-s | orient exact / calls | power exact / calls | filter success |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for (n, reps) in [(10_000usize, 5), (40_000, 3), (64_000, 3)] {
         let (c, r, w) = jittered_packing(n, 1);
         bench(&format!("jittered {n}"), &c, &r, &w, reps);
     }
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/yade/packing_N4000.txt");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/fixtures/yade/packing_N4000.txt"
+    );
     match porestudy::packing::io::read(std::path::Path::new(path)) {
         Ok(p) => bench("YADE packing_N4000", &p.centers, &p.radii, &p.bbox, 5),
         Err(e) => println!("packing_N4000 not read: {e}"),
@@ -88,11 +105,21 @@ fn main() {
     for i in 0..m {
         for j in 0..m {
             for k in 0..m {
-                c.push([d * (i as f64 + 0.5), d * (j as f64 + 0.5), d * (k as f64 + 0.5)]);
+                c.push([
+                    d * (i as f64 + 0.5),
+                    d * (j as f64 + 0.5),
+                    d * (k as f64 + 0.5),
+                ]);
             }
         }
     }
     let r = vec![d / 2.0; c.len()];
     let l = d * m as f64;
-    bench("cubic lattice (degenerate)", &c, &r, &Aabb::new([0.0; 3], [l; 3]), 1);
+    bench(
+        "cubic lattice (degenerate)",
+        &c,
+        &r,
+        &Aabb::new([0.0; 3], [l; 3]),
+        1,
+    );
 }

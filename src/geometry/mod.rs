@@ -14,8 +14,11 @@
 //! must be computed with plane formulas (the `network` module does).
 //!
 //! **Duplicate centres** are not an error: the symbolic perturbation makes one of the two
-//! hidden (the heavier one wins; with equal radii the one with the larger vertex id is kept and
-//! the other listed in `hidden`, see the tests).
+//! hidden: the larger sphere wins; with equal radii the second one (larger vertex id) is listed
+//! in `hidden`, whatever the insertion order (tests/triangulation.rs).
+
+// Index loops over the 4 vertices / 3 axes read closer to the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod predicates;
 mod regular;
@@ -139,7 +142,13 @@ pub fn triangulate(
     for c in 0..b.cv.len() {
         if map[c] != NO_CELL {
             let n = b.cn[c];
-            neighbors.push(n.map(|x| if x == NO_CELL { NO_CELL } else { map[x as usize] }));
+            neighbors.push(n.map(|x| {
+                if x == NO_CELL {
+                    NO_CELL
+                } else {
+                    map[x as usize]
+                }
+            }));
         }
     }
     Ok(Triangulation {
@@ -184,7 +193,7 @@ fn validate(centers: &[[f64; 3]], radii: &[f64], walls: &Aabb) -> Result<(), Geo
         }
         // Inside the octahedron Σ |x_a − mid_a| / half_a < 1, with a wide safety margin.
         let s: f64 = (0..3).map(|a| (c[a] - mid[a]).abs() / half[a]).sum();
-        if !(s < 0.5) {
+        if s.is_nan() || s >= 0.5 {
             return Err(GeometryError::Input(format!(
                 "sphere {k} at {c:?} is too far outside the wall box {walls:?}"
             )));

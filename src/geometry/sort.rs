@@ -94,7 +94,7 @@ pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
         .collect();
     // Fisher–Yates shuffle, fixed seed.
     let mut order: Vec<u32> = (0..n as u32).collect();
-    let mut s = 0x5EED_0F_B410u64;
+    let mut s = 0x005E_ED0F_B410_u64;
     for i in (1..n).rev() {
         let j = (splitmix(&mut s) % (i as u64 + 1)) as usize;
         order.swap(i, j);
