@@ -497,3 +497,36 @@ fn matches_yade_n400() {
 fn matches_yade_n1000() {
     compare_with_yade(1000);
 }
+
+#[test]
+fn deterministic_and_independent_of_box_offset_and_shape() {
+    let mut rng = Lcg(5);
+    let walls = Aabb::new([0.0, 0.0, 0.0], [8.0, 1.0, 6.0]); // flat box: R_f from y only
+    let mut c = Vec::new();
+    let mut r = Vec::new();
+    for _ in 0..400 {
+        c.push([8.0 * rng.next(), rng.next(), 6.0 * rng.next()]);
+        r.push(0.05 + 0.1 * rng.next());
+    }
+    // Spheres penetrating the walls (centres outside the box) are accepted.
+    c.push([-0.05, 0.5, 3.0]);
+    r.push(0.1);
+    c.push([4.0, 1.04, 3.0]);
+    r.push(0.1);
+    let a = triangulate(&c, &r, &walls).unwrap();
+    let b = triangulate(&c, &r, &walls).unwrap();
+    assert_eq!(a.cells, b.cells);
+    assert_eq!(a.neighbors, b.neighbors);
+    assert_eq!(a.hidden, b.hidden);
+    check(&a, &c, &r, &walls);
+    // Far from the origin: same cells (no exact tie in this random set).
+    let off = [1000.0, -250.0, 37.0];
+    let c2: Vec<[f64; 3]> = c
+        .iter()
+        .map(|p| [p[0] + off[0], p[1] + off[1], p[2] + off[2]])
+        .collect();
+    let walls2 = Aabb::new(off, [8.0 + off[0], 1.0 + off[1], 6.0 + off[2]]);
+    let t2 = triangulate(&c2, &r, &walls2).unwrap();
+    check(&t2, &c2, &r, &walls2);
+    assert_eq!(full_set(&a), full_set(&t2));
+}
