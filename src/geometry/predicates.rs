@@ -21,7 +21,15 @@
 //! gives |fl(det) − det| ≤ γ_{m+k}·P/(1 − u)^{m+k} < (m + k + 1)·u·fl(P), u = 2⁻⁵³.
 //! When |fl(det)| exceeds that bound the sign is certain; otherwise the exact (expansion
 //! arithmetic) predicate is called. Counters record how often each path runs.
+//!
+//! Exactness caveat: geogram's lifted predicate takes the heights h = |p|² − w as `f64`, so the
+//! predicates are exact for the rounded heights, which [`height`] computes to about one ulp
+//! (CGAL, in YADE, is exact on (p, w) themselves). This is a fixed perturbation of each weight
+//! by ≤ 1 ulp of h, the same in every test, so the triangulation stays globally consistent; it
+//! can only differ from CGAL's where a power test is decided at that level (none in the YADE
+//! fixtures: their cell sets match exactly).
 
+use super::GeometryError;
 use geogram_predicates::{orient_3d, orient_3dlifted_sos, Sign, SosPoint};
 
 /// Unit roundoff of `f64` (2⁻⁵³).
@@ -127,16 +135,24 @@ impl<'a> Predicates<'a> {
 
     /// True when vertex `e` is in conflict with the cell `t` (its power sphere), SoS-perturbed.
     ///
-    /// Precondition: `t` is positively oriented (orient > 0) and `e` is not a vertex of `t`.
+    /// Precondition: `t` is positively oriented (orient > 0) and `e` is not a vertex of `t`;
+    /// a violation (an internal bug, never the input's fault) is reported as an error instead
+    /// of reaching geogram's panics.
     #[inline]
-    pub fn in_conflict(&mut self, t: [u32; 4], e: u32) -> bool {
+    pub fn in_conflict(&mut self, t: [u32; 4], e: u32) -> Result<bool, GeometryError> {
         self.stats.power_calls += 1;
         let v = [t[0], t[1], t[2], t[3], e];
         if let Some(s) = lifted_filter(self.pts, self.h, &v) {
-            return s < 0;
+            return Ok(s < 0);
         }
         self.stats.power_exact += 1;
-        exact_in_conflict(self.pts, self.h, t, e)
+        let p = |k: u32| &self.pts[k as usize];
+        if t.contains(&e) || orient_3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) != Sign::Positive {
+            return Err(GeometryError::Triangulation(format!(
+                "power test on a degenerate cell {t:?} / vertex {e}"
+            )));
+        }
+        Ok(exact_in_conflict(self.pts, self.h, t, e))
     }
 }
 
@@ -279,15 +295,17 @@ mod tests {
         ];
         let h: Vec<f64> = p.iter().map(|q| height(q, 0.0)).collect();
         let mut pr = Predicates::new(&p, &h);
-        assert!(pr.in_conflict([0, 1, 2, 3], 4));
-        assert!(!pr.in_conflict([0, 1, 2, 3], 5));
+        assert!(pr.in_conflict([0, 1, 2, 3], 4).unwrap());
+        assert!(!pr.in_conflict([0, 1, 2, 3], 5).unwrap());
         assert!(exact_in_conflict(&p, &h, [0, 1, 2, 3], 4));
         assert!(!exact_in_conflict(&p, &h, [0, 1, 2, 3], 5));
         // Weight moves the verdict: a heavy far point conflicts (w > power distance).
         let mut h2 = h.clone();
         h2[5] = height(&p[5], 100.0); // power distance to the sphere ≈ 90.25 − 0.75 < 100
         let mut pr = Predicates::new(&p, &h2);
-        assert!(pr.in_conflict([0, 1, 2, 3], 5));
+        assert!(pr.in_conflict([0, 1, 2, 3], 5).unwrap());
+        // A flat cell is an error, not a panic.
+        assert!(pr.in_conflict([0, 1, 2, 0], 5).is_err());
     }
 
     #[test]

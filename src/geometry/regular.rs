@@ -100,7 +100,10 @@ impl<'a> Builder<'a> {
             }
             // Internal facet between cells k and k+1 (they share diag + ring[k+1]); regular
             // when ring[k+2] (the far vertex of cell k+1) is not in conflict with cell k.
-            let regular = (0..4).all(|k| !b.pr.in_conflict(cells[k], ring[(k + 2) % 4]));
+            let mut regular = true;
+            for k in 0..4 {
+                regular &= !b.pr.in_conflict(cells[k], ring[(k + 2) % 4])?;
+            }
             if regular {
                 for t in cells {
                     b.cv.push(t);
@@ -195,7 +198,7 @@ impl<'a> Builder<'a> {
     /// Inserts vertex p. Returns false when p is hidden (its power cell is empty).
     pub fn insert(&mut self, p: u32) -> Result<bool, GeometryError> {
         let c0 = self.locate(p)?;
-        if !self.pr.in_conflict(self.cv[c0 as usize], p) {
+        if !self.pr.in_conflict(self.cv[c0 as usize], p)? {
             return Ok(false);
         }
         self.stamp += 1;
@@ -218,7 +221,7 @@ impl<'a> Builder<'a> {
                         true
                     } else if m == no {
                         false
-                    } else if self.pr.in_conflict(self.cv[n as usize], p) {
+                    } else if self.pr.in_conflict(self.cv[n as usize], p)? {
                         self.mark[n as usize] = yes;
                         self.cavity.push(n);
                         self.stack.push(n);
