@@ -90,6 +90,15 @@ fn main() {
         let (c, r, w) = jittered_packing(n, 1);
         bench(&format!("jittered {n}"), &c, &r, &w, reps);
     }
+    // Same 64k packing in random file order (as a generator may write it).
+    let (mut c, mut r, w) = jittered_packing(64_000, 1);
+    let mut rng = SplitMix(3);
+    for i in (1..c.len()).rev() {
+        let j = (rng.next() * (i + 1) as f64) as usize;
+        c.swap(i, j);
+        r.swap(i, j);
+    }
+    bench("jittered 64000 shuffled", &c, &r, &w, 3);
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../shared/fixtures/yade/packing_N4000.txt"

@@ -102,25 +102,31 @@ pub fn triangulate(
     validate(centers, radii, walls)?;
     let w = wall_vertices(walls);
     let nv = WALLS as usize + centers.len();
+    // Internal numbering = insertion order (memory locality); `keys` maps back to the stable
+    // vertex ids, which are also the SoS keys, so the result does not depend on the numbering.
+    let order = sort::brio_order(centers);
     let mut pts = Vec::with_capacity(nv);
     let mut h = Vec::with_capacity(nv);
-    for (c, wt) in w.iter() {
+    let mut keys = Vec::with_capacity(nv);
+    for (k, (c, wt)) in w.iter().enumerate() {
         pts.push(*c);
         h.push(predicates::height(c, *wt));
+        keys.push(k as u32);
     }
-    for (c, r) in centers.iter().zip(radii) {
+    for &k in &order {
+        let (c, r) = (&centers[k as usize], radii[k as usize]);
         pts.push(*c);
         h.push(predicates::height(c, r * r));
+        keys.push(k + WALLS);
     }
-    let mut b = regular::Builder::new(&pts, &h, 8 * nv)?;
+    let mut b = regular::Builder::new(&pts, &h, &keys, 8 * nv)?;
     let mut hidden = Vec::new();
-    for k in sort::brio_order(centers) {
-        let v = k + WALLS;
+    for v in WALLS..nv as u32 {
         if !b.insert(v)? {
-            hidden.push(v);
+            hidden.push(keys[v as usize]);
         }
     }
-    hidden.extend_from_slice(&b.removed);
+    hidden.extend(b.removed.iter().map(|&v| keys[v as usize]));
     hidden.sort_unstable();
     // Compact: drop dead cells and all-wall cells.
     let mut map = vec![NO_CELL; b.cv.len()];
@@ -130,7 +136,7 @@ pub fn triangulate(
         if !b.alive(c) {
             continue;
         }
-        let t = b.cv[c];
+        let t = b.cv[c].map(|v| keys[v as usize]);
         if t.iter().all(|&v| v < WALLS) {
             wall_cells.push(t);
         } else {

@@ -98,14 +98,28 @@ pub fn height(p: &[f64; 3], w: f64) -> f64 {
 pub struct Predicates<'a> {
     pub pts: &'a [[f64; 3]],
     pub h: &'a [f64],
+    /// SoS key of each vertex (its stable id); `None`: the index itself.
+    pub keys: Option<&'a [u32]>,
     pub stats: PredicateStats,
 }
 
 impl<'a> Predicates<'a> {
+    /// Predicates whose SoS keys are the vertex indices.
     pub fn new(pts: &'a [[f64; 3]], h: &'a [f64]) -> Self {
         Self {
             pts,
             h,
+            keys: None,
+            stats: PredicateStats::default(),
+        }
+    }
+
+    /// Predicates over internally renumbered vertices: `keys[i]` is the stable id of vertex i.
+    pub fn with_keys(pts: &'a [[f64; 3]], h: &'a [f64], keys: &'a [u32]) -> Self {
+        Self {
+            pts,
+            h,
+            keys: Some(keys),
             stats: PredicateStats::default(),
         }
     }
@@ -152,7 +166,10 @@ impl<'a> Predicates<'a> {
                 "power test on a degenerate cell {t:?} / vertex {e}"
             )));
         }
-        Ok(exact_in_conflict(self.pts, self.h, t, e))
+        Ok(match self.keys {
+            None => exact_in_conflict(self.pts, self.h, t, e),
+            Some(k) => exact_in_conflict_keyed(self.pts, self.h, k, t, e),
+        })
     }
 }
 
@@ -160,7 +177,22 @@ impl<'a> Predicates<'a> {
 ///
 /// Precondition: `t` is not flat and `e` is not a vertex of `t` (geogram panics otherwise).
 pub fn exact_in_conflict(pts: &[[f64; 3]], h: &[f64], t: [u32; 4], e: u32) -> bool {
-    let sp = |v: u32| SosPoint::new(pts[v as usize], v as u64);
+    lifted_sos(pts, h, |v| v as u64, t, e)
+}
+
+/// [`exact_in_conflict`] with SoS key `keys[v]` for vertex v.
+pub fn exact_in_conflict_keyed(
+    pts: &[[f64; 3]],
+    h: &[f64],
+    keys: &[u32],
+    t: [u32; 4],
+    e: u32,
+) -> bool {
+    lifted_sos(pts, h, |v| keys[v as usize] as u64, t, e)
+}
+
+fn lifted_sos(pts: &[[f64; 3]], h: &[f64], key: impl Fn(u32) -> u64, t: [u32; 4], e: u32) -> bool {
+    let sp = |v: u32| SosPoint::new(pts[v as usize], key(v));
     let hh = |v: u32| h[v as usize];
     // geogram: Positive ⟺ the lifted p4 lies below the hyperplane of p0..p3 (any orientation).
     orient_3dlifted_sos(

@@ -62,9 +62,14 @@ impl<'a> Builder<'a> {
     /// Starts from the regular triangulation of the six wall vertices (ids 0–5: x_min, x_max,
     /// y_min, y_max, z_min, z_max), an octahedron split into 4 cells around one diagonal; the
     /// diagonal is the one whose split is regular under the perturbed power test.
-    pub fn new(pts: &'a [[f64; 3]], h: &'a [f64], capacity: usize) -> Result<Self, GeometryError> {
+    pub fn new(
+        pts: &'a [[f64; 3]],
+        h: &'a [f64],
+        keys: &'a [u32],
+        capacity: usize,
+    ) -> Result<Self, GeometryError> {
         let mut b = Builder {
-            pr: Predicates::new(pts, h),
+            pr: Predicates::with_keys(pts, h, keys),
             cv: Vec::with_capacity(capacity),
             cn: Vec::with_capacity(capacity),
             mark: Vec::with_capacity(capacity),
