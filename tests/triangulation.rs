@@ -530,3 +530,27 @@ fn deterministic_and_independent_of_box_offset_and_shape() {
     check(&t2, &c2, &r, &walls2);
     assert_eq!(full_set(&a), full_set(&t2));
 }
+
+#[test]
+fn wall_vertices_follow_yade() {
+    // YADE Network::addBoundingPlane: R_f = 50000·(y_max − y_min), weight R_f², centre at the
+    // box mid-point along the other axes, surface on the wall plane.
+    let walls = Aabb::new([0.0, 0.001, -0.002], [0.005, 0.007, 0.003]);
+    let rf = 50000.0 * 0.006;
+    let wv = wall_vertices(&walls);
+    let mid = [0.0025, 0.004, 0.0005];
+    for (k, (c, w)) in wv.iter().enumerate() {
+        let a = k / 2;
+        assert_eq!(*w, rf * rf);
+        let plane = if k % 2 == 0 {
+            walls.min[a]
+        } else {
+            walls.max[a]
+        };
+        let outward = if k % 2 == 0 { -1.0 } else { 1.0 };
+        assert!(((c[a] - plane) * outward - rf).abs() < 1e-12);
+        for b in (0..3).filter(|&b| b != a) {
+            assert_eq!(c[b], mid[b]);
+        }
+    }
+}

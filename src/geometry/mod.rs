@@ -13,6 +13,16 @@
 //! see [`predicates`]). The positions are only combinatorial devices: the geometry of wall cells
 //! must be computed with plane formulas (the `network` module does).
 //!
+//! **Algorithm** (`regular.rs`): Bowyer–Watson insertion under the power test, BRIO rounds
+//! sorted along a Hilbert curve ([`sort`]), stochastic walk from the last created cell, flat
+//! cell arrays with a free list. Predicates ([`predicates`]): certified semi-static f64 filter,
+//! exact geogram fallback with simulation of simplicity keyed by the vertex ids; the counters
+//! are returned in [`Triangulation::stats`]. Hidden spheres (empty power cell) are never
+//! inserted, or are removed when a heavier neighbour empties their cell later.
+//!
+//! **Euler relation** (tested): cells ∪ wall_cells triangulate the wall octahedron, a 3-ball,
+//! so V − E + F − C = 1 over them (V counting the 6 walls and the non-hidden spheres).
+//!
 //! **Duplicate centres** are not an error: the symbolic perturbation makes one of the two
 //! hidden: the larger sphere wins; with equal radii the second one (larger vertex id) is listed
 //! in `hidden`, whatever the insertion order (tests/triangulation.rs).
