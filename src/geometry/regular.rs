@@ -243,7 +243,14 @@ impl<'a> Builder<'a> {
                         0
                     } else {
                         let nn = self.cn[n as usize];
-                        (0..4).position(|j| nn[j] == c).unwrap_or(0) as u8
+                        match (0..4).position(|j| nn[j] == c) {
+                            Some(j) => j as u8,
+                            None => {
+                                return Err(GeometryError::Triangulation(format!(
+                                    "cells {c} and {n} are not mutual neighbours"
+                                )))
+                            }
+                        }
                     };
                     self.bnd.push(BoundaryFacet {
                         verts,
