@@ -377,7 +377,7 @@ pub fn layers(dataset: &Path, at: &[f64]) -> Result<Vec<LayerProfile>, AnalysisE
         .group_by([col("config_id"), col("step"), col("layer")])
         .agg([
             col("pc_norm").mean().alias("pc_norm"),
-            ((col("y_lo") + col("y_hi")) / lit(2.0)).mean().alias("y_mid"),
+            ((col("y_lo_norm") + col("y_hi_norm")) / lit(2.0)).mean().alias("y_mid"),
             col("sw").mean().alias("sw_mean"),
             col("sw").std(1).alias("sw_std"),
         ])

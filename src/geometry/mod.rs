@@ -13,9 +13,22 @@
 //! see [`predicates`]). The positions are only combinatorial devices: the geometry of wall cells
 //! must be computed with plane formulas (the `network` module does).
 //!
+//! **Algorithm** (`regular.rs`): Bowyer–Watson insertion under the power test, BRIO rounds
+//! sorted along a Hilbert curve ([`sort`]), stochastic walk from the last created cell, flat
+//! cell arrays with a free list. Predicates ([`predicates`]): certified semi-static f64 filter,
+//! exact geogram fallback with simulation of simplicity keyed by the vertex ids; the counters
+//! are returned in [`Triangulation::stats`]. Hidden spheres (empty power cell) are never
+//! inserted, or are removed when a heavier neighbour empties their cell later.
+//!
+//! **Euler relation** (tested): cells ∪ wall_cells triangulate the wall octahedron, a 3-ball,
+//! so V − E + F − C = 1 over them (V counting the 6 walls and the non-hidden spheres).
+//!
 //! **Duplicate centres** are not an error: the symbolic perturbation makes one of the two
-//! hidden (the heavier one wins; with equal radii the one with the larger vertex id is kept and
-//! the other listed in `hidden`, see the tests).
+//! hidden: the larger sphere wins; with equal radii the second one (larger vertex id) is listed
+//! in `hidden`, whatever the insertion order (tests/triangulation.rs).
+
+// Index loops over the 4 vertices / 3 axes read closer to the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod predicates;
 mod regular;
@@ -99,25 +112,31 @@ pub fn triangulate(
     validate(centers, radii, walls)?;
     let w = wall_vertices(walls);
     let nv = WALLS as usize + centers.len();
+    // Internal numbering = insertion order (memory locality); `keys` maps back to the stable
+    // vertex ids, which are also the SoS keys, so the result does not depend on the numbering.
+    let order = sort::brio_order(centers);
     let mut pts = Vec::with_capacity(nv);
     let mut h = Vec::with_capacity(nv);
-    for (c, wt) in w.iter() {
+    let mut keys = Vec::with_capacity(nv);
+    for (k, (c, wt)) in w.iter().enumerate() {
         pts.push(*c);
         h.push(predicates::height(c, *wt));
+        keys.push(k as u32);
     }
-    for (c, r) in centers.iter().zip(radii) {
+    for &k in &order {
+        let (c, r) = (&centers[k as usize], radii[k as usize]);
         pts.push(*c);
         h.push(predicates::height(c, r * r));
+        keys.push(k + WALLS);
     }
-    let mut b = regular::Builder::new(&pts, &h, 8 * nv)?;
+    let mut b = regular::Builder::new(&pts, &h, &keys, 8 * nv)?;
     let mut hidden = Vec::new();
-    for k in sort::brio_order(centers) {
-        let v = k + WALLS;
+    for v in WALLS..nv as u32 {
         if !b.insert(v)? {
-            hidden.push(v);
+            hidden.push(keys[v as usize]);
         }
     }
-    hidden.extend_from_slice(&b.removed);
+    hidden.extend(b.removed.iter().map(|&v| keys[v as usize]));
     hidden.sort_unstable();
     // Compact: drop dead cells and all-wall cells.
     let mut map = vec![NO_CELL; b.cv.len()];
@@ -127,7 +146,7 @@ pub fn triangulate(
         if !b.alive(c) {
             continue;
         }
-        let t = b.cv[c];
+        let t = b.cv[c].map(|v| keys[v as usize]);
         if t.iter().all(|&v| v < WALLS) {
             wall_cells.push(t);
         } else {
@@ -139,7 +158,13 @@ pub fn triangulate(
     for c in 0..b.cv.len() {
         if map[c] != NO_CELL {
             let n = b.cn[c];
-            neighbors.push(n.map(|x| if x == NO_CELL { NO_CELL } else { map[x as usize] }));
+            neighbors.push(n.map(|x| {
+                if x == NO_CELL {
+                    NO_CELL
+                } else {
+                    map[x as usize]
+                }
+            }));
         }
     }
     Ok(Triangulation {
@@ -184,7 +209,7 @@ fn validate(centers: &[[f64; 3]], radii: &[f64], walls: &Aabb) -> Result<(), Geo
         }
         // Inside the octahedron Σ |x_a − mid_a| / half_a < 1, with a wide safety margin.
         let s: f64 = (0..3).map(|a| (c[a] - mid[a]).abs() / half[a]).sum();
-        if !(s < 0.5) {
+        if s.is_nan() || s >= 0.5 {
             return Err(GeometryError::Input(format!(
                 "sphere {k} at {c:?} is too far outside the wall box {walls:?}"
             )));

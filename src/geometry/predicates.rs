@@ -21,7 +21,15 @@
 //! gives |fl(det) − det| ≤ γ_{m+k}·P/(1 − u)^{m+k} < (m + k + 1)·u·fl(P), u = 2⁻⁵³.
 //! When |fl(det)| exceeds that bound the sign is certain; otherwise the exact (expansion
 //! arithmetic) predicate is called. Counters record how often each path runs.
+//!
+//! Exactness caveat: geogram's lifted predicate takes the heights h = |p|² − w as `f64`, so the
+//! predicates are exact for the rounded heights, which [`height`] computes to about one ulp
+//! (CGAL, in YADE, is exact on (p, w) themselves). This is a fixed perturbation of each weight
+//! by ≤ 1 ulp of h, the same in every test, so the triangulation stays globally consistent; it
+//! can only differ from CGAL's where a power test is decided at that level (none in the YADE
+//! fixtures: their cell sets match exactly).
 
+use super::GeometryError;
 use geogram_predicates::{orient_3d, orient_3dlifted_sos, Sign, SosPoint};
 
 /// Unit roundoff of `f64` (2⁻⁵³).
@@ -90,14 +98,28 @@ pub fn height(p: &[f64; 3], w: f64) -> f64 {
 pub struct Predicates<'a> {
     pub pts: &'a [[f64; 3]],
     pub h: &'a [f64],
+    /// SoS key of each vertex (its stable id); `None`: the index itself.
+    pub keys: Option<&'a [u32]>,
     pub stats: PredicateStats,
 }
 
 impl<'a> Predicates<'a> {
+    /// Predicates whose SoS keys are the vertex indices.
     pub fn new(pts: &'a [[f64; 3]], h: &'a [f64]) -> Self {
         Self {
             pts,
             h,
+            keys: None,
+            stats: PredicateStats::default(),
+        }
+    }
+
+    /// Predicates over internally renumbered vertices: `keys[i]` is the stable id of vertex i.
+    pub fn with_keys(pts: &'a [[f64; 3]], h: &'a [f64], keys: &'a [u32]) -> Self {
+        Self {
+            pts,
+            h,
+            keys: Some(keys),
             stats: PredicateStats::default(),
         }
     }
@@ -127,16 +149,27 @@ impl<'a> Predicates<'a> {
 
     /// True when vertex `e` is in conflict with the cell `t` (its power sphere), SoS-perturbed.
     ///
-    /// Precondition: `t` is positively oriented (orient > 0) and `e` is not a vertex of `t`.
+    /// Precondition: `t` is positively oriented (orient > 0) and `e` is not a vertex of `t`;
+    /// a violation (an internal bug, never the input's fault) is reported as an error instead
+    /// of reaching geogram's panics.
     #[inline]
-    pub fn in_conflict(&mut self, t: [u32; 4], e: u32) -> bool {
+    pub fn in_conflict(&mut self, t: [u32; 4], e: u32) -> Result<bool, GeometryError> {
         self.stats.power_calls += 1;
         let v = [t[0], t[1], t[2], t[3], e];
         if let Some(s) = lifted_filter(self.pts, self.h, &v) {
-            return s < 0;
+            return Ok(s < 0);
         }
         self.stats.power_exact += 1;
-        exact_in_conflict(self.pts, self.h, t, e)
+        let p = |k: u32| &self.pts[k as usize];
+        if t.contains(&e) || orient_3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) != Sign::Positive {
+            return Err(GeometryError::Triangulation(format!(
+                "power test on a degenerate cell {t:?} / vertex {e}"
+            )));
+        }
+        Ok(match self.keys {
+            None => exact_in_conflict(self.pts, self.h, t, e),
+            Some(k) => exact_in_conflict_keyed(self.pts, self.h, k, t, e),
+        })
     }
 }
 
@@ -144,7 +177,22 @@ impl<'a> Predicates<'a> {
 ///
 /// Precondition: `t` is not flat and `e` is not a vertex of `t` (geogram panics otherwise).
 pub fn exact_in_conflict(pts: &[[f64; 3]], h: &[f64], t: [u32; 4], e: u32) -> bool {
-    let sp = |v: u32| SosPoint::new(pts[v as usize], v as u64);
+    lifted_sos(pts, h, |v| v as u64, t, e)
+}
+
+/// [`exact_in_conflict`] with SoS key `keys[v]` for vertex v.
+pub fn exact_in_conflict_keyed(
+    pts: &[[f64; 3]],
+    h: &[f64],
+    keys: &[u32],
+    t: [u32; 4],
+    e: u32,
+) -> bool {
+    lifted_sos(pts, h, |v| keys[v as usize] as u64, t, e)
+}
+
+fn lifted_sos(pts: &[[f64; 3]], h: &[f64], key: impl Fn(u32) -> u64, t: [u32; 4], e: u32) -> bool {
+    let sp = |v: u32| SosPoint::new(pts[v as usize], key(v));
     let hh = |v: u32| h[v as usize];
     // geogram: Positive ⟺ the lifted p4 lies below the hyperplane of p0..p3 (any orientation).
     orient_3dlifted_sos(
@@ -185,7 +233,12 @@ pub fn lifted_filter(pts: &[[f64; 3]], h: &[f64], v: &[u32; 5]) -> Option<i8> {
     let mut r = [[0.0f64; 4]; 4];
     for i in 0..4 {
         let p = &pts[v[i + 1] as usize];
-        r[i] = [p[0] - a[0], p[1] - a[1], p[2] - a[2], h[v[i + 1] as usize] - ha];
+        r[i] = [
+            p[0] - a[0],
+            p[1] - a[1],
+            p[2] - a[2],
+            h[v[i + 1] as usize] - ha,
+        ];
     }
     let [x1, y1, z1, h1] = r[0];
     let [x2, y2, z2, h2] = r[1];
@@ -249,7 +302,12 @@ mod tests {
 
     #[test]
     fn orient_convention() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         let h = [0.0; 4];
         let mut pr = Predicates::new(&p, &h);
         assert_eq!(pr.orient(0, 1, 2, 3), 1);
@@ -269,15 +327,17 @@ mod tests {
         ];
         let h: Vec<f64> = p.iter().map(|q| height(q, 0.0)).collect();
         let mut pr = Predicates::new(&p, &h);
-        assert!(pr.in_conflict([0, 1, 2, 3], 4));
-        assert!(!pr.in_conflict([0, 1, 2, 3], 5));
+        assert!(pr.in_conflict([0, 1, 2, 3], 4).unwrap());
+        assert!(!pr.in_conflict([0, 1, 2, 3], 5).unwrap());
         assert!(exact_in_conflict(&p, &h, [0, 1, 2, 3], 4));
         assert!(!exact_in_conflict(&p, &h, [0, 1, 2, 3], 5));
         // Weight moves the verdict: a heavy far point conflicts (w > power distance).
         let mut h2 = h.clone();
         h2[5] = height(&p[5], 100.0); // power distance to the sphere ≈ 90.25 − 0.75 < 100
         let mut pr = Predicates::new(&p, &h2);
-        assert!(pr.in_conflict([0, 1, 2, 3], 5));
+        assert!(pr.in_conflict([0, 1, 2, 3], 5).unwrap());
+        // A flat cell is an error, not a panic.
+        assert!(pr.in_conflict([0, 1, 2, 0], 5).is_err());
     }
 
     #[test]

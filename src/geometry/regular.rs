@@ -62,9 +62,14 @@ impl<'a> Builder<'a> {
     /// Starts from the regular triangulation of the six wall vertices (ids 0–5: x_min, x_max,
     /// y_min, y_max, z_min, z_max), an octahedron split into 4 cells around one diagonal; the
     /// diagonal is the one whose split is regular under the perturbed power test.
-    pub fn new(pts: &'a [[f64; 3]], h: &'a [f64], capacity: usize) -> Result<Self, GeometryError> {
+    pub fn new(
+        pts: &'a [[f64; 3]],
+        h: &'a [f64],
+        keys: &'a [u32],
+        capacity: usize,
+    ) -> Result<Self, GeometryError> {
         let mut b = Builder {
-            pr: Predicates::new(pts, h),
+            pr: Predicates::with_keys(pts, h, keys),
             cv: Vec::with_capacity(capacity),
             cn: Vec::with_capacity(capacity),
             mark: Vec::with_capacity(capacity),
@@ -100,8 +105,10 @@ impl<'a> Builder<'a> {
             }
             // Internal facet between cells k and k+1 (they share diag + ring[k+1]); regular
             // when ring[k+2] (the far vertex of cell k+1) is not in conflict with cell k.
-            let regular =
-                (0..4).all(|k| !b.pr.in_conflict(cells[k], ring[(k + 2) % 4]));
+            let mut regular = true;
+            for k in 0..4 {
+                regular &= !b.pr.in_conflict(cells[k], ring[(k + 2) % 4])?;
+            }
             if regular {
                 for t in cells {
                     b.cv.push(t);
@@ -196,7 +203,7 @@ impl<'a> Builder<'a> {
     /// Inserts vertex p. Returns false when p is hidden (its power cell is empty).
     pub fn insert(&mut self, p: u32) -> Result<bool, GeometryError> {
         let c0 = self.locate(p)?;
-        if !self.pr.in_conflict(self.cv[c0 as usize], p) {
+        if !self.pr.in_conflict(self.cv[c0 as usize], p)? {
             return Ok(false);
         }
         self.stamp += 1;
@@ -219,7 +226,7 @@ impl<'a> Builder<'a> {
                         true
                     } else if m == no {
                         false
-                    } else if self.pr.in_conflict(self.cv[n as usize], p) {
+                    } else if self.pr.in_conflict(self.cv[n as usize], p)? {
                         self.mark[n as usize] = yes;
                         self.cavity.push(n);
                         self.stack.push(n);
@@ -236,7 +243,14 @@ impl<'a> Builder<'a> {
                         0
                     } else {
                         let nn = self.cn[n as usize];
-                        (0..4).position(|j| nn[j] == c).unwrap_or(0) as u8
+                        match (0..4).position(|j| nn[j] == c) {
+                            Some(j) => j as u8,
+                            None => {
+                                return Err(GeometryError::Triangulation(format!(
+                                    "cells {c} and {n} are not mutual neighbours"
+                                )))
+                            }
+                        }
                     };
                     self.bnd.push(BoundaryFacet {
                         verts,

@@ -38,6 +38,19 @@ impl Columns {
         }
         self.push(name, DataType::Float64, Arc::new(Float64Array::from(v)))
     }
+    /// A nullable float column: NaN and ±∞ become nulls (e.g. "never invaded", or a quantity
+    /// undefined in a mode), so no non-finite value reaches a file.
+    pub fn f64_or_null(self, name: &str, v: Vec<f64>) -> Self {
+        let a: Float64Array = v.into_iter().map(|x| x.is_finite().then_some(x)).collect();
+        self.push_nullable(name, DataType::Float64, Arc::new(a))
+    }
+    fn push_nullable(mut self, name: &str, dt: DataType, a: ArrayRef) -> Self {
+        self = self.push(name, dt.clone(), a);
+        if let Some(f) = self.fields.last_mut() {
+            *f = Field::new(name, dt, true);
+        }
+        self
+    }
     pub fn u32(self, name: &str, v: Vec<u32>) -> Self {
         self.push(name, DataType::UInt32, Arc::new(UInt32Array::from(v)))
     }
