@@ -104,6 +104,13 @@ pub const ASPECT_RANGE: (f64, f64) = (0.05, 20.0);
 
 /// FIRE step budget of one minimisation.
 const MAX_STEPS: usize = 60_000;
+/// Densest state: stop decompressing when s − s_ok < DENSEST_GAP·s (Δφ ≈ 3·0.64·gap).
+const DENSEST_GAP: f64 = 5e-4;
+/// Decompression step: s ← s_ok + DECOMPRESS_KEEP (s − s_ok).
+const DECOMPRESS_KEEP: f64 = 0.4;
+/// Quench at goal·(1 + QUENCH_OVERSHOOT): the slack lets overlaps above the tolerance be
+/// removed by the final radius shrink instead of by the slow relaxation near jamming.
+const QUENCH_OVERSHOOT: f64 = 0.003;
 /// Excess void thickness of a wall layer, in D̄ (first guess of the wall effect; from YADE's
 /// N4000: box 0.374 vs core ≈ 0.35 at L ≈ 15 D̄).
 const WALL_LAYER: f64 = 0.1;
@@ -326,45 +333,82 @@ impl Run {
         }
     }
 
-    /// Minimises at the current scale.
-    fn relax(&mut self) -> (Outcome, Stats) {
-        self.sys.minimise(RELAX_TOLERANCE, MAX_STEPS)
+    /// Minimises at the current scale towards the feasible scale `goal`.
+    fn relax(&mut self, goal: f64) -> (Outcome, Stats) {
+        let s0 = self.sys.steps;
+        let r = self.sys.minimise(goal, RELAX_TOLERANCE, MAX_STEPS);
+        if std::env::var_os("GEN_TRACE").is_some() {
+            eprintln!(
+                "relax s={:.6} phi={:.5} goal={:.6} -> {:?} steps={} builds={} s_ok={:.6} max_ratio={:.3e} p={:.3e} z={:.2} fmax/fmean={:.2e}",
+                self.sys.s, self.box_porosity(), goal, r.0, self.sys.steps - s0, self.sys.builds, r.1.s_ok, r.1.max_ratio, r.1.pressure,
+                2.0 * r.1.contacts as f64 / self.d.len() as f64, r.1.max_force / r.1.mean_force.max(1e-300)
+            );
+        }
+        r
     }
 
-    /// From a jammed (or stalled) state, shrinks the radii until the packing relaxes: the
-    /// densest state of the method. Secant steps on the pressure, which is linear in s − s_J
-    /// above jamming for harmonic spheres (O'Hern et al. 2003).
-    fn decompress(&mut self, mut st: Stats) {
-        let aim = 0.5 * RELAX_TOLERANCE;
-        let n = self.sys.r.len() as f64;
-        let mut prev: Option<(f64, f64)> = None;
+    /// Drives the packing to scale `goal` with every pair overlap within [`RELAX_TOLERANCE`]
+    /// (`Ok`), or, when that is denser than the method reaches (or `goal` is `None`), to the
+    /// densest such state (`Err(s)` with its scale; for `None` that is the result).
+    ///
+    /// Each round minimises at the current scale s (≥ goal) until the feasible scale s_ok (the
+    /// largest s' at which the centres have overlaps within tolerance, see `fire::Stats`)
+    /// reaches the goal or stops improving; then s moves down towards s_ok. Above jamming FIRE
+    /// converges fast (the energy minimum is isolated), so the jamming point is approached from
+    /// above (Chaudhuri, Berthier & Sastry, PRL 104, 165701 (2010)) and the final radius shrink
+    /// s → s_ok needs no further minimisation.
+    fn compact(&mut self, goal: Option<f64>) -> Result<(), f64> {
+        // Bracket of the jamming scale: s_lo feasible (state saved), s_hi stuck.
+        let (mut s_lo, mut s_hi) = (0.0, f64::INFINITY);
+        let mut saved: Vec<[f64; 3]> = self.sys.x.clone();
         for _ in 0..60 {
             let s = self.sys.s;
-            // Pressure at which the max overlap would be `aim` (max overlap ∝ pressure).
-            let p_aim = if st.max_ratio > 0.0 { st.pressure * (aim / st.max_ratio).min(1.0) } else { 0.0 };
-            // Affine estimate dP/ds ≈ z/(2s) (z = mean contact number), or the secant.
-            let affine = (2.0 * st.contacts as f64 / n).max(1.0) / (2.0 * s);
-            let slope = match prev {
-                Some((s0, p0)) if s0 > s && p0 > st.pressure => (p0 - st.pressure) / (s0 - s),
-                _ => affine,
-            };
-            let ds = ((st.pressure - p_aim) / slope).clamp(1e-6 * s, 0.03 * s);
-            prev = Some((s, st.pressure));
-            self.sys.set_scale(s - ds);
-            let (out, st2) = self.relax();
-            if out == Outcome::Relaxed {
-                return;
+            let local = goal.map_or(s, |g| g.min(s));
+            let (out, st) = self.relax(local);
+            if out == Outcome::Reached {
+                if let Some(g) = goal {
+                    if g <= s {
+                        self.sys.set_scale(g);
+                        return Ok(());
+                    }
+                }
+                // Relaxed at s: feasible; compress again towards the stuck scale.
+                s_lo = s;
+                saved.clone_from(&self.sys.x);
+            } else {
+                if st.s_ok > s_lo {
+                    s_lo = st.s_ok;
+                    saved.clone_from(&self.sys.x);
+                }
+                s_hi = s_hi.min(s);
             }
-            st = st2;
+            if s_hi - s_lo < DENSEST_GAP * s_lo {
+                break;
+            }
+            let s_new = if s_hi.is_finite() { s_lo + DECOMPRESS_KEEP * (s_hi - s_lo) } else { s * 1.01 };
+            self.sys.set_scale(s_new);
         }
-        // Not relaxed after many steps (should not happen): shrink until it does.
-        loop {
-            let s = self.sys.s * 0.99;
-            self.sys.set_scale(s);
-            if self.relax().0 == Outcome::Relaxed {
-                return;
+        self.sys.x.clone_from(&saved);
+        self.sys.set_scale(s_lo);
+        match goal {
+            Some(g) if s_lo < g => Err(s_lo),
+            _ => Ok(()),
+        }
+    }
+
+    /// Brings the packing to scale `goal` from its current configuration: by shrinking when
+    /// the current centres allow it, else by a quench slightly above `goal` and [`Run::compact`].
+    fn reach(&mut self, goal: f64) -> Result<(), f64> {
+        if goal <= self.sys.s {
+            // Shrinking never creates overlaps.
+            let st = self.sys.forces(RELAX_TOLERANCE);
+            if st.s_ok >= goal {
+                self.sys.set_scale(goal);
+                return Ok(());
             }
         }
+        self.sys.set_scale(goal * (1.0 + QUENCH_OVERSHOOT));
+        self.compact(Some(goal))
     }
 }
 
@@ -386,9 +430,7 @@ fn count_mode<R: Rng>(
     match *target {
         PorosityTarget::Box(phi) => {
             let mut run = Run::start(d, edges_for(phi), rng);
-            let (out, st) = run.relax();
-            if out != Outcome::Relaxed {
-                run.decompress(st);
+            if run.reach(1.0).is_err() {
                 let reached = run.box_porosity();
                 if reached - phi > 0.75 * POROSITY_TOLERANCE && on_unreachable == OnUnreachable::Fail {
                     return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
@@ -398,10 +440,7 @@ fn count_mode<R: Rng>(
         }
         PorosityTarget::Densest => {
             let mut run = Run::start(d, edges_for(DENSEST_START), rng);
-            let (out, st) = run.relax();
-            if out != Outcome::Relaxed {
-                run.decompress(st);
-            }
+            let _ = run.compact(None);
             Ok(run)
         }
         PorosityTarget::Core { value, margin } => {
@@ -411,11 +450,10 @@ fn count_mode<R: Rng>(
             let vol = e0[0] * e0[1] * e0[2];
             let phi0 = 1.0 - (1.0 - value) * (1.0 - WALL_LAYER * area / vol).max(0.5);
             let mut run = Run::start(d, edges_for(phi0), rng);
-            let (out, st) = run.relax();
-            let mut jammed_at: Option<f64> = None;
-            if out != Outcome::Relaxed {
-                run.decompress(st);
-                jammed_at = Some(run.sys.s);
+            // Densest scale found so far (a cap on the secant steps).
+            let mut s_max = f64::INFINITY;
+            if let Err(s) = run.reach(1.0) {
+                s_max = s;
             }
             // Secant iteration on s ↦ core porosity.
             let mut prev: Option<(f64, f64)> = None;
@@ -425,16 +463,12 @@ fn count_mode<R: Rng>(
                 if (c - value).abs() < CORE_ITERATION_TOLERANCE {
                     return Ok(run);
                 }
-                if c > value {
-                    if let Some(sj) = jammed_at {
-                        if s >= sj {
-                            // Already at the densest state and still too loose.
-                            return match on_unreachable {
-                                OnUnreachable::Fail => Err(PackingError::Unreachable { kind: "core", target: value, reached: c }),
-                                OnUnreachable::Densest => Ok(run),
-                            };
-                        }
-                    }
+                if c > value && s >= s_max * (1.0 - 1e-12) {
+                    // At the densest state and still too loose.
+                    return match on_unreachable {
+                        OnUnreachable::Fail => Err(PackingError::Unreachable { kind: "core", target: value, reached: c }),
+                        OnUnreachable::Densest => Ok(run),
+                    };
                 }
                 // Solid fraction of the core ∝ s³ to first order.
                 let guess = s * ((1.0 - value) / (1.0 - c)).cbrt();
@@ -442,18 +476,13 @@ fn count_mode<R: Rng>(
                     Some((s0, c0)) if (c0 - c).abs() > 1e-9 => s + (value - c) * (s - s0) / (c - c0),
                     _ => guess,
                 };
-                if !(s_new.is_finite()) || (s_new - s).abs() > 0.05 * s {
+                if !s_new.is_finite() || (s_new - s).abs() > 0.05 * s {
                     s_new = guess;
                 }
-                if let Some(sj) = jammed_at {
-                    s_new = s_new.min(sj);
-                }
+                s_new = s_new.min(s_max);
                 prev = Some((s, c));
-                run.sys.set_scale(s_new);
-                let (out, st) = run.relax();
-                if out != Outcome::Relaxed {
-                    run.decompress(st);
-                    jammed_at = Some(run.sys.s);
+                if let Err(sd) = run.reach(s_new) {
+                    s_max = sd;
                     prev = None;
                 }
             }
@@ -523,8 +552,7 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
         let dbar = d.iter().sum::<f64>() / d.len() as f64;
         let edges = [edges_m[0] / dbar, edges_m[1] / dbar, edges_m[2] / dbar];
         let mut run = Run::start(d, edges, &mut rng);
-        let (out, st) = run.relax();
-        if out == Outcome::Relaxed {
+        if run.reach(1.0).is_ok() {
             let got = run.box_porosity();
             if let Some((value, margin)) = core {
                 let c = run.core_porosity(margin);
@@ -542,7 +570,6 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
             }
             return Ok(run.finish());
         }
-        run.decompress(st);
         let reached = run.box_porosity();
         if matches!(spec.porosity, PorosityTarget::Box(_)) && spec.on_unreachable == OnUnreachable::Fail {
             return Err(PackingError::Unreachable { kind: "box", target: phi, reached });

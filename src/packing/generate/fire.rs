@@ -29,9 +29,12 @@ const DT_START: f64 = 0.1;
 const DT_MAX: f64 = 0.3;
 const DT_MIN: f64 = 0.002;
 
-/// Jammed: the largest net force is below this fraction of the mean contact force, with
-/// overlaps still above the tolerance (a local energy minimum with E > 0, O'Hern et al. 2003).
+/// Converged: the largest net force is below this fraction of the mean contact force (a local
+/// energy minimum, with E > 0 when jammed; O'Hern et al. 2003).
 const JAM_FORCE_RATIO: f64 = 1e-3;
+/// Stalled: the feasible scale `s_ok` gained less than `STALL_GAIN`·s over `STALL_WINDOW` steps.
+const STALL_WINDOW: usize = 300;
+const STALL_GAIN: f64 = 2e-6;
 
 /// Overlap statistics of a configuration.
 #[derive(Debug, Clone, Copy, Default)]
@@ -47,17 +50,21 @@ pub struct Stats {
     pub mean_force: f64,
     /// Largest net (projected) force on a sphere.
     pub max_force: f64,
+    /// Largest scale s' ≤ s at which the current centres have every pair overlap within the
+    /// tolerance: shrinking all radii by s'/s (centres fixed) reduces δ_ij by (s − s')(b_i + b_j),
+    /// so s' = min over pairs of (s(b_i+b_j) − δ_ij)/(b_i + b_j − tol·min(b_i, b_j)).
+    pub s_ok: f64,
 }
 
 /// How a minimisation ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
-    /// Max overlap below the tolerance.
-    Relaxed,
-    /// Forces balanced with overlaps above the tolerance.
-    Jammed,
+    /// `s_ok` reached the goal scale.
+    Reached,
+    /// Forces balanced (a local minimum) or `s_ok` no longer improving, below the goal.
+    Converged,
     /// Step budget exhausted.
-    Stalled,
+    Budget,
 }
 
 pub struct System {
@@ -157,13 +164,15 @@ impl System {
     }
 
     /// Computes the forces (projected on the wall constraints) and the overlap statistics.
-    pub fn forces(&mut self) -> Stats {
+    pub fn forces(&mut self, tol: f64) -> Stats {
         if !self.list_valid || self.list_stale() {
             self.build_list();
         }
         self.f.iter_mut().for_each(|f| *f = [0.0; 3]);
         let (x, r, f) = (&self.x, &self.r, &mut self.f);
         let mut max_ratio: f64 = 0.0;
+        let s = self.s;
+        let mut s_ok = s;
         let (mut contacts, mut sum_dd, mut sum_d) = (0usize, 0.0, 0.0);
         for &(i, j) in &self.pairs {
             let (i, j) = (i as usize, j as usize);
@@ -183,7 +192,11 @@ impl System {
                 contacts += 1;
                 sum_d += delta;
                 sum_dd += delta * sum;
-                max_ratio = max_ratio.max(delta / r[i].min(r[j]));
+                let rmin = r[i].min(r[j]);
+                max_ratio = max_ratio.max(delta / rmin);
+                if delta > tol * rmin {
+                    s_ok = s_ok.min(s * (sum - delta) / (sum - tol * rmin));
+                }
             }
         }
         let mut max_f2: f64 = 0.0;
@@ -202,6 +215,7 @@ impl System {
             pressure: if self.sum_d2 > 0.0 { sum_dd / self.sum_d2 } else { 0.0 },
             mean_force: if contacts > 0 { sum_d / contacts as f64 } else { 0.0 },
             max_force: max_f2.sqrt(),
+            s_ok,
         }
     }
 
@@ -220,19 +234,28 @@ impl System {
         }
     }
 
-    /// FIRE minimisation until the largest pair overlap is below `tol` (fraction of the smaller
-    /// radius), the packing is jammed, or `max_steps` have been taken.
-    pub fn minimise(&mut self, tol: f64, max_steps: usize) -> (Outcome, Stats) {
+    /// FIRE minimisation until the feasible scale `s_ok` (see [`Stats`]) reaches `goal`, the
+    /// forces balance, `s_ok` stalls, or `max_steps` have been taken. `tol` is the pair-overlap
+    /// tolerance (fraction of the smaller radius).
+    pub fn minimise(&mut self, goal: f64, tol: f64, max_steps: usize) -> (Outcome, Stats) {
         let n = self.x.len();
         let (mut dt, mut alpha, mut npos) = (DT_START, ALPHA_START, 0usize);
         self.v.iter_mut().for_each(|v| *v = [0.0; 3]);
-        let mut st = self.forces();
-        for _ in 0..max_steps {
-            if st.max_ratio < tol {
-                return (Outcome::Relaxed, st);
+        let mut st = self.forces(tol);
+        let (mut best, mut checkpoint) = (st.s_ok, st.s_ok);
+        for step in 0..max_steps {
+            if st.s_ok >= goal {
+                return (Outcome::Reached, st);
             }
             if st.max_force < JAM_FORCE_RATIO * st.mean_force {
-                return (Outcome::Jammed, st);
+                return (Outcome::Converged, st);
+            }
+            best = best.max(st.s_ok);
+            if step > 0 && step % STALL_WINDOW == 0 {
+                if best - checkpoint < STALL_GAIN * self.s {
+                    return (Outcome::Converged, st);
+                }
+                checkpoint = best;
             }
             self.steps += 1;
             // Power P = F·v decides between acceleration and a restart (Bitzek et al. 2006).
@@ -276,9 +299,9 @@ impl System {
                 }
                 self.project(i);
             }
-            st = self.forces();
+            st = self.forces(tol);
         }
-        let out = if st.max_ratio < tol { Outcome::Relaxed } else { Outcome::Stalled };
+        let out = if st.s_ok >= goal { Outcome::Reached } else { Outcome::Budget };
         (out, st)
     }
 }
