@@ -31,9 +31,12 @@ fn box_target_met_with_small_overlaps_inside_the_walls() {
     assert_eq!(p.len(), 1500);
     assert!((p.box_porosity() - 0.40).abs() <= 0.002, "{}", p.box_porosity());
     assert_valid(&p);
-    // A dense packing: most spheres touch several neighbours.
-    let i = info::describe(&p, 2.0);
-    assert!(i.coordination > 3.0, "coordination {}", i.coordination);
+    // Below jamming the frictionless spheres need not touch, but the packing is dense: the mean
+    // number of neighbours within a surface gap of 0.1 D̄ is well above 3.
+    let mut near = 0usize;
+    grid::for_pairs_within(&p.centers, &p.radii, 0.1 * p.mean_diameter(), |_, _, _| near += 1);
+    let z_near = 2.0 * near as f64 / p.len() as f64;
+    assert!(z_near > 3.0, "neighbours within 0.1 D̄: {z_near}");
 }
 
 #[test]
