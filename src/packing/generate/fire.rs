@@ -34,6 +34,8 @@ const DT_MIN: f64 = 0.002;
 const JAM_FORCE_RATIO: f64 = 1e-3;
 /// Stalled: the feasible scale `s_ok` gained less than `STALL_GAIN`·s over `STALL_WINDOW` steps.
 const STALL_WINDOW: usize = 300;
+/// Overlap statistics are computed every STATS_EVERY steps (a multiple divides STALL_WINDOW).
+const STATS_EVERY: usize = 10;
 const STALL_GAIN: f64 = 2e-6;
 
 /// Overlap statistics of a configuration.
@@ -101,7 +103,7 @@ impl System {
             f: vec![[0.0; 3]; n],
             pairs: Vec::new(),
             x_ref: Vec::new(),
-            skin: 0.25,
+            skin: 0.2,
             list_valid: false,
             sum_d2: 0.0,
             steps: 0,
@@ -163,6 +165,36 @@ impl System {
         })
     }
 
+    /// Forces only (projected on the wall constraints), without the statistics.
+    fn forces_fast(&mut self) {
+        if !self.list_valid || self.list_stale() {
+            self.build_list();
+        }
+        self.f.iter_mut().for_each(|f| *f = [0.0; 3]);
+        let (x, r, f) = (&self.x, &self.r, &mut self.f);
+        for &(i, j) in &self.pairs {
+            let (i, j) = (i as usize, j as usize);
+            let (xi, xj) = (x[i], x[j]);
+            let d = [xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let dist = d2.sqrt();
+            let delta = (r[i] + r[j] - dist).max(0.0);
+            let c = if dist > 0.0 { delta / dist } else { 0.0 };
+            for k in 0..3 {
+                f[i][k] += c * d[k];
+                f[j][k] -= c * d[k];
+            }
+        }
+        for (i, fi) in f.iter_mut().enumerate() {
+            for k in 0..3 {
+                let (lo, hi) = (self.lo[k] + r[i], self.hi[k] - r[i]);
+                if (x[i][k] <= lo && fi[k] < 0.0) || (x[i][k] >= hi && fi[k] > 0.0) {
+                    fi[k] = 0.0;
+                }
+            }
+        }
+    }
+
     /// Computes the forces (projected on the wall constraints) and the overlap statistics.
     pub fn forces(&mut self, tol: f64) -> Stats {
         if !self.list_valid || self.list_stale() {
@@ -174,30 +206,29 @@ impl System {
         let s = self.s;
         let mut s_ok = s;
         let (mut contacts, mut sum_dd, mut sum_d) = (0usize, 0.0, 0.0);
+        // Branch-free over the Verlet pairs (about half of them overlap: a branch would be
+        // mispredicted half the time); non-overlapping pairs contribute exact zeros.
         for &(i, j) in &self.pairs {
             let (i, j) = (i as usize, j as usize);
             let (xi, xj) = (x[i], x[j]);
             let d = [xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]];
             let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let sum = r[i] + r[j];
-            if d2 < sum * sum {
-                let dist = d2.sqrt();
-                let delta = sum - dist;
-                // Harmonic repulsion: F_i = δ n̂_ij, n̂_ij = (x_i − x_j)/|x_i − x_j|.
-                let c = if dist > 0.0 { delta / dist } else { 0.0 };
-                for k in 0..3 {
-                    f[i][k] += c * d[k];
-                    f[j][k] -= c * d[k];
-                }
-                contacts += 1;
-                sum_d += delta;
-                sum_dd += delta * sum;
-                let rmin = r[i].min(r[j]);
-                max_ratio = max_ratio.max(delta / rmin);
-                if delta > tol * rmin {
-                    s_ok = s_ok.min(s * (sum - delta) / (sum - tol * rmin));
-                }
+            let dist = d2.sqrt();
+            let delta = (sum - dist).max(0.0);
+            // Harmonic repulsion: F_i = δ n̂_ij, n̂_ij = (x_i − x_j)/|x_i − x_j|.
+            let c = if dist > 0.0 { delta / dist } else { 0.0 };
+            for k in 0..3 {
+                f[i][k] += c * d[k];
+                f[j][k] -= c * d[k];
             }
+            contacts += (delta > 0.0) as usize;
+            sum_d += delta;
+            sum_dd += delta * sum;
+            let rmin = r[i].min(r[j]);
+            max_ratio = max_ratio.max(delta / rmin);
+            let cand = s * (sum - delta) / (sum - tol * rmin);
+            s_ok = if delta > tol * rmin { s_ok.min(cand) } else { s_ok };
         }
         let mut max_f2: f64 = 0.0;
         for (i, fi) in f.iter_mut().enumerate() {
@@ -244,18 +275,20 @@ impl System {
         let mut st = self.forces(tol);
         let (mut best, mut checkpoint) = (st.s_ok, st.s_ok);
         for step in 0..max_steps {
-            if st.s_ok >= goal {
+            if step % STATS_EVERY != 0 {
+                // Stopping tests only on steps with fresh statistics.
+            } else if st.s_ok >= goal {
                 return (Outcome::Reached, st);
-            }
-            if st.max_force < JAM_FORCE_RATIO * st.mean_force {
+            } else if st.max_force < JAM_FORCE_RATIO * st.mean_force {
                 return (Outcome::Converged, st);
-            }
-            best = best.max(st.s_ok);
-            if step > 0 && step % STALL_WINDOW == 0 {
-                if best - checkpoint < STALL_GAIN * self.s {
-                    return (Outcome::Converged, st);
+            } else {
+                best = best.max(st.s_ok);
+                if step > 0 && step % STALL_WINDOW == 0 {
+                    if best - checkpoint < STALL_GAIN * self.s {
+                        return (Outcome::Converged, st);
+                    }
+                    checkpoint = best;
                 }
-                checkpoint = best;
             }
             self.steps += 1;
             // Power P = F·v decides between acceleration and a restart (Bitzek et al. 2006).
@@ -299,8 +332,15 @@ impl System {
                 }
                 self.project(i);
             }
-            st = self.forces(tol);
+            // Statistics (for the stopping tests) every STATS_EVERY steps; the forces are the
+            // same either way.
+            if (step + 1) % STATS_EVERY == 0 {
+                st = self.forces(tol);
+            } else {
+                self.forces_fast();
+            }
         }
+        st = self.forces(tol);
         let out = if st.s_ok >= goal { Outcome::Reached } else { Outcome::Budget };
         (out, st)
     }
