@@ -7,7 +7,9 @@
 //! targets 0.368 / 0.360 and Densest, one seed), `seeds4000` (10 seeds at N = 4000, cube,
 //! box target 0.374 and Densest, next to YADE's N4000), `quick` (N = 2000, 3 seeds).
 
-use porestudy::packing::{self, info, GenerateSpec, OnUnreachable, PorosityTarget, Psd, SampleSize};
+use porestudy::packing::{
+    self, info, GenerateSpec, OnUnreachable, PorosityTarget, Psd, SampleSize,
+};
 use std::path::Path;
 use std::time::Instant;
 
@@ -64,7 +66,11 @@ fn row(n: usize, t: &PorosityTarget, seed: u64) -> (f64, info::PackingInfo) {
 }
 
 fn empty() -> packing::Packing {
-    packing::Packing { bbox: packing::Aabb::new([0.0; 3], [1.0; 3]), centers: vec![], radii: vec![] }
+    packing::Packing {
+        bbox: packing::Aabb::new([0.0; 3], [1.0; 3]),
+        centers: vec![],
+        radii: vec![],
+    }
 }
 
 fn seeds(n: usize, count: u64, targets: &[PorosityTarget]) {
@@ -79,7 +85,8 @@ fn seeds(n: usize, count: u64, targets: &[PorosityTarget]) {
         }
         if !acc.is_empty() {
             let m = acc.len() as f64;
-            let mean = |f: &dyn Fn(&(f64, info::PackingInfo)) -> f64| acc.iter().map(f).sum::<f64>() / m;
+            let mean =
+                |f: &dyn Fn(&(f64, info::PackingInfo)) -> f64| acc.iter().map(f).sum::<f64>() / m;
             let sd = |f: &dyn Fn(&(f64, info::PackingInfo)) -> f64| {
                 let mu = mean(f);
                 (acc.iter().map(|x| (f(x) - mu).powi(2)).sum::<f64>() / (m - 1.0).max(1.0)).sqrt()
@@ -105,7 +112,10 @@ fn seeds(n: usize, count: u64, targets: &[PorosityTarget]) {
 }
 
 fn yade(n: usize) {
-    let path = format!("{}/../shared/fixtures/yade/packing_N{n}.txt", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../shared/fixtures/yade/packing_N{n}.txt",
+        env!("CARGO_MANIFEST_DIR")
+    );
     match packing::io::read(Path::new(&path)) {
         Ok(p) => {
             let i = info::describe(&p, MARGIN);
@@ -125,9 +135,16 @@ fn yade(n: usize) {
 }
 
 fn main() {
-    let mut cases: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let mut cases: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
     if let Ok(v) = std::env::var("PACKING_BENCH") {
-        cases.extend(v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()));
+        cases.extend(
+            v.split(',')
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty()),
+        );
     }
     if cases.is_empty() {
         cases = vec!["gen10k".into(), "gen40k".into(), "seeds4000".into()];
@@ -148,12 +165,20 @@ fn main() {
             }
             "seeds4000" => {
                 println!("\n### N = 4,000, cube, 10 seeds\n");
-                seeds(4000, 10, &[PorosityTarget::Box(0.374), PorosityTarget::Densest]);
+                seeds(
+                    4000,
+                    10,
+                    &[PorosityTarget::Box(0.374), PorosityTarget::Densest],
+                );
                 yade(4000);
             }
             "quick" => {
                 println!("\n### Quick: N = 2,000, cube, 3 seeds\n");
-                seeds(2000, 3, &[PorosityTarget::Box(0.38), PorosityTarget::Densest]);
+                seeds(
+                    2000,
+                    3,
+                    &[PorosityTarget::Box(0.38), PorosityTarget::Densest],
+                );
             }
             "bench" => {}
             other => eprintln!("unknown case `{other}` (gen10k, gen40k, seeds4000, quick)"),

@@ -8,20 +8,22 @@
 //!    spheres at full size fill it to the target box porosity; for [`SampleSize::Box`] the box is
 //!    given and `n` is the count whose solid volume best matches the target.
 //! 3. **Quench.** Centres uniformly at random in the box (a Poisson configuration, statistically
-//!    homogeneous and isotropic, with large overlaps), then the harmonic overlap energy
-//!    E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97, 170201 (2006); FIRE 2.0 form,
-//!    Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)), walls being hard constraints
-//!    (projected gradient). Below the jamming density the energy relaxes to zero; we stop when
-//!    the largest pair overlap is below [`RELAX_TOLERANCE`] of the smaller radius. This is the
-//!    "jamming from a random quench" protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306
-//!    (2003), who show that it gives the maximally random jammed state at φ_J.
-//! 4. **Jammed ⇒ decompress.** If the minimisation ends at forces in balance with overlaps left
-//!    (a local minimum with E > 0), the target is denser than the jamming point reached from
-//!    this configuration. The radii are then shrunk by a factor s < 1 in secant steps on the
-//!    (linear, for harmonic spheres) pressure–density relation until the packing relaxes: this is
-//!    the densest state of the method, the jamming point approached from above (Chaudhuri,
-//!    Berthier & Sastry, PRL 104, 165701 (2010)). [`PorosityTarget::Densest`] quenches at box
-//!    porosity [`DENSEST_START`] and decompresses.
+//!    homogeneous and isotropic, with large overlaps), radii scaled by s = goal·(1 + 0.003), then
+//!    the harmonic overlap energy E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97,
+//!    170201 (2006); FIRE 2.0 form, Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)),
+//!    walls being hard constraints (projected gradient). This is the "jamming from a random
+//!    quench" protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
+//! 4. **Feasible scale and bracketing.** During the minimisation we track s_ok, the largest
+//!    scale at which the current centres have every pair overlap within [`RELAX_TOLERANCE`]
+//!    (shrinking all radii with the centres fixed only reduces overlaps). As soon as s_ok ≥ goal,
+//!    the radii are set to the goal scale and we are done: the slow tail of the relaxation near
+//!    jamming is never needed. If the minimisation converges or stalls with s_ok < goal, the
+//!    jamming scale is bracketed between the best feasible s_ok (state saved) and the stuck s,
+//!    and s moves to s_lo + 0.4 (s_hi − s_lo), re-minimising from the current state, until the
+//!    bracket is narrower than 5·10⁻⁴ s. Near and above jamming FIRE converges fast, so the
+//!    jamming point is approached from above (Chaudhuri, Berthier & Sastry, PRL 104, 165701
+//!    (2010)). A goal above the final s_lo is unreachable; s_lo is the densest state of the
+//!    method. [`PorosityTarget::Densest`] starts at box porosity [`DENSEST_START`] with no goal.
 //! 5. **Core targets.** The walls loosen the first layers, so the box porosity exceeds the core
 //!    porosity. A [`PorosityTarget::Core`] run starts from a box porosity estimated with a wall
 //!    layer of excess void thickness ≈ 0.1 D̄, measures the core porosity exactly
@@ -122,7 +124,13 @@ pub fn generate(spec: &GenerateSpec, seed: u64) -> Result<Packing, PackingError>
         SampleSize::Count(n) => {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let d = spec.psd.sample(*n, &mut rng);
-            let run = count_mode(d, [1.0, spec.aspect, 1.0], &spec.porosity, spec.on_unreachable, &mut rng)?;
+            let run = count_mode(
+                d,
+                [1.0, spec.aspect, 1.0],
+                &spec.porosity,
+                spec.on_unreachable,
+                &mut rng,
+            )?;
             Ok(run.finish())
         }
         SampleSize::Box(edges) => box_mode(spec, *edges, seed),
@@ -139,7 +147,11 @@ fn spec_err(field: &str, value: impl std::fmt::Display, reason: impl Into<String
 
 fn check_porosity(field: &str, p: f64) -> Result<(), PackingError> {
     if !p.is_finite() || p <= 0.0 || p >= 1.0 {
-        return Err(spec_err(field, p, "porosity must be a finite number in (0, 1)"));
+        return Err(spec_err(
+            field,
+            p,
+            "porosity must be a finite number in (0, 1)",
+        ));
     }
     let (lo, hi) = POROSITY_RANGE;
     if p < lo {
@@ -150,14 +162,22 @@ fn check_porosity(field: &str, p: f64) -> Result<(), PackingError> {
         ));
     }
     if p > hi {
-        return Err(spec_err(field, p, format!("porosity above {hi} does not make a packing of touching spheres")));
+        return Err(spec_err(
+            field,
+            p,
+            format!("porosity above {hi} does not make a packing of touching spheres"),
+        ));
     }
     Ok(())
 }
 
 /// Checks the specification (independent of the seed).
 pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
-    Psd::new(&spec.psd.name, spec.psd.sizes.clone(), spec.psd.cumm.clone())?;
+    Psd::new(
+        &spec.psd.name,
+        spec.psd.sizes.clone(),
+        spec.psd.cumm.clone(),
+    )?;
     let (_, dmax) = spec.psd.range();
     let dmean = spec.psd.mean_diameter();
     match &spec.porosity {
@@ -165,7 +185,11 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
         PorosityTarget::Core { value, margin } => {
             check_porosity("porosity.core", *value)?;
             if !margin.is_finite() || *margin < 0.0 {
-                return Err(spec_err("porosity.margin", margin, "margin must be finite and ≥ 0 (in mean diameters)"));
+                return Err(spec_err(
+                    "porosity.margin",
+                    margin,
+                    "margin must be finite and ≥ 0 (in mean diameters)",
+                ));
             }
         }
         PorosityTarget::Densest => {}
@@ -174,17 +198,28 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
     let edges = match &spec.size {
         SampleSize::Count(n) => {
             if *n == 0 || *n > MAX_SPHERES {
-                return Err(spec_err("n", n, format!("the sphere count must be in 1..={MAX_SPHERES}")));
+                return Err(spec_err(
+                    "n",
+                    n,
+                    format!("the sphere count must be in 1..={MAX_SPHERES}"),
+                ));
             }
             let a = spec.aspect;
             if !a.is_finite() || a <= 0.0 {
-                return Err(spec_err("aspect", a, "the aspect ratio H/L must be a positive finite number"));
+                return Err(spec_err(
+                    "aspect",
+                    a,
+                    "the aspect ratio H/L must be a positive finite number",
+                ));
             }
             if a < ASPECT_RANGE.0 || a > ASPECT_RANGE.1 {
                 return Err(spec_err(
                     "aspect",
                     a,
-                    format!("the aspect ratio H/L must lie in [{}, {}]", ASPECT_RANGE.0, ASPECT_RANGE.1),
+                    format!(
+                        "the aspect ratio H/L must lie in [{}, {}]",
+                        ASPECT_RANGE.0, ASPECT_RANGE.1
+                    ),
                 ));
             }
             let phi = match spec.porosity {
@@ -198,7 +233,11 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
         SampleSize::Box(e) => {
             for (k, v) in e.iter().enumerate() {
                 if !v.is_finite() || *v <= 0.0 {
-                    return Err(spec_err(["box.x", "box.y", "box.z"][k], v, "box edges must be positive finite lengths (m)"));
+                    return Err(spec_err(
+                        ["box.x", "box.y", "box.z"][k],
+                        v,
+                        "box edges must be positive finite lengths (m)",
+                    ));
                 }
             }
             let phi = match spec.porosity {
@@ -207,7 +246,11 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
             };
             let n = (1.0 - phi) * e[0] * e[1] * e[2] / spec.psd.mean_sphere_volume();
             if n > MAX_SPHERES as f64 {
-                return Err(spec_err("box", format!("{e:?}"), format!("the box would hold {n:.0} spheres, more than {MAX_SPHERES}")));
+                return Err(spec_err(
+                    "box",
+                    format!("{e:?}"),
+                    format!("the box would hold {n:.0} spheres, more than {MAX_SPHERES}"),
+                ));
             }
             *e
         }
@@ -266,9 +309,14 @@ impl Run {
         }
         // Relabel in the order of 2-D̄ cells (x fastest): the neighbours of a sphere are then
         // close in memory. The permutation is a deterministic function of the positions.
-        let dims: Vec<usize> = edges.iter().map(|e| ((e / 2.0).ceil() as usize).max(1)).collect();
+        let dims: Vec<usize> = edges
+            .iter()
+            .map(|e| ((e / 2.0).ceil() as usize).max(1))
+            .collect();
         let key = |c: &[f64; 3]| {
-            let ijk: Vec<usize> = (0..3).map(|k| ((c[k] / 2.0) as usize).min(dims[k] - 1)).collect();
+            let ijk: Vec<usize> = (0..3)
+                .map(|k| ((c[k] / 2.0) as usize).min(dims[k] - 1))
+                .collect();
             (ijk[2] * dims[1] + ijk[1]) * dims[0] + ijk[0]
         };
         let mut order: Vec<usize> = (0..n).collect();
@@ -310,7 +358,9 @@ impl Run {
     /// The packing in SI units with the true diameters; the box follows the scale.
     fn finish(self) -> Packing {
         let f = self.dbar / self.sys.s;
-        let size: Vec<f64> = (0..3).map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f).collect();
+        let size: Vec<f64> = (0..3)
+            .map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f)
+            .collect();
         let radii: Vec<f64> = self.d.iter().map(|d| 0.5 * d).collect();
         let centers = self
             .sys
@@ -335,16 +385,7 @@ impl Run {
 
     /// Minimises at the current scale towards the feasible scale `goal`.
     fn relax(&mut self, goal: f64) -> (Outcome, Stats) {
-        let s0 = self.sys.steps;
-        let r = self.sys.minimise(goal, RELAX_TOLERANCE, MAX_STEPS);
-        if std::env::var_os("GEN_TRACE").is_some() {
-            eprintln!(
-                "relax s={:.6} phi={:.5} goal={:.6} -> {:?} steps={} builds={} s_ok={:.6} max_ratio={:.3e} p={:.3e} z={:.2} fmax/fmean={:.2e}",
-                self.sys.s, self.box_porosity(), goal, r.0, self.sys.steps - s0, self.sys.builds, r.1.s_ok, r.1.max_ratio, r.1.pressure,
-                2.0 * r.1.contacts as f64 / self.d.len() as f64, r.1.max_force / r.1.mean_force.max(1e-300)
-            );
-        }
-        r
+        self.sys.minimise(goal, RELAX_TOLERANCE, MAX_STEPS)
     }
 
     /// Drives the packing to scale `goal` with every pair overlap within [`RELAX_TOLERANCE`]
@@ -385,7 +426,11 @@ impl Run {
             if s_hi - s_lo < DENSEST_GAP * s_lo {
                 break;
             }
-            let s_new = if s_hi.is_finite() { s_lo + DECOMPRESS_KEEP * (s_hi - s_lo) } else { s * 1.01 };
+            let s_new = if s_hi.is_finite() {
+                s_lo + DECOMPRESS_KEEP * (s_hi - s_lo)
+            } else {
+                s * 1.01
+            };
             self.sys.set_scale(s_new);
         }
         self.sys.x.clone_from(&saved);
@@ -432,8 +477,14 @@ fn count_mode<R: Rng>(
             let mut run = Run::start(d, edges_for(phi), rng);
             if run.reach(1.0).is_err() {
                 let reached = run.box_porosity();
-                if reached - phi > 0.75 * POROSITY_TOLERANCE && on_unreachable == OnUnreachable::Fail {
-                    return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
+                if reached - phi > 0.75 * POROSITY_TOLERANCE
+                    && on_unreachable == OnUnreachable::Fail
+                {
+                    return Err(PackingError::Unreachable {
+                        kind: "box",
+                        target: phi,
+                        reached,
+                    });
                 }
             }
             Ok(run)
@@ -466,14 +517,20 @@ fn count_mode<R: Rng>(
                 if c > value && s >= s_max * (1.0 - 1e-12) {
                     // At the densest state and still too loose.
                     return match on_unreachable {
-                        OnUnreachable::Fail => Err(PackingError::Unreachable { kind: "core", target: value, reached: c }),
+                        OnUnreachable::Fail => Err(PackingError::Unreachable {
+                            kind: "core",
+                            target: value,
+                            reached: c,
+                        }),
                         OnUnreachable::Densest => Ok(run),
                     };
                 }
                 // Solid fraction of the core ∝ s³ to first order.
                 let guess = s * ((1.0 - value) / (1.0 - c)).cbrt();
                 let mut s_new = match prev {
-                    Some((s0, c0)) if (c0 - c).abs() > 1e-9 => s + (value - c) * (s - s0) / (c - c0),
+                    Some((s0, c0)) if (c0 - c).abs() > 1e-9 => {
+                        s + (value - c) * (s - s0) / (c - c0)
+                    }
                     _ => guess,
                 };
                 if !s_new.is_finite() || (s_new - s).abs() > 0.05 * s {
@@ -490,7 +547,11 @@ fn count_mode<R: Rng>(
             if (c - value).abs() <= POROSITY_TOLERANCE || on_unreachable == OnUnreachable::Densest {
                 Ok(run)
             } else {
-                Err(PackingError::Unreachable { kind: "core", target: value, reached: c })
+                Err(PackingError::Unreachable {
+                    kind: "core",
+                    target: value,
+                    reached: c,
+                })
             }
         }
     }
@@ -515,7 +576,13 @@ fn best_count(psd: &Psd, vol: f64, phi: f64, seed: u64) -> (Vec<f64>, ChaCha8Rng
     let mut err = por(&best.0) - phi;
     for _ in 0..200 {
         // Porosity too high → more spheres.
-        let m = if err > 0.0 { n + 1 } else if n > 1 { n - 1 } else { break };
+        let m = if err > 0.0 {
+            n + 1
+        } else if n > 1 {
+            n - 1
+        } else {
+            break;
+        };
         let cand = sample(psd, m, seed);
         let e = por(&cand.0) - phi;
         if e.abs() >= err.abs() {
@@ -542,7 +609,14 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
                 _ => None,
             };
             // Densest: aim a little looser than the pre-pass, which a new realisation may miss.
-            (if core.is_none() { phi + 0.5 * POROSITY_TOLERANCE } else { phi }, core)
+            (
+                if core.is_none() {
+                    phi + 0.5 * POROSITY_TOLERANCE
+                } else {
+                    phi
+                },
+                core,
+            )
         }
     };
     let mut aim = phi;
@@ -571,8 +645,14 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
             return Ok(run.finish());
         }
         let reached = run.box_porosity();
-        if matches!(spec.porosity, PorosityTarget::Box(_)) && spec.on_unreachable == OnUnreachable::Fail {
-            return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
+        if matches!(spec.porosity, PorosityTarget::Box(_))
+            && spec.on_unreachable == OnUnreachable::Fail
+        {
+            return Err(PackingError::Unreachable {
+                kind: "box",
+                target: phi,
+                reached,
+            });
         }
         // Fewer spheres: aim just looser than what this realisation reached.
         aim = reached + 0.5 * POROSITY_TOLERANCE;
@@ -581,6 +661,10 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
     // Give back the densest state reached (its box is the requested one scaled by 1/s).
     match last {
         Some(run) => Ok(run.finish()),
-        None => Err(spec_err("box", format!("{edges_m:?}"), "no packing could be generated")),
+        None => Err(spec_err(
+            "box",
+            format!("{edges_m:?}"),
+            "no packing could be generated",
+        )),
     }
 }

@@ -36,18 +36,11 @@ const JAM_FORCE_RATIO: f64 = 1e-3;
 const STALL_WINDOW: usize = 300;
 /// Overlap statistics are computed every STATS_EVERY steps (a multiple divides STALL_WINDOW).
 const STATS_EVERY: usize = 10;
-const STALL_GAIN: f64 = 2e-6;
+const STALL_GAIN: f64 = 5e-6;
 
 /// Overlap statistics of a configuration.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Stats {
-    /// max δ_ij / min(r_i, r_j).
-    pub max_ratio: f64,
-    /// Number of overlapping pairs.
-    pub contacts: usize,
-    /// Σ δ_ij (r_i + r_j) / Σ_i (2 r_i)²: a dimensionless pressure, linear in s − s_J above
-    /// jamming for harmonic spheres (O'Hern et al. 2003).
-    pub pressure: f64,
     /// Mean δ_ij over overlapping pairs (= mean contact force, stiffness 1).
     pub mean_force: f64,
     /// Largest net (projected) force on a sphere.
@@ -82,7 +75,6 @@ pub struct System {
     x_ref: Vec<[f64; 3]>,
     skin: f64,
     list_valid: bool,
-    sum_d2: f64,
     /// FIRE steps taken so far (diagnostics).
     pub steps: u64,
     /// Neighbour-list builds so far (diagnostics).
@@ -105,7 +97,6 @@ impl System {
             x_ref: Vec::new(),
             skin: 0.2,
             list_valid: false,
-            sum_d2: 0.0,
             steps: 0,
             builds: 0,
         };
@@ -119,7 +110,6 @@ impl System {
         for (r, b) in self.r.iter_mut().zip(&self.base_r) {
             *r = s * b;
         }
-        self.sum_d2 = self.r.iter().map(|r| 4.0 * r * r).sum();
         for i in 0..self.x.len() {
             let r = self.r[i];
             for k in 0..3 {
@@ -202,10 +192,9 @@ impl System {
         }
         self.f.iter_mut().for_each(|f| *f = [0.0; 3]);
         let (x, r, f) = (&self.x, &self.r, &mut self.f);
-        let mut max_ratio: f64 = 0.0;
         let s = self.s;
         let mut s_ok = s;
-        let (mut contacts, mut sum_dd, mut sum_d) = (0usize, 0.0, 0.0);
+        let (mut contacts, mut sum_d) = (0usize, 0.0);
         // Branch-free over the Verlet pairs (about half of them overlap: a branch would be
         // mispredicted half the time); non-overlapping pairs contribute exact zeros.
         for &(i, j) in &self.pairs {
@@ -224,11 +213,13 @@ impl System {
             }
             contacts += (delta > 0.0) as usize;
             sum_d += delta;
-            sum_dd += delta * sum;
             let rmin = r[i].min(r[j]);
-            max_ratio = max_ratio.max(delta / rmin);
             let cand = s * (sum - delta) / (sum - tol * rmin);
-            s_ok = if delta > tol * rmin { s_ok.min(cand) } else { s_ok };
+            s_ok = if delta > tol * rmin {
+                s_ok.min(cand)
+            } else {
+                s_ok
+            };
         }
         let mut max_f2: f64 = 0.0;
         for (i, fi) in f.iter_mut().enumerate() {
@@ -241,10 +232,11 @@ impl System {
             max_f2 = max_f2.max(fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2]);
         }
         Stats {
-            max_ratio,
-            contacts,
-            pressure: if self.sum_d2 > 0.0 { sum_dd / self.sum_d2 } else { 0.0 },
-            mean_force: if contacts > 0 { sum_d / contacts as f64 } else { 0.0 },
+            mean_force: if contacts > 0 {
+                sum_d / contacts as f64
+            } else {
+                0.0
+            },
             max_force: max_f2.sqrt(),
             s_ok,
         }
@@ -324,7 +316,11 @@ impl System {
                     ff += f[k] * f[k];
                 }
             }
-            let mix = if ff > 0.0 { alpha * (vv / ff).sqrt() } else { 0.0 };
+            let mix = if ff > 0.0 {
+                alpha * (vv / ff).sqrt()
+            } else {
+                0.0
+            };
             for i in 0..n {
                 for k in 0..3 {
                     self.v[i][k] = (1.0 - alpha) * self.v[i][k] + mix * self.f[i][k];
@@ -341,7 +337,11 @@ impl System {
             }
         }
         st = self.forces(tol);
-        let out = if st.s_ok >= goal { Outcome::Reached } else { Outcome::Budget };
+        let out = if st.s_ok >= goal {
+            Outcome::Reached
+        } else {
+            Outcome::Budget
+        };
         (out, st)
     }
 }
