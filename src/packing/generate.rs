@@ -8,20 +8,22 @@
 //!    spheres at full size fill it to the target box porosity; for [`SampleSize::Box`] the box is
 //!    given and `n` is the count whose solid volume best matches the target.
 //! 3. **Quench.** Centres uniformly at random in the box (a Poisson configuration, statistically
-//!    homogeneous and isotropic, with large overlaps), then the harmonic overlap energy
-//!    E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97, 170201 (2006); FIRE 2.0 form,
-//!    Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)), walls being hard constraints
-//!    (projected gradient). Below the jamming density the energy relaxes to zero; we stop when
-//!    the largest pair overlap is below [`RELAX_TOLERANCE`] of the smaller radius. This is the
-//!    "jamming from a random quench" protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306
-//!    (2003), who show that it gives the maximally random jammed state at φ_J.
-//! 4. **Jammed ⇒ decompress.** If the minimisation ends at forces in balance with overlaps left
-//!    (a local minimum with E > 0), the target is denser than the jamming point reached from
-//!    this configuration. The radii are then shrunk by a factor s < 1 in secant steps on the
-//!    (linear, for harmonic spheres) pressure–density relation until the packing relaxes: this is
-//!    the densest state of the method, the jamming point approached from above (Chaudhuri,
-//!    Berthier & Sastry, PRL 104, 165701 (2010)). [`PorosityTarget::Densest`] quenches at box
-//!    porosity [`DENSEST_START`] and decompresses.
+//!    homogeneous and isotropic, with large overlaps), radii scaled by s = goal·(1 + 0.003), then
+//!    the harmonic overlap energy E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97,
+//!    170201 (2006); FIRE 2.0 form, Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)),
+//!    walls being hard constraints (projected gradient). This is the "jamming from a random
+//!    quench" protocol of O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003).
+//! 4. **Feasible scale and bracketing.** During the minimisation we track s_ok, the largest
+//!    scale at which the current centres have every pair overlap within [`RELAX_TOLERANCE`]
+//!    (shrinking all radii with the centres fixed only reduces overlaps). As soon as s_ok ≥ goal,
+//!    the radii are set to the goal scale and we are done: the slow tail of the relaxation near
+//!    jamming is never needed. If the minimisation converges or stalls with s_ok < goal, the
+//!    jamming scale is bracketed between the best feasible s_ok (state saved) and the stuck s,
+//!    and s moves to s_lo + 0.4 (s_hi − s_lo), re-minimising from the current state, until the
+//!    bracket is narrower than 5·10⁻⁴ s. Near and above jamming FIRE converges fast, so the
+//!    jamming point is approached from above (Chaudhuri, Berthier & Sastry, PRL 104, 165701
+//!    (2010)). A goal above the final s_lo is unreachable; s_lo is the densest state of the
+//!    method. [`PorosityTarget::Densest`] starts at box porosity [`DENSEST_START`] with no goal.
 //! 5. **Core targets.** The walls loosen the first layers, so the box porosity exceeds the core
 //!    porosity. A [`PorosityTarget::Core`] run starts from a box porosity estimated with a wall
 //!    layer of excess void thickness ≈ 0.1 D̄, measures the core porosity exactly
@@ -104,6 +106,13 @@ pub const ASPECT_RANGE: (f64, f64) = (0.05, 20.0);
 
 /// FIRE step budget of one minimisation.
 const MAX_STEPS: usize = 60_000;
+/// Densest state: stop decompressing when s − s_ok < DENSEST_GAP·s (Δφ ≈ 3·0.64·gap).
+const DENSEST_GAP: f64 = 5e-4;
+/// Decompression step: s ← s_ok + DECOMPRESS_KEEP (s − s_ok).
+const DECOMPRESS_KEEP: f64 = 0.4;
+/// Quench at goal·(1 + QUENCH_OVERSHOOT): the slack lets overlaps above the tolerance be
+/// removed by the final radius shrink instead of by the slow relaxation near jamming.
+const QUENCH_OVERSHOOT: f64 = 0.003;
 /// Excess void thickness of a wall layer, in D̄ (first guess of the wall effect; from YADE's
 /// N4000: box 0.374 vs core ≈ 0.35 at L ≈ 15 D̄).
 const WALL_LAYER: f64 = 0.1;
@@ -115,7 +124,13 @@ pub fn generate(spec: &GenerateSpec, seed: u64) -> Result<Packing, PackingError>
         SampleSize::Count(n) => {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let d = spec.psd.sample(*n, &mut rng);
-            let run = count_mode(d, [1.0, spec.aspect, 1.0], &spec.porosity, spec.on_unreachable, &mut rng)?;
+            let run = count_mode(
+                d,
+                [1.0, spec.aspect, 1.0],
+                &spec.porosity,
+                spec.on_unreachable,
+                &mut rng,
+            )?;
             Ok(run.finish())
         }
         SampleSize::Box(edges) => box_mode(spec, *edges, seed),
@@ -132,7 +147,11 @@ fn spec_err(field: &str, value: impl std::fmt::Display, reason: impl Into<String
 
 fn check_porosity(field: &str, p: f64) -> Result<(), PackingError> {
     if !p.is_finite() || p <= 0.0 || p >= 1.0 {
-        return Err(spec_err(field, p, "porosity must be a finite number in (0, 1)"));
+        return Err(spec_err(
+            field,
+            p,
+            "porosity must be a finite number in (0, 1)",
+        ));
     }
     let (lo, hi) = POROSITY_RANGE;
     if p < lo {
@@ -143,14 +162,22 @@ fn check_porosity(field: &str, p: f64) -> Result<(), PackingError> {
         ));
     }
     if p > hi {
-        return Err(spec_err(field, p, format!("porosity above {hi} does not make a packing of touching spheres")));
+        return Err(spec_err(
+            field,
+            p,
+            format!("porosity above {hi} does not make a packing of touching spheres"),
+        ));
     }
     Ok(())
 }
 
 /// Checks the specification (independent of the seed).
 pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
-    Psd::new(&spec.psd.name, spec.psd.sizes.clone(), spec.psd.cumm.clone())?;
+    Psd::new(
+        &spec.psd.name,
+        spec.psd.sizes.clone(),
+        spec.psd.cumm.clone(),
+    )?;
     let (_, dmax) = spec.psd.range();
     let dmean = spec.psd.mean_diameter();
     match &spec.porosity {
@@ -158,7 +185,11 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
         PorosityTarget::Core { value, margin } => {
             check_porosity("porosity.core", *value)?;
             if !margin.is_finite() || *margin < 0.0 {
-                return Err(spec_err("porosity.margin", margin, "margin must be finite and ≥ 0 (in mean diameters)"));
+                return Err(spec_err(
+                    "porosity.margin",
+                    margin,
+                    "margin must be finite and ≥ 0 (in mean diameters)",
+                ));
             }
         }
         PorosityTarget::Densest => {}
@@ -167,17 +198,28 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
     let edges = match &spec.size {
         SampleSize::Count(n) => {
             if *n == 0 || *n > MAX_SPHERES {
-                return Err(spec_err("n", n, format!("the sphere count must be in 1..={MAX_SPHERES}")));
+                return Err(spec_err(
+                    "n",
+                    n,
+                    format!("the sphere count must be in 1..={MAX_SPHERES}"),
+                ));
             }
             let a = spec.aspect;
             if !a.is_finite() || a <= 0.0 {
-                return Err(spec_err("aspect", a, "the aspect ratio H/L must be a positive finite number"));
+                return Err(spec_err(
+                    "aspect",
+                    a,
+                    "the aspect ratio H/L must be a positive finite number",
+                ));
             }
             if a < ASPECT_RANGE.0 || a > ASPECT_RANGE.1 {
                 return Err(spec_err(
                     "aspect",
                     a,
-                    format!("the aspect ratio H/L must lie in [{}, {}]", ASPECT_RANGE.0, ASPECT_RANGE.1),
+                    format!(
+                        "the aspect ratio H/L must lie in [{}, {}]",
+                        ASPECT_RANGE.0, ASPECT_RANGE.1
+                    ),
                 ));
             }
             let phi = match spec.porosity {
@@ -191,7 +233,11 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
         SampleSize::Box(e) => {
             for (k, v) in e.iter().enumerate() {
                 if !v.is_finite() || *v <= 0.0 {
-                    return Err(spec_err(["box.x", "box.y", "box.z"][k], v, "box edges must be positive finite lengths (m)"));
+                    return Err(spec_err(
+                        ["box.x", "box.y", "box.z"][k],
+                        v,
+                        "box edges must be positive finite lengths (m)",
+                    ));
                 }
             }
             let phi = match spec.porosity {
@@ -200,7 +246,11 @@ pub fn validate(spec: &GenerateSpec) -> Result<(), PackingError> {
             };
             let n = (1.0 - phi) * e[0] * e[1] * e[2] / spec.psd.mean_sphere_volume();
             if n > MAX_SPHERES as f64 {
-                return Err(spec_err("box", format!("{e:?}"), format!("the box would hold {n:.0} spheres, more than {MAX_SPHERES}")));
+                return Err(spec_err(
+                    "box",
+                    format!("{e:?}"),
+                    format!("the box would hold {n:.0} spheres, more than {MAX_SPHERES}"),
+                ));
             }
             *e
         }
@@ -259,9 +309,14 @@ impl Run {
         }
         // Relabel in the order of 2-D̄ cells (x fastest): the neighbours of a sphere are then
         // close in memory. The permutation is a deterministic function of the positions.
-        let dims: Vec<usize> = edges.iter().map(|e| ((e / 2.0).ceil() as usize).max(1)).collect();
+        let dims: Vec<usize> = edges
+            .iter()
+            .map(|e| ((e / 2.0).ceil() as usize).max(1))
+            .collect();
         let key = |c: &[f64; 3]| {
-            let ijk: Vec<usize> = (0..3).map(|k| ((c[k] / 2.0) as usize).min(dims[k] - 1)).collect();
+            let ijk: Vec<usize> = (0..3)
+                .map(|k| ((c[k] / 2.0) as usize).min(dims[k] - 1))
+                .collect();
             (ijk[2] * dims[1] + ijk[1]) * dims[0] + ijk[0]
         };
         let mut order: Vec<usize> = (0..n).collect();
@@ -303,7 +358,9 @@ impl Run {
     /// The packing in SI units with the true diameters; the box follows the scale.
     fn finish(self) -> Packing {
         let f = self.dbar / self.sys.s;
-        let size: Vec<f64> = (0..3).map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f).collect();
+        let size: Vec<f64> = (0..3)
+            .map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f)
+            .collect();
         let radii: Vec<f64> = self.d.iter().map(|d| 0.5 * d).collect();
         let centers = self
             .sys
@@ -326,45 +383,77 @@ impl Run {
         }
     }
 
-    /// Minimises at the current scale.
-    fn relax(&mut self) -> (Outcome, Stats) {
-        self.sys.minimise(RELAX_TOLERANCE, MAX_STEPS)
+    /// Minimises at the current scale towards the feasible scale `goal`.
+    fn relax(&mut self, goal: f64) -> (Outcome, Stats) {
+        self.sys.minimise(goal, RELAX_TOLERANCE, MAX_STEPS)
     }
 
-    /// From a jammed (or stalled) state, shrinks the radii until the packing relaxes: the
-    /// densest state of the method. Secant steps on the pressure, which is linear in s − s_J
-    /// above jamming for harmonic spheres (O'Hern et al. 2003).
-    fn decompress(&mut self, mut st: Stats) {
-        let aim = 0.5 * RELAX_TOLERANCE;
-        let n = self.sys.r.len() as f64;
-        let mut prev: Option<(f64, f64)> = None;
+    /// Drives the packing to scale `goal` with every pair overlap within [`RELAX_TOLERANCE`]
+    /// (`Ok`), or, when that is denser than the method reaches (or `goal` is `None`), to the
+    /// densest such state (`Err(s)` with its scale; for `None` that is the result).
+    ///
+    /// Each round minimises at the current scale s (≥ goal) until the feasible scale s_ok (the
+    /// largest s' at which the centres have overlaps within tolerance, see `fire::Stats`)
+    /// reaches the goal or stops improving; then s moves down towards s_ok. Above jamming FIRE
+    /// converges fast (the energy minimum is isolated), so the jamming point is approached from
+    /// above (Chaudhuri, Berthier & Sastry, PRL 104, 165701 (2010)) and the final radius shrink
+    /// s → s_ok needs no further minimisation.
+    fn compact(&mut self, goal: Option<f64>) -> Result<(), f64> {
+        // Bracket of the jamming scale: s_lo feasible (state saved), s_hi stuck.
+        let (mut s_lo, mut s_hi) = (0.0, f64::INFINITY);
+        let mut saved: Vec<[f64; 3]> = self.sys.x.clone();
         for _ in 0..60 {
             let s = self.sys.s;
-            // Pressure at which the max overlap would be `aim` (max overlap ∝ pressure).
-            let p_aim = if st.max_ratio > 0.0 { st.pressure * (aim / st.max_ratio).min(1.0) } else { 0.0 };
-            // Affine estimate dP/ds ≈ z/(2s) (z = mean contact number), or the secant.
-            let affine = (2.0 * st.contacts as f64 / n).max(1.0) / (2.0 * s);
-            let slope = match prev {
-                Some((s0, p0)) if s0 > s && p0 > st.pressure => (p0 - st.pressure) / (s0 - s),
-                _ => affine,
+            let local = goal.map_or(s, |g| g.min(s));
+            let (out, st) = self.relax(local);
+            if out == Outcome::Reached {
+                if let Some(g) = goal {
+                    if g <= s {
+                        self.sys.set_scale(g);
+                        return Ok(());
+                    }
+                }
+                // Relaxed at s: feasible; compress again towards the stuck scale.
+                s_lo = s;
+                saved.clone_from(&self.sys.x);
+            } else {
+                if st.s_ok > s_lo {
+                    s_lo = st.s_ok;
+                    saved.clone_from(&self.sys.x);
+                }
+                s_hi = s_hi.min(s);
+            }
+            if s_hi - s_lo < DENSEST_GAP * s_lo {
+                break;
+            }
+            let s_new = if s_hi.is_finite() {
+                s_lo + DECOMPRESS_KEEP * (s_hi - s_lo)
+            } else {
+                s * 1.01
             };
-            let ds = ((st.pressure - p_aim) / slope).clamp(1e-6 * s, 0.03 * s);
-            prev = Some((s, st.pressure));
-            self.sys.set_scale(s - ds);
-            let (out, st2) = self.relax();
-            if out == Outcome::Relaxed {
-                return;
-            }
-            st = st2;
+            self.sys.set_scale(s_new);
         }
-        // Not relaxed after many steps (should not happen): shrink until it does.
-        loop {
-            let s = self.sys.s * 0.99;
-            self.sys.set_scale(s);
-            if self.relax().0 == Outcome::Relaxed {
-                return;
+        self.sys.x.clone_from(&saved);
+        self.sys.set_scale(s_lo);
+        match goal {
+            Some(g) if s_lo < g => Err(s_lo),
+            _ => Ok(()),
+        }
+    }
+
+    /// Brings the packing to scale `goal` from its current configuration: by shrinking when
+    /// the current centres allow it, else by a quench slightly above `goal` and [`Run::compact`].
+    fn reach(&mut self, goal: f64) -> Result<(), f64> {
+        if goal <= self.sys.s {
+            // Shrinking never creates overlaps.
+            let st = self.sys.forces(RELAX_TOLERANCE);
+            if st.s_ok >= goal {
+                self.sys.set_scale(goal);
+                return Ok(());
             }
         }
+        self.sys.set_scale(goal * (1.0 + QUENCH_OVERSHOOT));
+        self.compact(Some(goal))
     }
 }
 
@@ -386,22 +475,23 @@ fn count_mode<R: Rng>(
     match *target {
         PorosityTarget::Box(phi) => {
             let mut run = Run::start(d, edges_for(phi), rng);
-            let (out, st) = run.relax();
-            if out != Outcome::Relaxed {
-                run.decompress(st);
+            if run.reach(1.0).is_err() {
                 let reached = run.box_porosity();
-                if reached - phi > 0.75 * POROSITY_TOLERANCE && on_unreachable == OnUnreachable::Fail {
-                    return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
+                if reached - phi > 0.75 * POROSITY_TOLERANCE
+                    && on_unreachable == OnUnreachable::Fail
+                {
+                    return Err(PackingError::Unreachable {
+                        kind: "box",
+                        target: phi,
+                        reached,
+                    });
                 }
             }
             Ok(run)
         }
         PorosityTarget::Densest => {
             let mut run = Run::start(d, edges_for(DENSEST_START), rng);
-            let (out, st) = run.relax();
-            if out != Outcome::Relaxed {
-                run.decompress(st);
-            }
+            let _ = run.compact(None);
             Ok(run)
         }
         PorosityTarget::Core { value, margin } => {
@@ -411,11 +501,10 @@ fn count_mode<R: Rng>(
             let vol = e0[0] * e0[1] * e0[2];
             let phi0 = 1.0 - (1.0 - value) * (1.0 - WALL_LAYER * area / vol).max(0.5);
             let mut run = Run::start(d, edges_for(phi0), rng);
-            let (out, st) = run.relax();
-            let mut jammed_at: Option<f64> = None;
-            if out != Outcome::Relaxed {
-                run.decompress(st);
-                jammed_at = Some(run.sys.s);
+            // Densest scale found so far (a cap on the secant steps).
+            let mut s_max = f64::INFINITY;
+            if let Err(s) = run.reach(1.0) {
+                s_max = s;
             }
             // Secant iteration on s ↦ core porosity.
             let mut prev: Option<(f64, f64)> = None;
@@ -425,35 +514,32 @@ fn count_mode<R: Rng>(
                 if (c - value).abs() < CORE_ITERATION_TOLERANCE {
                     return Ok(run);
                 }
-                if c > value {
-                    if let Some(sj) = jammed_at {
-                        if s >= sj {
-                            // Already at the densest state and still too loose.
-                            return match on_unreachable {
-                                OnUnreachable::Fail => Err(PackingError::Unreachable { kind: "core", target: value, reached: c }),
-                                OnUnreachable::Densest => Ok(run),
-                            };
-                        }
-                    }
+                if c > value && s >= s_max * (1.0 - 1e-12) {
+                    // At the densest state and still too loose.
+                    return match on_unreachable {
+                        OnUnreachable::Fail => Err(PackingError::Unreachable {
+                            kind: "core",
+                            target: value,
+                            reached: c,
+                        }),
+                        OnUnreachable::Densest => Ok(run),
+                    };
                 }
                 // Solid fraction of the core ∝ s³ to first order.
                 let guess = s * ((1.0 - value) / (1.0 - c)).cbrt();
                 let mut s_new = match prev {
-                    Some((s0, c0)) if (c0 - c).abs() > 1e-9 => s + (value - c) * (s - s0) / (c - c0),
+                    Some((s0, c0)) if (c0 - c).abs() > 1e-9 => {
+                        s + (value - c) * (s - s0) / (c - c0)
+                    }
                     _ => guess,
                 };
-                if !(s_new.is_finite()) || (s_new - s).abs() > 0.05 * s {
+                if !s_new.is_finite() || (s_new - s).abs() > 0.05 * s {
                     s_new = guess;
                 }
-                if let Some(sj) = jammed_at {
-                    s_new = s_new.min(sj);
-                }
+                s_new = s_new.min(s_max);
                 prev = Some((s, c));
-                run.sys.set_scale(s_new);
-                let (out, st) = run.relax();
-                if out != Outcome::Relaxed {
-                    run.decompress(st);
-                    jammed_at = Some(run.sys.s);
+                if let Err(sd) = run.reach(s_new) {
+                    s_max = sd;
                     prev = None;
                 }
             }
@@ -461,7 +547,11 @@ fn count_mode<R: Rng>(
             if (c - value).abs() <= POROSITY_TOLERANCE || on_unreachable == OnUnreachable::Densest {
                 Ok(run)
             } else {
-                Err(PackingError::Unreachable { kind: "core", target: value, reached: c })
+                Err(PackingError::Unreachable {
+                    kind: "core",
+                    target: value,
+                    reached: c,
+                })
             }
         }
     }
@@ -486,7 +576,13 @@ fn best_count(psd: &Psd, vol: f64, phi: f64, seed: u64) -> (Vec<f64>, ChaCha8Rng
     let mut err = por(&best.0) - phi;
     for _ in 0..200 {
         // Porosity too high → more spheres.
-        let m = if err > 0.0 { n + 1 } else if n > 1 { n - 1 } else { break };
+        let m = if err > 0.0 {
+            n + 1
+        } else if n > 1 {
+            n - 1
+        } else {
+            break;
+        };
         let cand = sample(psd, m, seed);
         let e = por(&cand.0) - phi;
         if e.abs() >= err.abs() {
@@ -513,7 +609,14 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
                 _ => None,
             };
             // Densest: aim a little looser than the pre-pass, which a new realisation may miss.
-            (if core.is_none() { phi + 0.5 * POROSITY_TOLERANCE } else { phi }, core)
+            (
+                if core.is_none() {
+                    phi + 0.5 * POROSITY_TOLERANCE
+                } else {
+                    phi
+                },
+                core,
+            )
         }
     };
     let mut aim = phi;
@@ -523,8 +626,7 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
         let dbar = d.iter().sum::<f64>() / d.len() as f64;
         let edges = [edges_m[0] / dbar, edges_m[1] / dbar, edges_m[2] / dbar];
         let mut run = Run::start(d, edges, &mut rng);
-        let (out, st) = run.relax();
-        if out == Outcome::Relaxed {
+        if run.reach(1.0).is_ok() {
             let got = run.box_porosity();
             if let Some((value, margin)) = core {
                 let c = run.core_porosity(margin);
@@ -542,10 +644,15 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
             }
             return Ok(run.finish());
         }
-        run.decompress(st);
         let reached = run.box_porosity();
-        if matches!(spec.porosity, PorosityTarget::Box(_)) && spec.on_unreachable == OnUnreachable::Fail {
-            return Err(PackingError::Unreachable { kind: "box", target: phi, reached });
+        if matches!(spec.porosity, PorosityTarget::Box(_))
+            && spec.on_unreachable == OnUnreachable::Fail
+        {
+            return Err(PackingError::Unreachable {
+                kind: "box",
+                target: phi,
+                reached,
+            });
         }
         // Fewer spheres: aim just looser than what this realisation reached.
         aim = reached + 0.5 * POROSITY_TOLERANCE;
@@ -554,6 +661,10 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
     // Give back the densest state reached (its box is the requested one scaled by 1/s).
     match last {
         Some(run) => Ok(run.finish()),
-        None => Err(spec_err("box", format!("{edges_m:?}"), "no packing could be generated")),
+        None => Err(spec_err(
+            "box",
+            format!("{edges_m:?}"),
+            "no packing could be generated",
+        )),
     }
 }

@@ -29,35 +29,37 @@ const DT_START: f64 = 0.1;
 const DT_MAX: f64 = 0.3;
 const DT_MIN: f64 = 0.002;
 
-/// Jammed: the largest net force is below this fraction of the mean contact force, with
-/// overlaps still above the tolerance (a local energy minimum with E > 0, O'Hern et al. 2003).
+/// Converged: the largest net force is below this fraction of the mean contact force (a local
+/// energy minimum, with E > 0 when jammed; O'Hern et al. 2003).
 const JAM_FORCE_RATIO: f64 = 1e-3;
+/// Stalled: the feasible scale `s_ok` gained less than `STALL_GAIN`·s over `STALL_WINDOW` steps.
+const STALL_WINDOW: usize = 300;
+/// Overlap statistics are computed every STATS_EVERY steps (a multiple divides STALL_WINDOW).
+const STATS_EVERY: usize = 10;
+const STALL_GAIN: f64 = 5e-6;
 
 /// Overlap statistics of a configuration.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Stats {
-    /// max δ_ij / min(r_i, r_j).
-    pub max_ratio: f64,
-    /// Number of overlapping pairs.
-    pub contacts: usize,
-    /// Σ δ_ij (r_i + r_j) / Σ_i (2 r_i)²: a dimensionless pressure, linear in s − s_J above
-    /// jamming for harmonic spheres (O'Hern et al. 2003).
-    pub pressure: f64,
     /// Mean δ_ij over overlapping pairs (= mean contact force, stiffness 1).
     pub mean_force: f64,
     /// Largest net (projected) force on a sphere.
     pub max_force: f64,
+    /// Largest scale s' ≤ s at which the current centres have every pair overlap within the
+    /// tolerance: shrinking all radii by s'/s (centres fixed) reduces δ_ij by (s − s')(b_i + b_j),
+    /// so s' = min over pairs of (s(b_i+b_j) − δ_ij)/(b_i + b_j − tol·min(b_i, b_j)).
+    pub s_ok: f64,
 }
 
 /// How a minimisation ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
-    /// Max overlap below the tolerance.
-    Relaxed,
-    /// Forces balanced with overlaps above the tolerance.
-    Jammed,
+    /// `s_ok` reached the goal scale.
+    Reached,
+    /// Forces balanced (a local minimum) or `s_ok` no longer improving, below the goal.
+    Converged,
     /// Step budget exhausted.
-    Stalled,
+    Budget,
 }
 
 pub struct System {
@@ -73,7 +75,6 @@ pub struct System {
     x_ref: Vec<[f64; 3]>,
     skin: f64,
     list_valid: bool,
-    sum_d2: f64,
     /// FIRE steps taken so far (diagnostics).
     pub steps: u64,
     /// Neighbour-list builds so far (diagnostics).
@@ -94,9 +95,8 @@ impl System {
             f: vec![[0.0; 3]; n],
             pairs: Vec::new(),
             x_ref: Vec::new(),
-            skin: 0.25,
+            skin: 0.2,
             list_valid: false,
-            sum_d2: 0.0,
             steps: 0,
             builds: 0,
         };
@@ -110,7 +110,6 @@ impl System {
         for (r, b) in self.r.iter_mut().zip(&self.base_r) {
             *r = s * b;
         }
-        self.sum_d2 = self.r.iter().map(|r| 4.0 * r * r).sum();
         for i in 0..self.x.len() {
             let r = self.r[i];
             for k in 0..3 {
@@ -156,35 +155,71 @@ impl System {
         })
     }
 
-    /// Computes the forces (projected on the wall constraints) and the overlap statistics.
-    pub fn forces(&mut self) -> Stats {
+    /// Forces only (projected on the wall constraints), without the statistics.
+    fn forces_fast(&mut self) {
         if !self.list_valid || self.list_stale() {
             self.build_list();
         }
         self.f.iter_mut().for_each(|f| *f = [0.0; 3]);
         let (x, r, f) = (&self.x, &self.r, &mut self.f);
-        let mut max_ratio: f64 = 0.0;
-        let (mut contacts, mut sum_dd, mut sum_d) = (0usize, 0.0, 0.0);
+        for &(i, j) in &self.pairs {
+            let (i, j) = (i as usize, j as usize);
+            let (xi, xj) = (x[i], x[j]);
+            let d = [xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let dist = d2.sqrt();
+            let delta = (r[i] + r[j] - dist).max(0.0);
+            let c = if dist > 0.0 { delta / dist } else { 0.0 };
+            for k in 0..3 {
+                f[i][k] += c * d[k];
+                f[j][k] -= c * d[k];
+            }
+        }
+        for (i, fi) in f.iter_mut().enumerate() {
+            for k in 0..3 {
+                let (lo, hi) = (self.lo[k] + r[i], self.hi[k] - r[i]);
+                if (x[i][k] <= lo && fi[k] < 0.0) || (x[i][k] >= hi && fi[k] > 0.0) {
+                    fi[k] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Computes the forces (projected on the wall constraints) and the overlap statistics.
+    pub fn forces(&mut self, tol: f64) -> Stats {
+        if !self.list_valid || self.list_stale() {
+            self.build_list();
+        }
+        self.f.iter_mut().for_each(|f| *f = [0.0; 3]);
+        let (x, r, f) = (&self.x, &self.r, &mut self.f);
+        let s = self.s;
+        let mut s_ok = s;
+        let (mut contacts, mut sum_d) = (0usize, 0.0);
+        // Branch-free over the Verlet pairs (about half of them overlap: a branch would be
+        // mispredicted half the time); non-overlapping pairs contribute exact zeros.
         for &(i, j) in &self.pairs {
             let (i, j) = (i as usize, j as usize);
             let (xi, xj) = (x[i], x[j]);
             let d = [xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]];
             let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let sum = r[i] + r[j];
-            if d2 < sum * sum {
-                let dist = d2.sqrt();
-                let delta = sum - dist;
-                // Harmonic repulsion: F_i = δ n̂_ij, n̂_ij = (x_i − x_j)/|x_i − x_j|.
-                let c = if dist > 0.0 { delta / dist } else { 0.0 };
-                for k in 0..3 {
-                    f[i][k] += c * d[k];
-                    f[j][k] -= c * d[k];
-                }
-                contacts += 1;
-                sum_d += delta;
-                sum_dd += delta * sum;
-                max_ratio = max_ratio.max(delta / r[i].min(r[j]));
+            let dist = d2.sqrt();
+            let delta = (sum - dist).max(0.0);
+            // Harmonic repulsion: F_i = δ n̂_ij, n̂_ij = (x_i − x_j)/|x_i − x_j|.
+            let c = if dist > 0.0 { delta / dist } else { 0.0 };
+            for k in 0..3 {
+                f[i][k] += c * d[k];
+                f[j][k] -= c * d[k];
             }
+            contacts += (delta > 0.0) as usize;
+            sum_d += delta;
+            let rmin = r[i].min(r[j]);
+            let cand = s * (sum - delta) / (sum - tol * rmin);
+            s_ok = if delta > tol * rmin {
+                s_ok.min(cand)
+            } else {
+                s_ok
+            };
         }
         let mut max_f2: f64 = 0.0;
         for (i, fi) in f.iter_mut().enumerate() {
@@ -197,11 +232,13 @@ impl System {
             max_f2 = max_f2.max(fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2]);
         }
         Stats {
-            max_ratio,
-            contacts,
-            pressure: if self.sum_d2 > 0.0 { sum_dd / self.sum_d2 } else { 0.0 },
-            mean_force: if contacts > 0 { sum_d / contacts as f64 } else { 0.0 },
+            mean_force: if contacts > 0 {
+                sum_d / contacts as f64
+            } else {
+                0.0
+            },
             max_force: max_f2.sqrt(),
+            s_ok,
         }
     }
 
@@ -220,19 +257,30 @@ impl System {
         }
     }
 
-    /// FIRE minimisation until the largest pair overlap is below `tol` (fraction of the smaller
-    /// radius), the packing is jammed, or `max_steps` have been taken.
-    pub fn minimise(&mut self, tol: f64, max_steps: usize) -> (Outcome, Stats) {
+    /// FIRE minimisation until the feasible scale `s_ok` (see [`Stats`]) reaches `goal`, the
+    /// forces balance, `s_ok` stalls, or `max_steps` have been taken. `tol` is the pair-overlap
+    /// tolerance (fraction of the smaller radius).
+    pub fn minimise(&mut self, goal: f64, tol: f64, max_steps: usize) -> (Outcome, Stats) {
         let n = self.x.len();
         let (mut dt, mut alpha, mut npos) = (DT_START, ALPHA_START, 0usize);
         self.v.iter_mut().for_each(|v| *v = [0.0; 3]);
-        let mut st = self.forces();
-        for _ in 0..max_steps {
-            if st.max_ratio < tol {
-                return (Outcome::Relaxed, st);
-            }
-            if st.max_force < JAM_FORCE_RATIO * st.mean_force {
-                return (Outcome::Jammed, st);
+        let mut st = self.forces(tol);
+        let (mut best, mut checkpoint) = (st.s_ok, st.s_ok);
+        for step in 0..max_steps {
+            if step % STATS_EVERY != 0 {
+                // Stopping tests only on steps with fresh statistics.
+            } else if st.s_ok >= goal {
+                return (Outcome::Reached, st);
+            } else if st.max_force < JAM_FORCE_RATIO * st.mean_force {
+                return (Outcome::Converged, st);
+            } else {
+                best = best.max(st.s_ok);
+                if step > 0 && step % STALL_WINDOW == 0 {
+                    if best - checkpoint < STALL_GAIN * self.s {
+                        return (Outcome::Converged, st);
+                    }
+                    checkpoint = best;
+                }
             }
             self.steps += 1;
             // Power P = F·v decides between acceleration and a restart (Bitzek et al. 2006).
@@ -268,7 +316,11 @@ impl System {
                     ff += f[k] * f[k];
                 }
             }
-            let mix = if ff > 0.0 { alpha * (vv / ff).sqrt() } else { 0.0 };
+            let mix = if ff > 0.0 {
+                alpha * (vv / ff).sqrt()
+            } else {
+                0.0
+            };
             for i in 0..n {
                 for k in 0..3 {
                     self.v[i][k] = (1.0 - alpha) * self.v[i][k] + mix * self.f[i][k];
@@ -276,9 +328,20 @@ impl System {
                 }
                 self.project(i);
             }
-            st = self.forces();
+            // Statistics (for the stopping tests) every STATS_EVERY steps; the forces are the
+            // same either way.
+            if (step + 1) % STATS_EVERY == 0 {
+                st = self.forces(tol);
+            } else {
+                self.forces_fast();
+            }
         }
-        let out = if st.max_ratio < tol { Outcome::Relaxed } else { Outcome::Stalled };
+        st = self.forces(tol);
+        let out = if st.s_ok >= goal {
+            Outcome::Reached
+        } else {
+            Outcome::Budget
+        };
         (out, st)
     }
 }
