@@ -42,7 +42,7 @@ pub struct AnalysisOptions {
 impl Default for AnalysisOptions {
     fn default() -> Self {
         Self {
-            sigma_targets: vec![Some(0.4), None],
+            sigma_targets: vec![Some(0.4), Some(0.2), None],
             fit_min_n: 1000.0,
             bias_threshold: 0.02,
             layers_at: vec![6.0, 8.0, 10.0, 15.0, 25.0],

@@ -359,7 +359,10 @@ pub fn bias_vs_n(configs: &[ConfigCurves], sigma: &[SigmaPoint], threshold: f64)
                     break;
                 }
             }
-            rep.push((fam.clone(), t.clone(), if cs.len() > 1 { rep_n } else { None }));
+            // The largest size is the reference (bias 0 by construction): a threshold reached
+            // only there is not resolved by the study.
+            let resolved = rep_n.filter(|&n| cs.len() > 1 && n < big.n);
+            rep.push((fam.clone(), t.clone(), resolved));
             pts.extend(fam_pts);
         }
     }

@@ -118,7 +118,7 @@ where
         }
     }
     if series.iter().any(|s| !s.label.is_empty()) {
-        ch.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw().map_err(&e)?;
+        ch.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw().map_err(&e)?;
     }
     Ok(())
 }
@@ -206,7 +206,7 @@ pub fn sigma_vs_n(path: &Path, title: &str, pts: &[SigmaPoint], fits: &[AlphaFit
             }
         }
     }
-    ch.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw().map_err(&e)?;
+    ch.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw().map_err(&e)?;
     root.present().map_err(&e)
 }
 

@@ -94,7 +94,7 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
     if let Some(c) = closest(s, "open", "with", 1000.0) {
         if let Some((a, b)) = mean_of(s, c.config_id).and_then(drop_span) {
             let mut cmp = Comparison::new(&format!("p̄c span of the sharp drop (mean s_w 0.95 → residual + 0.05), N = {:.0}", c.n), "§4.2.2", "6.5 – 11.0", Some(6.5), Some(a));
-            cmp.ours_text = format!("{a:.2} – {b:.2}");
+            cmp.ours_text = format!("{a:.2} – {b:.2} (differences {:+.2} / {:+.2})", a - 6.5, b - 11.0);
             out.push(cmp);
         }
     }
@@ -105,7 +105,7 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
         let mut c = Comparison::new(&format!("smallest N with |bias| < 0.02 at {target}, {}", figures::short_family(fam)), "§5.2", "≈ 20,000", Some(20000.0), *n);
         c.ours_text = match n {
             Some(v) => format!("{v:.0}"),
-            None => "not reached (sizes too small)".into(),
+            None => "not resolved: only the largest size (the reference) qualifies".into(),
         };
         out.push(c);
     }
