@@ -102,19 +102,41 @@ fn synthetic(target_pores: usize, seed: u64) -> PoreNetwork {
     net
 }
 
-fn median_ms(mut f: impl FnMut(), reps: usize) -> f64 {
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
+/// CPU time (user + system) of this thread in ms, from /proc/thread-self/stat (10 ms ticks),
+/// so that timings on a shared, overloaded machine measure our work rather than the wait for
+/// a core.
+fn cpu_ms() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (u, k): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
+    Some((u + k) * 10.0)
+}
+
+/// Mean CPU ms per call of `f`, repeated until ≥ 300 ms of CPU (and ≥ 3 calls); wall clock if
+/// /proc is unavailable.
+fn median_ms(mut f: impl FnMut(), min_reps: usize) -> f64 {
+    let (c0, w0) = (cpu_ms(), Instant::now());
+    let mut n = 0;
+    loop {
+        f();
+        n += 1;
+        let used = match (c0, cpu_ms()) {
+            (Some(a), Some(b)) => b - a,
+            _ => w0.elapsed().as_secs_f64() * 1e3,
+        };
+        if n >= min_reps.max(3) && used >= 300.0 {
+            return used / n as f64;
+        }
+    }
 }
 
 fn main() {
+    let wall = Instant::now();
+    println!(
+        "CPU ms per call (median), single thread; schedstat available: {}",
+        cpu_ns().is_some()
+    );
     println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (label, n) in [
@@ -145,7 +167,7 @@ fn main() {
         ] {
             let mut spec = DrainageSpec::yade(trapping, Side::Open, D_MEAN);
             spec.cascade = cascade;
-            let reps = if n > 300_000 { 5 } else { 9 };
+            let reps = 3;
             let mut ev = solve(&net, &spec).unwrap();
             let t_solve = median_ms(|| ev = solve(&net, &spec).unwrap(), reps);
             let t_curve = median_ms(
@@ -196,4 +218,5 @@ fn main() {
             );
         }
     }
+    eprintln!("bench wall time {:.1} s", wall.elapsed().as_secs_f64());
 }

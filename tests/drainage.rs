@@ -1223,3 +1223,82 @@ fn yade_final_pore_states_on_yades_networks() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// YADE 2023.02a against our own network build (network::build on the fixture packings, walls at
+// the file's box, inscribed-circle wall throats, YADE's MS-P bisection).
+// ---------------------------------------------------------------------------------------------
+
+fn built_network(n: usize) -> PoreNetwork {
+    use porestudy::network::{self, MspSolver, NetworkOptions, WallPlacement, WallThroat};
+    let packing =
+        porestudy::packing::io::read(std::path::Path::new(&format!("{FIX}packing_N{n}.txt")))
+            .unwrap();
+    let opts = NetworkOptions {
+        wall_throat: WallThroat::Inscribed,
+        walls: WallPlacement::FileBox,
+        gamma: GAMMA,
+        msp_solver: MspSolver::YadeBisection,
+    };
+    network::build(&packing, &opts).unwrap()
+}
+
+#[test]
+fn yade_curves_on_our_networks() {
+    let cases = [
+        YadeCase {
+            n: 400,
+            run: "trap_open",
+            trapping: Trapping::With,
+            side: Side::Open,
+        },
+        YadeCase {
+            n: 1000,
+            run: "trap_open",
+            trapping: Trapping::With,
+            side: Side::Open,
+        },
+        YadeCase {
+            n: 1000,
+            run: "notrap_open",
+            trapping: Trapping::Without,
+            side: Side::Open,
+        },
+        YadeCase {
+            n: 1000,
+            run: "trap_closed",
+            trapping: Trapping::With,
+            side: Side::ClosedThroats,
+        },
+        YadeCase {
+            n: 1000,
+            run: "notrap_closed",
+            trapping: Trapping::Without,
+            side: Side::ClosedThroats,
+        },
+        YadeCase {
+            n: 4000,
+            run: "trap_open",
+            trapping: Trapping::With,
+            side: Side::Open,
+        },
+    ];
+    let mut nets: Vec<(usize, PoreNetwork)> = Vec::new();
+    for case in &cases {
+        if !nets.iter().any(|(n, _)| *n == case.n) {
+            nets.push((case.n, built_network(case.n)));
+        }
+        let net = &nets.iter().find(|(n, _)| *n == case.n).unwrap().1;
+        let file = format!("drainage_N{}_{}.csv", case.n, case.run);
+        let d_mean = json_number(&format!("{file}.json"), "mean_diameter_number");
+        assert!(
+            (net.d_mean - d_mean).abs() < 1e-9 * d_mean,
+            "number-mean diameter"
+        );
+        let (sw, d) = check_yade(case, net, None, 0.002);
+        eprintln!(
+            "built N{} {}: worst |Δsw| {sw:.2e}, worst |ΔD*| {d:.2e}",
+            case.n, case.run
+        );
+    }
+}

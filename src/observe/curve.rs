@@ -55,17 +55,16 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
     let trapped = EventPrefix::new(&non_res, &events.trapped_at, |_| 1.0);
 
     // Running min/max of the power-centre y over NW pores in event order.
-    let mut nw = nw_res_or_invadable;
-    nw.sort_by(|&a, &b| {
-        events.invaded_at[a as usize]
-            .total_cmp(&events.invaded_at[b as usize])
-            .then(a.cmp(&b))
-    });
-    let nw_at: Vec<f64> = nw.iter().map(|&p| events.invaded_at[p as usize]).collect();
+    let mut nw: Vec<(f64, u32)> = nw_res_or_invadable
+        .iter()
+        .map(|&p| (events.invaded_at[p as usize], p))
+        .collect();
+    nw.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let nw_at: Vec<f64> = nw.iter().map(|&(a, _)| a).collect();
     let mut lo = Vec::with_capacity(nw.len());
     let mut hi = Vec::with_capacity(nw.len());
     let (mut l, mut h) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &p in &nw {
+    for &(_, p) in &nw {
         let y = network.pore_center[p as usize][1];
         l = l.min(y);
         h = h.max(y);

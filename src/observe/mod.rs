@@ -67,17 +67,14 @@ pub(crate) struct EventPrefix {
 impl EventPrefix {
     /// `members` with their event pressures `at_of` and weights `w_of`.
     pub fn new(members: &[u32], at_of: &[f64], w_of: impl Fn(usize) -> f64) -> Self {
-        let mut order: Vec<u32> = members.to_vec();
-        order.sort_by(|&a, &b| {
-            at_of[a as usize]
-                .total_cmp(&at_of[b as usize])
-                .then(a.cmp(&b))
-        });
-        let at = order.iter().map(|&p| at_of[p as usize]).collect();
+        // Sort (pressure, pore) pairs: contiguous keys, ties by pore id (deterministic).
+        let mut order: Vec<(f64, u32)> = members.iter().map(|&p| (at_of[p as usize], p)).collect();
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let at = order.iter().map(|&(a, _)| a).collect();
         let mut sum = Vec::with_capacity(order.len() + 1);
         let mut s = 0.0;
         sum.push(0.0);
-        for &p in &order {
+        for &(_, p) in &order {
             s += w_of(p as usize);
             sum.push(s);
         }

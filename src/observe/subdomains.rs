@@ -95,27 +95,61 @@ pub fn subdomains(
             expected: network.n_pores(),
         });
     }
-    // Counted pores sorted by x: each subdomain only scans its x-slab.
-    let mut pores: Vec<usize> = (0..network.n_pores())
-        .filter(|&p| counted(network, events, p, include_side))
-        .collect();
-    pores.sort_by(|&a, &b| {
-        network.pore_center[a][0]
-            .total_cmp(&network.pore_center[b][0])
-            .then(a.cmp(&b))
-    });
-    let xs: Vec<f64> = pores.iter().map(|&p| network.pore_center[p][0]).collect();
+    // Counted pores bucketed in a uniform g×g×g grid over the box: each subdomain only scans
+    // the buckets its bounding cube overlaps.
+    let bb = &network.bbox;
+    let ext = bb.size();
+    let g = ((network.n_pores() as f64 / 8.0).cbrt().ceil() as usize).clamp(1, 64);
+    let cell_of = |x: f64, d: usize| -> usize {
+        let f = if ext[d] > 0.0 {
+            (x - bb.min[d]) / ext[d] * g as f64
+        } else {
+            0.0
+        };
+        if f.is_nan() || f < 0.0 {
+            0
+        } else {
+            (f as usize).min(g - 1)
+        }
+    };
+    let mut bucket_start = vec![0usize; g * g * g + 1];
+    let mut pore_bucket = Vec::new();
+    for p in 0..network.n_pores() {
+        if counted(network, events, p, include_side) {
+            let c = network.pore_center[p];
+            let b = cell_of(c[0], 0) + g * (cell_of(c[1], 1) + g * cell_of(c[2], 2));
+            bucket_start[b + 1] += 1;
+            pore_bucket.push((p as u32, b));
+        }
+    }
+    for b in 0..g * g * g {
+        bucket_start[b + 1] += bucket_start[b];
+    }
+    let mut fill = bucket_start.clone();
+    let mut bucketed = vec![0u32; pore_bucket.len()];
+    for &(p, b) in &pore_bucket {
+        bucketed[fill[b]] = p;
+        fill[b] += 1;
+    }
     let mut members: Vec<Vec<u32>> = Vec::with_capacity(domains.len());
     let mut porosity = Vec::with_capacity(domains.len());
     for d in domains {
         let h = 0.5 * d.shape.size();
-        let a = xs.partition_point(|&x| x < d.center[0] - h);
-        let b = xs.partition_point(|&x| x <= d.center[0] + h);
-        let mut inside: Vec<u32> = pores[a..b.max(a)]
-            .iter()
-            .filter(|&&p| d.shape.contains(d.center, network.pore_center[p]))
-            .map(|&p| p as u32)
-            .collect();
+        let lo = [0, 1, 2].map(|k| cell_of(d.center[k] - h, k));
+        let hi = [0, 1, 2].map(|k| cell_of(d.center[k] + h, k));
+        let mut inside: Vec<u32> = Vec::new();
+        for k in lo[2]..=hi[2] {
+            for j in lo[1]..=hi[1] {
+                for i in lo[0]..=hi[0] {
+                    let b = i + g * (j + g * k);
+                    for &p in &bucketed[bucket_start[b]..bucket_start[b + 1]] {
+                        if d.shape.contains(d.center, network.pore_center[p as usize]) {
+                            inside.push(p);
+                        }
+                    }
+                }
+            }
+        }
         inside.sort_unstable(); // pore-id order: fixed summation order
         let void: f64 = inside
             .iter()
