@@ -134,8 +134,8 @@ fn median_ms(mut f: impl FnMut(), min_reps: usize) -> f64 {
 fn main() {
     let wall = Instant::now();
     println!(
-        "CPU ms per call (median), single thread; schedstat available: {}",
-        cpu_ns().is_some()
+        "CPU ms per call (mean over ≥ 300 ms of CPU), single thread; /proc CPU clock: {}",
+        cpu_ms().is_some()
     );
     println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");

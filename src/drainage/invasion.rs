@@ -78,3 +78,51 @@ pub fn bottleneck_order(invade: &Csr<f64>, class: &[PoreClass], n: usize) -> Inv
     }
     Invasion { order, bottleneck }
 }
+
+/// Per-step invasion (no trapping) by a bucket queue over the schedule (Dial's algorithm with
+/// `max`): throat t is passable from step s(t) = first k with pc_k > p_e(t) on (strict, as
+/// YADE), and since s is monotone, a pore's first invasion step is the minimax of s over paths,
+/// i.e. s(bottleneck). O(n + t·log K + K), independent of the pressures' spread. Returns the
+/// step per pore (`pcs.len()` = never; 0 for NW-reservoir pores).
+pub fn step_levels(invade: &Csr<f64>, class: &[PoreClass], pcs: &[f64]) -> Vec<u32> {
+    let n = class.len();
+    let k_max = pcs.len();
+    let never = k_max as u32;
+    let step_of = |pe: f64| pcs.partition_point(|&x| x <= pe) as u32;
+    let mut level = vec![never; n];
+    let mut done = vec![false; n];
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); k_max];
+    for p in 0..n {
+        if class[p] == PoreClass::NwReservoir {
+            level[p] = 0;
+            done[p] = true;
+        }
+    }
+    let push_edges = |p: usize, cur: u32, buckets: &mut Vec<Vec<u32>>, done: &[bool]| {
+        for &(q, pe) in invade.of(p) {
+            if !done[q as usize] {
+                let s = step_of(pe).max(cur);
+                if s < never {
+                    buckets[s as usize].push(q);
+                }
+            }
+        }
+    };
+    for p in 0..n {
+        if done[p] {
+            push_edges(p, 0, &mut buckets, &done);
+        }
+    }
+    for k in 0..k_max {
+        while let Some(q) = buckets[k].pop() {
+            let qi = q as usize;
+            if done[qi] {
+                continue;
+            }
+            done[qi] = true;
+            level[qi] = k as u32;
+            push_edges(qi, k as u32, &mut buckets, &done);
+        }
+    }
+    level
+}

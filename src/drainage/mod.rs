@@ -218,8 +218,8 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
     let schedule = spec.schedule.resolve(spec.gamma, spec.d_mean)?;
     let g = graph::Graphs::build(network, spec.side, spec.pore_body_pressure.as_deref())?;
     let n = network.n_pores();
-    let inv = invasion::bottleneck_order(&g.invade, &network.pore_class, n);
-
+    let pc = &schedule.pc;
+    let k_max = pc.len();
     let mut invaded_at = vec![f64::INFINITY; n];
     let mut trapped_at = vec![f64::INFINITY; n];
     for (p, class) in network.pore_class.iter().enumerate() {
@@ -227,17 +227,26 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             invaded_at[p] = f64::NEG_INFINITY;
         }
     }
-    let pc = &schedule.pc;
-    let k_max = pc.len();
-    // First step index with pc_k > b (strict, yade-2pfv.md §4), k_max if none.
-    let step_of = |b: f64| pc.partition_point(|&x| x <= b);
+    let invadable = |p: usize| {
+        matches!(network.pore_class[p], PoreClass::Interior | PoreClass::Side) && g.w_member[p]
+    };
+    // PerStep: first step of (no-trap) invasion per pore, by bucket queue; Continuous: the
+    // invasion-percolation order and bottleneck pressures, by heap.
+    let steps = match spec.cascade {
+        Cascade::PerStep => invasion::step_levels(&g.invade, &network.pore_class, pc),
+        Cascade::Continuous => Vec::new(),
+    };
+    let inv = match spec.cascade {
+        Cascade::PerStep => invasion::Invasion::default(),
+        Cascade::Continuous => invasion::bottleneck_order(&g.invade, &network.pore_class, n),
+    };
 
     match (spec.cascade, spec.trapping) {
         (Cascade::PerStep, Trapping::Without) => {
-            for &p in &inv.order {
-                let k = step_of(inv.bottleneck[p as usize]);
-                if k < k_max {
-                    invaded_at[p as usize] = pc[k];
+            for p in 0..n {
+                let k = steps[p] as usize;
+                if k < k_max && invadable(p) {
+                    invaded_at[p] = pc[k];
                 }
             }
         }
@@ -253,13 +262,14 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             let mut step = vec![k_max; n];
             for p in 0..n {
                 if g.w_member[p] {
-                    add_level[p] = k_max as u32;
+                    let k = if invadable(p) {
+                        steps[p] as usize
+                    } else {
+                        k_max
+                    };
+                    step[p] = k;
+                    add_level[p] = k as u32;
                 }
-            }
-            for &p in &inv.order {
-                let k = step_of(inv.bottleneck[p as usize]);
-                step[p as usize] = k;
-                add_level[p as usize] = k as u32;
             }
             let conn = trapping::last_connected_level(&g.wconn, &add_level, &g.w_reservoir, k_max);
             for p in 0..n {

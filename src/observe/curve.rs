@@ -1,6 +1,6 @@
 //! The per-step drainage curve: pc, p̄c, s_w, s_w with side pores, D* and counts.
 
-use super::{check, counted, saturation, EventPrefix};
+use super::{check, counted, first_step, saturation, StepSums};
 use crate::drainage::{DrainageError, Events, Side};
 use crate::network::{PoreClass, PoreNetwork};
 
@@ -49,27 +49,24 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
             )
         })
         .collect();
-    let sw_in = EventPrefix::new(&interior, &events.invaded_at, vol);
-    let sw_side = EventPrefix::new(&with_side, &events.invaded_at, vol);
-    let invaded = EventPrefix::new(&non_res, &events.invaded_at, |_| 1.0);
-    let trapped = EventPrefix::new(&non_res, &events.trapped_at, |_| 1.0);
+    let sw_in = StepSums::new(events, &interior, &events.invaded_at, vol);
+    let sw_side = StepSums::new(events, &with_side, &events.invaded_at, vol);
+    let invaded = StepSums::new(events, &non_res, &events.invaded_at, |_| 1.0);
+    let trapped = StepSums::new(events, &non_res, &events.trapped_at, |_| 1.0);
 
-    // Running min/max of the power-centre y over NW pores in event order.
-    let mut nw: Vec<(f64, u32)> = nw_res_or_invadable
-        .iter()
-        .map(|&p| (events.invaded_at[p as usize], p))
-        .collect();
-    nw.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let nw_at: Vec<f64> = nw.iter().map(|&(a, _)| a).collect();
-    let mut lo = Vec::with_capacity(nw.len());
-    let mut hi = Vec::with_capacity(nw.len());
-    let (mut l, mut h) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &(_, p) in &nw {
+    // Running min/max of the power-centre y over NW pores, by first step.
+    let k_max = events.schedule.pc.len();
+    let mut lo = vec![f64::INFINITY; k_max + 1];
+    let mut hi = vec![f64::NEG_INFINITY; k_max + 1];
+    for &p in &nw_res_or_invadable {
+        let s = first_step(events, events.invaded_at[p as usize]);
         let y = network.pore_center[p as usize][1];
-        l = l.min(y);
-        h = h.max(y);
-        lo.push(l);
-        hi.push(h);
+        lo[s] = lo[s].min(y);
+        hi[s] = hi[s].max(y);
+    }
+    for i in 1..=k_max {
+        lo[i] = lo[i].min(lo[i - 1]);
+        hi[i] = hi[i].max(hi[i - 1]);
     }
     let height = network.bbox.max[1] - network.bbox.min[1];
 
@@ -79,22 +76,21 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
         c.step.push(k as u32);
         c.pc.push(pc);
         c.pc_norm.push(sched.pc_norm[k]);
-        let (_, v) = sw_in.at(events, pc);
+        let (_, v) = sw_in.at(k);
         c.sw.push(saturation(sw_in.total(), v));
         if events.side == Side::Closed {
             c.sw_with_side.push(f64::NAN);
         } else {
-            let (_, v) = sw_side.at(events, pc);
+            let (_, v) = sw_side.at(k);
             c.sw_with_side.push(saturation(sw_side.total(), v));
         }
-        let m = nw_at.partition_point(|&a| events.happened(a, pc));
-        c.depth_norm.push(if m == 0 {
-            0.0
+        c.depth_norm.push(if hi[k] >= lo[k] {
+            (hi[k] - lo[k]) / height
         } else {
-            (hi[m - 1] - lo[m - 1]) / height
+            0.0
         });
-        c.n_invaded.push(invaded.count(events, pc) as u32);
-        c.n_trapped.push(trapped.count(events, pc) as u32);
+        c.n_invaded.push(invaded.at(k).0 as u32);
+        c.n_trapped.push(trapped.at(k).0 as u32);
     }
     Ok(c)
 }

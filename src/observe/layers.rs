@@ -1,7 +1,7 @@
 //! Layer profiles along the drainage axis y (thesis §5.4, fig. 5.9: 10 layers, ID-1 at the W
 //! reservoir): per layer its porosity and, per step, its W saturation.
 
-use super::{check, counted, saturation, EventPrefix};
+use super::{check, counted, saturation, StepSums};
 use crate::drainage::{DrainageError, Events};
 use crate::network::PoreNetwork;
 
@@ -75,9 +75,9 @@ pub fn layers(
             members[i].push(p as u32);
         }
     }
-    let prefixes: Vec<EventPrefix> = members
+    let prefixes: Vec<StepSums> = members
         .iter()
-        .map(|m| EventPrefix::new(m, &events.invaded_at, |p| network.pore_volume[p]))
+        .map(|m| StepSums::new(events, m, &events.invaded_at, |p| network.pore_volume[p]))
         .collect();
     let porosity: Vec<f64> = members
         .iter()
@@ -95,14 +95,14 @@ pub fn layers(
         })
         .collect();
     let mut out = Layers::default();
-    for (k, &pc) in events.schedule.pc.iter().enumerate() {
+    for k in 0..events.schedule.pc.len() {
         for (i, pre) in prefixes.iter().enumerate() {
             out.step.push(k as u32);
             out.layer.push(i as u32);
             out.y_lo.push(y0 + i as f64 * dy);
             out.y_hi.push(y0 + (i + 1) as f64 * dy);
             out.porosity.push(porosity[i]);
-            let (_, v) = pre.at(events, pc);
+            let (_, v) = pre.at(k);
             out.sw.push(saturation(pre.total(), v));
             out.n_pores.push(members[i].len() as u32);
         }

@@ -56,48 +56,68 @@ pub(crate) fn check(network: &PoreNetwork, events: &Events) -> Result<(), Draina
     Ok(())
 }
 
-/// Pores sorted by the time their event happens, with prefix sums of a weight, so the total
-/// weight of the pores whose event has happened at any pc is one binary search away.
-pub(crate) struct EventPrefix {
-    at: Vec<f64>,
-    /// `sum[i]` = weight of the first i pores in event order.
-    sum: Vec<f64>,
+/// First schedule step at which an event recorded at `at` has happened (`len` if never):
+/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]).
+#[inline]
+pub(crate) fn first_step(events: &Events, at: f64) -> usize {
+    let pc = &events.schedule.pc;
+    match events.cascade {
+        crate::drainage::Cascade::PerStep => pc.partition_point(|&x| x < at),
+        crate::drainage::Cascade::Continuous => pc.partition_point(|&x| x <= at),
+    }
 }
 
-impl EventPrefix {
-    /// `members` with their event pressures `at_of` and weights `w_of`.
-    pub fn new(members: &[u32], at_of: &[f64], w_of: impl Fn(usize) -> f64) -> Self {
-        // Sort (pressure, pore) pairs: contiguous keys, ties by pore id (deterministic).
-        let mut order: Vec<(f64, u32)> = members.iter().map(|&p| (at_of[p as usize], p)).collect();
-        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let at = order.iter().map(|&(a, _)| a).collect();
-        let mut sum = Vec::with_capacity(order.len() + 1);
-        let mut s = 0.0;
-        sum.push(0.0);
-        for &(_, p) in &order {
-            s += w_of(p as usize);
-            sum.push(s);
+/// Per schedule step, the number of members whose event has happened and the total weight of
+/// those whose event has **not** happened (so a fully drained set has exactly 0): a histogram
+/// over first steps (members in the given order, so sums are deterministic), then prefix /
+/// suffix sums over steps. O(m log K + K).
+pub(crate) struct StepSums {
+    count: Vec<usize>,
+    /// `rest[k]` = weight of the members whose event has not happened at step k.
+    rest: Vec<f64>,
+    total: f64,
+}
+
+impl StepSums {
+    pub fn new(
+        events: &Events,
+        members: &[u32],
+        at_of: &[f64],
+        w_of: impl Fn(usize) -> f64,
+    ) -> Self {
+        let k = events.schedule.pc.len();
+        let mut count = vec![0usize; k + 1];
+        let mut sum = vec![0.0f64; k + 1];
+        let mut total = 0.0;
+        for &p in members {
+            let s = first_step(events, at_of[p as usize]);
+            let w = w_of(p as usize);
+            count[s] += 1;
+            sum[s] += w;
+            total += w;
         }
-        Self { at, sum }
+        for i in 1..=k {
+            count[i] += count[i - 1];
+        }
+        let mut rest = vec![0.0f64; k + 1];
+        for i in (0..k).rev() {
+            rest[i] = rest[i + 1] + sum[i + 1];
+        }
+        Self { count, rest, total }
     }
-    /// Number of pores whose event has happened at `pc`.
-    pub fn count(&self, events: &Events, pc: f64) -> usize {
-        self.at.partition_point(|&a| events.happened(a, pc))
-    }
-    /// (count, weight) of the happened pores.
-    pub fn at(&self, events: &Events, pc: f64) -> (usize, f64) {
-        let k = self.count(events, pc);
-        (k, self.sum[k])
+    /// (count of happened, weight of not happened) at schedule step `k`.
+    pub fn at(&self, k: usize) -> (usize, f64) {
+        (self.count[k], self.rest[k])
     }
     pub fn total(&self) -> f64 {
-        self.sum.last().copied().unwrap_or(0.0)
+        self.total
     }
 }
 
-/// W saturation of a pore set from its total volume and invaded volume (NaN if empty).
-pub(crate) fn saturation(total: f64, nw: f64) -> f64 {
+/// W saturation of a pore set from its total volume and W volume (NaN if empty).
+pub(crate) fn saturation(total: f64, w: f64) -> f64 {
     if total > 0.0 {
-        (total - nw) / total
+        w / total
     } else {
         f64::NAN
     }

@@ -7,7 +7,7 @@
 //! Σ void / Σ total volume of those pores, i.e. the solid volume is that of the same pores
 //! (as YADE does), not an exact clip of the spheres by the subdomain.
 
-use super::{check, counted, saturation, EventPrefix};
+use super::{check, counted, saturation, StepSums};
 use crate::drainage::{DrainageError, Events};
 use crate::network::PoreNetwork;
 use crate::packing::Aabb;
@@ -162,12 +162,12 @@ pub fn subdomains(
         porosity.push(if total > 0.0 { void / total } else { f64::NAN });
         members.push(inside);
     }
-    let prefixes: Vec<EventPrefix> = members
+    let prefixes: Vec<StepSums> = members
         .iter()
-        .map(|m| EventPrefix::new(m, &events.invaded_at, |p| network.pore_volume[p]))
+        .map(|m| StepSums::new(events, m, &events.invaded_at, |p| network.pore_volume[p]))
         .collect();
     let mut out = Subdomains::default();
-    for (k, &pc) in events.schedule.pc.iter().enumerate() {
+    for k in 0..events.schedule.pc.len() {
         for (i, d) in domains.iter().enumerate() {
             out.step.push(k as u32);
             out.subdomain.push(i as u32);
@@ -178,7 +178,7 @@ pub fn subdomains(
             out.is_sphere.push(matches!(d.shape, Shape::Sphere { .. }));
             out.n_pores.push(members[i].len() as u32);
             out.porosity.push(porosity[i]);
-            let (_, v) = prefixes[i].at(events, pc);
+            let (_, v) = prefixes[i].at(k);
             out.sw.push(saturation(prefixes[i].total(), v));
         }
     }
