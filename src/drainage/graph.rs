@@ -5,45 +5,28 @@
 use super::{DrainageError, Side};
 use crate::network::{PoreClass, PoreNetwork};
 
-/// Compressed adjacency: neighbours of pore p are `nbr[start[p]..start[p+1]]`.
+/// Compressed adjacency: neighbours of pore p are `nbr[start[p]..start[p+1]]`, each with the
+/// key of entering the neighbour through that throat.
 #[derive(Debug, Clone, Default)]
 pub struct Csr<T> {
     pub start: Vec<u32>,
     pub nbr: Vec<(u32, T)>,
 }
 
-impl<T: Copy + Default> Csr<T> {
-    fn from_edges(n: usize, edges: &[(u32, u32, T)]) -> Self {
-        let mut start = vec![0u32; n + 1];
-        for &(a, _, _) in edges {
-            start[a as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill: Vec<u32> = start[..n].to_vec();
-        // Counting sort keeps the neighbour order = edge order (deterministic).
-        let mut nbr = vec![(0u32, T::default()); edges.len()];
-        for &(a, b, w) in edges {
-            let slot = &mut fill[a as usize];
-            nbr[*slot as usize] = (b, w);
-            *slot += 1;
-        }
-        Self { start, nbr }
-    }
+impl<T: Copy> Csr<T> {
     #[inline]
     pub fn of(&self, p: usize) -> &[(u32, T)] {
         &self.nbr[self.start[p] as usize..self.start[p + 1] as usize]
     }
 }
 
-/// Both graphs plus pore roles.
+/// The throat graph (every throat, both directions) plus pore roles.
 #[derive(Debug, Clone)]
-pub struct Graphs {
-    /// Edge a→b with p_e, for every throat open to invasion whose pore b can be invaded.
-    pub invade: Csr<f64>,
-    /// Throats carrying W connectivity, both directions, between W-graph members.
-    pub wconn: Csr<()>,
+pub struct Graphs<T> {
+    /// Neighbour and invasion key into the neighbour (`closed` when the throat is closed to the
+    /// NW phase in that direction or the neighbour cannot be invaded). W connectivity uses every
+    /// entry whose two pores are W members.
+    pub adj: Csr<T>,
     /// Pore takes part in the W phase (Interior, WReservoir, Side unless closed-inert).
     pub w_member: Vec<bool>,
     /// Pore is a W-reservoir pore.
@@ -88,11 +71,15 @@ pub fn validate(network: &PoreNetwork) -> Result<(), DrainageError> {
     Ok(())
 }
 
-impl Graphs {
+impl<T: Copy + Default> Graphs<T> {
+    /// Build with `key(threshold)` mapping an entry threshold (Pa) to the key type and `closed`
+    /// marking impassable directions.
     pub fn build(
         network: &PoreNetwork,
         side: Side,
         body: Option<&[f64]>,
+        closed: T,
+        key: impl Fn(f64) -> T,
     ) -> Result<Self, DrainageError> {
         validate(network)?;
         let n = network.n_pores();
@@ -105,12 +92,6 @@ impl Graphs {
                 });
             }
         }
-        // Entry threshold into pore q through a throat: max(p_e, γ/R_body(q)) (YADE's two
-        // strict criteria, yade-2pfv.md §4); NaN body values are ignored.
-        let into = |q: usize, pe: f64| match body {
-            Some(b) if b[q] > pe => b[q],
-            _ => pe,
-        };
         let class = &network.pore_class;
         let inert = |p: usize| side == Side::Closed && class[p] == PoreClass::Side;
         let invadable =
@@ -119,42 +100,57 @@ impl Graphs {
             .map(|p| class[p] != PoreClass::NwReservoir && !inert(p))
             .collect();
         let w_reservoir: Vec<bool> = class.iter().map(|c| *c == PoreClass::WReservoir).collect();
-
-        let mut inv_edges = Vec::with_capacity(2 * network.n_throats());
-        let mut w_edges = Vec::with_capacity(2 * network.n_throats());
+        // Entry threshold into pore q: max(p_e, γ/R_body(q)) (YADE's two strict criteria,
+        // yade-2pfv.md §4); NaN body values are ignored.
+        let into = |q: usize, pe: f64| match body {
+            Some(b) if b[q] > pe => b[q],
+            _ => pe,
+        };
+        let mut start = vec![0u32; n + 1];
+        for &[a, b] in &network.throat_pores {
+            if a != b {
+                start[a as usize + 1] += 1;
+                start[b as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill: Vec<u32> = start[..n].to_vec();
+        let mut nbr = vec![(0u32, T::default()); start[n] as usize];
         for (t, &[a, b]) in network.throat_pores.iter().enumerate() {
             let (ai, bi) = (a as usize, b as usize);
             if ai == bi {
                 continue;
             }
-            if w_member[ai] && w_member[bi] {
-                w_edges.push((a, b, ()));
-                w_edges.push((b, a, ()));
-            }
             let pe = network.throat_entry_pressure[t];
             // NaN or +∞: never invadable (YADE: NaN radii are impermeable, yade-2pfv.md §7.9).
-            if pe.is_nan() || pe == f64::INFINITY {
-                continue;
-            }
-            let open = match side {
-                Side::Open => true,
-                Side::Closed => !inert(ai) && !inert(bi),
-                // Closed when both pores have a wall vertex (yade-2pfv.md §3).
-                Side::ClosedThroats => network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0,
+            let passable = !(pe.is_nan() || pe == f64::INFINITY)
+                && match side {
+                    Side::Open => true,
+                    Side::Closed => !inert(ai) && !inert(bi),
+                    // Closed when both pores have a wall vertex (yade-2pfv.md §3).
+                    Side::ClosedThroats => {
+                        network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0
+                    }
+                };
+            let k_ab = if passable && invadable(bi) {
+                key(into(bi, pe))
+            } else {
+                closed
             };
-            if !open {
-                continue;
-            }
-            if invadable(bi) {
-                inv_edges.push((a, b, into(bi, pe)));
-            }
-            if invadable(ai) {
-                inv_edges.push((b, a, into(ai, pe)));
-            }
+            let k_ba = if passable && invadable(ai) {
+                key(into(ai, pe))
+            } else {
+                closed
+            };
+            nbr[fill[ai] as usize] = (b, k_ab);
+            fill[ai] += 1;
+            nbr[fill[bi] as usize] = (a, k_ba);
+            fill[bi] += 1;
         }
         Ok(Self {
-            invade: Csr::from_edges(n, &inv_edges),
-            wconn: Csr::from_edges(n, &w_edges),
+            adj: Csr { start, nbr },
             w_member,
             w_reservoir,
         })

@@ -40,6 +40,7 @@ impl Ord for Key {
 }
 
 /// Prim from every NW-reservoir pore over `invade` (edges only lead into invadable pores).
+/// `invade` keys are entry thresholds (+∞ = closed).
 pub fn bottleneck_order(invade: &Csr<f64>, class: &[PoreClass], n: usize) -> Invasion {
     let mut bottleneck = vec![f64::INFINITY; n];
     let mut done = vec![false; n];
@@ -53,7 +54,7 @@ pub fn bottleneck_order(invade: &Csr<f64>, class: &[PoreClass], n: usize) -> Inv
     for p in 0..n {
         if done[p] {
             for &(q, pe) in invade.of(p) {
-                if !done[q as usize] {
+                if !done[q as usize] && pe < f64::INFINITY {
                     heap.push(Key(pe, q));
                 }
             }
@@ -71,7 +72,7 @@ pub fn bottleneck_order(invade: &Csr<f64>, class: &[PoreClass], n: usize) -> Inv
         bottleneck[qi] = running;
         order.push(q);
         for &(r, pe_r) in invade.of(qi) {
-            if !done[r as usize] {
+            if !done[r as usize] && pe_r < f64::INFINITY {
                 heap.push(Key(pe_r, r));
             }
         }
@@ -80,15 +81,13 @@ pub fn bottleneck_order(invade: &Csr<f64>, class: &[PoreClass], n: usize) -> Inv
 }
 
 /// Per-step invasion (no trapping) by a bucket queue over the schedule (Dial's algorithm with
-/// `max`): throat t is passable from step s(t) = first k with pc_k > p_e(t) on (strict, as
-/// YADE), and since s is monotone, a pore's first invasion step is the minimax of s over paths,
-/// i.e. s(bottleneck). O(n + t·log K + K), independent of the pressures' spread. Returns the
-/// step per pore (`pcs.len()` = never; 0 for NW-reservoir pores).
-pub fn step_levels(invade: &Csr<f64>, class: &[PoreClass], pcs: &[f64]) -> Vec<u32> {
+/// `max`): `invade` keys are throat steps s(t) = first k with pc_k > threshold (strict, as
+/// YADE; `k_max` = closed). Since s is monotone, a pore's first invasion step is the minimax of
+/// s over paths, i.e. s(bottleneck). O(n + t + K). Returns the step per pore (`k_max` = never;
+/// 0 for NW-reservoir pores).
+pub fn step_levels(invade: &Csr<u32>, class: &[PoreClass], k_max: usize) -> Vec<u32> {
     let n = class.len();
-    let k_max = pcs.len();
     let never = k_max as u32;
-    let step_of = |pe: f64| pcs.partition_point(|&x| x <= pe) as u32;
     let mut level = vec![never; n];
     let mut done = vec![false; n];
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); k_max];
@@ -99,12 +98,9 @@ pub fn step_levels(invade: &Csr<f64>, class: &[PoreClass], pcs: &[f64]) -> Vec<u
         }
     }
     let push_edges = |p: usize, cur: u32, buckets: &mut Vec<Vec<u32>>, done: &[bool]| {
-        for &(q, pe) in invade.of(p) {
-            if !done[q as usize] {
-                let s = step_of(pe).max(cur);
-                if s < never {
-                    buckets[s as usize].push(q);
-                }
+        for &(q, s) in invade.of(p) {
+            if s < never && !done[q as usize] {
+                buckets[s.max(cur) as usize].push(q);
             }
         }
     };

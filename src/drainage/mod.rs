@@ -216,10 +216,41 @@ pub enum DrainageError {
 /// connectivity.
 pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, DrainageError> {
     let schedule = spec.schedule.resolve(spec.gamma, spec.d_mean)?;
-    let g = graph::Graphs::build(network, spec.side, spec.pore_body_pressure.as_deref())?;
     let n = network.n_pores();
     let pc = &schedule.pc;
     let k_max = pc.len();
+    let body = spec.pore_body_pressure.as_deref();
+    // PerStep: graph keyed by throat step (first k with pc_k > threshold, strict as YADE),
+    // invaded by bucket queue; Continuous: keyed by threshold, invasion-percolation order by
+    // heap.
+    let (steps, inv, w_member, w_reservoir, adj_u32, adj_f64) = match spec.cascade {
+        Cascade::PerStep => {
+            let g = graph::Graphs::build(network, spec.side, body, k_max as u32, |x| {
+                pc.partition_point(|&v| v <= x) as u32
+            })?;
+            let steps = invasion::step_levels(&g.adj, &network.pore_class, k_max);
+            (
+                steps,
+                invasion::Invasion::default(),
+                g.w_member,
+                g.w_reservoir,
+                Some(g.adj),
+                None,
+            )
+        }
+        Cascade::Continuous => {
+            let g = graph::Graphs::build(network, spec.side, body, f64::INFINITY, |x| x)?;
+            let inv = invasion::bottleneck_order(&g.adj, &network.pore_class, n);
+            (
+                Vec::new(),
+                inv,
+                g.w_member,
+                g.w_reservoir,
+                None,
+                Some(g.adj),
+            )
+        }
+    };
     let mut invaded_at = vec![f64::INFINITY; n];
     let mut trapped_at = vec![f64::INFINITY; n];
     for (p, class) in network.pore_class.iter().enumerate() {
@@ -228,19 +259,8 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
         }
     }
     let invadable = |p: usize| {
-        matches!(network.pore_class[p], PoreClass::Interior | PoreClass::Side) && g.w_member[p]
+        matches!(network.pore_class[p], PoreClass::Interior | PoreClass::Side) && w_member[p]
     };
-    // PerStep: first step of (no-trap) invasion per pore, by bucket queue; Continuous: the
-    // invasion-percolation order and bottleneck pressures, by heap.
-    let steps = match spec.cascade {
-        Cascade::PerStep => invasion::step_levels(&g.invade, &network.pore_class, pc),
-        Cascade::Continuous => Vec::new(),
-    };
-    let inv = match spec.cascade {
-        Cascade::PerStep => invasion::Invasion::default(),
-        Cascade::Continuous => invasion::bottleneck_order(&g.invade, &network.pore_class, n),
-    };
-
     match (spec.cascade, spec.trapping) {
         (Cascade::PerStep, Trapping::Without) => {
             for p in 0..n {
@@ -261,7 +281,7 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             let mut add_level = vec![trapping::ABSENT; n];
             let mut step = vec![k_max; n];
             for p in 0..n {
-                if g.w_member[p] {
+                if w_member[p] {
                     let k = if invadable(p) {
                         steps[p] as usize
                     } else {
@@ -271,9 +291,14 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                     add_level[p] = k as u32;
                 }
             }
-            let conn = trapping::last_connected_level(&g.wconn, &add_level, &g.w_reservoir, k_max);
+            let conn = match &adj_u32 {
+                Some(adj) => {
+                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, k_max)
+                }
+                None => Vec::new(),
+            };
             for p in 0..n {
-                if !g.w_member[p] || g.w_reservoir[p] {
+                if !w_member[p] || w_reservoir[p] {
                     continue;
                 }
                 // Disconnected from level conn+1 on; that level ↔ step conn (YADE traps after
@@ -296,7 +321,7 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             let mut add_level = vec![trapping::ABSENT; n];
             let mut pos = vec![m; n];
             for p in 0..n {
-                if g.w_member[p] {
+                if w_member[p] {
                     add_level[p] = m as u32;
                 }
             }
@@ -304,9 +329,14 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                 pos[p as usize] = t;
                 add_level[p as usize] = t as u32;
             }
-            let conn = trapping::last_connected_level(&g.wconn, &add_level, &g.w_reservoir, m);
+            let conn = match &adj_f64 {
+                Some(adj) => {
+                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, m)
+                }
+                None => Vec::new(),
+            };
             for p in 0..n {
-                if !g.w_member[p] || g.w_reservoir[p] {
+                if !w_member[p] || w_reservoir[p] {
                     continue;
                 }
                 match conn[p] {

@@ -80,11 +80,13 @@ impl Dsu {
     }
 }
 
+/// W connectivity: the entries of `adj` between two `w_member` pores.
 /// For every pore, the highest level at which its W component contains the reservoir
 /// ([`NEVER`] if none; meaningless for [`ABSENT`] pores). Pores with `add_level` above `top`
 /// are treated as present from `top`.
-pub fn last_connected_level(
-    wconn: &Csr<()>,
+pub fn last_connected_level<T: Copy>(
+    adj: &Csr<T>,
+    w_member: &[bool],
     add_level: &[u32],
     w_reservoir: &[bool],
     top: usize,
@@ -122,8 +124,8 @@ pub fn last_connected_level(
             if w_reservoir[pi] {
                 dsu.union(p, res, l as u32, &mut conn);
             }
-            for &(q, ()) in wconn.of(pi) {
-                if present[q as usize] {
+            for &(q, _) in adj.of(pi) {
+                if present[q as usize] && w_member[q as usize] {
                     dsu.union(p, q, l as u32, &mut conn);
                 }
             }
