@@ -134,15 +134,18 @@ impl<T: Copy + Default> Graphs<T> {
                         network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0
                     }
                 };
-            let k_ab = if passable && invadable(bi) {
-                key(into(bi, pe))
-            } else {
-                closed
-            };
-            let k_ba = if passable && invadable(ai) {
-                key(into(ai, pe))
-            } else {
-                closed
+            let (inv_a, inv_b) = (passable && invadable(ai), passable && invadable(bi));
+            let (k_ab, k_ba) = match (body, inv_a, inv_b) {
+                (_, false, false) => (closed, closed),
+                // Same threshold both ways: one key evaluation.
+                (None, true, true) => {
+                    let k = key(pe);
+                    (k, k)
+                }
+                _ => (
+                    if inv_b { key(into(bi, pe)) } else { closed },
+                    if inv_a { key(into(ai, pe)) } else { closed },
+                ),
             };
             nbr[fill[ai] as usize] = (b, k_ab);
             fill[ai] += 1;

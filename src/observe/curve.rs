@@ -1,6 +1,6 @@
 //! The per-step drainage curve: pc, p̄c, s_w, s_w with side pores, D* and counts.
 
-use super::{check, counted, first_step, saturation, StepSums};
+use super::{check, counted, saturation, steps_of, StepSums};
 use crate::drainage::{DrainageError, Events, Side};
 use crate::network::{PoreClass, PoreNetwork};
 
@@ -49,17 +49,19 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
             )
         })
         .collect();
-    let sw_in = StepSums::new(events, &interior, &events.invaded_at, vol);
-    let sw_side = StepSums::new(events, &with_side, &events.invaded_at, vol);
-    let invaded = StepSums::new(events, &non_res, &events.invaded_at, |_| 1.0);
-    let trapped = StepSums::new(events, &non_res, &events.trapped_at, |_| 1.0);
+    let inv_step = steps_of(events, &events.invaded_at);
+    let trap_step = steps_of(events, &events.trapped_at);
+    let sw_in = StepSums::new(events, &interior, &inv_step, vol);
+    let sw_side = StepSums::new(events, &with_side, &inv_step, vol);
+    let invaded = StepSums::new(events, &non_res, &inv_step, |_| 1.0);
+    let trapped = StepSums::new(events, &non_res, &trap_step, |_| 1.0);
 
     // Running min/max of the power-centre y over NW pores, by first step.
     let k_max = events.schedule.pc.len();
     let mut lo = vec![f64::INFINITY; k_max + 1];
     let mut hi = vec![f64::NEG_INFINITY; k_max + 1];
     for &p in &nw_res_or_invadable {
-        let s = first_step(events, events.invaded_at[p as usize]);
+        let s = inv_step[p as usize] as usize;
         let y = network.pore_center[p as usize][1];
         lo[s] = lo[s].min(y);
         hi[s] = hi[s].max(y);

@@ -1,7 +1,7 @@
 //! Layer profiles along the drainage axis y (thesis §5.4, fig. 5.9: 10 layers, ID-1 at the W
 //! reservoir): per layer its porosity and, per step, its W saturation.
 
-use super::{check, counted, saturation, StepSums};
+use super::{check, counted, saturation, steps_of, StepSums};
 use crate::drainage::{DrainageError, Events};
 use crate::network::PoreNetwork;
 
@@ -75,9 +75,10 @@ pub fn layers(
             members[i].push(p as u32);
         }
     }
+    let inv_step = steps_of(events, &events.invaded_at);
     let prefixes: Vec<StepSums> = members
         .iter()
-        .map(|m| StepSums::new(events, m, &events.invaded_at, |p| network.pore_volume[p]))
+        .map(|m| StepSums::new(events, m, &inv_step, |p| network.pore_volume[p]))
         .collect();
     let porosity: Vec<f64> = members
         .iter()

@@ -67,6 +67,11 @@ pub(crate) fn first_step(events: &Events, at: f64) -> usize {
     }
 }
 
+/// [`first_step`] of every pore's event.
+pub(crate) fn steps_of(events: &Events, at: &[f64]) -> Vec<u32> {
+    at.iter().map(|&a| first_step(events, a) as u32).collect()
+}
+
 /// Per schedule step, the number of members whose event has happened and the total weight of
 /// those whose event has **not** happened (so a fully drained set has exactly 0): a histogram
 /// over first steps (members in the given order, so sums are deterministic), then prefix /
@@ -79,10 +84,11 @@ pub(crate) struct StepSums {
 }
 
 impl StepSums {
+    /// `step_of[p]` = [`first_step`] of the member's event.
     pub fn new(
         events: &Events,
         members: &[u32],
-        at_of: &[f64],
+        step_of: &[u32],
         w_of: impl Fn(usize) -> f64,
     ) -> Self {
         let k = events.schedule.pc.len();
@@ -90,7 +96,7 @@ impl StepSums {
         let mut sum = vec![0.0f64; k + 1];
         let mut total = 0.0;
         for &p in members {
-            let s = first_step(events, at_of[p as usize]);
+            let s = step_of[p as usize] as usize;
             let w = w_of(p as usize);
             count[s] += 1;
             sum[s] += w;

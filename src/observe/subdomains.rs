@@ -7,7 +7,7 @@
 //! Σ void / Σ total volume of those pores, i.e. the solid volume is that of the same pores
 //! (as YADE does), not an exact clip of the spheres by the subdomain.
 
-use super::{check, counted, saturation, StepSums};
+use super::{check, counted, saturation, steps_of, StepSums};
 use crate::drainage::{DrainageError, Events};
 use crate::network::PoreNetwork;
 use crate::packing::Aabb;
@@ -162,9 +162,10 @@ pub fn subdomains(
         porosity.push(if total > 0.0 { void / total } else { f64::NAN });
         members.push(inside);
     }
+    let inv_step = steps_of(events, &events.invaded_at);
     let prefixes: Vec<StepSums> = members
         .iter()
-        .map(|m| StepSums::new(events, m, &events.invaded_at, |p| network.pore_volume[p]))
+        .map(|m| StepSums::new(events, m, &inv_step, |p| network.pore_volume[p]))
         .collect();
     let mut out = Subdomains::default();
     for k in 0..events.schedule.pc.len() {
