@@ -2,6 +2,8 @@
 //! random networks, conservation and monotonicity properties, and agreement with YADE 2023.02a
 //! on YADE's own networks (fixtures/yade/cells_*.csv).
 
+#![allow(clippy::needless_range_loop)] // references index several per-pore columns
+
 use porestudy::drainage::{
     solve, Cascade, DrainageError, DrainageSpec, Events, PoreState, Schedule, Side, Trapping,
 };

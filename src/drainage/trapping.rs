@@ -84,6 +84,7 @@ impl Dsu {
 /// For every pore, the highest level at which its W component contains the reservoir
 /// ([`NEVER`] if none; meaningless for [`ABSENT`] pores). Pores with `add_level` above `top`
 /// are treated as present from `top`.
+#[allow(clippy::needless_range_loop)] // several per-pore columns indexed together
 pub fn last_connected_level<T: Copy>(
     adj: &Csr<T>,
     w_member: &[bool],

@@ -26,6 +26,7 @@ pub struct TrappedClusters {
 
 /// Connected components of the trapped pores over the throats that carry W connectivity in
 /// the events' side mode (all throats, except those of inert side pores in `Side::Closed`).
+#[allow(clippy::needless_range_loop)] // several per-pore columns indexed together
 pub fn trapped_clusters(
     network: &PoreNetwork,
     events: &Events,
