@@ -28,12 +28,7 @@ fn read_cells(n: usize) -> Vec<YadeCell> {
     let text = std::fs::read_to_string(format!("{FIX}cells_N{n}_trap_open_final.csv")).unwrap();
     let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
-    let (i_v0, i_r0, i_pv, i_f) = (
-        col("v0"),
-        col("throat_r0"),
-        col("pore_volume"),
-        col("is_fictious"),
-    );
+    let (i_v0, i_r0, i_pv, i_f) = (col("v0"), col("throat_r0"), col("pore_volume"), col("is_fictious"));
     text.lines()
         .skip(1)
         .map(|l| {
@@ -61,14 +56,9 @@ fn rel(a: f64, b: f64) -> f64 {
 /// Compare one packing; returns (max rel. pore-volume deviation interior / wall,
 /// max rel. throat deviation interior (yade solver) / wall).
 fn compare(n: usize) -> [f64; 4] {
-    let packing =
-        porestudy::packing::io::read(std::path::Path::new(&format!("{FIX}packing_N{n}.txt")))
-            .unwrap();
+    let packing = porestudy::packing::io::read(std::path::Path::new(&format!("{FIX}packing_N{n}.txt"))).unwrap();
     let cells = read_cells(n);
-    let opts_y = NetworkOptions {
-        msp_solver: MspSolver::YadeBisection,
-        ..Default::default()
-    };
+    let opts_y = NetworkOptions { msp_solver: MspSolver::YadeBisection, ..Default::default() };
     let net = network::build(&packing, &opts_y).unwrap();
     let net_b = network::build(&packing, &NetworkOptions::default()).unwrap();
     network::validate(&net).unwrap();
@@ -78,9 +68,7 @@ fn compare(n: usize) -> [f64; 4] {
 
     // Same set of tetrahedra.
     assert_eq!(net.n_pores(), cells.len(), "N{n}: number of cells");
-    let ours: HashMap<[u32; 4], usize> = (0..net.n_pores())
-        .map(|p| (sorted4(net.pore_vertices[p]), p))
-        .collect();
+    let ours: HashMap<[u32; 4], usize> = (0..net.n_pores()).map(|p| (sorted4(net.pore_vertices[p]), p)).collect();
     let mut dev = [0.0f64; 4];
     let mut dev_unexplained = 0.0f64;
     let mut max_spread = 0.0f64;
@@ -91,20 +79,14 @@ fn compare(n: usize) -> [f64; 4] {
     let huge: Vec<([f64; 3], f64)> = (0..6)
         .map(|k| {
             let a = k / 2;
-            let (plane, sgn) = if k % 2 == 0 {
-                (b.min[a], 1.0)
-            } else {
-                (b.max[a], -1.0)
-            };
+            let (plane, sgn) = if k % 2 == 0 { (b.min[a], 1.0) } else { (b.max[a], -1.0) };
             let mut c = mid;
             c[a] = plane - sgn * r_f;
             (c, r_f)
         })
         .collect();
     for c in &cells {
-        let p = *ours
-            .get(&sorted4(c.v))
-            .unwrap_or_else(|| panic!("N{n}: YADE cell {:?} missing", c.v));
+        let p = *ours.get(&sorted4(c.v)).unwrap_or_else(|| panic!("N{n}: YADE cell {:?} missing", c.v));
         let wall_cell = c.v.iter().any(|&v| v < WALLS);
         assert_eq!(wall_cell, c.is_fictious);
         assert_eq!(wall_cell, net.pore_class[p] != PoreClass::Interior);
@@ -113,10 +95,7 @@ fn compare(n: usize) -> [f64; 4] {
         dev[k] = dev[k].max(d);
         for i in 0..4 {
             // YADE facet i is opposite YADE vertex i; find our local index of that vertex.
-            let j = net.pore_vertices[p]
-                .iter()
-                .position(|&v| v == c.v[i])
-                .unwrap();
+            let j = net.pore_vertices[p].iter().position(|&v| v == c.v[i]).unwrap();
             let t = net.pore_throats[p][j];
             if t == network::NO_THROAT {
                 assert_eq!(c.throat_r[i], 0.0, "hull facet");
@@ -151,18 +130,8 @@ fn compare(n: usize) -> [f64; 4] {
                 });
                 let mut lo = f64::INFINITY;
                 let mut hi = 0.0f64;
-                for [i, j, k] in [
-                    [0, 1, 2],
-                    [1, 2, 0],
-                    [2, 0, 1],
-                    [0, 2, 1],
-                    [2, 1, 0],
-                    [1, 0, 2],
-                ] {
-                    let e = msp::apollonius_radius(
-                        pos[i].0, pos[i].1, pos[j].0, pos[j].1, pos[k].0, pos[k].1,
-                    )
-                    .abs();
+                for [i, j, k] in [[0, 1, 2], [1, 2, 0], [2, 0, 1], [0, 2, 1], [2, 1, 0], [1, 0, 2]] {
+                    let e = msp::apollonius_radius(pos[i].0, pos[i].1, pos[j].0, pos[j].1, pos[k].0, pos[k].1).abs();
                     lo = lo.min(e);
                     hi = hi.max(e);
                 }
@@ -173,8 +142,7 @@ fn compare(n: usize) -> [f64; 4] {
                 );
                 let emu = 0.5 * (lo + hi);
                 dev[3] = dev[3].max(rel(r, r_y));
-                dev_unexplained =
-                    dev_unexplained.max(((r - r_y).abs() - (r - emu).abs()).max(0.0) / r_y);
+                dev_unexplained = dev_unexplained.max(((r - r_y).abs() - (r - emu).abs()).max(0.0) / r_y);
                 max_spread = max_spread.max(spread / r_y);
             }
         }

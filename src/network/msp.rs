@@ -58,9 +58,7 @@ pub fn apollonius_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64) -> f
     let b1 = [dot(bv, x), dot(bv, y)];
     let c1 = [dot(cv, x), dot(cv, y)];
     let p2 = |v: f64| v * v;
-    let a_ = (p2(ra) * (1.0 - c1[0] / b1[0]) + ((p2(rb) * c1[0]) / b1[0]) - p2(rc)
-        + p2(c1[0])
-        + p2(c1[1])
+    let a_ = (p2(ra) * (1.0 - c1[0] / b1[0]) + ((p2(rb) * c1[0]) / b1[0]) - p2(rc) + p2(c1[0]) + p2(c1[1])
         - ((p2(b1[0]) + p2(b1[1])) * c1[0] / b1[0]))
         / (2.0 * c1[1] - 2.0 * b1[1] * c1[0] / b1[0]);
     let bb = (ra - rc - ((ra - rb) * c1[0] / b1[0])) / (c1[1] - b1[1] * c1[0] / b1[0]);
@@ -109,12 +107,7 @@ impl SphereThroat {
         let fs = scale(cross(sub(pa, pc), sub(pb, pc)), 0.5);
         let s_void = dot(fs, fs).sqrt()
             - (0.5 * theta[0] * ra * ra + 0.5 * theta[1] * rb * rb + 0.5 * theta[2] * rc * rc);
-        Self {
-            r: [ra, rb, rc],
-            e,
-            theta,
-            s_void,
-        }
+        Self { r: [ra, rb, rc], e, theta, s_void }
     }
 
     /// MS-P balance divided by γ: ΔF(r) = L_nw + L_ns − A_eff / r (thesis eq. 3.10 with eqs.
@@ -139,18 +132,9 @@ impl SphereThroat {
         // eq. 7.17
         let l_ns = (t0 - r10 - r20) * ra + (t1 - r21 - r01) * rb + (t2 - r12 - r02) * rc;
         // eq. 7.13: wetting corner areas
-        let sw0 = 0.5 * rrc[1] * rrc[2] * r00.sin()
-            - 0.5 * r00 * r * r
-            - 0.5 * r01 * rb * rb
-            - 0.5 * r02 * rc * rc;
-        let sw1 = 0.5 * rrc[2] * rrc[0] * r11.sin()
-            - 0.5 * r11 * r * r
-            - 0.5 * r12 * rc * rc
-            - 0.5 * r10 * ra * ra;
-        let sw2 = 0.5 * rrc[0] * rrc[1] * r22.sin()
-            - 0.5 * r22 * r * r
-            - 0.5 * r20 * ra * ra
-            - 0.5 * r21 * rb * rb;
+        let sw0 = 0.5 * rrc[1] * rrc[2] * r00.sin() - 0.5 * r00 * r * r - 0.5 * r01 * rb * rb - 0.5 * r02 * rc * rc;
+        let sw1 = 0.5 * rrc[2] * rrc[0] * r11.sin() - 0.5 * r11 * r * r - 0.5 * r12 * rc * rc - 0.5 * r10 * ra * ra;
+        let sw2 = 0.5 * rrc[0] * rrc[1] * r22.sin() - 0.5 * r22 * r * r - 0.5 * r20 * ra * ra - 0.5 * r21 * rb * rb;
         // eq. 7.14
         let s_interface = self.s_void - (sw0 + sw1 + sw2);
         (l_nw + l_ns) - s_interface / r
@@ -159,13 +143,7 @@ impl SphereThroat {
     /// Lower bound r_min (appendix eq. 7.18): the largest half gap, floor 1e-11.
     pub fn r_min(&self) -> f64 {
         let [ra, rb, rc] = self.r;
-        let g = |e: f64, r1: f64, r2: f64| {
-            if e - r1 - r2 > 0.0 {
-                0.5 * (e - r1 - r2)
-            } else {
-                0.0
-            }
-        };
+        let g = |e: f64, r1: f64, r2: f64| if e - r1 - r2 > 0.0 { 0.5 * (e - r1 - r2) } else { 0.0 };
         let m = g(self.e[0], rb, rc).max(g(self.e[1], rc, ra).max(g(self.e[2], ra, rb)));
         if m == 0.0 {
             R_MIN_FLOOR
@@ -402,17 +380,7 @@ impl Wall1Throat {
         let theta_p = acos_clamped((hp - hq) / e);
         let theta_q = acos_clamped((hq - hp) / e);
         let s_void = 0.5 * d * (hp + hq) - 0.5 * rp * rp * theta_p - 0.5 * rq * rq * theta_q;
-        Self {
-            hp,
-            rp,
-            hq,
-            rq,
-            d,
-            e,
-            theta_p,
-            theta_q,
-            s_void,
-        }
+        Self { hp, rp, hq, rq, d, e, theta_p, theta_q, s_void }
     }
     /// ΔF(r) = L_nw + L_ns − A_eff / r with the wall as a straight solid edge.
     pub fn delta_force(&self, r: f64) -> f64 {
@@ -421,18 +389,14 @@ impl Wall1Throat {
         let phi = tri_radian(self.e, rp + r, rq + r);
         let ap = tri_radian(rq + r, self.e, rp + r);
         let aq = tri_radian(rp + r, rq + r, self.e);
-        let sw_pq = 0.5 * (rp + r) * (rq + r) * phi.sin()
-            - 0.5 * phi * r * r
-            - 0.5 * ap * rp * rp
-            - 0.5 * aq * rq * rq;
+        let sw_pq = 0.5 * (rp + r) * (rq + r) * phi.sin() - 0.5 * phi * r * r - 0.5 * ap * rp * rp - 0.5 * aq * rq * rq;
         // sphere–wall corners
         let (dp, apw) = wall_corner(self.hp, rp, r);
         let (dq, aqw) = wall_corner(self.hq, rq, r);
         let sw_p = wall_corner_area(self.hp, rp, r, dp, apw);
         let sw_q = wall_corner_area(self.hq, rq, r, dq, aqw);
         let l_nw = r * (phi + (PI - apw) + (PI - aqw));
-        let l_ns =
-            rp * (self.theta_p - ap - apw) + rq * (self.theta_q - aq - aqw) + (self.d - dq - dp);
+        let l_ns = rp * (self.theta_p - ap - apw) + rq * (self.theta_q - aq - aqw) + (self.d - dq - dp);
         let a_eff = self.s_void - (sw_pq + sw_p + sw_q);
         l_nw + l_ns - a_eff / r
     }
@@ -460,12 +424,7 @@ pub struct Wall2Throat {
 
 impl Wall2Throat {
     pub fn new(h1: f64, h2: f64, rs: f64) -> Self {
-        Self {
-            h1,
-            h2,
-            rs,
-            s_void: h1 * h2 - 0.25 * PI * rs * rs,
-        }
+        Self { h1, h2, rs, s_void: h1 * h2 - 0.25 * PI * rs * rs }
     }
     pub fn delta_force(&self, r: f64) -> f64 {
         let rs = self.rs;
@@ -481,9 +440,7 @@ impl Wall2Throat {
         l_nw + l_ns - a_eff / r
     }
     pub fn r_min(&self) -> f64 {
-        let g = (0.5 * (self.h1 - self.rs))
-            .max(0.5 * (self.h2 - self.rs))
-            .max(0.0);
+        let g = (0.5 * (self.h1 - self.rs)).max(0.5 * (self.h2 - self.rs)).max(0.0);
         if g == 0.0 {
             R_MIN_FLOOR
         } else {
@@ -493,15 +450,7 @@ impl Wall2Throat {
 }
 
 /// Entry radius of a one-wall throat.
-pub fn wall1_radius(
-    hp: f64,
-    rp: f64,
-    hq: f64,
-    rq: f64,
-    d: f64,
-    mode: WallThroat,
-    solver: MspSolver,
-) -> f64 {
+pub fn wall1_radius(hp: f64, rp: f64, hq: f64, rq: f64, d: f64, mode: WallThroat, solver: MspSolver) -> f64 {
     let r_max = inscribed_radius_wall1(hp, rp, hq, rq, d);
     match mode {
         WallThroat::Inscribed => r_max,
