@@ -7,18 +7,24 @@
 //! follows from these two columns ([`crate::observe`]).
 //!
 //! Algorithms (survey.md §4.1; Masson 2016):
-//! - invasion: one Prim/Dijkstra pass from the NW reservoir over the invadable throats with `max`
-//!   instead of `+`, giving each pore its bottleneck (minimax) entry pressure and the pore-by-pore
-//!   invasion-percolation order, O(n log n) ([`invasion`]);
+//! - invasion: bottleneck (minimax) paths from the NW reservoir over the invadable throats —
+//!   Dijkstra with `max` instead of `+`. `Continuous`: a binary-heap Prim pass giving the
+//!   pore-by-pore invasion-percolation order and bottleneck pressures, O((n + t) log t).
+//!   `PerStep`: throats keyed by their first passable step, then a bucket queue over the K
+//!   steps (Dial's algorithm), O(n + t log K + K) ([`invasion`]);
 //! - trapping: the pores are added back in reverse invasion order to a disjoint-set forest that
 //!   contains the W reservoir as one node; a W cluster is trapped from the level after the one at
 //!   which (going backwards) it first joins the reservoir, O(n α(n)) ([`trapping`]).
 //!
-//! The result is exact for YADE's per-step semantics ([`Cascade::PerStep`]) because a trapped
-//! cluster is enclosed by NW pores: paths through it are never needed by later invasions, so the
-//! invasion of untrapped pores is that of the no-trap problem (Masson 2016; yade-2pfv.md §4 "key
-//! property"). The cost does not depend on the number of pressure steps (beyond one binary search
-//! per pore).
+//! Both are exact (tests/drainage.rs checks them pore for pore against brute-force references)
+//! because a trapped cluster is enclosed by NW pores: paths through it are never needed by later
+//! invasions, so the invasion of untrapped pores is that of the no-trap problem (Masson 2016;
+//! yade-2pfv.md §4 "key property"), in both the per-step and the pore-by-pore semantics. The
+//! cost does not depend on the number of pressure steps beyond the O(t log K) keying.
+//!
+//! The event pressures on the YADE fixtures' own networks (fixtures/yade/cells_*.csv) and on our
+//! `network::build` of the fixture packings reproduce YADE 2023.02a's curves within 0.002 in s_w
+//! at every one of the 201 steps (N400, N1000 in all four trap/side combinations, N4000).
 //!
 //! YADE's pore-body criterion (drain pore n only if also pc > γ/R_body(n), yade-2pfv.md §4) is
 //! **off by default**: R_body > r_t almost always, and the network contract has no R_body
