@@ -139,6 +139,23 @@ fn main() {
     );
     println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    // DRAINAGE_BENCH_SOLVE_ONLY=<pores>: only time `solve` (with-trap per-step) on one size, for
+    // profiling.
+    if let Some(n) = std::env::var("DRAINAGE_BENCH_SOLVE_ONLY")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        let net = synthetic(n, 1);
+        let spec = DrainageSpec::yade(Trapping::With, Side::Open, D_MEAN);
+        let t = median_ms(
+            || {
+                std::hint::black_box(solve(&net, &spec).unwrap());
+            },
+            20,
+        );
+        println!("solve only, {} pores: {t:.1} ms", net.n_pores());
+        return;
+    }
     for (label, n) in [
         ("10k spheres", 65_000),
         ("64k spheres", 420_000),
