@@ -7,18 +7,24 @@
 //! follows from these two columns ([`crate::observe`]).
 //!
 //! Algorithms (survey.md §4.1; Masson 2016):
-//! - invasion: one Prim/Dijkstra pass from the NW reservoir over the invadable throats with `max`
-//!   instead of `+`, giving each pore its bottleneck (minimax) entry pressure and the pore-by-pore
-//!   invasion-percolation order, O(n log n) ([`invasion`]);
+//! - invasion: bottleneck (minimax) paths from the NW reservoir over the invadable throats —
+//!   Dijkstra with `max` instead of `+`. `Continuous`: a binary-heap Prim pass giving the
+//!   pore-by-pore invasion-percolation order and bottleneck pressures, O((n + t) log t).
+//!   `PerStep`: throats keyed by their first passable step, then a bucket queue over the K
+//!   steps (Dial's algorithm), O(n + t log K + K) ([`invasion`]);
 //! - trapping: the pores are added back in reverse invasion order to a disjoint-set forest that
 //!   contains the W reservoir as one node; a W cluster is trapped from the level after the one at
 //!   which (going backwards) it first joins the reservoir, O(n α(n)) ([`trapping`]).
 //!
-//! The result is exact for YADE's per-step semantics ([`Cascade::PerStep`]) because a trapped
-//! cluster is enclosed by NW pores: paths through it are never needed by later invasions, so the
-//! invasion of untrapped pores is that of the no-trap problem (Masson 2016; yade-2pfv.md §4 "key
-//! property"). The cost does not depend on the number of pressure steps (beyond one binary search
-//! per pore).
+//! Both are exact (tests/drainage.rs checks them pore for pore against brute-force references)
+//! because a trapped cluster is enclosed by NW pores: paths through it are never needed by later
+//! invasions, so the invasion of untrapped pores is that of the no-trap problem (Masson 2016;
+//! yade-2pfv.md §4 "key property"), in both the per-step and the pore-by-pore semantics. The
+//! cost does not depend on the number of pressure steps beyond the O(t log K) keying.
+//!
+//! The event pressures on the YADE fixtures' own networks (fixtures/yade/cells_*.csv) and on our
+//! `network::build` of the fixture packings reproduce YADE 2023.02a's curves within 0.002 in s_w
+//! at every one of the 201 steps (N400, N1000 in all four trap/side combinations, N4000).
 //!
 //! YADE's pore-body criterion (drain pore n only if also pc > γ/R_body(n), yade-2pfv.md §4) is
 //! **off by default**: R_body > r_t almost always, and the network contract has no R_body
@@ -216,10 +222,41 @@ pub enum DrainageError {
 /// connectivity.
 pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, DrainageError> {
     let schedule = spec.schedule.resolve(spec.gamma, spec.d_mean)?;
-    let g = graph::Graphs::build(network, spec.side, spec.pore_body_pressure.as_deref())?;
     let n = network.n_pores();
-    let inv = invasion::bottleneck_order(&g.invade, &network.pore_class, n);
-
+    let pc = &schedule.pc;
+    let k_max = pc.len();
+    let body = spec.pore_body_pressure.as_deref();
+    // PerStep: graph keyed by throat step (first k with pc_k > threshold, strict as YADE),
+    // invaded by bucket queue; Continuous: keyed by threshold, invasion-percolation order by
+    // heap.
+    let (steps, inv, w_member, w_reservoir, adj_u32, adj_f64) = match spec.cascade {
+        Cascade::PerStep => {
+            let g = graph::Graphs::build(network, spec.side, body, k_max as u32, |x| {
+                pc.partition_point(|&v| v <= x) as u32
+            })?;
+            let steps = invasion::step_levels(&g.adj, &network.pore_class, k_max);
+            (
+                steps,
+                invasion::Invasion::default(),
+                g.w_member,
+                g.w_reservoir,
+                Some(g.adj),
+                None,
+            )
+        }
+        Cascade::Continuous => {
+            let g = graph::Graphs::build(network, spec.side, body, f64::INFINITY, |x| x)?;
+            let inv = invasion::bottleneck_order(&g.adj, &network.pore_class, n);
+            (
+                Vec::new(),
+                inv,
+                g.w_member,
+                g.w_reservoir,
+                None,
+                Some(g.adj),
+            )
+        }
+    };
     let mut invaded_at = vec![f64::INFINITY; n];
     let mut trapped_at = vec![f64::INFINITY; n];
     for (p, class) in network.pore_class.iter().enumerate() {
@@ -227,17 +264,15 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             invaded_at[p] = f64::NEG_INFINITY;
         }
     }
-    let pc = &schedule.pc;
-    let k_max = pc.len();
-    // First step index with pc_k > b (strict, yade-2pfv.md §4), k_max if none.
-    let step_of = |b: f64| pc.partition_point(|&x| x <= b);
-
+    let invadable = |p: usize| {
+        matches!(network.pore_class[p], PoreClass::Interior | PoreClass::Side) && w_member[p]
+    };
     match (spec.cascade, spec.trapping) {
         (Cascade::PerStep, Trapping::Without) => {
-            for &p in &inv.order {
-                let k = step_of(inv.bottleneck[p as usize]);
-                if k < k_max {
-                    invaded_at[p as usize] = pc[k];
+            for p in 0..n {
+                let k = steps[p] as usize;
+                if k < k_max && invadable(p) {
+                    invaded_at[p] = pc[k];
                 }
             }
         }
@@ -252,18 +287,24 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             let mut add_level = vec![trapping::ABSENT; n];
             let mut step = vec![k_max; n];
             for p in 0..n {
-                if g.w_member[p] {
-                    add_level[p] = k_max as u32;
+                if w_member[p] {
+                    let k = if invadable(p) {
+                        steps[p] as usize
+                    } else {
+                        k_max
+                    };
+                    step[p] = k;
+                    add_level[p] = k as u32;
                 }
             }
-            for &p in &inv.order {
-                let k = step_of(inv.bottleneck[p as usize]);
-                step[p as usize] = k;
-                add_level[p as usize] = k as u32;
-            }
-            let conn = trapping::last_connected_level(&g.wconn, &add_level, &g.w_reservoir, k_max);
+            let conn = match &adj_u32 {
+                Some(adj) => {
+                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, k_max)
+                }
+                None => Vec::new(),
+            };
             for p in 0..n {
-                if !g.w_member[p] || g.w_reservoir[p] {
+                if !w_member[p] || w_reservoir[p] {
                     continue;
                 }
                 // Disconnected from level conn+1 on; that level ↔ step conn (YADE traps after
@@ -286,7 +327,7 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
             let mut add_level = vec![trapping::ABSENT; n];
             let mut pos = vec![m; n];
             for p in 0..n {
-                if g.w_member[p] {
+                if w_member[p] {
                     add_level[p] = m as u32;
                 }
             }
@@ -294,9 +335,14 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                 pos[p as usize] = t;
                 add_level[p as usize] = t as u32;
             }
-            let conn = trapping::last_connected_level(&g.wconn, &add_level, &g.w_reservoir, m);
+            let conn = match &adj_f64 {
+                Some(adj) => {
+                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, m)
+                }
+                None => Vec::new(),
+            };
             for p in 0..n {
-                if !g.w_member[p] || g.w_reservoir[p] {
+                if !w_member[p] || w_reservoir[p] {
                     continue;
                 }
                 match conn[p] {

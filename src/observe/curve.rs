@@ -1,6 +1,6 @@
 //! The per-step drainage curve: pc, p̄c, s_w, s_w with side pores, D* and counts.
 
-use super::{check, counted, saturation, EventPrefix};
+use super::{check, counted, saturation, steps_of, StepSums};
 use crate::drainage::{DrainageError, Events, Side};
 use crate::network::{PoreClass, PoreNetwork};
 
@@ -49,28 +49,26 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
             )
         })
         .collect();
-    let sw_in = EventPrefix::new(&interior, &events.invaded_at, vol);
-    let sw_side = EventPrefix::new(&with_side, &events.invaded_at, vol);
-    let invaded = EventPrefix::new(&non_res, &events.invaded_at, |_| 1.0);
-    let trapped = EventPrefix::new(&non_res, &events.trapped_at, |_| 1.0);
+    let inv_step = steps_of(events, &events.invaded_at);
+    let trap_step = steps_of(events, &events.trapped_at);
+    let sw_in = StepSums::new(events, &interior, &inv_step, vol);
+    let sw_side = StepSums::new(events, &with_side, &inv_step, vol);
+    let invaded = StepSums::new(events, &non_res, &inv_step, |_| 1.0);
+    let trapped = StepSums::new(events, &non_res, &trap_step, |_| 1.0);
 
-    // Running min/max of the power-centre y over NW pores in event order.
-    let mut nw = nw_res_or_invadable;
-    nw.sort_by(|&a, &b| {
-        events.invaded_at[a as usize]
-            .total_cmp(&events.invaded_at[b as usize])
-            .then(a.cmp(&b))
-    });
-    let nw_at: Vec<f64> = nw.iter().map(|&p| events.invaded_at[p as usize]).collect();
-    let mut lo = Vec::with_capacity(nw.len());
-    let mut hi = Vec::with_capacity(nw.len());
-    let (mut l, mut h) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &p in &nw {
+    // Running min/max of the power-centre y over NW pores, by first step.
+    let k_max = events.schedule.pc.len();
+    let mut lo = vec![f64::INFINITY; k_max + 1];
+    let mut hi = vec![f64::NEG_INFINITY; k_max + 1];
+    for &p in &nw_res_or_invadable {
+        let s = inv_step[p as usize] as usize;
         let y = network.pore_center[p as usize][1];
-        l = l.min(y);
-        h = h.max(y);
-        lo.push(l);
-        hi.push(h);
+        lo[s] = lo[s].min(y);
+        hi[s] = hi[s].max(y);
+    }
+    for i in 1..=k_max {
+        lo[i] = lo[i].min(lo[i - 1]);
+        hi[i] = hi[i].max(hi[i - 1]);
     }
     let height = network.bbox.max[1] - network.bbox.min[1];
 
@@ -80,22 +78,21 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
         c.step.push(k as u32);
         c.pc.push(pc);
         c.pc_norm.push(sched.pc_norm[k]);
-        let (_, v) = sw_in.at(events, pc);
+        let (_, v) = sw_in.at(k);
         c.sw.push(saturation(sw_in.total(), v));
         if events.side == Side::Closed {
             c.sw_with_side.push(f64::NAN);
         } else {
-            let (_, v) = sw_side.at(events, pc);
+            let (_, v) = sw_side.at(k);
             c.sw_with_side.push(saturation(sw_side.total(), v));
         }
-        let m = nw_at.partition_point(|&a| events.happened(a, pc));
-        c.depth_norm.push(if m == 0 {
-            0.0
+        c.depth_norm.push(if hi[k] >= lo[k] {
+            (hi[k] - lo[k]) / height
         } else {
-            (hi[m - 1] - lo[m - 1]) / height
+            0.0
         });
-        c.n_invaded.push(invaded.count(events, pc) as u32);
-        c.n_trapped.push(trapped.count(events, pc) as u32);
+        c.n_invaded.push(invaded.at(k).0 as u32);
+        c.n_trapped.push(trapped.at(k).0 as u32);
     }
     Ok(c)
 }
