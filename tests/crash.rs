@@ -11,7 +11,7 @@ name = "crash"
 seeds = 100
 [packing]
 n = 60
-porosity = 0.45
+porosity = 0.55
 [drainage]
 side = ["open", "closed"]
 schedule = { pc_norm_max = 25, steps = 50 }
@@ -41,7 +41,11 @@ fn sigkill_and_resume_loses_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let study = tmp.path().join("crash.toml");
     std::fs::write(&study, STUDY).unwrap();
-    let run = |out: &Path| Command::new(exe).args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--progress", "quiet", "--jobs", "2"]);
+    let run = |out: &Path| {
+        let mut c = Command::new(exe);
+        c.args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--progress", "quiet", "--jobs", "2"]);
+        c
+    };
     // Reference: uninterrupted.
     let reference = tmp.path().join("ref");
     let t0 = Instant::now();
