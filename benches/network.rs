@@ -10,7 +10,10 @@ use porestudy::network::{self, NetworkOptions};
 use porestudy::packing::{Aabb, Packing};
 use std::time::Instant;
 
-const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/yade/packing_N4000.txt");
+const FIX: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/fixtures/yade/packing_N4000.txt"
+);
 
 fn tiled(base: &Packing, n_target: usize) -> Packing {
     let s = base.bbox.size();
@@ -28,7 +31,11 @@ fn tiled(base: &Packing, n_target: usize) -> Packing {
         for j in 0..reps {
             for k in 0..reps {
                 for (c, r) in base.centers.iter().zip(&base.radii) {
-                    let p = [c[0] + i as f64 * s[0], c[1] + j as f64 * s[1], c[2] + k as f64 * s[2]];
+                    let p = [
+                        c[0] + i as f64 * s[0],
+                        c[1] + j as f64 * s[1],
+                        c[2] + k as f64 * s[2],
+                    ];
                     if (0..3).all(|a| p[a] < max[a]) {
                         centers.push(p);
                         radii.push(*r);
@@ -37,46 +44,73 @@ fn tiled(base: &Packing, n_target: usize) -> Packing {
             }
         }
     }
-    Packing { bbox: Aabb::new(base.bbox.min, max), centers, radii }
+    Packing {
+        bbox: Aabb::new(base.bbox.min, max),
+        centers,
+        radii,
+    }
 }
 
-fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let mut best = f64::INFINITY;
+/// Process CPU time (user + system, all threads) from /proc/self/stat, seconds (Linux).
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    // fields 14 (utime) and 15 (stime) of stat = indices 11, 12 after the ')'
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Best wall time and the CPU time of that run.
+fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, f64, T) {
+    let mut best = (f64::INFINITY, 0.0);
     let mut out = None;
     for _ in 0..reps {
+        let c = cpu_seconds();
         let t = Instant::now();
         let v = f();
-        best = best.min(t.elapsed().as_secs_f64());
+        let w = t.elapsed().as_secs_f64();
+        if w < best.0 {
+            best = (w, cpu_seconds() - c);
+        }
         out = Some(v);
     }
-    (best, out.expect("reps > 0"))
+    (best.0, best.1, out.expect("reps > 0"))
 }
 
 fn main() {
     let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
     let opts = NetworkOptions::default();
-    println!("| spheres | threads | triangulate s | network s (geometry + MS-P) | total s | pores | throats |");
+    println!("| spheres | threads | triangulate s (cpu s) | network s (cpu s) | build total s (cpu s) | pores | throats |");
     println!("|---|---|---|---|---|---|---|");
     for n in [10_000usize, 64_000] {
         let p = tiled(&base, n);
         for threads in [1usize, 2] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
             pool.install(|| {
                 let reps = if n > 20_000 { 2 } else { 3 };
-                let (t_tri, tri) = time(reps, || {
-                    porestudy::geometry::triangulate(&p.centers, &p.radii, &p.bbox).expect("triangulate")
+                let (t_tri, c_tri, tri) = time(reps, || {
+                    porestudy::geometry::triangulate(&p.centers, &p.radii, &p.bbox)
+                        .expect("triangulate")
                 });
-                let (t_net, net) = time(reps, || {
-                    network::build_from_triangulation(&p.centers, &p.radii, &p.bbox, &tri, &opts).expect("network")
+                let (t_net, c_net, net) = time(reps, || {
+                    network::build_from_triangulation(&p.centers, &p.radii, &p.bbox, &tri, &opts)
+                        .expect("network")
                 });
-                let (t_all, _) = time(reps, || network::build(&p, &opts).expect("build"));
+                let (t_all, c_all, _) = time(reps, || network::build(&p, &opts).expect("build"));
                 println!(
-                    "| {} | {} | {:.3} | {:.3} | {:.3} | {} | {} |",
+                    "| {} | {} | {:.3} ({:.2}) | {:.3} ({:.2}) | {:.3} ({:.2}) | {} | {} |",
                     p.len(),
                     threads,
                     t_tri,
+                    c_tri,
                     t_net,
+                    c_net,
                     t_all,
+                    c_all,
                     net.n_pores(),
                     net.n_throats()
                 );

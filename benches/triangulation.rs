@@ -76,7 +76,10 @@ fn main() {
         let (c, r, w) = jittered_packing(n, 1);
         bench(&format!("jittered {n}"), &c, &r, &w, reps);
     }
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/yade/packing_N4000.txt");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/fixtures/yade/packing_N4000.txt"
+    );
     match porestudy::packing::io::read(std::path::Path::new(path)) {
         Ok(p) => bench("YADE packing_N4000", &p.centers, &p.radii, &p.bbox, 5),
         Err(e) => println!("packing_N4000 not read: {e}"),
@@ -88,11 +91,21 @@ fn main() {
     for i in 0..m {
         for j in 0..m {
             for k in 0..m {
-                c.push([d * (i as f64 + 0.5), d * (j as f64 + 0.5), d * (k as f64 + 0.5)]);
+                c.push([
+                    d * (i as f64 + 0.5),
+                    d * (j as f64 + 0.5),
+                    d * (k as f64 + 0.5),
+                ]);
             }
         }
     }
     let r = vec![d / 2.0; c.len()];
     let l = d * m as f64;
-    bench("cubic lattice (degenerate)", &c, &r, &Aabb::new([0.0; 3], [l; 3]), 1);
+    bench(
+        "cubic lattice (degenerate)",
+        &c,
+        &r,
+        &Aabb::new([0.0; 3], [l; 3]),
+        1,
+    );
 }

@@ -5,13 +5,13 @@
 use porestudy::geometry::{Triangulation, NO_CELL, WALLS};
 use porestudy::network::cell::power_center;
 use porestudy::network::msp::{
-    self, apollonius_radius, inscribed_radius, inscribed_radius_wall1, inscribed_radius_wall2, msp_radius,
-    SphereThroat, Wall1Throat, Wall2Throat,
+    self, apollonius_radius, inscribed_radius, inscribed_radius_wall1, inscribed_radius_wall2,
+    msp_radius, SphereThroat, Wall1Throat, Wall2Throat,
 };
 use porestudy::network::walls::{Vertex, Walls};
 use porestudy::network::{
-    self, build_from_triangulation, facet::throat_geometry, MspSolver, NetworkOptions, NetworkSummary, PoreClass,
-    WallThroat,
+    self, build_from_triangulation, facet::throat_geometry, MspSolver, NetworkOptions,
+    NetworkSummary, PoreClass, WallThroat,
 };
 use porestudy::packing::Aabb;
 use rand::{Rng, SeedableRng};
@@ -27,7 +27,11 @@ fn rel(a: f64, b: f64) -> f64 {
 // ------------------------------------------------------------------------------------------
 
 fn equilateral(side: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    ([0.0, 0.0, 0.0], [side, 0.0, 0.0], [0.5 * side, 0.5 * side * 3f64.sqrt(), 0.0])
+    (
+        [0.0, 0.0, 0.0],
+        [side, 0.0, 0.0],
+        [0.5 * side, 0.5 * side * 3f64.sqrt(), 0.0],
+    )
 }
 
 #[test]
@@ -86,7 +90,11 @@ fn msp_asymmetric_case_table() {
     // ΔF(r_ins) = π r_ins: at r = r_ins the NW region is the inscribed disc (§2.2).
     assert!(rel(t.delta_force(ri), std::f64::consts::PI * ri) < 1e-9);
     // The order of the vertices does not matter.
-    for (p, q, s) in [((b, rb), (c, rc), (a, ra)), ((c, rc), (a, ra), (b, rb)), ((b, rb), (a, ra), (c, rc))] {
+    for (p, q, s) in [
+        ((b, rb), (c, rc), (a, ra)),
+        ((c, rc), (a, ra), (b, rb)),
+        ((b, rb), (a, ra), (c, rc)),
+    ] {
         let r2 = msp_radius(p.0, p.1, q.0, q.1, s.0, s.1, MspSolver::Brent);
         assert!(rel(r2, r) < 1e-11, "{r2} vs {r}");
     }
@@ -114,26 +122,42 @@ fn msp_brent_converges_to_1e12_on_random_throats() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut n_root = 0;
     for _ in 0..400 {
-        let r: [f64; 3] = [rng.random_range(0.5..1.5), rng.random_range(0.5..1.5), rng.random_range(0.5..1.5)];
+        let r: [f64; 3] = [
+            rng.random_range(0.5..1.5),
+            rng.random_range(0.5..1.5),
+            rng.random_range(0.5..1.5),
+        ];
         let a = [0.0, 0.0, 0.0];
         let b = [r[0] + r[1] + rng.random_range(-0.1..0.4), 0.0, 0.0];
-        let c = [rng.random_range(0.3..1.8), rng.random_range(1.2..2.6), rng.random_range(-0.5..0.5)];
+        let c = [
+            rng.random_range(0.3..1.8),
+            rng.random_range(1.2..2.6),
+            rng.random_range(-0.5..0.5),
+        ];
         let ri = inscribed_radius(a, r[0], b, r[1], c, r[2]);
         let re = msp_radius(a, r[0], b, r[1], c, r[2], MspSolver::Brent);
         assert!(re.is_finite() && re > 0.0);
         let t = SphereThroat::new(a, r[0], b, r[1], c, r[2]);
+        for k in 1..10 {
+            let x = ri * k as f64 / 9.0;
+            let (f1, f2) = (t.delta_force(x), t.delta_force_fast(x));
+            assert!(
+                (f1 - f2).abs() <= 1e-11 * (f1.abs() + r[0] + r[1] + r[2]),
+                "{f1} vs {f2}"
+            );
+        }
         let (lo, hi) = (t.r_min(), ri);
         let (flo, fhi) = (t.delta_force(lo), t.delta_force(hi));
         if flo <= 0.0 && fhi >= 0.0 && flo <= fhi {
             n_root += 1;
-            let reference = bisect_to_machine(|x| t.delta_force(x), lo, hi);
+            let reference = bisect_to_machine(|x| t.delta_force_fast(x), lo, hi);
             // Converged: 1e-12 relative to the machine-precision root, or ΔF at its round-off
             // floor (tiny slit-like roots, where ΔF = L − A_eff/r cancels).
             let noise = 1e-12 * (r[0] + r[1] + r[2]);
             assert!(
-                rel(re, reference) < 1e-12 || t.delta_force(re).abs() < noise,
+                rel(re, reference) < 1e-12 || t.delta_force_fast(re).abs() < noise,
                 "brent {re} vs bisection {reference}: ΔF {:e}",
-                t.delta_force(re)
+                t.delta_force_fast(re)
             );
             let yade = msp_radius(a, r[0], b, r[1], c, r[2], MspSolver::YadeBisection);
             assert!((yade - reference).abs() <= 1e-6 * ri);
@@ -163,7 +187,11 @@ fn read_oracle() -> Vec<OracleRow> {
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let num = |i: usize| f[i].parse::<f64>().unwrap();
-        let wall_ids = if f[3].is_empty() { vec![] } else { f[3].split(';').map(|s| s.parse().unwrap()).collect() };
+        let wall_ids = if f[3].is_empty() {
+            vec![]
+        } else {
+            f[3].split(';').map(|s| s.parse().unwrap()).collect()
+        };
         let mut p = [[0.0; 3]; 3];
         let mut r = [0.0; 3];
         let mut ids = [0; 3];
@@ -173,7 +201,15 @@ fn read_oracle() -> Vec<OracleRow> {
             p[k] = [num(o + 1), num(o + 2), num(o + 3)];
             r[k] = num(o + 4);
         }
-        rows.push(OracleRow { wall_ids, ids, p, r, r_entry_yade: num(19), r_msp: num(20), r_ins: num(21) });
+        rows.push(OracleRow {
+            wall_ids,
+            ids,
+            p,
+            r,
+            r_entry_yade: num(19),
+            r_msp: num(20),
+            r_ins: num(21),
+        });
     }
     rows
 }
@@ -193,11 +229,19 @@ fn msp_oracle_interior_matches_yade() {
         let ri = inscribed_radius(a, ra, b, rb, c, rc);
         assert!(rel(ri, o.r_ins) < 1e-9, "inscribed {ri} vs {}", o.r_ins);
         let yade = msp_radius(a, ra, b, rb, c, rc, MspSolver::YadeBisection);
-        assert!(rel(yade, o.r_msp) < 1e-9, "yade-bisection {yade} vs {}", o.r_msp);
+        assert!(
+            rel(yade, o.r_msp) < 1e-9,
+            "yade-bisection {yade} vs {}",
+            o.r_msp
+        );
         assert!(rel(yade, o.r_entry_yade) < 1e-9);
         // Brent: the exact root, within YADE's own bisection tolerance (1e-6·r_max) of YADE.
         let brent = msp_radius(a, ra, b, rb, c, rc, MspSolver::Brent);
-        assert!((brent - o.r_msp).abs() <= 1e-6 * ri, "brent {brent} vs {}", o.r_msp);
+        assert!(
+            (brent - o.r_msp).abs() <= 1e-6 * ri,
+            "brent {brent} vs {}",
+            o.r_msp
+        );
     }
     assert_eq!(n, 15);
 }
@@ -230,14 +274,22 @@ fn msp_oracle_wall_throats_match_yade_inscribed() {
                 let rf = o.r[k];
                 for m in 0..3 {
                     if o.ids[m] >= WALLS {
-                        let d2: f64 = (0..3).filter(|&x| x != a).map(|x| (o.p[m][x] - o.p[k][x]).powi(2)).sum();
+                        let d2: f64 = (0..3)
+                            .filter(|&x| x != a)
+                            .map(|x| (o.p[m][x] - o.p[k][x]).powi(2))
+                            .sum();
                         sag += d2 / (2.0 * rf);
                     }
                 }
             }
         }
         let dev = (g.entry_radius - o.r_entry_yade).abs();
-        assert!(dev <= 1e-5 * o.r_entry_yade + 2.0 * sag, "{} vs {} (sag {sag:e})", g.entry_radius, o.r_entry_yade);
+        assert!(
+            dev <= 1e-5 * o.r_entry_yade + 2.0 * sag,
+            "{} vs {} (sag {sag:e})",
+            g.entry_radius,
+            o.r_entry_yade
+        );
         assert!(sag / o.r_entry_yade < 1e-3);
         // YADE's own huge-sphere formula on the stored vertices: the same deviation.
         let huge = apollonius_radius(o.p[0], o.r[0], o.p[1], o.r[1], o.p[2], o.r[2]);
@@ -262,7 +314,12 @@ fn wall_inscribed_analytic() {
     let a = inscribed_radius_wall1(1.3, 1.0, 1.1, 0.8, 2.2);
     let b = inscribed_radius_wall1(1.1, 0.8, 1.3, 1.0, 2.2);
     assert!(rel(a, b) < 1e-13);
-    assert!(rel(inscribed_radius_wall2(1.3, 1.1, 0.9), inscribed_radius_wall2(1.1, 1.3, 0.9)) < 1e-14);
+    assert!(
+        rel(
+            inscribed_radius_wall2(1.3, 1.1, 0.9),
+            inscribed_radius_wall2(1.1, 1.3, 0.9)
+        ) < 1e-14
+    );
 }
 
 /// A wall as YADE's huge sphere (radius R_f, surface on the plane y = 0, centre below).
@@ -278,7 +335,11 @@ fn wall_throats_are_the_limit_of_huge_spheres() {
     // sphere's sag ~ d²/(8R_f) ≈ 6e-4 dominates, and must converge as R_f grows.
     let rf = 1e6;
     let rf_msp = [1e2, 1e3];
-    let cases = [(1.3, 1.0, 1.1, 0.8, 2.2), (1.0, 1.0, 1.0, 1.0, 2.0), (1.6, 1.2, 0.9, 0.85, 2.4)];
+    let cases = [
+        (1.3, 1.0, 1.1, 0.8, 2.2),
+        (1.0, 1.0, 1.0, 1.0, 2.0),
+        (1.6, 1.2, 0.9, 0.85, 2.4),
+    ];
     for (hp, rp, hq, rq, d) in cases {
         let p = [0.0, hp, 0.0];
         let q = [d, hq, 0.0];
@@ -295,7 +356,10 @@ fn wall_throats_are_the_limit_of_huge_spheres() {
             let (w, rw) = huge_wall(0.5 * d, rf);
             rel(m_exact, msp_radius(p, rp, q, rq, w, rw, MspSolver::Brent))
         });
-        assert!(errs[1] < 3e-3 && errs[1] < 0.3 * errs[0], "{m_exact}: {errs:?}");
+        assert!(
+            errs[1] < 3e-3 && errs[1] < 0.3 * errs[0],
+            "{m_exact}: {errs:?}"
+        );
         let _ = rw;
         assert!(m_exact < exact);
     }
@@ -315,7 +379,10 @@ fn wall_throats_are_the_limit_of_huge_spheres() {
             let w2 = [0.5 * h1, -rf, 0.0];
             rel(m_exact, msp_radius(s, rs, w1, rf, w2, rf, MspSolver::Brent))
         });
-        assert!(errs[1] < 3e-3 && errs[1] < 0.3 * errs[0], "{m_exact}: {errs:?}");
+        assert!(
+            errs[1] < 3e-3 && errs[1] < 0.3 * errs[0],
+            "{m_exact}: {errs:?}"
+        );
         assert!(m_exact < exact);
     }
 }
@@ -330,7 +397,11 @@ fn brute_triangulation(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb) -> Tria
     let nv = centers.len() + 6;
     let mut cells = Vec::new();
     let power = |x: [f64; 3], k: usize| {
-        let d = [x[0] - centers[k][0], x[1] - centers[k][1], x[2] - centers[k][2]];
+        let d = [
+            x[0] - centers[k][0],
+            x[1] - centers[k][1],
+            x[2] - centers[k][2],
+        ];
         d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - radii[k] * radii[k]
     };
     for a in 0..nv {
@@ -339,15 +410,27 @@ fn brute_triangulation(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb) -> Tria
                 for d in c + 1..nv {
                     let ids = [a, b, c, d];
                     let wk: Vec<usize> = ids.iter().copied().filter(|&v| v < 6).collect();
-                    let sk: Vec<usize> = ids.iter().copied().filter(|&v| v >= 6).map(|v| v - 6).collect();
+                    let sk: Vec<usize> = ids
+                        .iter()
+                        .copied()
+                        .filter(|&v| v >= 6)
+                        .map(|v| v - 6)
+                        .collect();
                     if sk.is_empty() {
                         continue;
                     }
-                    let sp: Vec<([f64; 3], f64)> = sk.iter().map(|&k| (centers[k], radii[k])).collect();
-                    let Some(x) = power_center(&sp, &wk, &walls) else { continue };
+                    let sp: Vec<([f64; 3], f64)> =
+                        sk.iter().map(|&k| (centers[k], radii[k])).collect();
+                    let Some(x) = power_center(&sp, &wk, &walls) else {
+                        continue;
+                    };
                     let pw = power(x, sk[0]);
-                    let inside = (0..6).filter(|k| !wk.contains(k)).all(|k| walls.height(k, x) > 0.0);
-                    let empty = (0..centers.len()).filter(|k| !sk.contains(k)).all(|k| power(x, k) > pw);
+                    let inside = (0..6)
+                        .filter(|k| !wk.contains(k))
+                        .all(|k| walls.height(k, x) > 0.0);
+                    let empty = (0..centers.len())
+                        .filter(|k| !sk.contains(k))
+                        .all(|k| power(x, k) > pw);
                     if inside && empty {
                         cells.push(ids.map(|v| v as u32));
                     }
@@ -356,7 +439,11 @@ fn brute_triangulation(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb) -> Tria
         }
     }
     let neighbors = neighbours(&cells);
-    Triangulation { cells, neighbors, ..Default::default() }
+    Triangulation {
+        cells,
+        neighbors,
+        ..Default::default()
+    }
 }
 
 fn neighbours(cells: &[[u32; 4]]) -> Vec<[u32; 4]> {
@@ -404,7 +491,9 @@ fn small_packing(n_side: usize, seed: u64) -> (Vec<[f64; 3]>, Vec<f64>, Aabb) {
 }
 
 fn sphere_volume_sum(r: &[f64]) -> f64 {
-    r.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r).sum()
+    r.iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+        .sum()
 }
 
 #[test]
@@ -417,7 +506,9 @@ fn one_sphere_box_is_eight_corner_boxes() {
     let net = build_from_triangulation(&c, &r, &bbox, &tri, &NetworkOptions::default()).unwrap();
     assert_eq!(net.n_throats(), 12);
     assert!(rel(net.total_volume(), bbox.volume()) < 1e-14);
-    let solid: f64 = (0..8).map(|p| net.pore_total_volume[p] - net.pore_volume[p]).sum();
+    let solid: f64 = (0..8)
+        .map(|p| net.pore_total_volume[p] - net.pore_volume[p])
+        .sum();
     assert!(rel(solid, sphere_volume_sum(&r)) < 1e-14);
     for p in 0..8 {
         // every cell touches one x, one y, one z wall: its power centre is the box corner
@@ -434,9 +525,15 @@ fn small_packings_tile_the_box_and_conserve_solid() {
     for seed in 0..3 {
         let (c, r, bbox) = small_packing(2, seed);
         let tri = brute_triangulation(&c, &r, &bbox);
-        let net = build_from_triangulation(&c, &r, &bbox, &tri, &NetworkOptions::default()).unwrap();
+        let net =
+            build_from_triangulation(&c, &r, &bbox, &tri, &NetworkOptions::default()).unwrap();
         // Σ (void + solid) over all cells = box volume (plane formulas of every cell type).
-        assert!(rel(net.total_volume(), bbox.volume()) < 1e-12, "seed {seed}: {} vs {}", net.total_volume(), bbox.volume());
+        assert!(
+            rel(net.total_volume(), bbox.volume()) < 1e-12,
+            "seed {seed}: {} vs {}",
+            net.total_volume(),
+            bbox.volume()
+        );
         // Spheres fully inside the box: Σ sectors = Σ sphere volumes (solid angles sum to 4π).
         let solid = net.total_volume() - net.void_volume();
         assert!(rel(solid, sphere_volume_sum(&r)) < 1e-12);
@@ -450,7 +547,9 @@ fn small_packings_tile_the_box_and_conserve_solid() {
         for p in 0..net.n_pores() {
             for j in 0..4 {
                 if net.pore_throats[p][j] == network::NO_THROAT {
-                    let nw = (0..4).filter(|&i| i != j && net.pore_vertices[p][i] < 6).count();
+                    let nw = (0..4)
+                        .filter(|&i| i != j && net.pore_vertices[p][i] < 6)
+                        .count();
                     assert_eq!(nw, 3);
                 }
             }
@@ -469,7 +568,10 @@ fn larger_packing_is_valid_and_bounded() {
     let (c, r, bbox) = small_packing(3, 11);
     let tri = brute_triangulation(&c, &r, &bbox);
     for wt in [WallThroat::Inscribed, WallThroat::Msp] {
-        let opts = NetworkOptions { wall_throat: wt, ..Default::default() };
+        let opts = NetworkOptions {
+            wall_throat: wt,
+            ..Default::default()
+        };
         let net = build_from_triangulation(&c, &r, &bbox, &tri, &opts).unwrap();
         assert!(rel(net.total_volume(), bbox.volume()) < 1e-12);
         network::validate(&net).unwrap();
@@ -477,7 +579,9 @@ fn larger_packing_is_valid_and_bounded() {
         let rmax = r.iter().cloned().fold(0.0, f64::max);
         for t in 0..net.n_throats() {
             let re = net.throat_entry_radius[t];
-            assert!(re.is_finite() && re >= 0.0 && re <= net.throat_inscribed_radius[t] * (1.0 + 1e-12));
+            assert!(
+                re.is_finite() && re >= 0.0 && re <= net.throat_inscribed_radius[t] * (1.0 + 1e-12)
+            );
             assert!(net.throat_inscribed_radius[t] < 2.0 * rmax);
         }
         // classes match wall masks
@@ -512,7 +616,10 @@ fn mirrored_packing_gives_mirrored_network() {
     let cm: Vec<[f64; 3]> = c.iter().map(|p| [l - p[0], p[1], p[2]]).collect();
     let t1 = brute_triangulation(&c, &r, &bbox);
     let t2 = brute_triangulation(&cm, &r, &bbox);
-    let opts = NetworkOptions { wall_throat: WallThroat::Msp, ..Default::default() };
+    let opts = NetworkOptions {
+        wall_throat: WallThroat::Msp,
+        ..Default::default()
+    };
     let n1 = build_from_triangulation(&c, &r, &bbox, &t1, &opts).unwrap();
     let n2 = build_from_triangulation(&cm, &r, &bbox, &t2, &opts).unwrap();
     assert_eq!(n1.n_pores(), n2.n_pores());
@@ -533,7 +640,9 @@ fn mirrored_packing_gives_mirrored_network() {
         k
     };
     use std::collections::HashMap;
-    let m2: HashMap<[u32; 4], usize> = (0..n2.n_pores()).map(|p| (key2(n2.pore_vertices[p]), p)).collect();
+    let m2: HashMap<[u32; 4], usize> = (0..n2.n_pores())
+        .map(|p| (key2(n2.pore_vertices[p]), p))
+        .collect();
     for p in 0..n1.n_pores() {
         let q = m2[&key(n1.pore_vertices[p])];
         assert!(rel(n1.pore_volume[p], n2.pore_volume[q]) < 1e-11);
@@ -545,11 +654,15 @@ fn mirrored_packing_gives_mirrored_network() {
         k.sort_unstable();
         k
     };
-    let mt2: HashMap<[u32; 3], usize> = (0..n2.n_throats()).map(|t| (tkey(n2.throat_vertices[t], &|v| v), t)).collect();
+    let mt2: HashMap<[u32; 3], usize> = (0..n2.n_throats())
+        .map(|t| (tkey(n2.throat_vertices[t], &|v| v), t))
+        .collect();
     for t in 0..n1.n_throats() {
         let u = mt2[&tkey(n1.throat_vertices[t], &swap)];
         assert!(rel(n1.throat_entry_radius[t], n2.throat_entry_radius[u]) < 1e-9);
-        assert!((n1.throat_area[t] - n2.throat_area[u]).abs() <= 1e-12 * n1.throat_area[t].max(1e-300));
+        assert!(
+            (n1.throat_area[t] - n2.throat_area[u]).abs() <= 1e-12 * n1.throat_area[t].max(1e-300)
+        );
     }
 }
 
@@ -559,14 +672,32 @@ fn results_do_not_depend_on_thread_count() {
     let tri = brute_triangulation(&c, &r, &bbox);
     let opts = NetworkOptions::default();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| build_from_triangulation(&c, &r, &bbox, &tri, &opts).unwrap())
     };
     let (a, b) = (run(1), run(2));
-    assert_eq!(a.pore_volume.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.pore_volume.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
     assert_eq!(
-        a.throat_entry_radius.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-        b.throat_entry_radius.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        a.pore_volume
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>(),
+        b.pore_volume
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(
+        a.throat_entry_radius
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>(),
+        b.throat_entry_radius
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
     );
     assert_eq!(a.edge_pores, b.edge_pores);
 }
@@ -579,17 +710,25 @@ fn validate_catches_broken_networks() {
     network::validate(&net).unwrap();
     let mut bad = net.clone();
     bad.pore_total_volume[0] *= 1.5;
-    assert!(network::violations(&bad).iter().any(|v| v.contains("box volume")));
+    assert!(network::violations(&bad)
+        .iter()
+        .any(|v| v.contains("box volume")));
     let mut bad = net.clone();
     bad.pore_volume[1] = f64::NAN;
     assert!(network::validate(&bad).is_err());
     let mut bad = net.clone();
     bad.throat_entry_radius[0] = 2.0 * bad.throat_inscribed_radius[0] + 1.0;
-    assert!(network::violations(&bad).iter().any(|v| v.contains("entry radius")));
+    assert!(network::violations(&bad)
+        .iter()
+        .any(|v| v.contains("entry radius")));
     let mut bad = net.clone();
-    let other = (0..net.n_pores()).find(|&p| !net.pore_throats[p].contains(&0)).unwrap();
+    let other = (0..net.n_pores())
+        .find(|&p| !net.pore_throats[p].contains(&0))
+        .unwrap();
     bad.throat_pores[0][1] = other as u32;
-    assert!(network::violations(&bad).iter().any(|v| v.contains("throat 0")));
+    assert!(network::violations(&bad)
+        .iter()
+        .any(|v| v.contains("throat 0")));
     let mut bad = net;
     bad.pore_class[0] = PoreClass::NwReservoir;
     bad.pore_walls[0] = 0;
@@ -613,4 +752,49 @@ fn bad_inputs_are_errors() {
     assert!(build_from_triangulation(&c, &r2, &bbox, &tri, &opts).is_err());
     let flat = Aabb::new([0.0; 3], [1.0, 0.0, 1.0]);
     assert!(build_from_triangulation(&c, &r, &flat, &tri, &opts).is_err());
+}
+
+#[test]
+fn brent_needs_few_evaluations() {
+    // Cost guard: Brent from the [r_min, r_max] bracket converges in a handful of ΔF calls.
+    let packing = read_packing("packing_N1000.txt");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let (mut calls, mut solves) = (0usize, 0usize);
+    for _ in 0..300 {
+        let k = rng.random_range(0..packing.len());
+        // three nearest neighbours of k make a throat-like triangle
+        let c = packing.centers[k];
+        let mut d: Vec<(f64, usize)> = (0..packing.len())
+            .filter(|&j| j != k)
+            .map(|j| {
+                let p = packing.centers[j];
+                (
+                    (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2),
+                    j,
+                )
+            })
+            .collect();
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (i, j) = (d[0].1, d[1].1);
+        let (pa, pb, pc) = (c, packing.centers[i], packing.centers[j]);
+        let (ra, rb, rc) = (packing.radii[k], packing.radii[i], packing.radii[j]);
+        let t = SphereThroat::new(pa, ra, pb, rb, pc, rc);
+        let ri = inscribed_radius(pa, ra, pb, rb, pc, rc);
+        let n = std::cell::Cell::new(0usize);
+        let r = msp::solve_balance(
+            |x| {
+                n.set(n.get() + 1);
+                t.delta_force_fast(x)
+            },
+            t.r_min(),
+            ri,
+            MspSolver::Brent,
+        );
+        assert!(r > 0.0);
+        calls += n.get();
+        solves += 1;
+    }
+    let mean = calls as f64 / solves as f64;
+    eprintln!("mean ΔF evaluations per throat: {mean}");
+    assert!(mean < 14.0, "{mean}");
 }

@@ -53,7 +53,11 @@ fn check(tri: &Triangulation, centers: &[[f64; 3]], radii: &[f64], walls: &Aabb)
             &pts[t[2] as usize],
             &pts[t[3] as usize],
         );
-        assert_eq!(o, geogram_predicates::Sign::Positive, "cell {t:?} not positively oriented");
+        assert_eq!(
+            o,
+            geogram_predicates::Sign::Positive,
+            "cell {t:?} not positively oriented"
+        );
     }
     for t in &tri.wall_cells {
         assert!(t.iter().all(|&v| v < WALLS));
@@ -66,11 +70,16 @@ fn check(tri: &Triangulation, centers: &[[f64; 3]], radii: &[f64], walls: &Aabb)
         for i in 0..4 {
             let n = tri.neighbors[c][i];
             if n == NO_CELL {
-                assert!(facet(t, i).iter().all(|&v| v < WALLS), "open facet with a sphere");
+                assert!(
+                    facet(t, i).iter().all(|&v| v < WALLS),
+                    "open facet with a sphere"
+                );
                 continue;
             }
             let nb = tri.neighbors[n as usize];
-            let j = (0..4).find(|&j| nb[j] == c as u32).expect("neighbour not mutual");
+            let j = (0..4)
+                .find(|&j| nb[j] == c as u32)
+                .expect("neighbour not mutual");
             assert_eq!(facet(t, i), facet(&tri.cells[n as usize], j));
         }
     }
@@ -117,7 +126,11 @@ fn check(tri: &Triangulation, centers: &[[f64; 3]], radii: &[f64], walls: &Aabb)
     // Hidden ⟺ not a vertex.
     let hidden: HashSet<u32> = tri.hidden.iter().copied().collect();
     for v in 0..pts.len() as u32 {
-        assert_ne!(verts.contains(&v), hidden.contains(&v), "vertex {v}: hidden flag");
+        assert_ne!(
+            verts.contains(&v),
+            hidden.contains(&v),
+            "vertex {v}: hidden flag"
+        );
     }
     nc
 }
@@ -158,13 +171,20 @@ fn brute_force(centers: &[[f64; 3]], radii: &[f64], walls: &Aabb) -> BTreeSet<[u
 }
 
 fn full_set(tri: &Triangulation) -> BTreeSet<[u32; 4]> {
-    tri.cells.iter().chain(&tri.wall_cells).map(sorted).collect()
+    tri.cells
+        .iter()
+        .chain(&tri.wall_cells)
+        .map(sorted)
+        .collect()
 }
 
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
     }
 }
@@ -254,7 +274,10 @@ fn many_hidden_spheres_some_removed_after_insertion() {
     let tri = triangulate(&c, &r, &walls).unwrap();
     check(&tri, &c, &r, &walls);
     assert_eq!(tri.hidden, tiny);
-    assert!(tri.stats.removed > 0, "no vertex was removed after insertion");
+    assert!(
+        tri.stats.removed > 0,
+        "no vertex was removed after insertion"
+    );
 }
 
 fn cubic_lattice(m: usize, a: f64) -> (Vec<[f64; 3]>, Vec<f64>, Aabb) {
@@ -283,7 +306,10 @@ fn simple_cubic_lattice_touching_walls() {
     let tri = triangulate(&c, &r, &walls).unwrap();
     check(&tri, &c, &r, &walls);
     assert!(tri.hidden.is_empty());
-    assert!(tri.stats.power_exact > 0, "the lattice must exercise the exact path");
+    assert!(
+        tri.stats.power_exact > 0,
+        "the lattice must exercise the exact path"
+    );
     // Small lattice against brute force.
     let (c, r, walls) = cubic_lattice(2, 1.0);
     let tri = triangulate(&c, &r, &walls).unwrap();
@@ -296,7 +322,12 @@ fn fcc_lattice() {
     let a = 1.0;
     let m = 3;
     let mut c = Vec::new();
-    let basis = [[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]];
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
     for i in 0..m {
         for j in 0..m {
             for k in 0..m {
@@ -317,7 +348,11 @@ fn fcc_lattice() {
     check(&tri, &c, &r, &walls);
     assert!(tri.hidden.is_empty());
     // One FCC cell (+ a few) against brute force.
-    let c8: Vec<[f64; 3]> = c.iter().copied().filter(|p| p.iter().all(|&x| x < 1.2)).collect();
+    let c8: Vec<[f64; 3]> = c
+        .iter()
+        .copied()
+        .filter(|p| p.iter().all(|&x| x < 1.2))
+        .collect();
     let r8 = vec![r[0]; c8.len()];
     assert!(c8.len() <= 12);
     let tri = triangulate(&c8, &r8, &walls).unwrap();
@@ -357,7 +392,11 @@ fn nearly_flat_slivers_and_cospherical_points() {
     for i in 0..2 {
         for j in 0..2 {
             for k in 0..2 {
-                c.push([0.3 + 0.4 * i as f64, 0.3 + 0.4 * j as f64, 0.1 + 0.4 * k as f64]);
+                c.push([
+                    0.3 + 0.4 * i as f64,
+                    0.3 + 0.4 * j as f64,
+                    0.1 + 0.4 * k as f64,
+                ]);
             }
         }
     }
@@ -370,7 +409,12 @@ fn nearly_flat_slivers_and_cospherical_points() {
 #[test]
 fn duplicate_centres_do_not_panic_one_is_hidden() {
     let walls = unit_box();
-    let c = vec![[0.5, 0.5, 0.5], [0.2, 0.3, 0.4], [0.5, 0.5, 0.5], [0.7, 0.2, 0.6]];
+    let c = vec![
+        [0.5, 0.5, 0.5],
+        [0.2, 0.3, 0.4],
+        [0.5, 0.5, 0.5],
+        [0.7, 0.2, 0.6],
+    ];
     // Equal radii: the perturbation keeps exactly one of the pair.
     let r = vec![0.1, 0.1, 0.1, 0.1];
     let tri = triangulate(&c, &r, &walls).unwrap();
@@ -399,7 +443,11 @@ fn bad_input_is_an_error() {
 }
 
 fn fixture(name: &str) -> String {
-    format!("{}/../shared/fixtures/yade/{}", env!("CARGO_MANIFEST_DIR"), name)
+    format!(
+        "{}/../shared/fixtures/yade/{}",
+        env!("CARGO_MANIFEST_DIR"),
+        name
+    )
 }
 
 fn yade_cells(name: &str) -> BTreeSet<[u32; 4]> {
@@ -407,17 +455,21 @@ fn yade_cells(name: &str) -> BTreeSet<[u32; 4]> {
     text.lines()
         .skip(1)
         .map(|l| {
-            let f: Vec<u32> = l.split(',').skip(1).take(4).map(|x| x.parse().unwrap()).collect();
+            let f: Vec<u32> = l
+                .split(',')
+                .skip(1)
+                .take(4)
+                .map(|x| x.parse().unwrap())
+                .collect();
             sorted(&[f[0], f[1], f[2], f[3]])
         })
         .collect()
 }
 
 fn compare_with_yade(n: usize) {
-    let p = porestudy::packing::io::read(std::path::Path::new(&fixture(&format!(
-        "packing_N{n}.txt"
-    ))))
-    .unwrap();
+    let p =
+        porestudy::packing::io::read(std::path::Path::new(&fixture(&format!("packing_N{n}.txt"))))
+            .unwrap();
     let tri = triangulate(&p.centers, &p.radii, &p.bbox).unwrap();
     check(&tri, &p.centers, &p.radii, &p.bbox);
     let ours: BTreeSet<[u32; 4]> = tri.cells.iter().map(sorted).collect();

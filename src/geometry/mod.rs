@@ -139,7 +139,13 @@ pub fn triangulate(
     for c in 0..b.cv.len() {
         if map[c] != NO_CELL {
             let n = b.cn[c];
-            neighbors.push(n.map(|x| if x == NO_CELL { NO_CELL } else { map[x as usize] }));
+            neighbors.push(n.map(|x| {
+                if x == NO_CELL {
+                    NO_CELL
+                } else {
+                    map[x as usize]
+                }
+            }));
         }
     }
     Ok(Triangulation {

@@ -185,7 +185,12 @@ pub fn lifted_filter(pts: &[[f64; 3]], h: &[f64], v: &[u32; 5]) -> Option<i8> {
     let mut r = [[0.0f64; 4]; 4];
     for i in 0..4 {
         let p = &pts[v[i + 1] as usize];
-        r[i] = [p[0] - a[0], p[1] - a[1], p[2] - a[2], h[v[i + 1] as usize] - ha];
+        r[i] = [
+            p[0] - a[0],
+            p[1] - a[1],
+            p[2] - a[2],
+            h[v[i + 1] as usize] - ha,
+        ];
     }
     let [x1, y1, z1, h1] = r[0];
     let [x2, y2, z2, h2] = r[1];
@@ -249,7 +254,12 @@ mod tests {
 
     #[test]
     fn orient_convention() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         let h = [0.0; 4];
         let mut pr = Predicates::new(&p, &h);
         assert_eq!(pr.orient(0, 1, 2, 3), 1);

@@ -100,8 +100,7 @@ impl<'a> Builder<'a> {
             }
             // Internal facet between cells k and k+1 (they share diag + ring[k+1]); regular
             // when ring[k+2] (the far vertex of cell k+1) is not in conflict with cell k.
-            let regular =
-                (0..4).all(|k| !b.pr.in_conflict(cells[k], ring[(k + 2) % 4]));
+            let regular = (0..4).all(|k| !b.pr.in_conflict(cells[k], ring[(k + 2) % 4]));
             if regular {
                 for t in cells {
                     b.cv.push(t);

@@ -29,7 +29,12 @@ pub fn build(packing: &Packing, opts: &NetworkOptions) -> Result<PoreNetwork, Ne
     build_from_triangulation(&packing.centers, &packing.radii, &bbox, &tri, opts)
 }
 
-fn check_input(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb, opts: &NetworkOptions) -> Result<(), NetworkError> {
+fn check_input(
+    centers: &[[f64; 3]],
+    radii: &[f64],
+    bbox: &Aabb,
+    opts: &NetworkOptions,
+) -> Result<(), NetworkError> {
     if !bbox.is_valid() {
         return Err(NetworkError::Packing(format!("invalid wall box {bbox:?}")));
     }
@@ -51,7 +56,10 @@ fn check_input(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb, opts: &NetworkO
         )));
     }
     if !(opts.gamma.is_finite() && opts.gamma >= 0.0) {
-        return Err(NetworkError::Packing(format!("invalid surface tension {}", opts.gamma)));
+        return Err(NetworkError::Packing(format!(
+            "invalid surface tension {}",
+            opts.gamma
+        )));
     }
     Ok(())
 }
@@ -80,13 +88,19 @@ pub fn build_from_triangulation(
     let nv = n as u32 + WALLS;
     for (c, cell) in tri.cells.iter().enumerate() {
         if cell.iter().any(|&v| v >= nv) {
-            return Err(NetworkError::Triangulation(format!("cell {c}: vertex id out of range {cell:?}")));
+            return Err(NetworkError::Triangulation(format!(
+                "cell {c}: vertex id out of range {cell:?}"
+            )));
         }
         if (0..4).any(|i| (i + 1..4).any(|j| cell[i] == cell[j])) {
-            return Err(NetworkError::Triangulation(format!("cell {c}: repeated vertex {cell:?}")));
+            return Err(NetworkError::Triangulation(format!(
+                "cell {c}: repeated vertex {cell:?}"
+            )));
         }
         if cell.iter().all(|&v| v < WALLS) {
-            return Err(NetworkError::Triangulation(format!("cell {c}: only wall vertices")));
+            return Err(NetworkError::Triangulation(format!(
+                "cell {c}: only wall vertices"
+            )));
         }
     }
     let walls = Walls::new(bbox);
@@ -97,7 +111,12 @@ pub fn build_from_triangulation(
         .cells
         .par_iter()
         .map(|cell| {
-            let v = [resolve(cell[0]), resolve(cell[1]), resolve(cell[2]), resolve(cell[3])];
+            let v = [
+                resolve(cell[0]),
+                resolve(cell[1]),
+                resolve(cell[2]),
+                resolve(cell[3]),
+            ];
             pore_geometry(&v, &walls)
         })
         .collect();
@@ -114,14 +133,20 @@ pub fn build_from_triangulation(
             }
             let nbu = nb as usize;
             if nbu >= nc || nbu == c {
-                return Err(NetworkError::Triangulation(format!("cell {c}: bad neighbour {nb}")));
+                return Err(NetworkError::Triangulation(format!(
+                    "cell {c}: bad neighbour {nb}"
+                )));
             }
             if nbu < c {
                 continue; // created from the other side
             }
-            let m = (0..4).find(|&m| tri.neighbors[nbu][m] == c as u32).ok_or_else(|| {
-                NetworkError::Triangulation(format!("cells {c} and {nb} are not mutual neighbours"))
-            })?;
+            let m = (0..4)
+                .find(|&m| tri.neighbors[nbu][m] == c as u32)
+                .ok_or_else(|| {
+                    NetworkError::Triangulation(format!(
+                        "cells {c} and {nb} are not mutual neighbours"
+                    ))
+                })?;
             let fv = FACET_VERTICES[j].map(|i| tri.cells[c][i]);
             let mut a = fv;
             let mut b = FACET_VERTICES[m].map(|i| tri.cells[nbu][i]);
@@ -134,7 +159,9 @@ pub fn build_from_triangulation(
             }
             let t = throat_pores.len() as u32;
             if pore_throats[nbu][m] != NO_THROAT {
-                return Err(NetworkError::Triangulation(format!("cell {nb}: facet {m} shared twice")));
+                return Err(NetworkError::Triangulation(format!(
+                    "cell {nb}: facet {m} shared twice"
+                )));
             }
             pore_throats[c][j] = t;
             pore_throats[nbu][m] = t;
@@ -192,22 +219,36 @@ pub fn build_from_triangulation(
         pore_throats,
         throat_walls: throat_vertices
             .iter()
-            .map(|fv| fv.iter().filter(|&&v| v < WALLS).fold(0u8, |m, &v| m | (1 << v)))
+            .map(|fv| {
+                fv.iter()
+                    .filter(|&&v| v < WALLS)
+                    .fold(0u8, |m, &v| m | (1 << v))
+            })
             .collect(),
         throat_pores,
         throat_vertices,
         throat_area: throats.iter().map(|t| t.area).collect(),
-        throat_void_area: throats.iter().map(|t| t.area - t.sector.iter().sum::<f64>()).collect(),
+        throat_void_area: throats
+            .iter()
+            .map(|t| t.area - t.sector.iter().sum::<f64>())
+            .collect(),
         throat_sector_area: throats.iter().map(|t| t.sector).collect(),
         throat_solid_length: throats.iter().map(|t| t.solid_length).collect(),
         throat_entry_radius: throats.iter().map(|t| t.entry_radius).collect(),
-        throat_entry_pressure: throats.iter().map(|t| entry_pressure(gamma, t.entry_radius)).collect(),
+        throat_entry_pressure: throats
+            .iter()
+            .map(|t| entry_pressure(gamma, t.entry_radius))
+            .collect(),
         throat_inscribed_radius: throats.iter().map(|t| t.inscribed_radius).collect(),
         edge_vertices,
         edge_pore_offsets,
         edge_pores,
         gamma,
-        d_mean: if n > 0 { 2.0 * radii.iter().sum::<f64>() / n as f64 } else { 0.0 },
+        d_mean: if n > 0 {
+            2.0 * radii.iter().sum::<f64>() / n as f64
+        } else {
+            0.0
+        },
     })
 }
 

@@ -97,7 +97,13 @@ pub fn pore_geometry(v: &[Vertex; 4], walls: &Walls) -> PoreGeom {
         }
         p
     });
-    PoreGeom { total, solid, center, barycenter, walls: mask }
+    PoreGeom {
+        total,
+        solid,
+        center,
+        barycenter,
+        walls: mask,
+    }
 }
 
 fn distinct_axes(wk: &[usize]) -> bool {
@@ -127,7 +133,9 @@ pub fn total_volume(sp: &[(V3, f64)], wk: &[usize], walls: &Walls) -> f64 {
             let k = wk[0];
             let a = Walls::axis(k);
             let n = cross(sub(sp[0].0, sp[1].0), sub(sp[0].0, sp[2].0));
-            let hmean = (walls.height(k, sp[0].0) + walls.height(k, sp[1].0) + walls.height(k, sp[2].0)) / 3.0;
+            let hmean =
+                (walls.height(k, sp[0].0) + walls.height(k, sp[1].0) + walls.height(k, sp[2].0))
+                    / 3.0;
             (0.5 * n[a] * hmean).abs()
         }
         2 => {
@@ -206,7 +214,11 @@ pub fn power_center(sp: &[(V3, f64)], wk: &[usize], walls: &Walls) -> Option<V3>
             // Cramer's rule, columns replaced by rhs.
             let col = |j: usize| [rows[0][j], rows[1][j], rows[2][j]];
             let (c0, c1, c2) = (col(0), col(1), col(2));
-            [det3(rhs, c1, c2) / det, det3(c0, rhs, c2) / det, det3(c0, c1, rhs) / det]
+            [
+                det3(rhs, c1, c2) / det,
+                det3(c0, rhs, c2) / det,
+                det3(c0, c1, rhs) / det,
+            ]
         }
         _ => return None,
     };

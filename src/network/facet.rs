@@ -27,7 +27,12 @@ pub struct ThroatGeom {
 }
 
 /// Throat geometry for facet vertices `v`.
-pub fn throat_geometry(v: &[Vertex; 3], walls: &Walls, mode: WallThroat, solver: MspSolver) -> ThroatGeom {
+pub fn throat_geometry(
+    v: &[Vertex; 3],
+    walls: &Walls,
+    mode: WallThroat,
+    solver: MspSolver,
+) -> ThroatGeom {
     let mut wall_pos = [0usize; 3];
     let mut sphere_pos = [0usize; 3];
     let (mut nw, mut ns) = (0, 0);

@@ -8,6 +8,23 @@
 //!
 //! Walls are planes in every formula (the limit of YADE's fictitious spheres); see
 //! `walls.rs`, `cell.rs`, `facet.rs` for the decomposition and its differences from YADE.
+//!
+//! # Agreement with YADE 2023.02a (tests/network_yade.rs, N400 and N1000 fixtures)
+//! * Same tetrahedra (the triangulation uses YADE's huge wall spheres for the topology).
+//! * Interior pores: void volume equal to the dump's 9 printed digits (≤ 5e-9 relative).
+//! * Interior throats: with [`MspSolver::YadeBisection`] the MS-P radius equals YADE's to the
+//!   printed digits; the default [`MspSolver::Brent`] returns the exact root, which differs
+//!   from YADE's bisection midpoint by ≤ 0.5e-6·r_max.
+//! * Wall pores: ≤ 4e-5 relative. YADE's solid angles use the far wall-sphere centre; ours use
+//!   the wall normal (the exact limit). Σ pore total volume = box volume to round-off (the
+//!   prism/box formulas tile the box exactly).
+//! * Wall throats (inscribed circle): ≤ 8e-4 relative. YADE's Apollonius formula with a
+//!   sphere of radius 50000·L_y cancels terms of order R_f² down to r²: its result changes by
+//!   up to 8.5e-4 relative with the mere order of the three vertices. Our plane formula is
+//!   exact; the test asserts the deviation stays within that round-off spread.
+//! * Solid angles use atan2 (valid beyond π); YADE's |2 atan(·)| folds angles > π.
+//! * Cells with two walls on the same axis (a sample one grain thick) get volume 0, and a
+//!   cell touching both y walls is classed NW reservoir (YADE assigns `boundingCells[3]` last).
 
 mod build;
 pub mod cell;

@@ -58,7 +58,9 @@ pub fn apollonius_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64) -> f
     let b1 = [dot(bv, x), dot(bv, y)];
     let c1 = [dot(cv, x), dot(cv, y)];
     let p2 = |v: f64| v * v;
-    let a_ = (p2(ra) * (1.0 - c1[0] / b1[0]) + ((p2(rb) * c1[0]) / b1[0]) - p2(rc) + p2(c1[0]) + p2(c1[1])
+    let a_ = (p2(ra) * (1.0 - c1[0] / b1[0]) + ((p2(rb) * c1[0]) / b1[0]) - p2(rc)
+        + p2(c1[0])
+        + p2(c1[1])
         - ((p2(b1[0]) + p2(b1[1])) * c1[0] / b1[0]))
         / (2.0 * c1[1] - 2.0 * b1[1] * c1[0] / b1[0]);
     let bb = (ra - rc - ((ra - rb) * c1[0] / b1[0])) / (c1[1] - b1[1] * c1[0] / b1[0]);
@@ -107,7 +109,12 @@ impl SphereThroat {
         let fs = scale(cross(sub(pa, pc), sub(pb, pc)), 0.5);
         let s_void = dot(fs, fs).sqrt()
             - (0.5 * theta[0] * ra * ra + 0.5 * theta[1] * rb * rb + 0.5 * theta[2] * rc * rc);
-        Self { r: [ra, rb, rc], e, theta, s_void }
+        Self {
+            r: [ra, rb, rc],
+            e,
+            theta,
+            s_void,
+        }
     }
 
     /// MS-P balance divided by γ: ΔF(r) = L_nw + L_ns − A_eff / r (thesis eq. 3.10 with eqs.
@@ -132,10 +139,57 @@ impl SphereThroat {
         // eq. 7.17
         let l_ns = (t0 - r10 - r20) * ra + (t1 - r21 - r01) * rb + (t2 - r12 - r02) * rc;
         // eq. 7.13: wetting corner areas
-        let sw0 = 0.5 * rrc[1] * rrc[2] * r00.sin() - 0.5 * r00 * r * r - 0.5 * r01 * rb * rb - 0.5 * r02 * rc * rc;
-        let sw1 = 0.5 * rrc[2] * rrc[0] * r11.sin() - 0.5 * r11 * r * r - 0.5 * r12 * rc * rc - 0.5 * r10 * ra * ra;
-        let sw2 = 0.5 * rrc[0] * rrc[1] * r22.sin() - 0.5 * r22 * r * r - 0.5 * r20 * ra * ra - 0.5 * r21 * rb * rb;
+        let sw0 = 0.5 * rrc[1] * rrc[2] * r00.sin()
+            - 0.5 * r00 * r * r
+            - 0.5 * r01 * rb * rb
+            - 0.5 * r02 * rc * rc;
+        let sw1 = 0.5 * rrc[2] * rrc[0] * r11.sin()
+            - 0.5 * r11 * r * r
+            - 0.5 * r12 * rc * rc
+            - 0.5 * r10 * ra * ra;
+        let sw2 = 0.5 * rrc[0] * rrc[1] * r22.sin()
+            - 0.5 * r22 * r * r
+            - 0.5 * r20 * ra * ra
+            - 0.5 * r21 * rb * rb;
         // eq. 7.14
+        let s_interface = self.s_void - (sw0 + sw1 + sw2);
+        (l_nw + l_ns) - s_interface / r
+    }
+
+    /// ΔF(r) as [`Self::delta_force`] with fewer transcendental calls (used by the Brent
+    /// solver): per corner, φ and one α from the law of cosines, the other α = π − φ − α
+    /// (angle sum of the corner triangle), sin φ = √(1 − cos²φ). Equal to `delta_force` up to
+    /// round-off.
+    pub fn delta_force_fast(&self, r: f64) -> f64 {
+        let [ra, rb, rc] = self.r;
+        let e = self.e;
+        let rrc = [ra + r, rb + r, rc + r];
+        // corner k between spheres i, j (k = A: pair B, C; …): returns (φ_k, sin φ_k, α_i, α_j)
+        let corner = |ek: f64, ri: f64, rj: f64| {
+            let cphi = ((ri * ri + rj * rj - ek * ek) / (2.0 * ri * rj)).clamp(-1.0, 1.0);
+            let phi = cphi.acos();
+            let ai = tri_radian(rj, ek, ri);
+            let aj = (PI - phi - ai).max(0.0);
+            (phi, (1.0 - cphi * cphi).max(0.0).sqrt(), ai, aj)
+        };
+        let (p0, s0, a0b, a0c) = corner(e[0], rrc[1], rrc[2]);
+        let (p1, s1, a1c, a1a) = corner(e[1], rrc[2], rrc[0]);
+        let (p2, s2, a2a, a2b) = corner(e[2], rrc[0], rrc[1]);
+        let [t0, t1, t2] = self.theta;
+        let l_nw = (p0 + p1 + p2) * r;
+        let l_ns = (t0 - a1a - a2a) * ra + (t1 - a2b - a0b) * rb + (t2 - a1c - a0c) * rc;
+        let sw0 = 0.5 * rrc[1] * rrc[2] * s0
+            - 0.5 * p0 * r * r
+            - 0.5 * a0b * rb * rb
+            - 0.5 * a0c * rc * rc;
+        let sw1 = 0.5 * rrc[2] * rrc[0] * s1
+            - 0.5 * p1 * r * r
+            - 0.5 * a1c * rc * rc
+            - 0.5 * a1a * ra * ra;
+        let sw2 = 0.5 * rrc[0] * rrc[1] * s2
+            - 0.5 * p2 * r * r
+            - 0.5 * a2a * ra * ra
+            - 0.5 * a2b * rb * rb;
         let s_interface = self.s_void - (sw0 + sw1 + sw2);
         (l_nw + l_ns) - s_interface / r
     }
@@ -143,7 +197,13 @@ impl SphereThroat {
     /// Lower bound r_min (appendix eq. 7.18): the largest half gap, floor 1e-11.
     pub fn r_min(&self) -> f64 {
         let [ra, rb, rc] = self.r;
-        let g = |e: f64, r1: f64, r2: f64| if e - r1 - r2 > 0.0 { 0.5 * (e - r1 - r2) } else { 0.0 };
+        let g = |e: f64, r1: f64, r2: f64| {
+            if e - r1 - r2 > 0.0 {
+                0.5 * (e - r1 - r2)
+            } else {
+                0.0
+            }
+        };
         let m = g(self.e[0], rb, rc).max(g(self.e[1], rc, ra).max(g(self.e[2], ra, rb)));
         if m == 0.0 {
             R_MIN_FLOOR
@@ -163,7 +223,10 @@ pub fn msp_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64, solver: Msp
         return 0.0;
     }
     let t = SphereThroat::new(pa, ra, pb, rb, pc, rc);
-    solve_balance(|r| t.delta_force(r), t.r_min(), r_max, solver)
+    match solver {
+        MspSolver::YadeBisection => solve_balance(|r| t.delta_force(r), t.r_min(), r_max, solver),
+        MspSolver::Brent => solve_balance(|r| t.delta_force_fast(r), t.r_min(), r_max, solver),
+    }
 }
 
 /// The decision logic of YADE `computeMSPRcByPosRadius` (yade-2pfv.md §2.2), then the root.
@@ -380,7 +443,17 @@ impl Wall1Throat {
         let theta_p = acos_clamped((hp - hq) / e);
         let theta_q = acos_clamped((hq - hp) / e);
         let s_void = 0.5 * d * (hp + hq) - 0.5 * rp * rp * theta_p - 0.5 * rq * rq * theta_q;
-        Self { hp, rp, hq, rq, d, e, theta_p, theta_q, s_void }
+        Self {
+            hp,
+            rp,
+            hq,
+            rq,
+            d,
+            e,
+            theta_p,
+            theta_q,
+            s_void,
+        }
     }
     /// ΔF(r) = L_nw + L_ns − A_eff / r with the wall as a straight solid edge.
     pub fn delta_force(&self, r: f64) -> f64 {
@@ -389,14 +462,18 @@ impl Wall1Throat {
         let phi = tri_radian(self.e, rp + r, rq + r);
         let ap = tri_radian(rq + r, self.e, rp + r);
         let aq = tri_radian(rp + r, rq + r, self.e);
-        let sw_pq = 0.5 * (rp + r) * (rq + r) * phi.sin() - 0.5 * phi * r * r - 0.5 * ap * rp * rp - 0.5 * aq * rq * rq;
+        let sw_pq = 0.5 * (rp + r) * (rq + r) * phi.sin()
+            - 0.5 * phi * r * r
+            - 0.5 * ap * rp * rp
+            - 0.5 * aq * rq * rq;
         // sphere–wall corners
         let (dp, apw) = wall_corner(self.hp, rp, r);
         let (dq, aqw) = wall_corner(self.hq, rq, r);
         let sw_p = wall_corner_area(self.hp, rp, r, dp, apw);
         let sw_q = wall_corner_area(self.hq, rq, r, dq, aqw);
         let l_nw = r * (phi + (PI - apw) + (PI - aqw));
-        let l_ns = rp * (self.theta_p - ap - apw) + rq * (self.theta_q - aq - aqw) + (self.d - dq - dp);
+        let l_ns =
+            rp * (self.theta_p - ap - apw) + rq * (self.theta_q - aq - aqw) + (self.d - dq - dp);
         let a_eff = self.s_void - (sw_pq + sw_p + sw_q);
         l_nw + l_ns - a_eff / r
     }
@@ -424,7 +501,12 @@ pub struct Wall2Throat {
 
 impl Wall2Throat {
     pub fn new(h1: f64, h2: f64, rs: f64) -> Self {
-        Self { h1, h2, rs, s_void: h1 * h2 - 0.25 * PI * rs * rs }
+        Self {
+            h1,
+            h2,
+            rs,
+            s_void: h1 * h2 - 0.25 * PI * rs * rs,
+        }
     }
     pub fn delta_force(&self, r: f64) -> f64 {
         let rs = self.rs;
@@ -440,7 +522,9 @@ impl Wall2Throat {
         l_nw + l_ns - a_eff / r
     }
     pub fn r_min(&self) -> f64 {
-        let g = (0.5 * (self.h1 - self.rs)).max(0.5 * (self.h2 - self.rs)).max(0.0);
+        let g = (0.5 * (self.h1 - self.rs))
+            .max(0.5 * (self.h2 - self.rs))
+            .max(0.0);
         if g == 0.0 {
             R_MIN_FLOOR
         } else {
@@ -450,7 +534,15 @@ impl Wall2Throat {
 }
 
 /// Entry radius of a one-wall throat.
-pub fn wall1_radius(hp: f64, rp: f64, hq: f64, rq: f64, d: f64, mode: WallThroat, solver: MspSolver) -> f64 {
+pub fn wall1_radius(
+    hp: f64,
+    rp: f64,
+    hq: f64,
+    rq: f64,
+    d: f64,
+    mode: WallThroat,
+    solver: MspSolver,
+) -> f64 {
     let r_max = inscribed_radius_wall1(hp, rp, hq, rq, d);
     match mode {
         WallThroat::Inscribed => r_max,

@@ -49,7 +49,11 @@ impl NetworkSummary {
         for c in &net.pore_class {
             by[*c as usize] += 1;
         }
-        let norm = if net.gamma > 0.0 { net.d_mean / net.gamma } else { f64::NAN };
+        let norm = if net.gamma > 0.0 {
+            net.d_mean / net.gamma
+        } else {
+            f64::NAN
+        };
         let mut all = Vec::new();
         let mut inner = Vec::new();
         for t in 0..net.n_throats() {
@@ -71,7 +75,11 @@ impl NetworkSummary {
             pores_by_class: by,
             n_throats: net.n_throats(),
             n_wall_throats: net.throat_walls.iter().filter(|&&w| w != 0).count(),
-            n_closed_throats: net.throat_entry_radius.iter().filter(|&&r| r <= 0.0).count(),
+            n_closed_throats: net
+                .throat_entry_radius
+                .iter()
+                .filter(|&&r| r <= 0.0)
+                .count(),
             n_edges: net.n_edges(),
             box_volume,
             total_volume: net.total_volume(),
@@ -79,7 +87,10 @@ impl NetworkSummary {
             porosity: void_volume / box_volume,
             d_mean: net.d_mean,
             pe_norm_quantiles: QUANTILES.iter().map(|&q| (q, quantile(&all, q))).collect(),
-            pe_norm_quantiles_interior: QUANTILES.iter().map(|&q| (q, quantile(&inner, q))).collect(),
+            pe_norm_quantiles_interior: QUANTILES
+                .iter()
+                .map(|&q| (q, quantile(&inner, q)))
+                .collect(),
         }
     }
 }
@@ -110,9 +121,16 @@ impl fmt::Display for NetworkSummary {
             self.total_volume,
             (self.total_volume - self.box_volume) / self.box_volume
         )?;
-        writeln!(f, "void volume        {:.6e} m³, porosity {:.4}", self.void_volume, self.porosity)?;
+        writeln!(
+            f,
+            "void volume        {:.6e} m³, porosity {:.4}",
+            self.void_volume, self.porosity
+        )?;
         writeln!(f, "mean diameter D̄    {:.6e} m", self.d_mean)?;
-        for (name, qs) in [("all", &self.pe_norm_quantiles), ("interior", &self.pe_norm_quantiles_interior)] {
+        for (name, qs) in [
+            ("all", &self.pe_norm_quantiles),
+            ("interior", &self.pe_norm_quantiles_interior),
+        ] {
             write!(f, "p̄_e = p_e·D̄/γ ({name}):")?;
             for (q, v) in qs.iter() {
                 write!(f, " q{:02.0}={:.3}", q * 100.0, v)?;

@@ -74,22 +74,41 @@ pub fn violations(net: &PoreNetwork) -> Vec<String> {
         } else if t <= 0.0 {
             push("volume", format!("pore {p}: total volume {t} ≤ 0"));
         }
-        if !net.pore_center[p].iter().chain(&net.pore_barycenter[p]).all(|x| x.is_finite()) {
+        if !net.pore_center[p]
+            .iter()
+            .chain(&net.pore_barycenter[p])
+            .all(|x| x.is_finite())
+        {
             push("nan", format!("pore {p}: non-finite centre"));
         }
         if net.pore_class[p] != classify(net.pore_walls[p]) {
-            push("class", format!("pore {p}: class {:?} ≠ wall mask {:#08b}", net.pore_class[p], net.pore_walls[p]));
+            push(
+                "class",
+                format!(
+                    "pore {p}: class {:?} ≠ wall mask {:#08b}",
+                    net.pore_class[p], net.pore_walls[p]
+                ),
+            );
         }
-        let mask = net.pore_vertices[p].iter().filter(|&&v| v < 6).fold(0u8, |m, &v| m | (1 << v));
+        let mask = net.pore_vertices[p]
+            .iter()
+            .filter(|&&v| v < 6)
+            .fold(0u8, |m, &v| m | (1 << v));
         if mask != net.pore_walls[p] {
-            push("class", format!("pore {p}: wall mask {:#08b} ≠ vertices", net.pore_walls[p]));
+            push(
+                "class",
+                format!("pore {p}: wall mask {:#08b} ≠ vertices", net.pore_walls[p]),
+            );
         }
     }
     let sum = net.total_volume();
     if np > 0 && ((sum - box_v) / box_v).abs() > VOLUME_REL_TOL {
         push(
             "volume_sum",
-            format!("Σ pore volume {sum:e} ≠ box volume {box_v:e} (rel {:e})", (sum - box_v) / box_v),
+            format!(
+                "Σ pore volume {sum:e} ≠ box volume {box_v:e} (rel {:e})",
+                (sum - box_v) / box_v
+            ),
         );
     }
 
@@ -99,7 +118,10 @@ pub fn violations(net: &PoreNetwork) -> Vec<String> {
         let ri = net.throat_inscribed_radius[t];
         let finite = net.throat_area[t].is_finite()
             && net.throat_void_area[t].is_finite()
-            && net.throat_sector_area[t].iter().chain(&net.throat_solid_length[t]).all(|x| x.is_finite())
+            && net.throat_sector_area[t]
+                .iter()
+                .chain(&net.throat_solid_length[t])
+                .all(|x| x.is_finite())
             && r.is_finite()
             && ri.is_finite()
             && !net.throat_entry_pressure[t].is_nan();
@@ -108,10 +130,17 @@ pub fn violations(net: &PoreNetwork) -> Vec<String> {
             continue;
         }
         if r < 0.0 || r > ri * (1.0 + RADIUS_REL_TOL) {
-            push("radius", format!("throat {t}: entry radius {r:e} outside [0, r_inscribed = {ri:e}]"));
+            push(
+                "radius",
+                format!("throat {t}: entry radius {r:e} outside [0, r_inscribed = {ri:e}]"),
+            );
         }
         let pe = net.throat_entry_pressure[t];
-        let expect = if r > 0.0 { net.gamma / r } else { f64::INFINITY };
+        let expect = if r > 0.0 {
+            net.gamma / r
+        } else {
+            f64::INFINITY
+        };
         if pe != expect {
             push("pressure", format!("throat {t}: p_e {pe} ≠ γ/r_e {expect}"));
         }
@@ -133,18 +162,29 @@ pub fn violations(net: &PoreNetwork) -> Vec<String> {
                     let mut g = FACET_VERTICES[j].map(|i| net.pore_vertices[p][i]);
                     g.sort_unstable();
                     if g != fv {
-                        push("xref", format!("throat {t}: vertices differ from facet {j} of pore {p}"));
+                        push(
+                            "xref",
+                            format!("throat {t}: vertices differ from facet {j} of pore {p}"),
+                        );
                     }
                 }
             }
         }
         if net.throat_pores[t][0] == net.throat_pores[t][1] {
-            push("xref", format!("throat {t}: joins pore {} to itself", net.throat_pores[t][0]));
+            push(
+                "xref",
+                format!(
+                    "throat {t}: joins pore {} to itself",
+                    net.throat_pores[t][0]
+                ),
+            );
         }
     }
     for p in 0..np {
         for &t in &net.pore_throats[p] {
-            if t != NO_THROAT && (t as usize >= nt || !net.throat_pores[t as usize].contains(&(p as u32))) {
+            if t != NO_THROAT
+                && (t as usize >= nt || !net.throat_pores[t as usize].contains(&(p as u32)))
+            {
                 push("xref", format!("pore {p}: throat {t} does not list it"));
             }
         }

@@ -16,7 +16,9 @@ pub struct Walls {
 
 impl Walls {
     pub fn new(b: &Aabb) -> Self {
-        Self { coord: [b.min[0], b.max[0], b.min[1], b.max[1], b.min[2], b.max[2]] }
+        Self {
+            coord: [b.min[0], b.max[0], b.min[1], b.max[1], b.min[2], b.max[2]],
+        }
     }
     #[inline]
     pub fn axis(k: usize) -> usize {

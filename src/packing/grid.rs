@@ -15,12 +15,22 @@ impl Grid {
         let mut dims = [1usize; 3];
         for k in 0..3 {
             let n = ((hi[k] - lo[k]) / cell).floor();
-            dims[k] = if n.is_finite() && n >= 1.0 { (n as usize).min(1 << 10) } else { 1 };
+            dims[k] = if n.is_finite() && n >= 1.0 {
+                (n as usize).min(1 << 10)
+            } else {
+                1
+            };
         }
         let cell = (0..3)
             .map(|k| (hi[k] - lo[k]) / dims[k] as f64)
             .fold(cell, f64::max);
-        let mut g = Grid { lo, cell, dims, start: Vec::new(), items: Vec::new() };
+        let mut g = Grid {
+            lo,
+            cell,
+            dims,
+            start: Vec::new(),
+            items: Vec::new(),
+        };
         let ncell = dims[0] * dims[1] * dims[2];
         let mut count = vec![0u32; ncell + 1];
         let idx: Vec<usize> = centers.iter().map(|c| g.cell_of(c)).collect();
@@ -45,7 +55,11 @@ impl Grid {
         let mut ijk = [0usize; 3];
         for k in 0..3 {
             let v = ((c[k] - self.lo[k]) / self.cell).floor();
-            ijk[k] = if v.is_finite() && v > 0.0 { (v as usize).min(self.dims[k] - 1) } else { 0 };
+            ijk[k] = if v.is_finite() && v > 0.0 {
+                (v as usize).min(self.dims[k] - 1)
+            } else {
+                0
+            };
         }
         ijk
     }
@@ -62,7 +76,8 @@ impl Grid {
             for j in j0.saturating_sub(1)..=(j0 + 1).min(self.dims[1] - 1) {
                 for k in k0.saturating_sub(1)..=(k0 + 1).min(self.dims[2] - 1) {
                     let cell = (i * self.dims[1] + j) * self.dims[2] + k;
-                    for &s in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                    for &s in &self.items[self.start[cell] as usize..self.start[cell + 1] as usize]
+                    {
                         f(s as usize);
                     }
                 }
@@ -97,7 +112,9 @@ pub fn for_pairs_within(
         grid.for_near(ci, |j| {
             if j > i {
                 let cj = &centers[j];
-                let d = ((ci[0] - cj[0]).powi(2) + (ci[1] - cj[1]).powi(2) + (ci[2] - cj[2]).powi(2)).sqrt();
+                let d =
+                    ((ci[0] - cj[0]).powi(2) + (ci[1] - cj[1]).powi(2) + (ci[2] - cj[2]).powi(2))
+                        .sqrt();
                 let gap = d - radii[i] - radii[j];
                 if gap < reach {
                     f(i, j, gap);

@@ -40,13 +40,18 @@ pub fn describe(p: &Packing, margin: f64) -> PackingInfo {
     let d_max = p.radii.iter().cloned().fold(0.0, f64::max) * 2.0;
     let mut contacts = vec![0u32; n];
     let mut max_overlap: f64 = 0.0;
-    grid::for_pairs_within(&p.centers, &p.radii, CONTACT_TOLERANCE * d_mean, |i, j, gap| {
-        contacts[i] += 1;
-        contacts[j] += 1;
-        if gap < 0.0 {
-            max_overlap = max_overlap.max(-gap / p.radii[i].min(p.radii[j]));
-        }
-    });
+    grid::for_pairs_within(
+        &p.centers,
+        &p.radii,
+        CONTACT_TOLERANCE * d_mean,
+        |i, j, gap| {
+            contacts[i] += 1;
+            contacts[j] += 1;
+            if gap < 0.0 {
+                max_overlap = max_overlap.max(-gap / p.radii[i].min(p.radii[j]));
+            }
+        },
+    );
     let z_sum: u64 = contacts.iter().map(|&c| c as u64).sum();
     let non_r: Vec<u32> = contacts.iter().cloned().filter(|&c| c >= 4).collect();
     let core = core_box(&p.bbox, margin * d_mean);
@@ -67,7 +72,11 @@ pub fn describe(p: &Packing, margin: f64) -> PackingInfo {
         } else {
             non_r.iter().map(|&c| c as f64).sum::<f64>() / non_r.len() as f64
         },
-        rattler_fraction: if n > 0 { 1.0 - non_r.len() as f64 / n as f64 } else { 0.0 },
+        rattler_fraction: if n > 0 {
+            1.0 - non_r.len() as f64 / n as f64
+        } else {
+            0.0
+        },
     }
 }
 
@@ -179,8 +188,18 @@ pub fn sphere_box_volume(c: &[f64; 3], r: f64, b: &Aabb) -> f64 {
         return 0.0;
     }
     let (z0, z1) = ((c[2] - r).max(b.min[2]), (c[2] + r).min(b.max[2]));
-    const GL_X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
-    const GL_W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+    const GL_X: [f64; 4] = [
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const GL_W: [f64; 4] = [
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
     let panels = 8;
     let h = (z1 - z0) / panels as f64;
     let mut vol = 0.0;
@@ -190,7 +209,13 @@ pub fn sphere_box_volume(c: &[f64; 3], r: f64, b: &Aabb) -> f64 {
             for z in [mid - 0.5 * h * x, mid + 0.5 * h * x] {
                 let dz = z - c[2];
                 let rho = (r * r - dz * dz).max(0.0).sqrt();
-                let a = disk_rect_area(rho, b.min[0] - c[0], b.max[0] - c[0], b.min[1] - c[1], b.max[1] - c[1]);
+                let a = disk_rect_area(
+                    rho,
+                    b.min[0] - c[0],
+                    b.max[0] - c[0],
+                    b.min[1] - c[1],
+                    b.max[1] - c[1],
+                );
                 vol += 0.5 * h * w * a;
             }
         }
@@ -240,10 +265,22 @@ impl std::fmt::Display for PackingInfo {
         )?;
         writeln!(f, "box porosity         {:.4}", self.box_porosity)?;
         match self.core_porosity {
-            Some(c) => writeln!(f, "core porosity        {:.4} (farther than {} D̄ from every wall)", c, self.core_margin)?,
-            None => writeln!(f, "core porosity        n/a (box smaller than 2×{} D̄)", self.core_margin)?,
+            Some(c) => writeln!(
+                f,
+                "core porosity        {:.4} (farther than {} D̄ from every wall)",
+                c, self.core_margin
+            )?,
+            None => writeln!(
+                f,
+                "core porosity        n/a (box smaller than 2×{} D̄)",
+                self.core_margin
+            )?,
         }
-        writeln!(f, "max overlap          {:.4} % of the smaller radius", self.max_overlap * 100.0)?;
+        writeln!(
+            f,
+            "max overlap          {:.4} % of the smaller radius",
+            self.max_overlap * 100.0
+        )?;
         write!(
             f,
             "coordination         {:.3} mean ({:.3} without rattlers; rattlers {:.1} %; contact = gap < {} D̄)",
@@ -301,16 +338,28 @@ mod tests {
         for i in 0..m {
             for j in 0..m {
                 for k in 0..m {
-                    centers.push([(i as f64 + 0.5) * d, (j as f64 + 0.5) * d, (k as f64 + 0.5) * d]);
+                    centers.push([
+                        (i as f64 + 0.5) * d,
+                        (j as f64 + 0.5) * d,
+                        (k as f64 + 0.5) * d,
+                    ]);
                 }
             }
         }
         let n = centers.len();
-        let p = Packing { bbox: Aabb::new([0.0; 3], [m as f64 * d; 3]), centers, radii: vec![0.5 * d; n] };
+        let p = Packing {
+            bbox: Aabb::new([0.0; 3], [m as f64 * d; 3]),
+            centers,
+            radii: vec![0.5 * d; n],
+        };
         let info = describe(&p, 2.0);
         let want = 1.0 - PI / 6.0;
         assert!((info.box_porosity - want).abs() < 1e-12);
-        assert!((info.core_porosity.unwrap() - want).abs() < 1e-7, "{:?}", info.core_porosity);
+        assert!(
+            (info.core_porosity.unwrap() - want).abs() < 1e-7,
+            "{:?}",
+            info.core_porosity
+        );
         // Interior spheres have 6 contacts; corners 3.
         assert!(info.coordination > 4.0 && info.coordination < 6.0);
         assert_eq!(info.max_overlap, 0.0);

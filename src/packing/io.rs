@@ -59,7 +59,12 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
     // Header.
     let (hline, header) = loop {
         match lines.next() {
-            None => return Err(perr(1, "empty file: expected a `# xmin=.. ymin=.. … zmax=..` header".into())),
+            None => {
+                return Err(perr(
+                    1,
+                    "empty file: expected a `# xmin=.. ymin=.. … zmax=..` header".into(),
+                ))
+            }
             Some((_, l)) if l.trim().is_empty() => continue,
             Some((i, l)) => break (i + 1, l.trim()),
         }
@@ -82,13 +87,20 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
                 .parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| perr(hline, format!("header value {k}={v} is not a finite number")))?;
+                .ok_or_else(|| {
+                    perr(
+                        hline,
+                        format!("header value {k}={v} is not a finite number"),
+                    )
+                })?;
             keys[pos] = Some(val);
         } else if k == "n" {
-            n_decl = Some(
-                v.parse::<usize>()
-                    .map_err(|_| perr(hline, format!("header value n={v} is not a non-negative integer")))?,
-            );
+            n_decl = Some(v.parse::<usize>().map_err(|_| {
+                perr(
+                    hline,
+                    format!("header value n={v} is not a non-negative integer"),
+                )
+            })?);
         }
     }
     let mut b = [0.0; 6];
@@ -97,7 +109,13 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
     }
     let bbox = Aabb::new([b[0], b[1], b[2]], [b[3], b[4], b[5]]);
     if !bbox.is_valid() {
-        return Err(perr(hline, format!("box has a non-positive edge: min {:?}, max {:?}", bbox.min, bbox.max)));
+        return Err(perr(
+            hline,
+            format!(
+                "box has a non-positive edge: min {:?}, max {:?}",
+                bbox.min, bbox.max
+            ),
+        ));
     }
     let sep = match format {
         Format::Text => None,
@@ -118,21 +136,44 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
         };
         if !saw_csv_header {
             if cols != ["x", "y", "z", "r"] {
-                return Err(perr(i + 1, format!("expected the CSV column header `x,y,z,r`, found `{}`", clip(l))));
+                return Err(perr(
+                    i + 1,
+                    format!(
+                        "expected the CSV column header `x,y,z,r`, found `{}`",
+                        clip(l)
+                    ),
+                ));
             }
             saw_csv_header = true;
             continue;
         }
         if cols.len() != 4 {
-            return Err(perr(i + 1, format!("expected 4 columns (x y z r), found {}", cols.len())));
+            return Err(perr(
+                i + 1,
+                format!("expected 4 columns (x y z r), found {}", cols.len()),
+            ));
         }
         let mut v = [0.0; 4];
         for (k, c) in cols.iter().enumerate() {
-            v[k] = c
-                .parse::<f64>()
-                .map_err(|_| perr(i + 1, format!("column {} `{}` is not a number", ["x", "y", "z", "r"][k], clip(c))))?;
+            v[k] = c.parse::<f64>().map_err(|_| {
+                perr(
+                    i + 1,
+                    format!(
+                        "column {} `{}` is not a number",
+                        ["x", "y", "z", "r"][k],
+                        clip(c)
+                    ),
+                )
+            })?;
             if !v[k].is_finite() {
-                return Err(perr(i + 1, format!("column {} is {} (NaN and ∞ are not allowed)", ["x", "y", "z", "r"][k], c)));
+                return Err(perr(
+                    i + 1,
+                    format!(
+                        "column {} is {} (NaN and ∞ are not allowed)",
+                        ["x", "y", "z", "r"][k],
+                        c
+                    ),
+                ));
             }
         }
         if v[3] <= 0.0 {
@@ -142,7 +183,10 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
             let (lo, hi) = (bbox.min[k], bbox.max[k]);
             let axis = ["x", "y", "z"][k];
             if v[k] < lo || v[k] > hi {
-                return Err(perr(i + 1, format!("centre {axis} = {} lies outside the box [{lo}, {hi}]", v[k])));
+                return Err(perr(
+                    i + 1,
+                    format!("centre {axis} = {} lies outside the box [{lo}, {hi}]", v[k]),
+                ));
             }
             let pen = (lo - (v[k] - v[3])).max((v[k] + v[3]) - hi);
             if pen > MAX_WALL_PENETRATION * v[3] {
@@ -160,16 +204,32 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
         lines_of.push(i + 1);
     }
     if !saw_csv_header {
-        return Err(perr(hline + 1, "missing the CSV column header `x,y,z,r`".into()));
+        return Err(perr(
+            hline + 1,
+            "missing the CSV column header `x,y,z,r`".into(),
+        ));
     }
     if let Some(n) = n_decl {
         if n != radii.len() {
-            return Err(perr(hline, format!("header says n={n} but the file holds {} spheres", radii.len())));
+            return Err(perr(
+                hline,
+                format!(
+                    "header says n={n} but the file holds {} spheres",
+                    radii.len()
+                ),
+            ));
         }
     }
-    let p = Packing { bbox, centers, radii };
+    let p = Packing {
+        bbox,
+        centers,
+        radii,
+    };
     if let Some((i, j, reason)) = find_unsupported_pair(&p) {
-        return Err(perr(lines_of[j], format!("sphere {j} {reason} sphere {i} (line {})", lines_of[i])));
+        return Err(perr(
+            lines_of[j],
+            format!("sphere {j} {reason} sphere {i} (line {})", lines_of[i]),
+        ));
     }
     Ok(p)
 }
@@ -230,7 +290,10 @@ pub fn to_string(p: &Packing, format: Format) -> String {
 /// Writes a packing atomically (temporary file in the same folder, then rename).
 pub fn write(p: &Packing, path: &Path) -> Result<(), PackingError> {
     let file = path.display().to_string();
-    let io = |source| PackingError::Io { file: file.clone(), source };
+    let io = |source| PackingError::Io {
+        file: file.clone(),
+        source,
+    };
     let tmp = path.with_extension(format!(
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
@@ -265,36 +328,56 @@ mod tests {
             centers: vec![[1.0 / 3.0, 0.1 + 0.2, std::f64::consts::FRAC_1_SQRT_2]],
             radii: vec![0.1234567890123456789],
         };
-        assert_eq!(parse(&to_string(&p2, Format::Text), "r", Format::Text).unwrap(), p2);
+        assert_eq!(
+            parse(&to_string(&p2, Format::Text), "r", Format::Text).unwrap(),
+            p2
+        );
     }
 
     #[test]
     fn rejections_name_line_and_reason() {
         assert!(err("0.5 0.5 0.5 0.1\n").contains("t.txt:1: missing header"));
         assert!(err("# xmin=0 ymin=0 zmin=0 xmax=1 ymax=1\n").contains("lacks `zmax=`"));
-        assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n0.5 0.5 0.5\n")).contains("t.txt:3: expected 4 columns"));
+        assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n0.5 0.5 0.5\n"))
+            .contains("t.txt:3: expected 4 columns"));
         assert!(err(&format!("{HDR}0.5 NaN 0.5 0.1\n")).contains("t.txt:2: column y is NaN"));
-        assert!(err(&format!("{HDR}0.5 0.5 0.5 -0.1\n")).contains("t.txt:2: radius -0.1 must be positive"));
-        assert!(err(&format!("{HDR}0.5 2.5 0.5 0.1\n")).contains("t.txt:2: centre y = 2.5 lies outside"));
+        assert!(err(&format!("{HDR}0.5 0.5 0.5 -0.1\n"))
+            .contains("t.txt:2: radius -0.1 must be positive"));
+        assert!(err(&format!("{HDR}0.5 2.5 0.5 0.1\n"))
+            .contains("t.txt:2: centre y = 2.5 lies outside"));
         assert!(err(&format!("{HDR}0.5 0.05 0.5 0.2\n")).contains("crosses the y wall"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 abc\n")).contains("column r `abc` is not a number"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n")).contains("n=2 but the file holds 1"));
-        assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n0.5 0.5 0.5 0.1\n")).contains("t.txt:3: sphere 1 has the same centre as sphere 0"));
-        assert!(err(&format!("{HDR}0.5 0.5 0.5 0.3\n0.55 0.5 0.5 0.1\n")).contains("entirely inside"));
-        let e = parse(&format!("{HDR}0.5,0.5,0.5,0.1\n"), "t.csv", Format::Csv).unwrap_err().to_string();
+        assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n0.5 0.5 0.5 0.1\n"))
+            .contains("t.txt:3: sphere 1 has the same centre as sphere 0"));
+        assert!(
+            err(&format!("{HDR}0.5 0.5 0.5 0.3\n0.55 0.5 0.5 0.1\n")).contains("entirely inside")
+        );
+        let e = parse(&format!("{HDR}0.5,0.5,0.5,0.1\n"), "t.csv", Format::Csv)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("t.csv:2: expected the CSV column header"), "{e}");
     }
 
     #[test]
     fn fixture_packings_load_with_their_porosity() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/yade");
-        for name in ["packing_N400", "packing_N1000", "packing_N1000_f0", "packing_N4000"] {
+        for name in [
+            "packing_N400",
+            "packing_N1000",
+            "packing_N1000_f0",
+            "packing_N4000",
+        ] {
             let p = read(&dir.join(format!("{name}.txt"))).unwrap();
             let json = std::fs::read_to_string(dir.join(format!("{name}.txt.json"))).unwrap();
             let want = json_number(&json, "porosity").unwrap();
             let n = json_number(&json, "n").unwrap() as usize;
             assert_eq!(p.len(), n, "{name}");
-            assert!((p.box_porosity() - want).abs() < 1e-6, "{name}: {} vs {want}", p.box_porosity());
+            assert!(
+                (p.box_porosity() - want).abs() < 1e-6,
+                "{name}: {} vs {want}",
+                p.box_porosity()
+            );
         }
     }
 
@@ -303,7 +386,9 @@ mod tests {
         let pat = format!("\"{key}\":");
         let at = json.find(&pat)? + pat.len();
         let rest = json[at..].trim_start();
-        let end = rest.find(|c: char| c == ',' || c == '\n' || c == '}').unwrap_or(rest.len());
+        let end = rest
+            .find(|c: char| c == ',' || c == '\n' || c == '}')
+            .unwrap_or(rest.len());
         rest[..end].trim().parse().ok()
     }
 }

@@ -41,7 +41,9 @@ impl Aabb {
     }
     /// True when every edge is finite and positive.
     pub fn is_valid(&self) -> bool {
-        (0..3).all(|k| self.min[k].is_finite() && self.max[k].is_finite() && self.max[k] > self.min[k])
+        (0..3).all(|k| {
+            self.min[k].is_finite() && self.max[k].is_finite() && self.max[k] > self.min[k]
+        })
     }
 }
 

@@ -79,10 +79,14 @@ impl Psd {
         }
         for (i, (d, c)) in sizes.iter().zip(&cumm).enumerate() {
             if !(d.is_finite() && *d > 0.0) {
-                return Err(err(format!("size #{i} = {d} must be a positive finite diameter")));
+                return Err(err(format!(
+                    "size #{i} = {d} must be a positive finite diameter"
+                )));
             }
             if !(c.is_finite() && (0.0..=1.0).contains(c)) {
-                return Err(err(format!("cumulative fraction #{i} = {c} must lie in [0, 1]")));
+                return Err(err(format!(
+                    "cumulative fraction #{i} = {c} must lie in [0, 1]"
+                )));
             }
             if i > 0 && (sizes[i] < sizes[i - 1] || cumm[i] < cumm[i - 1]) {
                 return Err(err(format!(
@@ -158,7 +162,10 @@ impl Psd {
             }
             let cols: Vec<&str> = line.split(',').map(str::trim).collect();
             if cols.len() != 2 {
-                return Err(perr(i + 1, format!("expected 2 columns, found {}", cols.len())));
+                return Err(perr(
+                    i + 1,
+                    format!("expected 2 columns, found {}", cols.len()),
+                ));
             }
             if scale.is_none() {
                 scale = Some(match (cols[0], cols[1]) {
@@ -224,7 +231,12 @@ impl Psd {
     /// Mean sphere volume π E[d³]/6.
     pub fn mean_sphere_volume(&self) -> f64 {
         let (segs, f) = self.number_fractions();
-        std::f64::consts::PI / 6.0 * segs.iter().zip(&f).map(|(s, f)| f * s.mean_d3()).sum::<f64>()
+        std::f64::consts::PI / 6.0
+            * segs
+                .iter()
+                .zip(&f)
+                .map(|(s, f)| f * s.mean_d3())
+                .sum::<f64>()
     }
 
     /// Smallest and largest diameter.
@@ -298,7 +310,10 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let d = psd.sample(10_000, &mut rng);
         for (seg, target, got) in psd.mass_fractions(&d) {
-            assert!((target - got).abs() < 0.01, "{seg:?}: target {target}, got {got}");
+            assert!(
+                (target - got).abs() < 0.01,
+                "{seg:?}: target {target}, got {got}"
+            );
         }
         // Sampled number mean agrees with the analytic one.
         let mean = d.iter().sum::<f64>() / d.len() as f64;
@@ -319,7 +334,11 @@ mod tests {
 
     #[test]
     fn point_mass_formulas_are_limits() {
-        let s = Segment { d_lo: 2.0, d_hi: 2.0, mass: 1.0 };
+        let s = Segment {
+            d_lo: 2.0,
+            d_hi: 2.0,
+            mass: 1.0,
+        };
         assert_eq!(s.mean_d(), 2.0);
         assert_eq!(s.mean_d3(), 8.0);
         assert_eq!(s.quantile(0.3), 2.0);
@@ -340,7 +359,8 @@ mod tests {
 
     #[test]
     fn csv_round_trip_of_glass_beads() {
-        let text = "diameter_mm,cumulative_mass\n0.6,0\n0.6,0.35\n0.85,0.35\n0.85,0.7\n1.0,0.7\n1.4,1\n";
+        let text =
+            "diameter_mm,cumulative_mass\n0.6,0\n0.6,0.35\n0.85,0.35\n0.85,0.7\n1.0,0.7\n1.4,1\n";
         let p = Psd::parse_csv(text, "gb.csv").unwrap();
         let g = Psd::glass_beads();
         for (a, b) in p.sizes.iter().zip(&g.sizes) {
