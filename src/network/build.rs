@@ -49,7 +49,7 @@ fn check_input(
         return Err(NetworkError::Packing("too many spheres".into()));
     }
     if let Some(k) = (0..radii.len()).find(|&k| {
-        !(radii[k].is_finite() && radii[k] > 0.0) || !centers[k].iter().all(|x| x.is_finite())
+        !(radii[k].is_finite() && radii[k] > 0.0 && centers[k].iter().all(|x| x.is_finite()))
     }) {
         return Err(NetworkError::Packing(format!(
             "sphere {k}: non-finite centre or non-positive radius"

@@ -231,8 +231,10 @@ pub fn msp_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64, solver: Msp
 
 /// The decision logic of YADE `computeMSPRcByPosRadius` (yade-2pfv.md §2.2), then the root.
 ///
-/// 1. ΔF(r_min) > ΔF(r_max) → r_max; 2. ΔF(r_max) < 0 → r_max; 3. ΔF(r_min) > 0 → r_min
-/// (a gap wider than the meniscus: slit); 4. the root of ΔF in [r_min, r_max].
+/// 1. ΔF(r_min) > ΔF(r_max) → r_max;
+/// 2. ΔF(r_max) < 0 → r_max;
+/// 3. ΔF(r_min) > 0 → r_min (a gap wider than the meniscus: slit);
+/// 4. the root of ΔF in [r_min, r_max].
 pub fn solve_balance<F: Fn(f64) -> f64>(f: F, r_min: f64, r_max: f64, solver: MspSolver) -> f64 {
     let f_min = f(r_min);
     let f_max = f(r_max);

@@ -26,7 +26,7 @@ impl Walls {
     }
     #[inline]
     pub fn sign(k: usize) -> f64 {
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             1.0
         } else {
             -1.0
