@@ -101,6 +101,36 @@ fn main() {
                         .expect("network")
                 });
                 let (t_all, c_all, _) = time(reps, || network::build(&p, &opts).expect("build"));
+                if threads == 1 {
+                    // phases, serial
+                    use porestudy::network::walls::{vertex, Walls};
+                    let walls = Walls::new(&p.bbox);
+                    let res = |v: u32| vertex(v, &p.centers, &p.radii);
+                    let (tp, _, _) = time(1, || {
+                        tri.cells
+                            .iter()
+                            .map(|c| network::cell::pore_geometry(&c.map(res), &walls).total)
+                            .sum::<f64>()
+                    });
+                    let (tt, _, _) = time(1, || {
+                        net.throat_vertices
+                            .iter()
+                            .map(|f| {
+                                network::facet::throat_geometry(
+                                    &f.map(res),
+                                    &walls,
+                                    opts.wall_throat,
+                                    opts.msp_solver,
+                                )
+                                .entry_radius
+                            })
+                            .sum::<f64>()
+                    });
+                    eprintln!(
+                        "  phases (1 thread): pores {tp:.3} s, throats {tt:.3} s, rest {:.3} s",
+                        t_net - tp - tt
+                    );
+                }
                 println!(
                     "| {} | {} | {:.3} ({:.2}) | {:.3} ({:.2}) | {:.3} ({:.2}) | {} | {} |",
                     p.len(),

@@ -178,32 +178,7 @@ pub fn build_from_triangulation(
         .collect();
 
     // --- edges (sphere pairs incl. walls) with their incident pores, CSR ---
-    let mut incid: Vec<(u64, u32)> = Vec::with_capacity(6 * nc);
-    for (c, cell) in tri.cells.iter().enumerate() {
-        for i in 0..4 {
-            for j in i + 1..4 {
-                let (a, b) = (cell[i].min(cell[j]), cell[i].max(cell[j]));
-                incid.push((((a as u64) << 32) | b as u64, c as u32));
-            }
-        }
-    }
-    // Keys (edge, cell) are unique, so the sorted order is unique: deterministic.
-    incid.par_sort_unstable();
-    let mut edge_vertices = Vec::new();
-    let mut edge_pore_offsets = vec![0u32];
-    let mut edge_pores = Vec::with_capacity(incid.len());
-    for (i, &(key, c)) in incid.iter().enumerate() {
-        if i > 0 && incid[i - 1].0 != key {
-            edge_pore_offsets.push(edge_pores.len() as u32);
-        }
-        if i == 0 || incid[i - 1].0 != key {
-            edge_vertices.push([(key >> 32) as u32, key as u32]);
-        }
-        edge_pores.push(c);
-    }
-    if !incid.is_empty() {
-        edge_pore_offsets.push(edge_pores.len() as u32);
-    }
+    let (edge_vertices, edge_pore_offsets, edge_pores) = edges(&tri.cells, nv as usize);
 
     let gamma = opts.gamma;
     Ok(PoreNetwork {
@@ -250,6 +225,54 @@ pub fn build_from_triangulation(
             0.0
         },
     })
+}
+
+/// Triangulation edges (a < b) with their incident cells, sorted by (a, b, cell): a counting
+/// sort on a, then a small sort per bucket. O(cells) and deterministic.
+fn edges(cells: &[[u32; 4]], nv: usize) -> (Vec<[u32; 2]>, Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; nv + 1];
+    for cell in cells {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                start[cell[i].min(cell[j]) as usize + 1] += 1;
+            }
+        }
+    }
+    for a in 0..nv {
+        start[a + 1] += start[a];
+    }
+    let mut fill = start.clone();
+    let mut ent = vec![(0u32, 0u32); 6 * cells.len()];
+    for (c, cell) in cells.iter().enumerate() {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let (a, b) = (cell[i].min(cell[j]), cell[i].max(cell[j]));
+                let k = &mut fill[a as usize];
+                ent[*k as usize] = (b, c as u32);
+                *k += 1;
+            }
+        }
+    }
+    let mut edge_vertices = Vec::new();
+    let mut offsets = vec![0u32];
+    let mut pores = Vec::with_capacity(ent.len());
+    for a in 0..nv {
+        let bucket = &mut ent[start[a] as usize..start[a + 1] as usize];
+        bucket.sort_unstable();
+        for (i, &(b, c)) in bucket.iter().enumerate() {
+            if i > 0 && bucket[i - 1].0 != b {
+                offsets.push(pores.len() as u32);
+            }
+            if i == 0 || bucket[i - 1].0 != b {
+                edge_vertices.push([a as u32, b]);
+            }
+            pores.push(c);
+        }
+        if !bucket.is_empty() {
+            offsets.push(pores.len() as u32);
+        }
+    }
+    (edge_vertices, offsets, pores)
 }
 
 /// p_e = γ / r_e (thesis eq. 3.4; no factor 2, θ = 0); +∞ for a closed throat (r_e = 0).

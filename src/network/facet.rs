@@ -10,7 +10,7 @@
 //! Void area = area − Σ sectors (YADE HEAD; appendix eq. 7.14 without the menisci).
 
 use super::msp::{self, MspSolver};
-use super::vec3::{acos_clamped, cross, dot, norm, sub, V3};
+use super::vec3::{acos_clamped, cross, norm, sub};
 use super::walls::{Vertex, Walls};
 use super::WallThroat;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -69,19 +69,19 @@ pub fn throat_geometry(
             let (pb, rb) = sph(1);
             let (pc, rc) = sph(2);
             g.area = 0.5 * norm(cross(sub(pa, pc), sub(pb, pc)));
-            let th = [
-                angle_at(pa, pb, pc),
-                angle_at(pb, pc, pa),
-                angle_at(pc, pa, pb),
-            ];
+            let t = msp::SphereThroat::new(pa, ra, pb, rb, pc, rc);
+            // interior angles (appendix eqs. 7.10–7.12)
+            let th = t.theta();
             let r = [ra, rb, rc];
             for i in 0..3 {
                 g.sector[i] = 0.5 * r[i] * r[i] * th[i];
                 g.solid_length[i] = r[i] * th[i];
             }
             let r_max = msp::inscribed_radius(pa, ra, pb, rb, pc, rc);
-            g.inscribed_radius = if r_max.is_finite() { r_max } else { 0.0 };
-            g.entry_radius = msp::msp_radius(pa, ra, pb, rb, pc, rc, solver);
+            if r_max.is_finite() {
+                g.inscribed_radius = r_max;
+                g.entry_radius = t.entry_radius(r_max, solver);
+            }
         }
         1 => {
             let k = wall(wall_pos[0]);
@@ -122,11 +122,4 @@ pub fn throat_geometry(
         _ => {}
     }
     g
-}
-
-/// Interior angle at `a` of triangle (a, b, c) (appendix eqs. 7.10–7.12).
-#[inline]
-fn angle_at(a: V3, b: V3, c: V3) -> f64 {
-    let (u, w) = (sub(b, a), sub(c, a));
-    acos_clamped(dot(u, w) / (norm(u) * norm(w)))
 }

@@ -194,6 +194,23 @@ impl SphereThroat {
         (l_nw + l_ns) - s_interface / r
     }
 
+    /// Interior angles θ_A, θ_B, θ_C of the centre triangle.
+    pub fn theta(&self) -> [f64; 3] {
+        self.theta
+    }
+
+    /// MS-P entry radius given the upper bound `r_max` (finite; [`inscribed_radius`]).
+    pub fn entry_radius(&self, r_max: f64, solver: MspSolver) -> f64 {
+        match solver {
+            MspSolver::YadeBisection => {
+                solve_balance(|r| self.delta_force(r), self.r_min(), r_max, solver)
+            }
+            MspSolver::Brent => {
+                solve_balance(|r| self.delta_force_fast(r), self.r_min(), r_max, solver)
+            }
+        }
+    }
+
     /// Lower bound r_min (appendix eq. 7.18): the largest half gap, floor 1e-11.
     pub fn r_min(&self) -> f64 {
         let [ra, rb, rc] = self.r;
@@ -222,11 +239,7 @@ pub fn msp_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64, solver: Msp
     if !r_max.is_finite() {
         return 0.0;
     }
-    let t = SphereThroat::new(pa, ra, pb, rb, pc, rc);
-    match solver {
-        MspSolver::YadeBisection => solve_balance(|r| t.delta_force(r), t.r_min(), r_max, solver),
-        MspSolver::Brent => solve_balance(|r| t.delta_force_fast(r), t.r_min(), r_max, solver),
-    }
+    SphereThroat::new(pa, ra, pb, rb, pc, rc).entry_radius(r_max, solver)
 }
 
 /// The decision logic of YADE `computeMSPRcByPosRadius` (yade-2pfv.md §2.2), then the root.
