@@ -181,40 +181,13 @@ pub fn build_from_triangulation(
     let (edge_vertices, edge_pore_offsets, edge_pores) = edges(&tri.cells, nv as usize);
 
     let gamma = opts.gamma;
-    Ok(PoreNetwork {
+    let nt = throats.len();
+    let mut net = PoreNetwork {
         bbox: *bbox,
         n_spheres: n,
-        pore_class: pores.iter().map(|p| classify(p.walls)).collect(),
-        pore_total_volume: pores.iter().map(|p| p.total).collect(),
-        pore_volume: pores.iter().map(|p| p.total - p.solid).collect(),
-        pore_center: pores.iter().map(|p| p.center).collect(),
-        pore_barycenter: pores.iter().map(|p| p.barycenter).collect(),
-        pore_walls: pores.iter().map(|p| p.walls).collect(),
         pore_vertices: tri.cells.clone(),
         pore_throats,
-        throat_walls: throat_vertices
-            .iter()
-            .map(|fv| {
-                fv.iter()
-                    .filter(|&&v| v < WALLS)
-                    .fold(0u8, |m, &v| m | (1 << v))
-            })
-            .collect(),
         throat_pores,
-        throat_vertices,
-        throat_area: throats.iter().map(|t| t.area).collect(),
-        throat_void_area: throats
-            .iter()
-            .map(|t| t.area - t.sector.iter().sum::<f64>())
-            .collect(),
-        throat_sector_area: throats.iter().map(|t| t.sector).collect(),
-        throat_solid_length: throats.iter().map(|t| t.solid_length).collect(),
-        throat_entry_radius: throats.iter().map(|t| t.entry_radius).collect(),
-        throat_entry_pressure: throats
-            .iter()
-            .map(|t| entry_pressure(gamma, t.entry_radius))
-            .collect(),
-        throat_inscribed_radius: throats.iter().map(|t| t.inscribed_radius).collect(),
         edge_vertices,
         edge_pore_offsets,
         edge_pores,
@@ -224,7 +197,49 @@ pub fn build_from_triangulation(
         } else {
             0.0
         },
-    })
+        pore_class: Vec::with_capacity(nc),
+        pore_total_volume: Vec::with_capacity(nc),
+        pore_volume: Vec::with_capacity(nc),
+        pore_center: Vec::with_capacity(nc),
+        pore_barycenter: Vec::with_capacity(nc),
+        pore_walls: Vec::with_capacity(nc),
+        throat_walls: Vec::with_capacity(nt),
+        throat_area: Vec::with_capacity(nt),
+        throat_void_area: Vec::with_capacity(nt),
+        throat_sector_area: Vec::with_capacity(nt),
+        throat_solid_length: Vec::with_capacity(nt),
+        throat_entry_radius: Vec::with_capacity(nt),
+        throat_entry_pressure: Vec::with_capacity(nt),
+        throat_inscribed_radius: Vec::with_capacity(nt),
+        throat_vertices: Vec::new(),
+    };
+    // One pass per table (struct-of-arrays columns).
+    for p in &pores {
+        net.pore_class.push(classify(p.walls));
+        net.pore_total_volume.push(p.total);
+        net.pore_volume.push(p.total - p.solid);
+        net.pore_center.push(p.center);
+        net.pore_barycenter.push(p.barycenter);
+        net.pore_walls.push(p.walls);
+    }
+    for (t, fv) in throats.iter().zip(&throat_vertices) {
+        net.throat_walls.push(
+            fv.iter()
+                .filter(|&&v| v < WALLS)
+                .fold(0u8, |m, &v| m | (1 << v)),
+        );
+        net.throat_area.push(t.area);
+        net.throat_void_area
+            .push(t.area - t.sector.iter().sum::<f64>());
+        net.throat_sector_area.push(t.sector);
+        net.throat_solid_length.push(t.solid_length);
+        net.throat_entry_radius.push(t.entry_radius);
+        net.throat_entry_pressure
+            .push(entry_pressure(gamma, t.entry_radius));
+        net.throat_inscribed_radius.push(t.inscribed_radius);
+    }
+    net.throat_vertices = throat_vertices;
+    Ok(net)
 }
 
 /// Triangulation edges (a < b) with their incident cells, sorted by (a, b, cell): a counting
