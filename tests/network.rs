@@ -798,3 +798,41 @@ fn brent_needs_few_evaluations() {
     eprintln!("mean ΔF evaluations per throat: {mean}");
     assert!(mean < 14.0, "{mean}");
 }
+
+#[test]
+fn csv_writers_write_one_line_per_row() {
+    let (c, r, bbox) = small_packing(2, 2);
+    let tri = brute_triangulation(&c, &r, &bbox);
+    let net = build_from_triangulation(&c, &r, &bbox, &tri, &NetworkOptions::default()).unwrap();
+    for (buf, n) in [
+        {
+            let mut b = Vec::new();
+            network::csv::write_pores(&net, &mut b).unwrap();
+            (b, net.n_pores())
+        },
+        {
+            let mut b = Vec::new();
+            network::csv::write_throats(&net, &mut b).unwrap();
+            (b, net.n_throats())
+        },
+    ] {
+        let text = String::from_utf8(buf).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), n + 1);
+        let ncol = lines[0].split(',').count();
+        assert!(lines.iter().all(|l| l.split(',').count() == ncol));
+        // the volume / radius columns parse back to the stored values
+        let hdr: Vec<&str> = lines[0].split(',').collect();
+        let col = hdr
+            .iter()
+            .position(|h| *h == "void_volume" || *h == "entry_radius")
+            .unwrap();
+        let v: f64 = lines[1].split(',').nth(col).unwrap().parse().unwrap();
+        let want = if hdr[0] == "pore" {
+            net.pore_volume[0]
+        } else {
+            net.throat_entry_radius[0]
+        };
+        assert_eq!(v, want);
+    }
+}

@@ -73,6 +73,13 @@ pub fn violations(net: &PoreNetwork) -> Vec<String> {
             push("nan", format!("pore {p}: non-finite volume ({t}, {v})"));
         } else if t <= 0.0 {
             push("volume", format!("pore {p}: total volume {t} ≤ 0"));
+        } else if v > t {
+            // the solid sectors are non-negative; the void volume itself may be negative for
+            // strongly overlapping spheres (YADE does not clamp it either)
+            push(
+                "volume",
+                format!("pore {p}: void volume {v} > total volume {t}"),
+            );
         }
         if !net.pore_center[p]
             .iter()
