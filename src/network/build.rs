@@ -29,7 +29,12 @@ pub fn build(packing: &Packing, opts: &NetworkOptions) -> Result<PoreNetwork, Ne
     build_from_triangulation(&packing.centers, &packing.radii, &bbox, &tri, opts)
 }
 
-fn check_input(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb, opts: &NetworkOptions) -> Result<(), NetworkError> {
+fn check_input(
+    centers: &[[f64; 3]],
+    radii: &[f64],
+    bbox: &Aabb,
+    opts: &NetworkOptions,
+) -> Result<(), NetworkError> {
     if !bbox.is_valid() {
         return Err(NetworkError::Packing(format!("invalid wall box {bbox:?}")));
     }
@@ -44,14 +49,17 @@ fn check_input(centers: &[[f64; 3]], radii: &[f64], bbox: &Aabb, opts: &NetworkO
         return Err(NetworkError::Packing("too many spheres".into()));
     }
     if let Some(k) = (0..radii.len()).find(|&k| {
-        !(radii[k].is_finite() && radii[k] > 0.0) || !centers[k].iter().all(|x| x.is_finite())
+        !(radii[k].is_finite() && radii[k] > 0.0 && centers[k].iter().all(|x| x.is_finite()))
     }) {
         return Err(NetworkError::Packing(format!(
             "sphere {k}: non-finite centre or non-positive radius"
         )));
     }
     if !(opts.gamma.is_finite() && opts.gamma >= 0.0) {
-        return Err(NetworkError::Packing(format!("invalid surface tension {}", opts.gamma)));
+        return Err(NetworkError::Packing(format!(
+            "invalid surface tension {}",
+            opts.gamma
+        )));
     }
     Ok(())
 }
@@ -80,13 +88,19 @@ pub fn build_from_triangulation(
     let nv = n as u32 + WALLS;
     for (c, cell) in tri.cells.iter().enumerate() {
         if cell.iter().any(|&v| v >= nv) {
-            return Err(NetworkError::Triangulation(format!("cell {c}: vertex id out of range {cell:?}")));
+            return Err(NetworkError::Triangulation(format!(
+                "cell {c}: vertex id out of range {cell:?}"
+            )));
         }
         if (0..4).any(|i| (i + 1..4).any(|j| cell[i] == cell[j])) {
-            return Err(NetworkError::Triangulation(format!("cell {c}: repeated vertex {cell:?}")));
+            return Err(NetworkError::Triangulation(format!(
+                "cell {c}: repeated vertex {cell:?}"
+            )));
         }
         if cell.iter().all(|&v| v < WALLS) {
-            return Err(NetworkError::Triangulation(format!("cell {c}: only wall vertices")));
+            return Err(NetworkError::Triangulation(format!(
+                "cell {c}: only wall vertices"
+            )));
         }
     }
     let walls = Walls::new(bbox);
@@ -97,7 +111,12 @@ pub fn build_from_triangulation(
         .cells
         .par_iter()
         .map(|cell| {
-            let v = [resolve(cell[0]), resolve(cell[1]), resolve(cell[2]), resolve(cell[3])];
+            let v = [
+                resolve(cell[0]),
+                resolve(cell[1]),
+                resolve(cell[2]),
+                resolve(cell[3]),
+            ];
             pore_geometry(&v, &walls)
         })
         .collect();
@@ -114,14 +133,20 @@ pub fn build_from_triangulation(
             }
             let nbu = nb as usize;
             if nbu >= nc || nbu == c {
-                return Err(NetworkError::Triangulation(format!("cell {c}: bad neighbour {nb}")));
+                return Err(NetworkError::Triangulation(format!(
+                    "cell {c}: bad neighbour {nb}"
+                )));
             }
             if nbu < c {
                 continue; // created from the other side
             }
-            let m = (0..4).find(|&m| tri.neighbors[nbu][m] == c as u32).ok_or_else(|| {
-                NetworkError::Triangulation(format!("cells {c} and {nb} are not mutual neighbours"))
-            })?;
+            let m = (0..4)
+                .find(|&m| tri.neighbors[nbu][m] == c as u32)
+                .ok_or_else(|| {
+                    NetworkError::Triangulation(format!(
+                        "cells {c} and {nb} are not mutual neighbours"
+                    ))
+                })?;
             let fv = FACET_VERTICES[j].map(|i| tri.cells[c][i]);
             let mut a = fv;
             let mut b = FACET_VERTICES[m].map(|i| tri.cells[nbu][i]);
@@ -134,7 +159,9 @@ pub fn build_from_triangulation(
             }
             let t = throat_pores.len() as u32;
             if pore_throats[nbu][m] != NO_THROAT {
-                return Err(NetworkError::Triangulation(format!("cell {nb}: facet {m} shared twice")));
+                return Err(NetworkError::Triangulation(format!(
+                    "cell {nb}: facet {m} shared twice"
+                )));
             }
             pore_throats[c][j] = t;
             pore_throats[nbu][m] = t;
@@ -151,64 +178,116 @@ pub fn build_from_triangulation(
         .collect();
 
     // --- edges (sphere pairs incl. walls) with their incident pores, CSR ---
-    let mut incid: Vec<(u64, u32)> = Vec::with_capacity(6 * nc);
-    for (c, cell) in tri.cells.iter().enumerate() {
-        for i in 0..4 {
-            for j in i + 1..4 {
-                let (a, b) = (cell[i].min(cell[j]), cell[i].max(cell[j]));
-                incid.push((((a as u64) << 32) | b as u64, c as u32));
-            }
-        }
-    }
-    // Keys (edge, cell) are unique, so the sorted order is unique: deterministic.
-    incid.par_sort_unstable();
-    let mut edge_vertices = Vec::new();
-    let mut edge_pore_offsets = vec![0u32];
-    let mut edge_pores = Vec::with_capacity(incid.len());
-    for (i, &(key, c)) in incid.iter().enumerate() {
-        if i > 0 && incid[i - 1].0 != key {
-            edge_pore_offsets.push(edge_pores.len() as u32);
-        }
-        if i == 0 || incid[i - 1].0 != key {
-            edge_vertices.push([(key >> 32) as u32, key as u32]);
-        }
-        edge_pores.push(c);
-    }
-    if !incid.is_empty() {
-        edge_pore_offsets.push(edge_pores.len() as u32);
-    }
+    let (edge_vertices, edge_pore_offsets, edge_pores) = edges(&tri.cells, nv as usize);
 
     let gamma = opts.gamma;
-    Ok(PoreNetwork {
+    let nt = throats.len();
+    let mut net = PoreNetwork {
         bbox: *bbox,
         n_spheres: n,
-        pore_class: pores.iter().map(|p| classify(p.walls)).collect(),
-        pore_total_volume: pores.iter().map(|p| p.total).collect(),
-        pore_volume: pores.iter().map(|p| p.total - p.solid).collect(),
-        pore_center: pores.iter().map(|p| p.center).collect(),
-        pore_barycenter: pores.iter().map(|p| p.barycenter).collect(),
-        pore_walls: pores.iter().map(|p| p.walls).collect(),
         pore_vertices: tri.cells.clone(),
         pore_throats,
-        throat_walls: throat_vertices
-            .iter()
-            .map(|fv| fv.iter().filter(|&&v| v < WALLS).fold(0u8, |m, &v| m | (1 << v)))
-            .collect(),
         throat_pores,
-        throat_vertices,
-        throat_area: throats.iter().map(|t| t.area).collect(),
-        throat_void_area: throats.iter().map(|t| t.area - t.sector.iter().sum::<f64>()).collect(),
-        throat_sector_area: throats.iter().map(|t| t.sector).collect(),
-        throat_solid_length: throats.iter().map(|t| t.solid_length).collect(),
-        throat_entry_radius: throats.iter().map(|t| t.entry_radius).collect(),
-        throat_entry_pressure: throats.iter().map(|t| entry_pressure(gamma, t.entry_radius)).collect(),
-        throat_inscribed_radius: throats.iter().map(|t| t.inscribed_radius).collect(),
         edge_vertices,
         edge_pore_offsets,
         edge_pores,
         gamma,
-        d_mean: if n > 0 { 2.0 * radii.iter().sum::<f64>() / n as f64 } else { 0.0 },
-    })
+        d_mean: if n > 0 {
+            2.0 * radii.iter().sum::<f64>() / n as f64
+        } else {
+            0.0
+        },
+        pore_class: Vec::with_capacity(nc),
+        pore_total_volume: Vec::with_capacity(nc),
+        pore_volume: Vec::with_capacity(nc),
+        pore_center: Vec::with_capacity(nc),
+        pore_barycenter: Vec::with_capacity(nc),
+        pore_walls: Vec::with_capacity(nc),
+        throat_walls: Vec::with_capacity(nt),
+        throat_area: Vec::with_capacity(nt),
+        throat_void_area: Vec::with_capacity(nt),
+        throat_sector_area: Vec::with_capacity(nt),
+        throat_solid_length: Vec::with_capacity(nt),
+        throat_entry_radius: Vec::with_capacity(nt),
+        throat_entry_pressure: Vec::with_capacity(nt),
+        throat_inscribed_radius: Vec::with_capacity(nt),
+        throat_vertices: Vec::new(),
+    };
+    // One pass per table (struct-of-arrays columns).
+    for p in &pores {
+        net.pore_class.push(classify(p.walls));
+        net.pore_total_volume.push(p.total);
+        net.pore_volume.push(p.total - p.solid);
+        net.pore_center.push(p.center);
+        net.pore_barycenter.push(p.barycenter);
+        net.pore_walls.push(p.walls);
+    }
+    for (t, fv) in throats.iter().zip(&throat_vertices) {
+        net.throat_walls.push(
+            fv.iter()
+                .filter(|&&v| v < WALLS)
+                .fold(0u8, |m, &v| m | (1 << v)),
+        );
+        net.throat_area.push(t.area);
+        net.throat_void_area
+            .push(t.area - t.sector.iter().sum::<f64>());
+        net.throat_sector_area.push(t.sector);
+        net.throat_solid_length.push(t.solid_length);
+        net.throat_entry_radius.push(t.entry_radius);
+        net.throat_entry_pressure
+            .push(entry_pressure(gamma, t.entry_radius));
+        net.throat_inscribed_radius.push(t.inscribed_radius);
+    }
+    net.throat_vertices = throat_vertices;
+    Ok(net)
+}
+
+/// Triangulation edges (a < b) with their incident cells, sorted by (a, b, cell): a counting
+/// sort on a, then a small sort per bucket. O(cells) and deterministic.
+fn edges(cells: &[[u32; 4]], nv: usize) -> (Vec<[u32; 2]>, Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; nv + 1];
+    for cell in cells {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                start[cell[i].min(cell[j]) as usize + 1] += 1;
+            }
+        }
+    }
+    for a in 0..nv {
+        start[a + 1] += start[a];
+    }
+    let mut fill = start.clone();
+    let mut ent = vec![(0u32, 0u32); 6 * cells.len()];
+    for (c, cell) in cells.iter().enumerate() {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let (a, b) = (cell[i].min(cell[j]), cell[i].max(cell[j]));
+                let k = &mut fill[a as usize];
+                ent[*k as usize] = (b, c as u32);
+                *k += 1;
+            }
+        }
+    }
+    let mut edge_vertices = Vec::new();
+    let mut offsets = vec![0u32];
+    let mut pores = Vec::with_capacity(ent.len());
+    for a in 0..nv {
+        let bucket = &mut ent[start[a] as usize..start[a + 1] as usize];
+        bucket.sort_unstable();
+        for (i, &(b, c)) in bucket.iter().enumerate() {
+            if i > 0 && bucket[i - 1].0 != b {
+                offsets.push(pores.len() as u32);
+            }
+            if i == 0 || bucket[i - 1].0 != b {
+                edge_vertices.push([a as u32, b]);
+            }
+            pores.push(c);
+        }
+        if !bucket.is_empty() {
+            offsets.push(pores.len() as u32);
+        }
+    }
+    (edge_vertices, offsets, pores)
 }
 
 /// p_e = γ / r_e (thesis eq. 3.4; no factor 2, θ = 0); +∞ for a closed throat (r_e = 0).
