@@ -14,7 +14,7 @@ fn study(extra: &str) -> Study {
 }
 
 fn opts(out: &Path, jobs: usize, shard: Option<(usize, usize)>) -> RunOptions {
-    RunOptions { out: out.to_path_buf(), jobs, shard, force: false, progress: ProgressMode::Quiet }
+    RunOptions { out: out.to_path_buf(), jobs, shard, force: false, progress: ProgressMode::Quiet, max_seeds: None }
 }
 
 /// Every part file of every table except `timings`, as (table/name → bytes).

@@ -24,6 +24,9 @@ pub struct RunArgs {
     pub force: bool,
     #[arg(long, value_enum, default_value_t = Progress::Auto)]
     pub progress: Progress,
+    /// Only run seed indices below K (a partial dataset; rerun without it to complete).
+    #[arg(long)]
+    pub max_seeds: Option<u64>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -53,6 +56,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         jobs: a.jobs,
         shard: a.shard.as_deref().map(runner::parse_shard).transpose()?,
         force: a.force,
+        max_seeds: a.max_seeds,
         progress: match a.progress {
             Progress::Auto => ProgressMode::Auto,
             Progress::Plain => ProgressMode::Plain,

@@ -49,11 +49,14 @@ pub struct RunOptions {
     /// Replace an existing dataset of a different spec.
     pub force: bool,
     pub progress: ProgressMode,
+    /// Run only the seed indices below this bound (a partial dataset of the same spec, which a
+    /// later run without the bound completes).
+    pub max_seeds: Option<u64>,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { out: PathBuf::from("data"), jobs: 0, shard: None, force: false, progress: ProgressMode::Auto }
+        Self { out: PathBuf::from("data"), jobs: 0, shard: None, force: false, progress: ProgressMode::Auto, max_seeds: None }
     }
 }
 
@@ -82,6 +85,9 @@ pub struct RunReport {
 pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerError> {
     let t0 = Instant::now();
     let mut runs = expand::runs(study)?;
+    if let Some(k) = opts.max_seeds {
+        runs.retain(|r| r.seed_index < k);
+    }
     if let Some((i, n)) = opts.shard {
         runs = expand::shard(&runs, i, n);
     }
