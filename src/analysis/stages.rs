@@ -115,6 +115,9 @@ pub struct ClusterStats {
     pub volume_fraction: Vec<f64>,
 }
 
+/// (family, target, smallest N with |bias| < threshold for it and every larger N).
+pub type Representative = (String, String, Option<f64>);
+
 /// Everything the figures and the report need.
 #[derive(Debug, Clone, Default)]
 pub struct Summary {
@@ -124,7 +127,7 @@ pub struct Summary {
     pub alpha: Vec<AlphaFit>,
     pub bias: Vec<BiasPoint>,
     /// (family, target, smallest N with |bias| < threshold for it and every larger N).
-    pub representative_n: Vec<(String, String, Option<f64>)>,
+    pub representative_n: Vec<Representative>,
     pub layers: Vec<LayerProfile>,
     pub subsampling: Vec<SubPoint>,
     /// (config, at_sw, quantity "porosity"|"saturation", α, lo, hi) for σ_sub = α/√N_sub.
@@ -328,7 +331,7 @@ pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<Alp
 /// pc where the largest size's mean curve reaches the target; interval from Welch's standard
 /// error (normal quantile). Returns the points and, per (family, target), the smallest N whose
 /// |bias| and every larger size's |bias| stay below `threshold`.
-pub fn bias_vs_n(configs: &[ConfigCurves], sigma: &[SigmaPoint], threshold: f64) -> (Vec<BiasPoint>, Vec<(String, String, Option<f64>)>) {
+pub fn bias_vs_n(configs: &[ConfigCurves], sigma: &[SigmaPoint], threshold: f64) -> (Vec<BiasPoint>, Vec<Representative>) {
     let mut pts = Vec::new();
     let mut rep = Vec::new();
     let mut fams: BTreeMap<String, Vec<&ConfigCurves>> = BTreeMap::new();

@@ -80,7 +80,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
 const SECONDS_PER_SPHERE: f64 = 4e-4;
 const BYTES_PER_CURVE_ROW: f64 = 40.0;
 
-pub fn check(file: &PathBuf) -> Result<()> {
+pub fn check(file: &std::path::Path) -> Result<()> {
     let study = Study::load(file)?;
     let cfgs = expand::configs(&study, "")?;
     let runs = expand::runs(&study)?;

@@ -326,7 +326,7 @@ mod tests {
         let p2 = Packing {
             bbox: p.bbox,
             centers: vec![[1.0 / 3.0, 0.1 + 0.2, std::f64::consts::FRAC_1_SQRT_2]],
-            radii: vec![0.1234567890123456789],
+            radii: vec![0.123_456_789_012_345_68],
         };
         assert_eq!(
             parse(&to_string(&p2, Format::Text), "r", Format::Text).unwrap(),
@@ -387,7 +387,7 @@ mod tests {
         let at = json.find(&pat)? + pat.len();
         let rest = json[at..].trim_start();
         let end = rest
-            .find(|c: char| c == ',' || c == '\n' || c == '}')
+            .find([',', '\n', '}'])
             .unwrap_or(rest.len());
         rest[..end].trim().parse().ok()
     }

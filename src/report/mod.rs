@@ -69,7 +69,7 @@ fn closest<'a>(s: &'a Summary, side: &str, trap: &str, n: f64) -> Option<&'a Con
         .min_by(|a, b| (a.n.ln() - n.ln()).abs().total_cmp(&(b.n.ln() - n.ln()).abs()))
 }
 
-fn mean_of<'a>(s: &'a Summary, id: u64) -> Option<&'a MeanCurve> {
+fn mean_of(s: &Summary, id: u64) -> Option<&MeanCurve> {
     s.mean.iter().find(|m| m.config_id == id)
 }
 
