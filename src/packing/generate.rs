@@ -457,6 +457,28 @@ impl Run {
     }
 }
 
+/// Brings a fresh run to scale 1. When the quench at the target jams (it can jam looser than
+/// an over-compressed quench), retries from a new random start compressed to box porosity
+/// [`DENSEST_START`] and decompressed to its densest state, as for [`PorosityTarget::Densest`],
+/// then shrunk to the target. Returns the run that reached scale 1,
+/// or the denser of the two with `false`.
+fn reach_target<R: Rng>(mut run: Run, rng: &mut R) -> (Run, bool) {
+    if run.reach(1.0).is_ok() {
+        return (run, true);
+    }
+    let edges = run.sys.hi;
+    let mut alt = Run::start(run.d.clone(), edges, rng);
+    let s0 = ((1.0 - DENSEST_START) * alt.box_volume() / alt.vs).cbrt();
+    alt.sys.set_scale(s0.max(1.0));
+    // Densest state first (jammed, contacts in place), then shrink to the target if it is looser.
+    let _ = alt.compact(None);
+    let ok = alt.sys.s >= 1.0 && alt.reach(1.0).is_ok();
+    if ok || alt.box_porosity() < run.box_porosity() {
+        run = alt;
+    }
+    (run, ok)
+}
+
 /// Generation with a fixed sphere set; the box (edge ratios `shape`) follows the target.
 fn count_mode<R: Rng>(
     d: Vec<f64>,
@@ -474,8 +496,8 @@ fn count_mode<R: Rng>(
     };
     match *target {
         PorosityTarget::Box(phi) => {
-            let mut run = Run::start(d, edges_for(phi), rng);
-            if run.reach(1.0).is_err() {
+            let (run, ok) = reach_target(Run::start(d, edges_for(phi), rng), rng);
+            if !ok {
                 let reached = run.box_porosity();
                 if reached - phi > 0.75 * POROSITY_TOLERANCE
                     && on_unreachable == OnUnreachable::Fail
@@ -625,8 +647,8 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
         let (d, mut rng) = best_count(&spec.psd, vol, aim, seed);
         let dbar = d.iter().sum::<f64>() / d.len() as f64;
         let edges = [edges_m[0] / dbar, edges_m[1] / dbar, edges_m[2] / dbar];
-        let mut run = Run::start(d, edges, &mut rng);
-        if run.reach(1.0).is_ok() {
+        let (run, ok) = reach_target(Run::start(d, edges, &mut rng), &mut rng);
+        if ok {
             let got = run.box_porosity();
             if let Some((value, margin)) = core {
                 let c = run.core_porosity(margin);
