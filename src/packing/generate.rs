@@ -8,7 +8,7 @@
 //!    spheres at full size fill it to the target box porosity; for [`SampleSize::Box`] the box is
 //!    given and `n` is the count whose solid volume best matches the target.
 //! 3. **Quench.** Centres uniformly at random in the box (a Poisson configuration, statistically
-//!    homogeneous and isotropic, with large overlaps), radii scaled by s = goal·(1 + 0.003), then
+//!    homogeneous and isotropic, with large overlaps), radii scaled by s = goal·(1 + 0.01), then
 //!    the harmonic overlap energy E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97,
 //!    170201 (2006); FIRE 2.0 form, Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)),
 //!    walls being hard constraints (projected gradient). This is the "jamming from a random
@@ -112,7 +112,7 @@ const DENSEST_GAP: f64 = 5e-4;
 const DECOMPRESS_KEEP: f64 = 0.4;
 /// Quench at goal·(1 + QUENCH_OVERSHOOT): the slack lets overlaps above the tolerance be
 /// removed by the final radius shrink instead of by the slow relaxation near jamming.
-const QUENCH_OVERSHOOT: f64 = 0.003;
+const QUENCH_OVERSHOOT: f64 = 0.01;
 /// Excess void thickness of a wall layer, in D̄ (first guess of the wall effect; from YADE's
 /// N4000: box 0.374 vs core ≈ 0.35 at L ≈ 15 D̄).
 const WALL_LAYER: f64 = 0.1;
