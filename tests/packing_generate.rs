@@ -323,3 +323,29 @@ fn invalid_specs_are_rejected() {
     );
     assert_eq!(field(&with(&|s| s.psd.cumm[5] = 0.9)), "psd");
 }
+
+#[test]
+fn given_box_with_core_and_densest_targets() {
+    let edges = [7e-3, 7e-3, 7e-3];
+    let mut s = spec(
+        1,
+        PorosityTarget::Core {
+            value: 0.37,
+            margin: 1.0,
+        },
+    );
+    s.size = SampleSize::Box(edges);
+    let p = packing::generate(&s, 4).unwrap();
+    assert_eq!(p.bbox.size(), edges);
+    let core = info::describe(&p, 1.0).core_porosity.unwrap();
+    assert!((core - 0.37).abs() <= 0.002, "core {core}");
+    assert_valid(&p);
+
+    s.porosity = PorosityTarget::Densest;
+    s.on_unreachable = OnUnreachable::Densest;
+    let p = packing::generate(&s, 4).unwrap();
+    assert_eq!(p.bbox.size(), edges);
+    // YADE reaches 0.394 in its 7.124 mm cube (N1000 fixture) with friction.
+    assert!(p.box_porosity() < 0.40, "{}", p.box_porosity());
+    assert_valid(&p);
+}

@@ -289,6 +289,8 @@ struct Run {
     dbar: f64,
     /// Σ 4/3 π r³ at s = 1 (units of D̄³).
     vs: f64,
+    /// The requested box (m) of [`SampleSize::Box`], returned as is when s = 1.
+    exact_box: Option<[f64; 3]>,
 }
 
 impl Run {
@@ -330,6 +332,7 @@ impl Run {
             d,
             dbar,
             vs,
+            exact_box: None,
         }
     }
 
@@ -358,9 +361,13 @@ impl Run {
     /// The packing in SI units with the true diameters; the box follows the scale.
     fn finish(self) -> Packing {
         let f = self.dbar / self.sys.s;
-        let size: Vec<f64> = (0..3)
+        let mut size: Vec<f64> = (0..3)
             .map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f)
             .collect();
+        if let (Some(e), true) = (self.exact_box, self.sys.s == 1.0) {
+            // A requested box is returned exactly (not through the D̄ units).
+            size = e.to_vec();
+        }
         let radii: Vec<f64> = self.d.iter().map(|d| 0.5 * d).collect();
         let centers = self
             .sys
@@ -643,20 +650,36 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
     };
     let mut aim = phi;
     let mut last: Option<Run> = None;
-    for attempt in 0..4 {
-        let (d, mut rng) = best_count(&spec.psd, vol, aim, seed);
+    // Core targets: the core porosity of a given count fluctuates between realisations, so
+    // several (count, seed) trials are made and the closest is kept.
+    let mut best_core: Option<(f64, Run)> = None;
+    let attempts = if core.is_some() { 8 } else { 4 };
+    for attempt in 0..attempts {
+        let trial_seed = if core.is_some() {
+            seed.wrapping_add(attempt)
+        } else {
+            seed
+        };
+        let (d, mut rng) = best_count(&spec.psd, vol, aim, trial_seed);
         let dbar = d.iter().sum::<f64>() / d.len() as f64;
         let edges = [edges_m[0] / dbar, edges_m[1] / dbar, edges_m[2] / dbar];
-        let (run, ok) = reach_target(Run::start(d, edges, &mut rng), &mut rng);
+        let mut first = Run::start(d, edges, &mut rng);
+        first.exact_box = Some(edges_m);
+        let (mut run, ok) = reach_target(first, &mut rng);
+        run.exact_box = Some(edges_m);
         if ok {
             let got = run.box_porosity();
             if let Some((value, margin)) = core {
                 let c = run.core_porosity(margin);
-                if (c - value).abs() > POROSITY_TOLERANCE && attempt < 3 {
-                    aim = got + (value - c);
-                    last = Some(run);
-                    continue;
+                let err = (c - value).abs();
+                if err <= 0.9 * POROSITY_TOLERANCE {
+                    return Ok(run.finish());
                 }
+                aim = got + 0.7 * (value - c);
+                if best_core.as_ref().is_none_or(|(e, _)| err < *e) {
+                    best_core = Some((err, run));
+                }
+                continue;
             } else if (got - phi).abs() > POROSITY_TOLERANCE {
                 return Err(spec_err(
                     "box",
@@ -679,6 +702,9 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
         // Fewer spheres: aim just looser than what this realisation reached.
         aim = reached + 0.5 * POROSITY_TOLERANCE;
         last = Some(run);
+    }
+    if let Some((_, run)) = best_core {
+        return Ok(run.finish());
     }
     // Give back the densest state reached (its box is the requested one scaled by 1/s).
     match last {
