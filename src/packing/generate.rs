@@ -24,6 +24,13 @@
 //!    jamming point is approached from above (Chaudhuri, Berthier & Sastry, PRL 104, 165701
 //!    (2010)). A goal above the final s_lo is unreachable; s_lo is the densest state of the
 //!    method. [`PorosityTarget::Densest`] starts at box porosity [`DENSEST_START`] with no goal.
+//!    When the quench at a box target jams looser than the target, the Densest protocol is run
+//!    on a new random start and, if its densest state is denser than the target, the radii are
+//!    shrunk to the target.
+//!
+//!    Below the method's jamming point frictionless spheres cannot form a stable contact
+//!    network: the result is relaxed (overlaps ≤ 0.4 % of the smaller radius) with most
+//!    contacts open by small gaps (≲ 1 % of D̄). At and near `Densest` it is jammed (Z ≈ 5.3).
 //! 5. **Core targets.** The walls loosen the first layers, so the box porosity exceeds the core
 //!    porosity. A [`PorosityTarget::Core`] run starts from a box porosity estimated with a wall
 //!    layer of excess void thickness ≈ 0.1 D̄, measures the core porosity exactly
@@ -31,13 +38,18 @@
 //!    each time) until the core porosity is within [`CORE_ITERATION_TOLERANCE`].
 //! 6. **Output.** The state is rescaled by 1/s so that the spheres have exactly the sampled
 //!    diameters (the box shrinks or grows with it); box porosity = 1 − s³ Σ v_i / V at scale s.
+//!    For [`SampleSize::Box`] the count is adjusted (re-sampling) until the run ends at s = 1 in
+//!    the requested box: a pre-pass in count mode gives the box porosity of a `Core` or
+//!    `Densest` target, and `Core` targets take the closest of up to 8 (count, seed) trials.
 //!
 //! Parameters: overlap tolerance [`RELAX_TOLERANCE`] (0.4 % of the smaller radius, below the
-//! guaranteed [`MAX_OVERLAP`] 0.5 %), Verlet skin 0.25 D̄, FIRE constants in `fire.rs`, porosity
+//! guaranteed [`MAX_OVERLAP`] 0.5 %), Verlet skin 0.2 D̄, FIRE constants in `fire.rs`, porosity
 //! tolerance [`POROSITY_TOLERANCE`] (±0.002). Everything runs on one thread in index order: the
 //! same spec and seed give bit-identical packings.
 //!
-//! Measured (glass-beads PSD, cube, release, one core): see BENCHMARKS.md ("packing").
+//! Measured (glass-beads PSD, cube, release, one core, shared machine): 10,000 spheres at box
+//! porosity 0.368 in 3.2 s, 40,000 at 0.360 in 10.7 s; densest 0.361 (10,000) and 0.354
+//! (40,000). See BENCHMARKS.md ("packing").
 
 mod fire;
 
