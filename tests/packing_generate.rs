@@ -349,3 +349,26 @@ fn given_box_with_core_and_densest_targets() {
     assert!(p.box_porosity() < 0.40, "{}", p.box_porosity());
     assert_valid(&p);
 }
+
+#[test]
+fn unreachable_core_target_names_the_core_porosity_reached() {
+    let s = spec(
+        1000,
+        PorosityTarget::Core {
+            value: 0.30,
+            margin: 1.0,
+        },
+    );
+    match packing::generate(&s, 3) {
+        Err(PackingError::Unreachable {
+            kind,
+            target,
+            reached,
+        }) => {
+            assert_eq!((kind, target), ("core", 0.30));
+            // Frictionless random packings: core porosity ≈ 0.33–0.36 at their densest.
+            assert!(reached > 0.32 && reached < 0.37, "reached {reached}");
+        }
+        other => panic!("expected Unreachable, got {other:?}"),
+    }
+}

@@ -485,17 +485,22 @@ fn reach_target<R: Rng>(mut run: Run, rng: &mut R) -> (Run, bool) {
     if run.reach(1.0).is_ok() {
         return (run, true);
     }
-    let edges = run.sys.hi;
-    let mut alt = Run::start(run.d.clone(), edges, rng);
-    let s0 = ((1.0 - DENSEST_START) * alt.box_volume() / alt.vs).cbrt();
-    alt.sys.set_scale(s0.max(1.0));
+    let mut alt = densest_run(&run, rng);
     // Densest state first (jammed, contacts in place), then shrink to the target if it is looser.
-    let _ = alt.compact(None);
     let ok = alt.sys.s >= 1.0 && alt.reach(1.0).is_ok();
     if ok || alt.box_porosity() < run.box_porosity() {
         run = alt;
     }
     (run, ok)
+}
+
+/// The Densest protocol on a new random start with the spheres and box of `run`.
+fn densest_run<R: Rng>(run: &Run, rng: &mut R) -> Run {
+    let mut alt = Run::start(run.d.clone(), run.sys.hi, rng);
+    let s0 = ((1.0 - DENSEST_START) * alt.box_volume() / alt.vs).cbrt();
+    alt.sys.set_scale(s0);
+    let _ = alt.compact(None);
+    alt
 }
 
 /// Generation with a fixed sphere set; the box (edge ratios `shape`) follows the target.
@@ -544,8 +549,15 @@ fn count_mode<R: Rng>(
             let mut run = Run::start(d, edges_for(phi0), rng);
             // Densest scale found so far (a cap on the secant steps).
             let mut s_max = f64::INFINITY;
+            let mut tried_densest = false;
             if let Err(s) = run.reach(1.0) {
                 s_max = s;
+                tried_densest = true;
+                let alt = densest_run(&run, rng);
+                if alt.sys.s > s_max {
+                    s_max = alt.sys.s;
+                    run = alt;
+                }
             }
             // Secant iteration on s ↦ core porosity.
             let mut prev: Option<(f64, f64)> = None;
@@ -582,6 +594,15 @@ fn count_mode<R: Rng>(
                 if let Err(sd) = run.reach(s_new) {
                     s_max = sd;
                     prev = None;
+                    if !tried_densest {
+                        // The quench may jam looser than the over-compressed Densest protocol.
+                        tried_densest = true;
+                        let alt = densest_run(&run, rng);
+                        if alt.sys.s > s_max {
+                            s_max = alt.sys.s;
+                            run = alt;
+                        }
+                    }
                 }
             }
             let c = run.core_porosity(margin);
