@@ -8,7 +8,7 @@
 //!    spheres at full size fill it to the target box porosity; for [`SampleSize::Box`] the box is
 //!    given and `n` is the count whose solid volume best matches the target.
 //! 3. **Quench.** Centres uniformly at random in the box (a Poisson configuration, statistically
-//!    homogeneous and isotropic, with large overlaps), radii scaled by s = goal·(1 + 0.003), then
+//!    homogeneous and isotropic, with large overlaps), radii scaled by s = goal·(1 + 0.01), then
 //!    the harmonic overlap energy E = ½ Σ δ_ij² is minimised with FIRE (Bitzek et al., PRL 97,
 //!    170201 (2006); FIRE 2.0 form, Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)),
 //!    walls being hard constraints (projected gradient). This is the "jamming from a random
@@ -24,6 +24,13 @@
 //!    jamming point is approached from above (Chaudhuri, Berthier & Sastry, PRL 104, 165701
 //!    (2010)). A goal above the final s_lo is unreachable; s_lo is the densest state of the
 //!    method. [`PorosityTarget::Densest`] starts at box porosity [`DENSEST_START`] with no goal.
+//!    When the quench at a box target jams looser than the target, the Densest protocol is run
+//!    on a new random start and, if its densest state is denser than the target, the radii are
+//!    shrunk to the target.
+//!
+//!    Below the method's jamming point frictionless spheres cannot form a stable contact
+//!    network: the result is relaxed (overlaps ≤ 0.4 % of the smaller radius) with most
+//!    contacts open by small gaps (≲ 1 % of D̄). At and near `Densest` it is jammed (Z ≈ 5.3).
 //! 5. **Core targets.** The walls loosen the first layers, so the box porosity exceeds the core
 //!    porosity. A [`PorosityTarget::Core`] run starts from a box porosity estimated with a wall
 //!    layer of excess void thickness ≈ 0.1 D̄, measures the core porosity exactly
@@ -31,13 +38,18 @@
 //!    each time) until the core porosity is within [`CORE_ITERATION_TOLERANCE`].
 //! 6. **Output.** The state is rescaled by 1/s so that the spheres have exactly the sampled
 //!    diameters (the box shrinks or grows with it); box porosity = 1 − s³ Σ v_i / V at scale s.
+//!    For [`SampleSize::Box`] the count is adjusted (re-sampling) until the run ends at s = 1 in
+//!    the requested box: a pre-pass in count mode gives the box porosity of a `Core` or
+//!    `Densest` target, and `Core` targets take the closest of up to 8 (count, seed) trials.
 //!
 //! Parameters: overlap tolerance [`RELAX_TOLERANCE`] (0.4 % of the smaller radius, below the
-//! guaranteed [`MAX_OVERLAP`] 0.5 %), Verlet skin 0.25 D̄, FIRE constants in `fire.rs`, porosity
+//! guaranteed [`MAX_OVERLAP`] 0.5 %), Verlet skin 0.2 D̄, FIRE constants in `fire.rs`, porosity
 //! tolerance [`POROSITY_TOLERANCE`] (±0.002). Everything runs on one thread in index order: the
 //! same spec and seed give bit-identical packings.
 //!
-//! Measured (glass-beads PSD, cube, release, one core): see BENCHMARKS.md ("packing").
+//! Measured (glass-beads PSD, cube, release, one core, shared machine): 10,000 spheres at box
+//! porosity 0.368 in 3.2 s, 40,000 at 0.360 in 10.7 s; densest 0.361 (10,000) and 0.354
+//! (40,000). See BENCHMARKS.md ("packing").
 
 mod fire;
 
@@ -112,7 +124,7 @@ const DENSEST_GAP: f64 = 5e-4;
 const DECOMPRESS_KEEP: f64 = 0.4;
 /// Quench at goal·(1 + QUENCH_OVERSHOOT): the slack lets overlaps above the tolerance be
 /// removed by the final radius shrink instead of by the slow relaxation near jamming.
-const QUENCH_OVERSHOOT: f64 = 0.003;
+const QUENCH_OVERSHOOT: f64 = 0.01;
 /// Excess void thickness of a wall layer, in D̄ (first guess of the wall effect; from YADE's
 /// N4000: box 0.374 vs core ≈ 0.35 at L ≈ 15 D̄).
 const WALL_LAYER: f64 = 0.1;
@@ -289,6 +301,8 @@ struct Run {
     dbar: f64,
     /// Σ 4/3 π r³ at s = 1 (units of D̄³).
     vs: f64,
+    /// The requested box (m) of [`SampleSize::Box`], returned as is when s = 1.
+    exact_box: Option<[f64; 3]>,
 }
 
 impl Run {
@@ -330,6 +344,7 @@ impl Run {
             d,
             dbar,
             vs,
+            exact_box: None,
         }
     }
 
@@ -358,9 +373,13 @@ impl Run {
     /// The packing in SI units with the true diameters; the box follows the scale.
     fn finish(self) -> Packing {
         let f = self.dbar / self.sys.s;
-        let size: Vec<f64> = (0..3)
+        let mut size: Vec<f64> = (0..3)
             .map(|k| (self.sys.hi[k] - self.sys.lo[k]) * f)
             .collect();
+        if let (Some(e), true) = (self.exact_box, self.sys.s == 1.0) {
+            // A requested box is returned exactly (not through the D̄ units).
+            size = e.to_vec();
+        }
         let radii: Vec<f64> = self.d.iter().map(|d| 0.5 * d).collect();
         let centers = self
             .sys
@@ -457,6 +476,33 @@ impl Run {
     }
 }
 
+/// Brings a fresh run to scale 1. When the quench at the target jams (it can jam looser than
+/// an over-compressed quench), retries from a new random start compressed to box porosity
+/// [`DENSEST_START`] and decompressed to its densest state, as for [`PorosityTarget::Densest`],
+/// then shrunk to the target. Returns the run that reached scale 1,
+/// or the denser of the two with `false`.
+fn reach_target<R: Rng>(mut run: Run, rng: &mut R) -> (Run, bool) {
+    if run.reach(1.0).is_ok() {
+        return (run, true);
+    }
+    let mut alt = densest_run(&run, rng);
+    // Densest state first (jammed, contacts in place), then shrink to the target if it is looser.
+    let ok = alt.sys.s >= 1.0 && alt.reach(1.0).is_ok();
+    if ok || alt.box_porosity() < run.box_porosity() {
+        run = alt;
+    }
+    (run, ok)
+}
+
+/// The Densest protocol on a new random start with the spheres and box of `run`.
+fn densest_run<R: Rng>(run: &Run, rng: &mut R) -> Run {
+    let mut alt = Run::start(run.d.clone(), run.sys.hi, rng);
+    let s0 = ((1.0 - DENSEST_START) * alt.box_volume() / alt.vs).cbrt();
+    alt.sys.set_scale(s0);
+    let _ = alt.compact(None);
+    alt
+}
+
 /// Generation with a fixed sphere set; the box (edge ratios `shape`) follows the target.
 fn count_mode<R: Rng>(
     d: Vec<f64>,
@@ -474,8 +520,8 @@ fn count_mode<R: Rng>(
     };
     match *target {
         PorosityTarget::Box(phi) => {
-            let mut run = Run::start(d, edges_for(phi), rng);
-            if run.reach(1.0).is_err() {
+            let (run, ok) = reach_target(Run::start(d, edges_for(phi), rng), rng);
+            if !ok {
                 let reached = run.box_porosity();
                 if reached - phi > 0.75 * POROSITY_TOLERANCE
                     && on_unreachable == OnUnreachable::Fail
@@ -503,8 +549,15 @@ fn count_mode<R: Rng>(
             let mut run = Run::start(d, edges_for(phi0), rng);
             // Densest scale found so far (a cap on the secant steps).
             let mut s_max = f64::INFINITY;
+            let mut tried_densest = false;
             if let Err(s) = run.reach(1.0) {
                 s_max = s;
+                tried_densest = true;
+                let alt = densest_run(&run, rng);
+                if alt.sys.s > s_max {
+                    s_max = alt.sys.s;
+                    run = alt;
+                }
             }
             // Secant iteration on s ↦ core porosity.
             let mut prev: Option<(f64, f64)> = None;
@@ -541,6 +594,15 @@ fn count_mode<R: Rng>(
                 if let Err(sd) = run.reach(s_new) {
                     s_max = sd;
                     prev = None;
+                    if !tried_densest {
+                        // The quench may jam looser than the over-compressed Densest protocol.
+                        tried_densest = true;
+                        let alt = densest_run(&run, rng);
+                        if alt.sys.s > s_max {
+                            s_max = alt.sys.s;
+                            run = alt;
+                        }
+                    }
                 }
             }
             let c = run.core_porosity(margin);
@@ -621,20 +683,36 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
     };
     let mut aim = phi;
     let mut last: Option<Run> = None;
-    for attempt in 0..4 {
-        let (d, mut rng) = best_count(&spec.psd, vol, aim, seed);
+    // Core targets: the core porosity of a given count fluctuates between realisations, so
+    // several (count, seed) trials are made and the closest is kept.
+    let mut best_core: Option<(f64, Run)> = None;
+    let attempts = if core.is_some() { 8 } else { 4 };
+    for attempt in 0..attempts {
+        let trial_seed = if core.is_some() {
+            seed.wrapping_add(attempt)
+        } else {
+            seed
+        };
+        let (d, mut rng) = best_count(&spec.psd, vol, aim, trial_seed);
         let dbar = d.iter().sum::<f64>() / d.len() as f64;
         let edges = [edges_m[0] / dbar, edges_m[1] / dbar, edges_m[2] / dbar];
-        let mut run = Run::start(d, edges, &mut rng);
-        if run.reach(1.0).is_ok() {
+        let mut first = Run::start(d, edges, &mut rng);
+        first.exact_box = Some(edges_m);
+        let (mut run, ok) = reach_target(first, &mut rng);
+        run.exact_box = Some(edges_m);
+        if ok {
             let got = run.box_porosity();
             if let Some((value, margin)) = core {
                 let c = run.core_porosity(margin);
-                if (c - value).abs() > POROSITY_TOLERANCE && attempt < 3 {
-                    aim = got + (value - c);
-                    last = Some(run);
-                    continue;
+                let err = (c - value).abs();
+                if err <= 0.9 * POROSITY_TOLERANCE {
+                    return Ok(run.finish());
                 }
+                aim = got + 0.7 * (value - c);
+                if best_core.as_ref().is_none_or(|(e, _)| err < *e) {
+                    best_core = Some((err, run));
+                }
+                continue;
             } else if (got - phi).abs() > POROSITY_TOLERANCE {
                 return Err(spec_err(
                     "box",
@@ -657,6 +735,9 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
         // Fewer spheres: aim just looser than what this realisation reached.
         aim = reached + 0.5 * POROSITY_TOLERANCE;
         last = Some(run);
+    }
+    if let Some((_, run)) = best_core {
+        return Ok(run.finish());
     }
     // Give back the densest state reached (its box is the requested one scaled by 1/s).
     match last {
