@@ -5,9 +5,9 @@
 //! [`figures`] and [`report`].
 #[cfg(feature = "analysis")]
 pub mod analysis;
+pub mod drainage;
 #[cfg(feature = "analysis")]
 pub mod figures;
-pub mod drainage;
 pub mod geometry;
 pub mod network;
 pub mod observe;

@@ -28,8 +28,13 @@ fn synthetic(dir: &Path, seeds: usize, bias_of: impl Fn(u64) -> f64) {
         let sigma = ALPHA / (n as f64).sqrt();
         for (k, zk) in zs.iter().enumerate() {
             let rid = format!("c{ci:03}-s{k:04}");
-            let pc: Vec<f64> = (0..steps).map(|i| 25.0 * i as f64 / (steps - 1) as f64).collect();
-            let sw: Vec<f64> = pc.iter().map(|&p| base(p) + bias_of(n) + sigma * zk).collect();
+            let pc: Vec<f64> = (0..steps)
+                .map(|i| 25.0 * i as f64 / (steps - 1) as f64)
+                .collect();
+            let sw: Vec<f64> = pc
+                .iter()
+                .map(|&p| base(p) + bias_of(n) + sigma * zk)
+                .collect();
             let curves = Columns::new()
                 .str_const("run_id", &rid, steps)
                 .u32("step", (0..steps as u32).collect())
@@ -37,7 +42,10 @@ fn synthetic(dir: &Path, seeds: usize, bias_of: impl Fn(u64) -> f64) {
                 .f64("pc_norm", pc.clone())
                 .f64("sw", sw.clone())
                 .f64_or_null("sw_with_side", sw.clone())
-                .f64("depth_norm", pc.iter().map(|p| (p / 25.0).min(1.0)).collect())
+                .f64(
+                    "depth_norm",
+                    pc.iter().map(|p| (p / 25.0).min(1.0)).collect(),
+                )
                 .u32("n_invaded", vec![0; steps])
                 .u32("n_trapped", vec![0; steps])
                 .finish()
@@ -65,7 +73,14 @@ fn stages_recover_known_answers() {
     let tmp = tempfile::tempdir().unwrap();
     synthetic(tmp.path(), 20, |_| 0.0);
     let dsdir = tmp.path().join("syn");
-    let s = analysis::run_all(&dsdir, &AnalysisOptions { bootstrap: 200, ..Default::default() }).unwrap();
+    let s = analysis::run_all(
+        &dsdir,
+        &AnalysisOptions {
+            bootstrap: 200,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(s.n_runs, 60);
     assert_eq!(s.mean.len(), 3);
     for m in &s.mean {
@@ -84,13 +99,16 @@ fn stages_recover_known_answers() {
         assert!(a.lo <= ALPHA + 1e-9 && ALPHA - 1e-9 <= a.hi, "{a:?}");
     }
     assert_eq!(s.alpha.len(), 3); // sw=0.4, sw=0.2, residual
-    // The mean curve hits 0.4 at p̄c = 5 + 10·0.6/0.8 = 12.5.
+                                  // The mean curve hits 0.4 at p̄c = 5 + 10·0.6/0.8 = 12.5.
     let p = s.sigma.iter().find(|p| p.target == "sw=0.4").unwrap();
     assert!((p.pc_norm_at - 12.5).abs() < 1e-9);
     // No bias by construction.
     assert!(s.bias.iter().all(|b| b.bias.abs() < 1e-12));
     for f in ["mean_curves", "sigma_vs_n", "alpha_fits", "bias_vs_n"] {
-        assert!(dsdir.join("analysis").join(format!("{f}.parquet")).exists(), "{f}");
+        assert!(
+            dsdir.join("analysis").join(format!("{f}.parquet")).exists(),
+            "{f}"
+        );
     }
 }
 
@@ -103,11 +121,26 @@ fn bias_and_representative_size() {
         4000 => 0.01,
         _ => 0.0,
     });
-    let s = analysis::run_all(&tmp.path().join("syn"), &AnalysisOptions { bootstrap: 50, ..Default::default() }).unwrap();
+    let s = analysis::run_all(
+        &tmp.path().join("syn"),
+        &AnalysisOptions {
+            bootstrap: 50,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let b: Vec<_> = s.bias.iter().filter(|b| b.target == "residual").collect();
     assert_eq!(b.len(), 3);
-    assert!((b[0].bias - 0.05).abs() < 1e-9 && (b[1].bias - 0.01).abs() < 1e-9 && b[2].bias.abs() < 1e-12);
-    let rep = s.representative_n.iter().find(|r| r.1 == "residual").unwrap();
+    assert!(
+        (b[0].bias - 0.05).abs() < 1e-9
+            && (b[1].bias - 0.01).abs() < 1e-9
+            && b[2].bias.abs() < 1e-12
+    );
+    let rep = s
+        .representative_n
+        .iter()
+        .find(|r| r.1 == "residual")
+        .unwrap();
     assert_eq!(rep.2, Some(4000.0));
 }
 
@@ -115,24 +148,49 @@ fn bias_and_representative_size() {
 fn figures_and_report() {
     let tmp = tempfile::tempdir().unwrap();
     synthetic(tmp.path(), 6, |_| 0.0);
-    let s = analysis::run_all(&tmp.path().join("syn"), &AnalysisOptions { bootstrap: 20, ..Default::default() }).unwrap();
+    let s = analysis::run_all(
+        &tmp.path().join("syn"),
+        &AnalysisOptions {
+            bootstrap: 20,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let out = tmp.path().join("fig");
     std::fs::create_dir_all(&out).unwrap();
     let figs = porestudy::report::render_figures(&s, &out).unwrap();
     assert!(figs.len() >= 5, "{figs:?}");
     for f in &figs {
         let svg = std::fs::read_to_string(out.join(&f.file)).unwrap();
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{}", f.file);
-        assert!(svg.contains("p̄c") || svg.contains("∛N") || svg.contains("y/H"), "{}: axis labels", f.file);
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{}",
+            f.file
+        );
+        assert!(
+            svg.contains("p̄c") || svg.contains("∛N") || svg.contains("y/H"),
+            "{}: axis labels",
+            f.file
+        );
     }
     // Mean curves by N: 3 sizes → 3 lines in each of the two panels (+ 3 legend samples each).
     let svg = std::fs::read_to_string(out.join("mean_by_n_f0.svg")).unwrap();
-    let series_lines = svg.lines().filter(|l| l.contains("<polyline") && l.contains("stroke-width=\"2\"")).count();
+    let series_lines = svg
+        .lines()
+        .filter(|l| l.contains("<polyline") && l.contains("stroke-width=\"2\""))
+        .count();
     assert_eq!(series_lines, 12, "series count");
     for c in ["#1F77B4", "#D62728", "#2CA02C"] {
-        assert_eq!(svg.lines().filter(|l| l.contains("<polyline") && l.contains(c)).count(), 4, "{c}");
+        assert_eq!(
+            svg.lines()
+                .filter(|l| l.contains("<polyline") && l.contains(c))
+                .count(),
+            4,
+            "{c}"
+        );
     }
-    let text = porestudy::report::markdown(&porestudy::study::Study::quickstart().unwrap(), &s, &figs);
+    let text =
+        porestudy::report::markdown(&porestudy::study::Study::quickstart().unwrap(), &s, &figs);
     for needle in ["eq. 5.2", "eq. 5.1", "| α of σ(s_w)", "ours − thesis"] {
         assert!(text.contains(needle), "report lacks {needle}");
     }

@@ -43,7 +43,16 @@ fn sigkill_and_resume_loses_nothing() {
     std::fs::write(&study, STUDY).unwrap();
     let run = |out: &Path| {
         let mut c = Command::new(exe);
-        c.args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--progress", "quiet", "--jobs", "2"]);
+        c.args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--progress",
+            "quiet",
+            "--jobs",
+            "2",
+        ]);
         c
     };
     // Reference: uninterrupted.
@@ -57,9 +66,15 @@ fn sigkill_and_resume_loses_nothing() {
     let mut kills = 0;
     let mut x: u64 = 12345;
     for _ in 0..6 {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let frac = 0.05 + 0.6 * ((x >> 33) as f64 / (1u64 << 31) as f64);
-        let mut child = run(&out).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        let mut child = run(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
         std::thread::sleep(full.mul_f64(frac).max(Duration::from_millis(20)));
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap(); // SIGKILL
@@ -69,17 +84,28 @@ fn sigkill_and_resume_loses_nothing() {
     }
     let st = run(&out).status().unwrap();
     assert!(st.success());
-    let (a, b) = (contents(&reference.join("crash")), contents(&out.join("crash")));
+    let (a, b) = (
+        contents(&reference.join("crash")),
+        contents(&out.join("crash")),
+    );
     let n_runs = a.keys().filter(|k| k.starts_with("runs/")).count();
     assert_eq!(n_runs, 200);
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (k, v) in &b {
-        let batches = porestudy::store::read_parquet(&out.join("crash").join(k)).unwrap_or_else(|e| panic!("{k}: {e}"));
+        let batches = porestudy::store::read_parquet(&out.join("crash").join(k))
+            .unwrap_or_else(|e| panic!("{k}: {e}"));
         if k.starts_with("runs/") {
-            assert_eq!(batches.iter().map(|b| b.num_rows()).sum::<usize>(), 1, "{k}");
+            assert_eq!(
+                batches.iter().map(|b| b.num_rows()).sum::<usize>(),
+                1,
+                "{k}"
+            );
         }
         assert_eq!(v, &a[k], "{k} differs from the uninterrupted run");
     }
     eprintln!("crash test: {kills} kills, {n_runs} runs, 0 lost");
-    assert!(kills >= 2, "the study finished too fast to be killed ({kills} kills)");
+    assert!(
+        kills >= 2,
+        "the study finished too fast to be killed ({kills} kills)"
+    );
 }

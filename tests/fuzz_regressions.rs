@@ -8,7 +8,16 @@ use std::path::Path;
 fn files(dir: &str) -> Vec<(String, Vec<u8>)> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     let mut v: Vec<_> = std::fs::read_dir(&d)
-        .map(|rd| rd.flatten().map(|e| (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())).collect())
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| {
+                    (
+                        e.file_name().to_string_lossy().into_owned(),
+                        std::fs::read(e.path()).unwrap(),
+                    )
+                })
+                .collect()
+        })
         .unwrap_or_default();
     v.sort();
     v
@@ -20,7 +29,10 @@ fn study(data: &[u8]) {
             Ok(s) => {
                 let _ = porestudy::study::expand::runs(&s);
             }
-            Err(e) => assert!(e.to_string().starts_with("fuzz.toml"), "error does not name the file: {e}"),
+            Err(e) => assert!(
+                e.to_string().starts_with("fuzz.toml"),
+                "error does not name the file: {e}"
+            ),
         }
     }
 }
@@ -32,7 +44,10 @@ fn packing(data: &[u8]) {
             Ok(p) => {
                 let _ = porestudy::packing::info::describe(&p, 2.0);
             }
-            Err(e) => assert!(e.to_string().starts_with("fuzz.txt:"), "error lacks file:line: {e}"),
+            Err(e) => assert!(
+                e.to_string().starts_with("fuzz.txt:"),
+                "error lacks file:line: {e}"
+            ),
         }
     }
 }
@@ -46,7 +61,9 @@ fn mutations(seed: &[u8], n: usize, f: impl Fn(&[u8])) {
         x ^= x << 17;
         x
     };
-    const TOKENS: [&[u8]; 12] = [b"NaN", b"-1", b"1e308", b"=", b"[", b"]", b"\"", b"\n", b"#", b",", b"0", b"inf"];
+    const TOKENS: [&[u8]; 12] = [
+        b"NaN", b"-1", b"1e308", b"=", b"[", b"]", b"\"", b"\n", b"#", b",", b"0", b"inf",
+    ];
     for _ in 0..n {
         let mut v = seed.to_vec();
         for _ in 0..(1 + next() % 4) {

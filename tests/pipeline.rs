@@ -14,7 +14,14 @@ fn study(extra: &str) -> Study {
 }
 
 fn opts(out: &Path, jobs: usize, shard: Option<(usize, usize)>) -> RunOptions {
-    RunOptions { out: out.to_path_buf(), jobs, shard, force: false, progress: ProgressMode::Quiet, max_seeds: None }
+    RunOptions {
+        out: out.to_path_buf(),
+        jobs,
+        shard,
+        force: false,
+        progress: ProgressMode::Quiet,
+        max_seeds: None,
+    }
 }
 
 /// Every part file of every table except `timings`, as (table/name → bytes).
@@ -27,7 +34,10 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         for f in std::fs::read_dir(t.path()).unwrap().flatten() {
             let name = f.file_name().to_string_lossy().into_owned();
             assert!(!name.ends_with(".tmp"), "temporary file left: {name}");
-            m.insert(format!("{}/{name}", t.file_name().to_string_lossy()), std::fs::read(f.path()).unwrap());
+            m.insert(
+                format!("{}/{name}", t.file_name().to_string_lossy()),
+                std::fs::read(f.path()).unwrap(),
+            );
         }
     }
     m
@@ -46,7 +56,11 @@ fn threads_and_shards_give_identical_datasets() {
     for i in 0..3 {
         runner::run_study(&s, &opts(c.path(), 1, Some((i, 3)))).unwrap();
     }
-    let (ca, cb, cc) = (contents(&a.path().join("pipe")), contents(&b.path().join("pipe")), contents(&c.path().join("pipe")));
+    let (ca, cb, cc) = (
+        contents(&a.path().join("pipe")),
+        contents(&b.path().join("pipe")),
+        contents(&c.path().join("pipe")),
+    );
     assert_eq!(ca.keys().filter(|k| k.starts_with("runs/")).count(), 4);
     assert_eq!(ca, cb, "1 vs 2 threads");
     assert_eq!(ca, cc, "1 vs 3 shards");
@@ -65,14 +79,24 @@ fn rerun_skips_done_runs_and_changed_spec_is_refused() {
     assert_eq!((r1.executed, r1.skipped), (4, 0));
     // Lose one run (as if killed before its runs part was renamed).
     let runs_dir: PathBuf = d.path().join("pipe/runs");
-    let victim = std::fs::read_dir(&runs_dir).unwrap().flatten().next().unwrap().path();
+    let victim = std::fs::read_dir(&runs_dir)
+        .unwrap()
+        .flatten()
+        .next()
+        .unwrap()
+        .path();
     std::fs::remove_file(&victim).unwrap();
     let r2 = runner::run_study(&s, &opts(d.path(), 2, None)).unwrap();
     assert_eq!((r2.executed, r2.skipped), (1, 3));
     assert!(victim.exists());
     let s2 = study("[observe]\nlayers = 5\n");
-    let e = runner::run_study(&s2, &opts(d.path(), 1, None)).unwrap_err().to_string();
-    assert!(e.contains("different study specification") && e.contains("--force"), "{e}");
+    let e = runner::run_study(&s2, &opts(d.path(), 1, None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("different study specification") && e.contains("--force"),
+        "{e}"
+    );
     let mut o = opts(d.path(), 1, None);
     o.force = true;
     let r3 = runner::run_study(&s2, &o).unwrap();

@@ -13,7 +13,10 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             continue;
         }
         for f in std::fs::read_dir(t.path()).unwrap().flatten() {
-            m.insert(format!("{tn}/{}", f.file_name().to_string_lossy()), std::fs::read(f.path()).unwrap());
+            m.insert(
+                format!("{tn}/{}", f.file_name().to_string_lossy()),
+                std::fs::read(f.path()).unwrap(),
+            );
         }
     }
     m
@@ -31,7 +34,10 @@ fn slurm_job_array_matches_single_process() {
     match &started {
         Ok(o) if o.status.success() => {}
         Ok(o) => {
-            eprintln!("SKIPPED slurm test: local Slurm did not start: {}", String::from_utf8_lossy(&o.stderr));
+            eprintln!(
+                "SKIPPED slurm test: local Slurm did not start: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             return;
         }
         Err(e) => {
@@ -54,20 +60,67 @@ fn slurm_job_array_matches_single_process() {
         let exe = env!("CARGO_BIN_EXE_porestudy");
         let (a, b) = (tmp.path().join("array"), tmp.path().join("single"));
         let out = Command::new(exe)
-            .args(["slurm", study.to_str().unwrap(), "--tasks", "3", "--submit", "--out", a.to_str().unwrap()])
+            .args([
+                "slurm",
+                study.to_str().unwrap(),
+                "--tasks",
+                "3",
+                "--submit",
+                "--out",
+                a.to_str().unwrap(),
+            ])
             .current_dir(tmp.path())
             .output()
             .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-        assert!(out.status.success(), "porestudy slurm failed: {stdout}{}", String::from_utf8_lossy(&out.stderr));
-        let id = stdout.lines().find_map(|l| l.strip_prefix("submitted job array ")).and_then(|r| r.split_whitespace().next()).unwrap().to_string();
-        let w = Command::new("bash").arg(&script).args(["wait", &id, "300"]).output().unwrap();
-        assert!(w.status.success(), "array {id} failed: {}", String::from_utf8_lossy(&w.stderr));
-        let single = Command::new(exe).args(["run", study.to_str().unwrap(), "--out", b.to_str().unwrap(), "--progress", "quiet"]).output().unwrap();
-        assert!(single.status.success(), "{}", String::from_utf8_lossy(&single.stderr));
+        assert!(
+            out.status.success(),
+            "porestudy slurm failed: {stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let id = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("submitted job array "))
+            .and_then(|r| r.split_whitespace().next())
+            .unwrap()
+            .to_string();
+        let w = Command::new("bash")
+            .arg(&script)
+            .args(["wait", &id, "300"])
+            .output()
+            .unwrap();
+        assert!(
+            w.status.success(),
+            "array {id} failed: {}",
+            String::from_utf8_lossy(&w.stderr)
+        );
+        let single = Command::new(exe)
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                b.to_str().unwrap(),
+                "--progress",
+                "quiet",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            single.status.success(),
+            "{}",
+            String::from_utf8_lossy(&single.stderr)
+        );
         let (ca, cb) = (contents(&a.join("arr")), contents(&b.join("arr")));
-        assert_eq!(ca.keys().filter(|k| k.starts_with("runs/")).count(), 6, "{:?}", ca.keys());
-        assert_eq!(ca, cb, "job-array dataset differs from the single-process one");
+        assert_eq!(
+            ca.keys().filter(|k| k.starts_with("runs/")).count(),
+            6,
+            "{:?}",
+            ca.keys()
+        );
+        assert_eq!(
+            ca, cb,
+            "job-array dataset differs from the single-process one"
+        );
     });
     let _ = Command::new("bash").arg(&script).arg("stop").output();
     if let Err(e) = result {

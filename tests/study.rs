@@ -35,14 +35,23 @@ fn expansion_counts_and_ids() {
     ids.dedup();
     assert_eq!(ids.len(), 12);
     // Open and closed runs of one (n, seed) share the packing seed; different seeds differ.
-    let a: Vec<_> = runs.iter().filter(|r| r.config.n_label == "100" && r.seed_index == 1).collect();
+    let a: Vec<_> = runs
+        .iter()
+        .filter(|r| r.config.n_label == "100" && r.seed_index == 1)
+        .collect();
     assert_eq!(a.len(), 2);
     assert_eq!(a[0].packing_seed, a[1].packing_seed);
     assert_ne!(a[0].config.side, a[1].config.side);
-    let b = runs.iter().find(|r| r.config.n_label == "100" && r.seed_index == 2).unwrap();
+    let b = runs
+        .iter()
+        .find(|r| r.config.n_label == "100" && r.seed_index == 2)
+        .unwrap();
     assert_ne!(a[0].packing_seed, b.packing_seed);
     // Shards partition the runs.
-    let mut all: Vec<String> = (0..3).flat_map(|i| expand::shard(&runs, i, 3)).map(|r| r.run_id).collect();
+    let mut all: Vec<String> = (0..3)
+        .flat_map(|i| expand::shard(&runs, i, 3))
+        .map(|r| r.run_id)
+        .collect();
     all.sort();
     let mut want: Vec<String> = runs.iter().map(|r| r.run_id.clone()).collect();
     want.sort();
@@ -59,7 +68,8 @@ fn quickstart_is_valid() {
     let s = Study::quickstart().unwrap();
     assert_eq!(s.name(), "quickstart");
     assert_eq!(expand::runs(&s).unwrap().len(), 3 * 2 * 10);
-    let f = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/quickstart.toml")).unwrap();
+    let f = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/quickstart.toml"))
+        .unwrap();
     assert_eq!(f.spec_hash, s.spec_hash);
 }
 
@@ -67,33 +77,72 @@ fn quickstart_is_valid() {
 fn malformed_studies_are_rejected_with_position_and_reason() {
     let cases: &[(&str, &[&str])] = &[
         // unknown key, with the allowed ones
-        (&GOOD.replace("porosity = 0.4", "porosity = 0.4\nporosty = 0.3"), &["line 7", "porosty", "expected one of"]),
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = 0.4\nporosty = 0.3"),
+            &["line 7", "porosty", "expected one of"],
+        ),
         // wrong type
-        (&GOOD.replace("n = [100, 200]", "n = \"many\""), &["line 5", "many", "expected i64"]),
+        (
+            &GOOD.replace("n = [100, 200]", "n = \"many\""),
+            &["line 5", "many", "expected i64"],
+        ),
         // empty list
-        (&GOOD.replace("n = [100, 200]", "n = []"), &["line 5", "empty list"]),
+        (
+            &GOOD.replace("n = [100, 200]", "n = []"),
+            &["line 5", "empty list"],
+        ),
         // negative N
-        (&GOOD.replace("n = [100, 200]", "n = [100, -5]"), &["line 5", "-5", "between 1 and"]),
+        (
+            &GOOD.replace("n = [100, 200]", "n = [100, -5]"),
+            &["line 5", "-5", "between 1 and"],
+        ),
         // porosity ≥ 1
-        (&GOOD.replace("porosity = 0.4", "porosity = 1.2"), &["line 6", "1.2", "impossible"]),
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = 1.2"),
+            &["line 6", "1.2", "impossible"],
+        ),
         // unknown PSD
-        (&GOOD.replace("porosity = 0.4", "porosity = 0.4\npsd = \"sand\""), &["s.toml:7", "packing.psd", "sand", "glass-beads"]),
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = 0.4\npsd = \"sand\""),
+            &["s.toml:7", "packing.psd", "sand", "glass-beads"],
+        ),
         // missing PSD file
-        (&GOOD.replace("porosity = 0.4", "porosity = 0.4\npsd = \"data/none.csv\""), &["s.toml:7", "does not exist"]),
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = 0.4\npsd = \"data/none.csv\""),
+            &["s.toml:7", "does not exist"],
+        ),
         // missing packing files
-        ("name = \"t\"\n[packing]\nfiles = [\"nowhere/*.txt\"]\n", &["s.toml:3", "packing.files", "no file matches"]),
+        (
+            "name = \"t\"\n[packing]\nfiles = [\"nowhere/*.txt\"]\n",
+            &["s.toml:3", "packing.files", "no file matches"],
+        ),
         // unknown enum value lists the allowed ones
-        (&GOOD.replace("side = [\"open\", \"closed\"]", "side = [\"open\", \"shut\"]"), &["line 8", "shut", "open", "closed-throats"]),
+        (
+            &GOOD.replace(
+                "side = [\"open\", \"closed\"]",
+                "side = [\"open\", \"shut\"]",
+            ),
+            &["line 8", "shut", "open", "closed-throats"],
+        ),
         // missing seeds
         (&GOOD.replace("seeds = 3", ""), &["seeds", "need `seeds"]),
         // bad name
-        (&GOOD.replace("name = \"t\"", "name = \"a b\""), &["line 2", "invalid name"]),
+        (
+            &GOOD.replace("name = \"t\"", "name = \"a b\""),
+            &["line 2", "invalid name"],
+        ),
         // bad schedule
-        (&format!("{GOOD}schedule = {{ pc_norm = [3, 2] }}\n"), &["schedule", "strictly increasing"]),
+        (
+            &format!("{GOOD}schedule = {{ pc_norm = [3, 2] }}\n"),
+            &["schedule", "strictly increasing"],
+        ),
         // TOML syntax error
         (&GOOD.replace("seeds = 3", "seeds = = 3"), &["line 3"]),
         // both n and box
-        (&GOOD.replace("n = [100, 200]", "n = 100\nbox_mm = [5, 6, 5]"), &["packing.box_mm", "either `n` or `box_mm`"]),
+        (
+            &GOOD.replace("n = [100, 200]", "n = 100\nbox_mm = [5, 6, 5]"),
+            &["packing.box_mm", "either `n` or `box_mm`"],
+        ),
         // missing [packing]
         ("name = \"t\"\nseeds = 2\n", &["packing"]),
     ];

@@ -6,23 +6,44 @@ use polars::prelude::*;
 use std::path::Path;
 
 /// Columns of `runs` carried into every joined table.
-pub const RUN_KEYS: [&str; 9] = ["run_id", "config_id", "family", "n_target", "n_spheres", "side", "trapping", "aspect", "d_mean"];
+pub const RUN_KEYS: [&str; 9] = [
+    "run_id",
+    "config_id",
+    "family",
+    "n_target",
+    "n_spheres",
+    "side",
+    "trapping",
+    "aspect",
+    "d_mean",
+];
 
 fn scan(dir: &Path, table: &str) -> Result<Option<LazyFrame>, AnalysisError> {
     let tdir = dir.join(table);
     let has_parts = std::fs::read_dir(&tdir)
-        .map(|rd| rd.flatten().any(|e| e.file_name().to_string_lossy().ends_with(".parquet")))
+        .map(|rd| {
+            rd.flatten()
+                .any(|e| e.file_name().to_string_lossy().ends_with(".parquet"))
+        })
         .unwrap_or(false);
     if !has_parts {
         return Ok(None);
     }
     let glob = format!("{}/part-*.parquet", tdir.display());
-    Ok(Some(LazyFrame::scan_parquet(PlRefPath::new(glob), ScanArgsParquet::default())?))
+    Ok(Some(LazyFrame::scan_parquet(
+        PlRefPath::new(glob),
+        ScanArgsParquet::default(),
+    )?))
 }
 
 /// The `runs` table (one row per finished run), sorted by run id.
 pub fn runs(dir: &Path) -> Result<DataFrame, AnalysisError> {
-    let lf = scan(dir, "runs")?.ok_or_else(|| AnalysisError::Empty(format!("{}: no finished runs (runs/ is empty)", dir.display())))?;
+    let lf = scan(dir, "runs")?.ok_or_else(|| {
+        AnalysisError::Empty(format!(
+            "{}: no finished runs (runs/ is empty)",
+            dir.display()
+        ))
+    })?;
     Ok(lf.sort(["run_id"], Default::default()).collect()?)
 }
 
@@ -31,10 +52,16 @@ pub fn table(dir: &Path, name: &str) -> Result<Option<DataFrame>, AnalysisError>
     let Some(lf) = scan(dir, name)? else {
         return Ok(None);
     };
-    let runs = scan(dir, "runs")?.ok_or_else(|| AnalysisError::Empty(format!("{}: no finished runs", dir.display())))?;
+    let runs = scan(dir, "runs")?
+        .ok_or_else(|| AnalysisError::Empty(format!("{}: no finished runs", dir.display())))?;
     let keys: Vec<Expr> = RUN_KEYS.iter().map(|k| col(*k)).collect();
     let joined = lf
-        .join(runs.select(keys), [col("run_id")], [col("run_id")], JoinArgs::new(JoinType::Inner))
+        .join(
+            runs.select(keys),
+            [col("run_id")],
+            [col("run_id")],
+            JoinArgs::new(JoinType::Inner),
+        )
         .collect()?;
     Ok(Some(joined))
 }
@@ -53,17 +80,25 @@ pub fn u64s(df: &DataFrame, name: &str) -> Result<Vec<u64>, AnalysisError> {
 
 /// A string column as a Vec.
 pub fn strs(df: &DataFrame, name: &str) -> Result<Vec<String>, AnalysisError> {
-    Ok(df.column(name)?.str()?.iter().map(|v| v.unwrap_or("").to_string()).collect())
+    Ok(df
+        .column(name)?
+        .str()?
+        .iter()
+        .map(|v| v.unwrap_or("").to_string())
+        .collect())
 }
 
 /// Writes a DataFrame atomically as Parquet.
 pub fn write(df: &mut DataFrame, path: &Path) -> Result<(), AnalysisError> {
     if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| AnalysisError::Io(format!("{}: {e}", d.display())))?;
+        std::fs::create_dir_all(d)
+            .map_err(|e| AnalysisError::Io(format!("{}: {e}", d.display())))?;
     }
     let tmp = path.with_extension("parquet.tmp");
-    let f = std::fs::File::create(&tmp).map_err(|e| AnalysisError::Io(format!("{}: {e}", tmp.display())))?;
+    let f = std::fs::File::create(&tmp)
+        .map_err(|e| AnalysisError::Io(format!("{}: {e}", tmp.display())))?;
     ParquetWriter::new(f).finish(df)?;
-    std::fs::rename(&tmp, path).map_err(|e| AnalysisError::Io(format!("{}: {e}", path.display())))?;
+    std::fs::rename(&tmp, path)
+        .map_err(|e| AnalysisError::Io(format!("{}: {e}", path.display())))?;
     Ok(())
 }

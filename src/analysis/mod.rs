@@ -19,7 +19,11 @@ pub enum AnalysisError {
     #[error("{0}")]
     Empty(String),
     #[error("analysis option {key} = {value}: {reason}")]
-    Option { key: String, value: String, reason: String },
+    Option {
+        key: String,
+        value: String,
+        reason: String,
+    },
 }
 
 /// What to compute (the study's `[analysis]` table; every key optional).
@@ -59,7 +63,11 @@ impl AnalysisOptions {
         let Some(t) = t else {
             return Ok(o);
         };
-        let bad = |k: &str, v: &toml::Value, r: &str| AnalysisError::Option { key: k.into(), value: v.to_string(), reason: r.into() };
+        let bad = |k: &str, v: &toml::Value, r: &str| AnalysisError::Option {
+            key: k.into(),
+            value: v.to_string(),
+            reason: r.into(),
+        };
         let num = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
         let nums = |k: &str, v: &toml::Value| -> Result<Vec<f64>, AnalysisError> {
             v.as_array()

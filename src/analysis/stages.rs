@@ -144,13 +144,17 @@ impl Summary {
 }
 
 fn target_label(t: Option<f64>) -> String {
-    t.map(|v| format!("sw={v}")).unwrap_or_else(|| "residual".into())
+    t.map(|v| format!("sw={v}"))
+        .unwrap_or_else(|| "residual".into())
 }
 
 /// Loads per-run curves grouped by configuration.
 pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
     let Some(df) = load::table(dataset, "curves")? else {
-        return Err(AnalysisError::Empty(format!("{}: no curves", dataset.display())));
+        return Err(AnalysisError::Empty(format!(
+            "{}: no curves",
+            dataset.display()
+        )));
     };
     let df = df.sort(["config_id", "run_id", "step"], Default::default())?;
     let (cfg, run, pc, sw, sws, depth) = (
@@ -161,7 +165,13 @@ pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
         f64s(&df, "sw_with_side")?,
         f64s(&df, "depth_norm")?,
     );
-    let (family, side, trapping, aspect, n_sph) = (strs(&df, "family")?, strs(&df, "side")?, strs(&df, "trapping")?, f64s(&df, "aspect")?, f64s(&df, "n_spheres")?);
+    let (family, side, trapping, aspect, n_sph) = (
+        strs(&df, "family")?,
+        strs(&df, "side")?,
+        strs(&df, "trapping")?,
+        f64s(&df, "aspect")?,
+        f64s(&df, "n_spheres")?,
+    );
     let mut out: Vec<ConfigCurves> = Vec::new();
     let mut n_sum: Vec<(f64, usize)> = Vec::new();
     for i in 0..cfg.len() {
@@ -181,7 +191,10 @@ pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
             });
             n_sum.push((0.0, 0));
         }
-        let (c, ns) = (out.last_mut().expect("pushed above"), n_sum.last_mut().expect("pushed above"));
+        let (c, ns) = (
+            out.last_mut().expect("pushed above"),
+            n_sum.last_mut().expect("pushed above"),
+        );
         if c.run_ids.last() != Some(&run[i]) {
             c.run_ids.push(run[i].clone());
             c.sw.push(Vec::new());
@@ -207,7 +220,8 @@ pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
 /// Stage `mean-curves` (and `depth`): per configuration and step, mean, σ, n and 95 % interval
 /// of s_w, sw_with_side and D*, computed by a polars group-by over the dataset.
 pub fn mean_curves(dataset: &Path) -> Result<(Vec<MeanCurve>, DataFrame), AnalysisError> {
-    let df = load::table(dataset, "curves")?.ok_or_else(|| AnalysisError::Empty("no curves".into()))?;
+    let df =
+        load::table(dataset, "curves")?.ok_or_else(|| AnalysisError::Empty("no curves".into()))?;
     let mut agg = df
         .lazy()
         .group_by([col("config_id"), col("step")])
@@ -272,7 +286,11 @@ pub fn mean_curves(dataset: &Path) -> Result<(Vec<MeanCurve>, DataFrame), Analys
 /// Stage `sigma-vs-n`: for each configuration and target mean saturation, the pc at which the
 /// mean curve reaches the target (linear interpolation), and the across-seed σ of s_w there
 /// (each seed's curve interpolated at that pc); `residual` uses the last step.
-pub fn sigma_vs_n(configs: &[ConfigCurves], means: &[MeanCurve], targets: &[Option<f64>]) -> Vec<SigmaPoint> {
+pub fn sigma_vs_n(
+    configs: &[ConfigCurves],
+    means: &[MeanCurve],
+    targets: &[Option<f64>],
+) -> Vec<SigmaPoint> {
     let mut out = Vec::new();
     for c in configs {
         let Some(m) = means.iter().find(|m| m.config_id == c.config_id) else {
@@ -308,11 +326,18 @@ pub fn sigma_vs_n(configs: &[ConfigCurves], means: &[MeanCurve], targets: &[Opti
 pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<AlphaFit> {
     let mut groups: BTreeMap<(String, String), Vec<&SigmaPoint>> = BTreeMap::new();
     for s in sigma {
-        groups.entry((s.family.clone(), s.target.clone())).or_default().push(s);
+        groups
+            .entry((s.family.clone(), s.target.clone()))
+            .or_default()
+            .push(s);
     }
     let mut out = Vec::new();
     for ((family, target), pts) in groups {
-        let mut use_pts: Vec<&SigmaPoint> = pts.iter().copied().filter(|p| p.n >= min_n && p.n_seeds >= 2).collect();
+        let mut use_pts: Vec<&SigmaPoint> = pts
+            .iter()
+            .copied()
+            .filter(|p| p.n >= min_n && p.n_seeds >= 2)
+            .collect();
         if use_pts.len() < 2 {
             use_pts = pts.iter().copied().filter(|p| p.n_seeds >= 2).collect();
         }
@@ -322,7 +347,14 @@ pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<Alp
         let n: Vec<f64> = use_pts.iter().map(|p| p.n).collect();
         let samples: Vec<Vec<f64>> = use_pts.iter().map(|p| p.samples.clone()).collect();
         let (alpha, lo, hi) = fit_alpha_bootstrap(&n, &samples, bootstrap, 0x5eed);
-        out.push(AlphaFit { family, target, alpha, lo, hi, sizes: n });
+        out.push(AlphaFit {
+            family,
+            target,
+            alpha,
+            lo,
+            hi,
+            sizes: n,
+        });
     }
     out
 }
@@ -331,7 +363,11 @@ pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<Alp
 /// pc where the largest size's mean curve reaches the target; interval from Welch's standard
 /// error (normal quantile). Returns the points and, per (family, target), the smallest N whose
 /// |bias| and every larger size's |bias| stay below `threshold`.
-pub fn bias_vs_n(configs: &[ConfigCurves], sigma: &[SigmaPoint], threshold: f64) -> (Vec<BiasPoint>, Vec<Representative>) {
+pub fn bias_vs_n(
+    configs: &[ConfigCurves],
+    sigma: &[SigmaPoint],
+    threshold: f64,
+) -> (Vec<BiasPoint>, Vec<Representative>) {
     let mut pts = Vec::new();
     let mut rep = Vec::new();
     let mut fams: BTreeMap<String, Vec<&ConfigCurves>> = BTreeMap::new();
@@ -341,17 +377,35 @@ pub fn bias_vs_n(configs: &[ConfigCurves], sigma: &[SigmaPoint], threshold: f64)
     for (fam, mut cs) in fams {
         cs.sort_by(|a, b| a.n.total_cmp(&b.n));
         let Some(big) = cs.last() else { continue };
-        let targets: Vec<String> = sigma.iter().filter(|s| s.config_id == big.config_id).map(|s| s.target.clone()).collect();
+        let targets: Vec<String> = sigma
+            .iter()
+            .filter(|s| s.config_id == big.config_id)
+            .map(|s| s.target.clone())
+            .collect();
         for t in targets {
-            let Some(ref_pt) = sigma.iter().find(|s| s.config_id == big.config_id && s.target == t) else { continue };
+            let Some(ref_pt) = sigma
+                .iter()
+                .find(|s| s.config_id == big.config_id && s.target == t)
+            else {
+                continue;
+            };
             let pc = ref_pt.pc_norm_at;
             let (m_big, s_big) = mean_std(&ref_pt.samples);
             let mut fam_pts = Vec::new();
             for c in &cs {
                 let v: Vec<f64> = c.sw.iter().map(|s| interp(&c.pc_norm, s, pc)).collect();
                 let (m, s) = mean_std(&v);
-                let se = (s * s / v.len().max(1) as f64 + s_big * s_big / ref_pt.samples.len().max(1) as f64).sqrt();
-                fam_pts.push(BiasPoint { family: fam.clone(), target: t.clone(), n: c.n, pc_norm_at: pc, bias: m - m_big, ci95: 1.96 * se });
+                let se = (s * s / v.len().max(1) as f64
+                    + s_big * s_big / ref_pt.samples.len().max(1) as f64)
+                    .sqrt();
+                fam_pts.push(BiasPoint {
+                    family: fam.clone(),
+                    target: t.clone(),
+                    n: c.n,
+                    pc_norm_at: pc,
+                    bias: m - m_big,
+                    ci95: 1.96 * se,
+                });
             }
             // Smallest N from which on every size has |bias| < threshold (the largest has 0).
             let mut rep_n = None;
@@ -383,18 +437,40 @@ pub fn layers(dataset: &Path, at: &[f64]) -> Result<Vec<LayerProfile>, AnalysisE
         .group_by([col("config_id"), col("step"), col("layer")])
         .agg([
             col("pc_norm").mean().alias("pc_norm"),
-            ((col("y_lo_norm") + col("y_hi_norm")) / lit(2.0)).mean().alias("y_mid"),
+            ((col("y_lo_norm") + col("y_hi_norm")) / lit(2.0))
+                .mean()
+                .alias("y_mid"),
             col("sw").mean().alias("sw_mean"),
             col("sw").std(1).alias("sw_std"),
         ])
         .sort(["config_id", "step", "layer"], Default::default())
         .collect()?;
-    let (cfg, step, pc, ym, swm, sws) = (u64s(&agg, "config_id")?, u64s(&agg, "step")?, f64s(&agg, "pc_norm")?, f64s(&agg, "y_mid")?, f64s(&agg, "sw_mean")?, f64s(&agg, "sw_std")?);
+    let (cfg, step, pc, ym, swm, sws) = (
+        u64s(&agg, "config_id")?,
+        u64s(&agg, "step")?,
+        f64s(&agg, "pc_norm")?,
+        f64s(&agg, "y_mid")?,
+        f64s(&agg, "sw_mean")?,
+        f64s(&agg, "sw_std")?,
+    );
     // Profiles per (config, step).
     let mut profiles: Vec<(u64, u64, LayerProfile)> = Vec::new();
     for i in 0..cfg.len() {
-        if profiles.last().is_none_or(|p| p.0 != cfg[i] || p.1 != step[i]) {
-            profiles.push((cfg[i], step[i], LayerProfile { config_id: cfg[i], pc_norm: pc[i], y_mid: vec![], sw_mean: vec![], sw_std: vec![] }));
+        if profiles
+            .last()
+            .is_none_or(|p| p.0 != cfg[i] || p.1 != step[i])
+        {
+            profiles.push((
+                cfg[i],
+                step[i],
+                LayerProfile {
+                    config_id: cfg[i],
+                    pc_norm: pc[i],
+                    y_mid: vec![],
+                    sw_mean: vec![],
+                    sw_std: vec![],
+                },
+            ));
         }
         let p = &mut profiles.last_mut().expect("pushed above").2;
         p.y_mid.push(ym[i]);
@@ -406,8 +482,15 @@ pub fn layers(dataset: &Path, at: &[f64]) -> Result<Vec<LayerProfile>, AnalysisE
     ids.dedup();
     for id in ids {
         for &a in at {
-            if let Some(best) = profiles.iter().filter(|p| p.0 == id).min_by(|x, y| (x.2.pc_norm - a).abs().total_cmp(&(y.2.pc_norm - a).abs())) {
-                if !out.iter().any(|p: &LayerProfile| p.config_id == id && p.pc_norm == best.2.pc_norm) {
+            if let Some(best) = profiles
+                .iter()
+                .filter(|p| p.0 == id)
+                .min_by(|x, y| (x.2.pc_norm - a).abs().total_cmp(&(y.2.pc_norm - a).abs()))
+            {
+                if !out
+                    .iter()
+                    .any(|p: &LayerProfile| p.config_id == id && p.pc_norm == best.2.pc_norm)
+                {
                     out.push(best.2.clone());
                 }
             }
@@ -421,12 +504,27 @@ pub fn layers(dataset: &Path, at: &[f64]) -> Result<Vec<LayerProfile>, AnalysisE
 /// s_w is nearest to each requested value; α fits of σ = α/√N_sub (thesis eqs. 5.3–5.5) with
 /// N_sub the mean number of spheres in a subdomain.
 #[allow(clippy::type_complexity)]
-pub fn subsampling(dataset: &Path, means: &[MeanCurve], at_sw: &[f64], bootstrap: usize) -> Result<(Vec<SubPoint>, Vec<(u64, f64, String, f64, f64, f64)>), AnalysisError> {
+pub fn subsampling(
+    dataset: &Path,
+    means: &[MeanCurve],
+    at_sw: &[f64],
+    bootstrap: usize,
+) -> Result<(Vec<SubPoint>, Vec<(u64, f64, String, f64, f64, f64)>), AnalysisError> {
     let Some(df) = load::table(dataset, "subdomains")? else {
         return Ok((Vec::new(), Vec::new()));
     };
-    let df = df.sort(["config_id", "step", "size", "run_id", "center_id"], Default::default())?;
-    let (cfg, step, size, nsp, phi, sw) = (u64s(&df, "config_id")?, u64s(&df, "step")?, f64s(&df, "size")?, f64s(&df, "n_spheres")?, f64s(&df, "porosity")?, f64s(&df, "sw")?);
+    let df = df.sort(
+        ["config_id", "step", "size", "run_id", "center_id"],
+        Default::default(),
+    )?;
+    let (cfg, step, size, nsp, phi, sw) = (
+        u64s(&df, "config_id")?,
+        u64s(&df, "step")?,
+        f64s(&df, "size")?,
+        f64s(&df, "n_spheres")?,
+        f64s(&df, "porosity")?,
+        f64s(&df, "sw")?,
+    );
     let mut out = Vec::new();
     let mut fits = Vec::new();
     let mut ids: Vec<u64> = cfg.clone();
@@ -434,9 +532,14 @@ pub fn subsampling(dataset: &Path, means: &[MeanCurve], at_sw: &[f64], bootstrap
     ids.sort_unstable();
     ids.dedup();
     for id in ids {
-        let Some(m) = means.iter().find(|m| m.config_id == id) else { continue };
+        let Some(m) = means.iter().find(|m| m.config_id == id) else {
+            continue;
+        };
         let steps: Vec<u64> = {
-            let mut s: Vec<u64> = (0..cfg.len()).filter(|&i| cfg[i] == id).map(|i| step[i]).collect();
+            let mut s: Vec<u64> = (0..cfg.len())
+                .filter(|&i| cfg[i] == id)
+                .map(|i| step[i])
+                .collect();
             s.dedup();
             s
         };
@@ -450,7 +553,10 @@ pub fn subsampling(dataset: &Path, means: &[MeanCurve], at_sw: &[f64], bootstrap
             };
             let mut by_size: BTreeMap<u64, (f64, Vec<f64>, Vec<f64>, Vec<f64>)> = BTreeMap::new();
             for i in (0..cfg.len()).filter(|&i| cfg[i] == id && step[i] == st) {
-                let e = by_size.entry(size[i].to_bits()).or_insert((size[i], vec![], vec![], vec![]));
+                let e =
+                    by_size
+                        .entry(size[i].to_bits())
+                        .or_insert((size[i], vec![], vec![], vec![]));
                 e.1.push(nsp[i]);
                 e.2.push(phi[i]);
                 if sw[i].is_finite() {
@@ -467,14 +573,37 @@ pub fn subsampling(dataset: &Path, means: &[MeanCurve], at_sw: &[f64], bootstrap
                 ns.push(nm);
                 phis.push(p.clone());
                 sws.push(s.clone());
-                out.push(SubPoint { config_id: id, at_sw: a, size: sz, n_spheres: nm, phi_mean: pm, phi_std: ps, sw_mean: smn, sw_std: ss, phi_values: p, sw_values: s });
+                out.push(SubPoint {
+                    config_id: id,
+                    at_sw: a,
+                    size: sz,
+                    n_spheres: nm,
+                    phi_mean: pm,
+                    phi_std: ps,
+                    sw_mean: smn,
+                    sw_std: ss,
+                    phi_values: p,
+                    sw_values: s,
+                });
             }
-            let ok: Vec<usize> = (0..ns.len()).filter(|&k| ns[k] > 0.0 && phis[k].len() > 1).collect();
+            let ok: Vec<usize> = (0..ns.len())
+                .filter(|&k| ns[k] > 0.0 && phis[k].len() > 1)
+                .collect();
             if ok.len() >= 2 {
                 let n2: Vec<f64> = ok.iter().map(|&k| ns[k]).collect();
-                let (a_phi, lo, hi) = fit_alpha_bootstrap(&n2, &ok.iter().map(|&k| phis[k].clone()).collect::<Vec<_>>(), bootstrap, 0x5eed);
+                let (a_phi, lo, hi) = fit_alpha_bootstrap(
+                    &n2,
+                    &ok.iter().map(|&k| phis[k].clone()).collect::<Vec<_>>(),
+                    bootstrap,
+                    0x5eed,
+                );
                 fits.push((id, a, "porosity".to_string(), a_phi, lo, hi));
-                let (a_sw, lo, hi) = fit_alpha_bootstrap(&n2, &ok.iter().map(|&k| sws[k].clone()).collect::<Vec<_>>(), bootstrap, 0x5eed);
+                let (a_sw, lo, hi) = fit_alpha_bootstrap(
+                    &n2,
+                    &ok.iter().map(|&k| sws[k].clone()).collect::<Vec<_>>(),
+                    bootstrap,
+                    0x5eed,
+                );
                 fits.push((id, a, "saturation".to_string(), a_sw, lo, hi));
             }
         }
@@ -488,11 +617,21 @@ pub fn clusters(dataset: &Path) -> Result<Vec<ClusterStats>, AnalysisError> {
         return Ok(Vec::new());
     };
     let df = df.sort(["config_id", "run_id", "cluster_id"], Default::default())?;
-    let (cfg, pc, np, vf) = (u64s(&df, "config_id")?, f64s(&df, "trapped_at_norm")?, f64s(&df, "n_pores")?, f64s(&df, "volume_fraction")?);
+    let (cfg, pc, np, vf) = (
+        u64s(&df, "config_id")?,
+        f64s(&df, "trapped_at_norm")?,
+        f64s(&df, "n_pores")?,
+        f64s(&df, "volume_fraction")?,
+    );
     let mut out: Vec<ClusterStats> = Vec::new();
     for i in 0..cfg.len() {
         if out.last().is_none_or(|c| c.config_id != cfg[i]) {
-            out.push(ClusterStats { config_id: cfg[i], trapped_at_norm: vec![], n_pores: vec![], volume_fraction: vec![] });
+            out.push(ClusterStats {
+                config_id: cfg[i],
+                trapped_at_norm: vec![],
+                n_pores: vec![],
+                volume_fraction: vec![],
+            });
         }
         let c = out.last_mut().expect("pushed above");
         c.trapped_at_norm.push(pc[i]);
@@ -516,65 +655,195 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
     let alpha = alpha_fits(&sigma, opts.fit_min_n, opts.bootstrap);
     let (bias, representative_n) = bias_vs_n(&configs, &sigma, opts.bias_threshold);
     let mut df = frame(vec![
-        Column::new("family".into(), sigma.iter().map(|s| s.family.clone()).collect::<Vec<_>>()),
-        Column::new("config_id".into(), sigma.iter().map(|s| s.config_id).collect::<Vec<_>>()),
-        Column::new("target".into(), sigma.iter().map(|s| s.target.clone()).collect::<Vec<_>>()),
+        Column::new(
+            "family".into(),
+            sigma.iter().map(|s| s.family.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "config_id".into(),
+            sigma.iter().map(|s| s.config_id).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "target".into(),
+            sigma.iter().map(|s| s.target.clone()).collect::<Vec<_>>(),
+        ),
         Column::new("n".into(), sigma.iter().map(|s| s.n).collect::<Vec<_>>()),
-        Column::new("pc_norm_at".into(), sigma.iter().map(|s| s.pc_norm_at).collect::<Vec<_>>()),
-        Column::new("sw_mean".into(), sigma.iter().map(|s| s.sw_mean).collect::<Vec<_>>()),
-        Column::new("sigma".into(), sigma.iter().map(|s| s.sigma).collect::<Vec<_>>()),
-        Column::new("n_seeds".into(), sigma.iter().map(|s| s.n_seeds as u64).collect::<Vec<_>>()),
+        Column::new(
+            "pc_norm_at".into(),
+            sigma.iter().map(|s| s.pc_norm_at).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "sw_mean".into(),
+            sigma.iter().map(|s| s.sw_mean).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "sigma".into(),
+            sigma.iter().map(|s| s.sigma).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "n_seeds".into(),
+            sigma.iter().map(|s| s.n_seeds as u64).collect::<Vec<_>>(),
+        ),
     ])?;
     load::write(&mut df, &out_dir.join("sigma_vs_n.parquet"))?;
     let mut df = frame(vec![
-        Column::new("family".into(), alpha.iter().map(|a| a.family.clone()).collect::<Vec<_>>()),
-        Column::new("target".into(), alpha.iter().map(|a| a.target.clone()).collect::<Vec<_>>()),
-        Column::new("alpha".into(), alpha.iter().map(|a| a.alpha).collect::<Vec<_>>()),
-        Column::new("alpha_lo".into(), alpha.iter().map(|a| a.lo).collect::<Vec<_>>()),
-        Column::new("alpha_hi".into(), alpha.iter().map(|a| a.hi).collect::<Vec<_>>()),
-        Column::new("n_sizes".into(), alpha.iter().map(|a| a.sizes.len() as u64).collect::<Vec<_>>()),
+        Column::new(
+            "family".into(),
+            alpha.iter().map(|a| a.family.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "target".into(),
+            alpha.iter().map(|a| a.target.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "alpha".into(),
+            alpha.iter().map(|a| a.alpha).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "alpha_lo".into(),
+            alpha.iter().map(|a| a.lo).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "alpha_hi".into(),
+            alpha.iter().map(|a| a.hi).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "n_sizes".into(),
+            alpha
+                .iter()
+                .map(|a| a.sizes.len() as u64)
+                .collect::<Vec<_>>(),
+        ),
     ])?;
     load::write(&mut df, &out_dir.join("alpha_fits.parquet"))?;
     let mut df = frame(vec![
-        Column::new("family".into(), bias.iter().map(|a| a.family.clone()).collect::<Vec<_>>()),
-        Column::new("target".into(), bias.iter().map(|a| a.target.clone()).collect::<Vec<_>>()),
+        Column::new(
+            "family".into(),
+            bias.iter().map(|a| a.family.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "target".into(),
+            bias.iter().map(|a| a.target.clone()).collect::<Vec<_>>(),
+        ),
         Column::new("n".into(), bias.iter().map(|a| a.n).collect::<Vec<_>>()),
-        Column::new("pc_norm_at".into(), bias.iter().map(|a| a.pc_norm_at).collect::<Vec<_>>()),
-        Column::new("bias".into(), bias.iter().map(|a| a.bias).collect::<Vec<_>>()),
-        Column::new("bias_ci95".into(), bias.iter().map(|a| a.ci95).collect::<Vec<_>>()),
+        Column::new(
+            "pc_norm_at".into(),
+            bias.iter().map(|a| a.pc_norm_at).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "bias".into(),
+            bias.iter().map(|a| a.bias).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "bias_ci95".into(),
+            bias.iter().map(|a| a.ci95).collect::<Vec<_>>(),
+        ),
     ])?;
     load::write(&mut df, &out_dir.join("bias_vs_n.parquet"))?;
     let layers = layers(dataset, &opts.layers_at)?;
     if !layers.is_empty() {
         let mut df = frame(vec![
-            Column::new("config_id".into(), layers.iter().flat_map(|l| vec![l.config_id; l.y_mid.len()]).collect::<Vec<_>>()),
-            Column::new("pc_norm".into(), layers.iter().flat_map(|l| vec![l.pc_norm; l.y_mid.len()]).collect::<Vec<_>>()),
-            Column::new("y_mid".into(), layers.iter().flat_map(|l| l.y_mid.clone()).collect::<Vec<_>>()),
-            Column::new("sw_mean".into(), layers.iter().flat_map(|l| l.sw_mean.clone()).collect::<Vec<_>>()),
-            Column::new("sw_std".into(), layers.iter().flat_map(|l| l.sw_std.clone()).collect::<Vec<_>>()),
+            Column::new(
+                "config_id".into(),
+                layers
+                    .iter()
+                    .flat_map(|l| vec![l.config_id; l.y_mid.len()])
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "pc_norm".into(),
+                layers
+                    .iter()
+                    .flat_map(|l| vec![l.pc_norm; l.y_mid.len()])
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "y_mid".into(),
+                layers
+                    .iter()
+                    .flat_map(|l| l.y_mid.clone())
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "sw_mean".into(),
+                layers
+                    .iter()
+                    .flat_map(|l| l.sw_mean.clone())
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "sw_std".into(),
+                layers
+                    .iter()
+                    .flat_map(|l| l.sw_std.clone())
+                    .collect::<Vec<_>>(),
+            ),
         ])?;
         load::write(&mut df, &out_dir.join("layers.parquet"))?;
     }
-    let (subsampling, sub_alpha) = subsampling(dataset, &mean, &opts.subsampling_at, opts.bootstrap)?;
+    let (subsampling, sub_alpha) =
+        subsampling(dataset, &mean, &opts.subsampling_at, opts.bootstrap)?;
     if !subsampling.is_empty() {
         let mut df = frame(vec![
-            Column::new("config_id".into(), subsampling.iter().map(|s| s.config_id).collect::<Vec<_>>()),
-            Column::new("at_sw".into(), subsampling.iter().map(|s| s.at_sw).collect::<Vec<_>>()),
-            Column::new("size".into(), subsampling.iter().map(|s| s.size).collect::<Vec<_>>()),
-            Column::new("n_spheres".into(), subsampling.iter().map(|s| s.n_spheres).collect::<Vec<_>>()),
-            Column::new("phi_mean".into(), subsampling.iter().map(|s| s.phi_mean).collect::<Vec<_>>()),
-            Column::new("phi_std".into(), subsampling.iter().map(|s| s.phi_std).collect::<Vec<_>>()),
-            Column::new("sw_mean".into(), subsampling.iter().map(|s| s.sw_mean).collect::<Vec<_>>()),
-            Column::new("sw_std".into(), subsampling.iter().map(|s| s.sw_std).collect::<Vec<_>>()),
+            Column::new(
+                "config_id".into(),
+                subsampling.iter().map(|s| s.config_id).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "at_sw".into(),
+                subsampling.iter().map(|s| s.at_sw).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "size".into(),
+                subsampling.iter().map(|s| s.size).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "n_spheres".into(),
+                subsampling.iter().map(|s| s.n_spheres).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "phi_mean".into(),
+                subsampling.iter().map(|s| s.phi_mean).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "phi_std".into(),
+                subsampling.iter().map(|s| s.phi_std).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "sw_mean".into(),
+                subsampling.iter().map(|s| s.sw_mean).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "sw_std".into(),
+                subsampling.iter().map(|s| s.sw_std).collect::<Vec<_>>(),
+            ),
         ])?;
         load::write(&mut df, &out_dir.join("subsampling.parquet"))?;
     }
     let clusters = clusters(dataset)?;
     if !clusters.is_empty() {
         let mut df = frame(vec![
-            Column::new("config_id".into(), clusters.iter().flat_map(|c| vec![c.config_id; c.n_pores.len()]).collect::<Vec<_>>()),
-            Column::new("trapped_at_norm".into(), clusters.iter().flat_map(|c| c.trapped_at_norm.clone()).collect::<Vec<_>>()),
-            Column::new("n_pores".into(), clusters.iter().flat_map(|c| c.n_pores.clone()).collect::<Vec<_>>()),
+            Column::new(
+                "config_id".into(),
+                clusters
+                    .iter()
+                    .flat_map(|c| vec![c.config_id; c.n_pores.len()])
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "trapped_at_norm".into(),
+                clusters
+                    .iter()
+                    .flat_map(|c| c.trapped_at_norm.clone())
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "n_pores".into(),
+                clusters
+                    .iter()
+                    .flat_map(|c| c.n_pores.clone())
+                    .collect::<Vec<_>>(),
+            ),
         ])?;
         load::write(&mut df, &out_dir.join("clusters.parquet"))?;
     }
@@ -590,5 +859,18 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
         })
         .transpose()?
         .unwrap_or(0.0);
-    Ok(Summary { n_runs: runs.height(), configs, mean, sigma, alpha, bias, representative_n, layers, subsampling, sub_alpha, clusters, total_seconds })
+    Ok(Summary {
+        n_runs: runs.height(),
+        configs,
+        mean,
+        sigma,
+        alpha,
+        bias,
+        representative_n,
+        layers,
+        subsampling,
+        sub_alpha,
+        clusters,
+        total_seconds,
+    })
 }

@@ -24,7 +24,9 @@ pub fn ci95_half(std: f64, n: usize) -> f64 {
     if n < 2 {
         return 0.0;
     }
-    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).map(|d| d.inverse_cdf(0.975)).unwrap_or(1.96);
+    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64)
+        .map(|d| d.inverse_cdf(0.975))
+        .unwrap_or(1.96);
     t * std / (n as f64).sqrt()
 }
 
@@ -38,7 +40,11 @@ pub fn interp(x: &[f64], y: &[f64], x0: f64) -> f64 {
     }
     for i in 1..x.len() {
         if x0 <= x[i] {
-            let t = if x[i] > x[i - 1] { (x0 - x[i - 1]) / (x[i] - x[i - 1]) } else { 1.0 };
+            let t = if x[i] > x[i - 1] {
+                (x0 - x[i - 1]) / (x[i] - x[i - 1])
+            } else {
+                1.0
+            };
             return y[i - 1] + t * (y[i] - y[i - 1]);
         }
     }
@@ -78,7 +84,12 @@ pub fn fit_alpha(n: &[f64], sigma: &[f64]) -> f64 {
 /// α and its 95 % bootstrap interval: the seeds of each size are resampled with replacement
 /// `b` times (deterministic generator), σ recomputed per size, α refitted; percentiles 2.5/97.5.
 /// `samples[k]` holds the per-seed values of size `n[k]`.
-pub fn fit_alpha_bootstrap(n: &[f64], samples: &[Vec<f64>], b: usize, seed: u64) -> (f64, f64, f64) {
+pub fn fit_alpha_bootstrap(
+    n: &[f64],
+    samples: &[Vec<f64>],
+    b: usize,
+    seed: u64,
+) -> (f64, f64, f64) {
     let sig: Vec<f64> = samples.iter().map(|s| mean_std(s).1).collect();
     let alpha = fit_alpha(n, &sig);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -139,7 +150,9 @@ mod tests {
             .iter()
             .map(|n| {
                 let s = 1.7 / n.sqrt();
-                (0..200).map(|_| 0.5 + s * 3f64.sqrt() * (2.0 * rng.random::<f64>() - 1.0)).collect()
+                (0..200)
+                    .map(|_| 0.5 + s * 3f64.sqrt() * (2.0 * rng.random::<f64>() - 1.0))
+                    .collect()
             })
             .collect();
         let (a, lo, hi) = fit_alpha_bootstrap(&n, &samples, 400, 1);

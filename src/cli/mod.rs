@@ -6,7 +6,11 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "porestudy", version, about = "Pore-scale two-phase drainage studies of sphere packings (2PFV model, Yuan 2016)")]
+#[command(
+    name = "porestudy",
+    version,
+    about = "Pore-scale two-phase drainage studies of sphere packings (2PFV model, Yuan 2016)"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -40,7 +44,10 @@ pub fn run() -> Result<()> {
     match cli.cmd {
         Cmd::Packing { cmd } => packing_cmd::run(cmd),
         Cmd::Run(a) => run_cmd::run(&a),
-        Cmd::Study { cmd: Some(run_cmd::StudyCmd::Check { file }), .. } => run_cmd::check(&file),
+        Cmd::Study {
+            cmd: Some(run_cmd::StudyCmd::Check { file }),
+            ..
+        } => run_cmd::check(&file),
         Cmd::Study { cmd: None, run } => run_cmd::study_cmd(&run),
         Cmd::Analyze(a) => run_cmd::analyze_cmd(&a),
         Cmd::Slurm(a) => run_cmd::slurm(&a),

@@ -1,7 +1,9 @@
 //! `porestudy packing generate|info`.
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use porestudy::packing::{self, info, io, GenerateSpec, OnUnreachable, PorosityTarget, Psd, SampleSize};
+use porestudy::packing::{
+    self, info, io, GenerateSpec, OnUnreachable, PorosityTarget, Psd, SampleSize,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -63,7 +65,10 @@ pub fn resolve_psd(s: &str) -> Result<Psd> {
     if path.exists() {
         return Ok(Psd::from_csv(path)?);
     }
-    bail!("unknown PSD `{s}`: use a built-in name ({}) or a CSV file", Psd::BUILTIN.join(", "))
+    bail!(
+        "unknown PSD `{s}`: use a built-in name ({}) or a CSV file",
+        Psd::BUILTIN.join(", ")
+    )
 }
 
 pub fn run(cmd: PackingCmd) -> Result<()> {
@@ -71,7 +76,10 @@ pub fn run(cmd: PackingCmd) -> Result<()> {
         PackingCmd::Generate(a) => {
             let porosity = match (a.porosity, a.core_porosity) {
                 (Some(v), _) => PorosityTarget::Box(v),
-                (None, Some(v)) => PorosityTarget::Core { value: v, margin: a.margin },
+                (None, Some(v)) => PorosityTarget::Core {
+                    value: v,
+                    margin: a.margin,
+                },
                 (None, None) => PorosityTarget::Densest,
             };
             let spec = GenerateSpec {
@@ -79,13 +87,21 @@ pub fn run(cmd: PackingCmd) -> Result<()> {
                 size: SampleSize::Count(a.n),
                 aspect: a.aspect,
                 porosity,
-                on_unreachable: if a.or_densest { OnUnreachable::Densest } else { OnUnreachable::Fail },
+                on_unreachable: if a.or_densest {
+                    OnUnreachable::Densest
+                } else {
+                    OnUnreachable::Fail
+                },
             };
             let t = Instant::now();
             let p = packing::generate(&spec, a.seed)?;
             let dt = t.elapsed().as_secs_f64();
             io::write(&p, &a.output).with_context(|| format!("writing {}", a.output.display()))?;
-            println!("generated {} spheres in {dt:.2} s → {}", p.len(), a.output.display());
+            println!(
+                "generated {} spheres in {dt:.2} s → {}",
+                p.len(),
+                a.output.display()
+            );
             print_info(&p, Some(&spec.psd), a.margin);
             Ok(())
         }
@@ -104,7 +120,11 @@ pub fn print_info(p: &packing::Packing, psd: Option<&Psd>, margin: f64) {
     if let Some(psd) = psd {
         println!("PSD by mass vs {}:", psd.name);
         for (label, target, got) in info::psd_comparison(p, psd) {
-            println!("  {label:>16}  target {:5.1} %  actual {:5.1} %", target * 100.0, got * 100.0);
+            println!(
+                "  {label:>16}  target {:5.1} %  actual {:5.1} %",
+                target * 100.0,
+                got * 100.0
+            );
         }
     }
 }

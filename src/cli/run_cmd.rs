@@ -63,7 +63,8 @@ pub fn run(a: &RunArgs) -> Result<()> {
             Progress::Quiet => ProgressMode::Quiet,
         },
     };
-    let rep = runner::run_study(&study, &opts).with_context(|| format!("running study {}", study.name()))?;
+    let rep = runner::run_study(&study, &opts)
+        .with_context(|| format!("running study {}", study.name()))?;
     println!(
         "study {}: {} runs ({} done before, {} executed) in {:.1} s → {}",
         study.name(),
@@ -84,7 +85,11 @@ pub fn check(file: &std::path::Path) -> Result<()> {
     let study = Study::load(file)?;
     let cfgs = expand::configs(&study, "")?;
     let runs = expand::runs(&study)?;
-    println!("study      {} — {}", study.name(), study.file.title.as_deref().unwrap_or(""));
+    println!(
+        "study      {} — {}",
+        study.name(),
+        study.file.title.as_deref().unwrap_or("")
+    );
     println!("spec hash  {}", study.spec_hash);
     println!("configurations {}:", cfgs.len());
     for c in &cfgs {
@@ -108,14 +113,21 @@ pub fn check(file: &std::path::Path) -> Result<()> {
         spheres += match &r.config.packing {
             porestudy::study::PackingSource::Generate(g) => match g.size {
                 porestudy::packing::SampleSize::Count(n) => n as f64,
-                porestudy::packing::SampleSize::Box(b) => b[0] * b[1] * b[2] * 0.63 / g.psd.mean_sphere_volume(),
+                porestudy::packing::SampleSize::Box(b) => {
+                    b[0] * b[1] * b[2] * 0.63 / g.psd.mean_sphere_volume()
+                }
             },
             porestudy::study::PackingSource::Files(_) => 1000.0,
         };
     }
     let layers = study.file.observe.layers as f64;
     let bytes = runs.len() as f64 * steps * BYTES_PER_CURVE_ROW * (1.0 + layers);
-    println!("runs       {} ({} configurations × {} samples)", runs.len(), cfgs.len(), runs.len() / cfgs.len().max(1));
+    println!(
+        "runs       {} ({} configurations × {} samples)",
+        runs.len(),
+        cfgs.len(),
+        runs.len() / cfgs.len().max(1)
+    );
     println!(
         "estimate   ≈ {:.0} CPU-s ({:.0} s on 2 cores), ≈ {:.1} MB of Parquet (rough; measure with a first shard)",
         spheres * SECONDS_PER_SPHERE,
@@ -161,8 +173,21 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     let out = slurm::absolute(&a.out);
     let exe = std::env::current_exe().context("locating the porestudy executable")?;
     let cwd = std::env::current_dir()?;
-    let opts = SlurmOptions { tasks: a.tasks, time: a.time.clone(), cpus: a.cpus, partition: a.partition.clone(), throttle: a.throttle };
-    let text = slurm::script(&exe, &slurm::absolute(&a.study), &out, &cwd, study.name(), &opts);
+    let opts = SlurmOptions {
+        tasks: a.tasks,
+        time: a.time.clone(),
+        cpus: a.cpus,
+        partition: a.partition.clone(),
+        throttle: a.throttle,
+    };
+    let text = slurm::script(
+        &exe,
+        &slurm::absolute(&a.study),
+        &out,
+        &cwd,
+        study.name(),
+        &opts,
+    );
     let log_dir = out.join(study.name()).join("slurm");
     std::fs::create_dir_all(&log_dir).with_context(|| format!("creating {}", log_dir.display()))?;
     let path = a.script.clone().unwrap_or_else(|| log_dir.join("array.sh"));
@@ -191,13 +216,22 @@ pub struct AnalyzeArgs {
 #[cfg(feature = "analysis")]
 pub fn analyze(study: &Study, out: &std::path::Path, reports: &std::path::Path) -> Result<PathBuf> {
     let ds = out.join(study.name());
-    anyhow::ensure!(ds.join(porestudy::store::MANIFEST).exists(), "no dataset at {} — run the study first (porestudy run)", ds.display());
-    let path = porestudy::report::build(study, &ds, reports).with_context(|| format!("analysing {}", ds.display()))?;
+    anyhow::ensure!(
+        ds.join(porestudy::store::MANIFEST).exists(),
+        "no dataset at {} — run the study first (porestudy run)",
+        ds.display()
+    );
+    let path = porestudy::report::build(study, &ds, reports)
+        .with_context(|| format!("analysing {}", ds.display()))?;
     Ok(path)
 }
 
 #[cfg(not(feature = "analysis"))]
-pub fn analyze(_study: &Study, _out: &std::path::Path, _reports: &std::path::Path) -> Result<PathBuf> {
+pub fn analyze(
+    _study: &Study,
+    _out: &std::path::Path,
+    _reports: &std::path::Path,
+) -> Result<PathBuf> {
     anyhow::bail!("this porestudy was built without the `analysis` feature (polars); rebuild with default features")
 }
 

@@ -386,9 +386,7 @@ mod tests {
         let pat = format!("\"{key}\":");
         let at = json.find(&pat)? + pat.len();
         let rest = json[at..].trim_start();
-        let end = rest
-            .find([',', '\n', '}'])
-            .unwrap_or(rest.len());
+        let end = rest.find([',', '\n', '}']).unwrap_or(rest.len());
         rest[..end].trim().parse().ok()
     }
 }

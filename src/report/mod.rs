@@ -30,14 +30,22 @@ pub struct Comparison {
 }
 
 impl Comparison {
-    fn new(quantity: &str, source: &str, thesis: &str, thesis_value: Option<f64>, ours: Option<f64>) -> Self {
+    fn new(
+        quantity: &str,
+        source: &str,
+        thesis: &str,
+        thesis_value: Option<f64>,
+        ours: Option<f64>,
+    ) -> Self {
         Self {
             quantity: quantity.into(),
             source: source.into(),
             thesis: thesis.into(),
             thesis_value,
             ours,
-            ours_text: ours.map(|v| format!("{v:.3}")).unwrap_or_else(|| "n/a".into()),
+            ours_text: ours
+                .map(|v| format!("{v:.3}"))
+                .unwrap_or_else(|| "n/a".into()),
         }
     }
     pub fn difference(&self) -> Option<f64> {
@@ -66,7 +74,11 @@ fn closest<'a>(s: &'a Summary, side: &str, trap: &str, n: f64) -> Option<&'a Con
     s.configs
         .iter()
         .filter(|c| c.side == side && c.trapping == trap)
-        .min_by(|a, b| (a.n.ln() - n.ln()).abs().total_cmp(&(b.n.ln() - n.ln()).abs()))
+        .min_by(|a, b| {
+            (a.n.ln() - n.ln())
+                .abs()
+                .total_cmp(&(b.n.ln() - n.ln()).abs())
+        })
 }
 
 fn mean_of(s: &Summary, id: u64) -> Option<&MeanCurve> {
@@ -76,25 +88,73 @@ fn mean_of(s: &Summary, id: u64) -> Option<&MeanCurve> {
 /// Our numbers beside the thesis's.
 pub fn comparisons(s: &Summary) -> Vec<Comparison> {
     let mut out = Vec::new();
-    let alpha = |side: &str, target: &str| s.alpha.iter().find(|a| family_has(&a.family, &format!("side={side}")) && family_has(&a.family, "trapping=with") && a.target == target);
-    for (target, thesis, eq) in [("sw=0.4", 2.4, "eq. 5.2"), ("sw=0.2", 0.6, "eq. 5.1"), ("residual", 0.6, "§5.5 conclusions")] {
+    let alpha = |side: &str, target: &str| {
+        s.alpha.iter().find(|a| {
+            family_has(&a.family, &format!("side={side}"))
+                && family_has(&a.family, "trapping=with")
+                && a.target == target
+        })
+    };
+    for (target, thesis, eq) in [
+        ("sw=0.4", 2.4, "eq. 5.2"),
+        ("sw=0.2", 0.6, "eq. 5.1"),
+        ("residual", 0.6, "§5.5 conclusions"),
+    ] {
         if let Some(a) = alpha("open", target) {
-            let mut c = Comparison::new(&format!("α of σ(s_w) = α/√N at {target}, open side"), eq, &format!("{thesis}"), Some(thesis), Some(a.alpha));
-            c.ours_text = format!("{:.3} [{:.3}, {:.3}] ({} sizes)", a.alpha, a.lo, a.hi, a.sizes.len());
+            let mut c = Comparison::new(
+                &format!("α of σ(s_w) = α/√N at {target}, open side"),
+                eq,
+                &format!("{thesis}"),
+                Some(thesis),
+                Some(a.alpha),
+            );
+            c.ours_text = format!(
+                "{:.3} [{:.3}, {:.3}] ({} sizes)",
+                a.alpha,
+                a.lo,
+                a.hi,
+                a.sizes.len()
+            );
             out.push(c);
         }
     }
-    for (side, trap, thesis, src) in [("open", "with", 0.18, "§4.2.2 (N = 1000)"), ("open", "without", 0.0, "§4.2.2 (N = 1000)")] {
+    for (side, trap, thesis, src) in [
+        ("open", "with", 0.18, "§4.2.2 (N = 1000)"),
+        ("open", "without", 0.0, "§4.2.2 (N = 1000)"),
+    ] {
         if let Some(c) = closest(s, side, trap, 1000.0) {
             if let Some(m) = mean_of(s, c.config_id) {
-                out.push(Comparison::new(&format!("residual s_w at p̄c = {:.0}, {side} side, {trap}-trap, N = {:.0}", m.pc_norm.last().unwrap_or(&0.0), c.n), src, &format!("≈ {thesis}"), Some(thesis), residual(m)));
+                out.push(Comparison::new(
+                    &format!(
+                        "residual s_w at p̄c = {:.0}, {side} side, {trap}-trap, N = {:.0}",
+                        m.pc_norm.last().unwrap_or(&0.0),
+                        c.n
+                    ),
+                    src,
+                    &format!("≈ {thesis}"),
+                    Some(thesis),
+                    residual(m),
+                ));
             }
         }
     }
     if let Some(c) = closest(s, "open", "with", 1000.0) {
         if let Some((a, b)) = mean_of(s, c.config_id).and_then(drop_span) {
-            let mut cmp = Comparison::new(&format!("p̄c span of the sharp drop (mean s_w 0.95 → residual + 0.05), N = {:.0}", c.n), "§4.2.2", "6.5 – 11.0", Some(6.5), Some(a));
-            cmp.ours_text = format!("{a:.2} – {b:.2} (differences {:+.2} / {:+.2})", a - 6.5, b - 11.0);
+            let mut cmp = Comparison::new(
+                &format!(
+                    "p̄c span of the sharp drop (mean s_w 0.95 → residual + 0.05), N = {:.0}",
+                    c.n
+                ),
+                "§4.2.2",
+                "6.5 – 11.0",
+                Some(6.5),
+                Some(a),
+            );
+            cmp.ours_text = format!(
+                "{a:.2} – {b:.2} (differences {:+.2} / {:+.2})",
+                a - 6.5,
+                b - 11.0
+            );
             out.push(cmp);
         }
     }
@@ -102,7 +162,16 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
         if !family_has(fam, "trapping=with") {
             continue;
         }
-        let mut c = Comparison::new(&format!("smallest N with |bias| < 0.02 at {target}, {}", figures::short_family(fam)), "§5.2", "≈ 20,000", Some(20000.0), *n);
+        let mut c = Comparison::new(
+            &format!(
+                "smallest N with |bias| < 0.02 at {target}, {}",
+                figures::short_family(fam)
+            ),
+            "§5.2",
+            "≈ 20,000",
+            Some(20000.0),
+            *n,
+        );
         c.ours_text = match n {
             Some(v) => format!("{v:.0}"),
             None => "not resolved: only the largest size (the reference) qualifies".into(),
@@ -110,8 +179,19 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
         out.push(c);
     }
     // σ of the residual saturation of the smallest size.
-    if let Some(p) = s.sigma.iter().filter(|p| p.target == "residual" && family_has(&p.family, "side=open")).min_by(|a, b| a.n.total_cmp(&b.n)) {
-        out.push(Comparison::new(&format!("σ(s_w) of the residual saturation, N = {:.0}", p.n), "§5.2 (N = 100)", "≈ 0.02", Some(0.02), Some(p.sigma)));
+    if let Some(p) = s
+        .sigma
+        .iter()
+        .filter(|p| p.target == "residual" && family_has(&p.family, "side=open"))
+        .min_by(|a, b| a.n.total_cmp(&b.n))
+    {
+        out.push(Comparison::new(
+            &format!("σ(s_w) of the residual saturation, N = {:.0}", p.n),
+            "§5.2 (N = 100)",
+            "≈ 0.02",
+            Some(0.02),
+            Some(p.sigma),
+        ));
     }
     for (id, at, what, a, lo, hi) in &s.sub_alpha {
         let (thesis, eq) = match (what.as_str(), *at) {
@@ -120,7 +200,13 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
             ("saturation", _) => (0.68, "eq. 5.5"),
             _ => continue,
         };
-        let mut c = Comparison::new(&format!("α of σ({what} of subdomains) at global s_w ≈ {at} (c{id:03})"), eq, &format!("{thesis}"), Some(thesis), Some(*a));
+        let mut c = Comparison::new(
+            &format!("α of σ({what} of subdomains) at global s_w ≈ {at} (c{id:03})"),
+            eq,
+            &format!("{thesis}"),
+            Some(thesis),
+            Some(*a),
+        );
         c.ours_text = format!("{a:.3} [{lo:.3}, {hi:.3}]");
         out.push(c);
     }
@@ -142,7 +228,15 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
     for c in &s.configs {
         if let Some(m) = mean_of(s, c.config_id) {
             let f = format!("scatter_c{:03}.svg", c.config_id);
-            figures::scatter_with_mean(&dir.join(&f), &format!("N = {:.0}, {}-side, {}-trap: all seeds", c.n, c.side, c.trapping), c, m)?;
+            figures::scatter_with_mean(
+                &dir.join(&f),
+                &format!(
+                    "N = {:.0}, {}-side, {}-trap: all seeds",
+                    c.n, c.side, c.trapping
+                ),
+                c,
+                m,
+            )?;
             push(f, format!("All (p̄c, s_w) points of the {} seeds with their mean curve (cf. thesis fig. 4.9), configuration c{:03}.", c.sw.len(), c.config_id));
         }
     }
@@ -151,17 +245,41 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
     fams.sort();
     fams.dedup();
     for (k, fam) in fams.iter().enumerate() {
-        let mut cs: Vec<(&ConfigCurves, &MeanCurve)> = s.configs.iter().filter(|c| &c.family == fam).filter_map(|c| mean_of(s, c.config_id).map(|m| (c, m))).collect();
+        let mut cs: Vec<(&ConfigCurves, &MeanCurve)> = s
+            .configs
+            .iter()
+            .filter(|c| &c.family == fam)
+            .filter_map(|c| mean_of(s, c.config_id).map(|m| (c, m)))
+            .collect();
         cs.sort_by(|a, b| a.0.n.total_cmp(&b.0.n));
         if cs.len() > 1 {
             let f = format!("mean_by_n_f{k}.svg");
-            figures::mean_curves_by_n(&dir.join(&f), &format!("Mean curves by N ({})", figures::short_family(fam)), &cs)?;
+            figures::mean_curves_by_n(
+                &dir.join(&f),
+                &format!("Mean curves by N ({})", figures::short_family(fam)),
+                &cs,
+            )?;
             push(f, format!("Mean p̄c–s_w curves by sample size with σ(s_w) beneath (cf. thesis figs. 5.1–5.2), {}.", figures::short_family(fam)));
-            let pts: Vec<_> = s.sigma.iter().filter(|p| &p.family == fam).cloned().collect();
-            let fits: Vec<_> = s.alpha.iter().filter(|a| &a.family == fam).cloned().collect();
+            let pts: Vec<_> = s
+                .sigma
+                .iter()
+                .filter(|p| &p.family == fam)
+                .cloned()
+                .collect();
+            let fits: Vec<_> = s
+                .alpha
+                .iter()
+                .filter(|a| &a.family == fam)
+                .cloned()
+                .collect();
             if !pts.is_empty() {
                 let f = format!("sigma_vs_n_f{k}.svg");
-                figures::sigma_vs_n(&dir.join(&f), &format!("σ(s_w) vs ∛N ({})", figures::short_family(fam)), &pts, &fits)?;
+                figures::sigma_vs_n(
+                    &dir.join(&f),
+                    &format!("σ(s_w) vs ∛N ({})", figures::short_family(fam)),
+                    &pts,
+                    &fits,
+                )?;
                 push(f, format!("σ(s_w) against ∛N on log–log axes with fitted α/√N lines (cf. thesis fig. 5.3), {}.", figures::short_family(fam)));
             }
         }
@@ -177,13 +295,38 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
                 .iter()
                 .filter_map(|c| {
                     let m = mean_of(s, c.config_id)?;
-                    let y = if what == "sw" { &m.sw_mean } else { &m.depth_mean };
-                    Some((format!("H/L = {}, {}-side", c.aspect, c.side), m.pc_norm.iter().copied().zip(y.iter().copied()).collect()))
+                    let y = if what == "sw" {
+                        &m.sw_mean
+                    } else {
+                        &m.depth_mean
+                    };
+                    Some((
+                        format!("H/L = {}, {}-side", c.aspect, c.side),
+                        m.pc_norm.iter().copied().zip(y.iter().copied()).collect(),
+                    ))
                 })
                 .collect();
-            let ydesc = if what == "sw" { "mean s_w (–)" } else { "penetration depth D* = D_p/H (–)" };
-            figures::curves_by_label(&dir.join(file), &format!("{} by aspect ratio", if what == "sw" { "s_w" } else { "D*" }), ydesc, &curves)?;
-            push(file.into(), format!("Mean {} against p̄c by aspect ratio (cf. thesis figs. 5.13–5.14).", if what == "sw" { "s_w" } else { "D*" }));
+            let ydesc = if what == "sw" {
+                "mean s_w (–)"
+            } else {
+                "penetration depth D* = D_p/H (–)"
+            };
+            figures::curves_by_label(
+                &dir.join(file),
+                &format!(
+                    "{} by aspect ratio",
+                    if what == "sw" { "s_w" } else { "D*" }
+                ),
+                ydesc,
+                &curves,
+            )?;
+            push(
+                file.into(),
+                format!(
+                    "Mean {} against p̄c by aspect ratio (cf. thesis figs. 5.13–5.14).",
+                    if what == "sw" { "s_w" } else { "D*" }
+                ),
+            );
         }
     } else if !s.mean.is_empty() {
         let curves: Vec<(String, Vec<(f64, f64)>)> = s
@@ -191,11 +334,26 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
             .iter()
             .filter_map(|c| {
                 let m = mean_of(s, c.config_id)?;
-                Some((format!("N = {:.0}, {}-side", c.n, c.side), m.pc_norm.iter().copied().zip(m.depth_mean.iter().copied()).collect()))
+                Some((
+                    format!("N = {:.0}, {}-side", c.n, c.side),
+                    m.pc_norm
+                        .iter()
+                        .copied()
+                        .zip(m.depth_mean.iter().copied())
+                        .collect(),
+                ))
             })
             .collect();
-        figures::curves_by_label(&dir.join("depth.svg"), "Penetration depth D*", "D* = D_p/H (–)", &curves)?;
-        push("depth.svg".into(), "Mean normalised penetration depth D* against p̄c (thesis eq. 5.6).".into());
+        figures::curves_by_label(
+            &dir.join("depth.svg"),
+            "Penetration depth D*",
+            "D* = D_p/H (–)",
+            &curves,
+        )?;
+        push(
+            "depth.svg".into(),
+            "Mean normalised penetration depth D* against p̄c (thesis eq. 5.6).".into(),
+        );
     }
     // Figs. 5.11–5.12: layer profiles per configuration.
     let mut ids: Vec<u64> = s.layers.iter().map(|l| l.config_id).collect();
@@ -204,14 +362,23 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
         let ps: Vec<_> = s.layers.iter().filter(|l| l.config_id == id).collect();
         let Some(c) = s.config(id) else { continue };
         let f = format!("layers_c{id:03}.svg");
-        figures::layer_profiles(&dir.join(&f), &format!("Layer saturation, N = {:.0}, {}-side", c.n, c.side), &ps)?;
+        figures::layer_profiles(
+            &dir.join(&f),
+            &format!("Layer saturation, N = {:.0}, {}-side", c.n, c.side),
+            &ps,
+        )?;
         push(f, format!("Mean layer saturation against height y/H at several p̄c (cf. thesis figs. 5.11–5.12), configuration c{id:03}."));
     }
     // Figs. 5.4–5.6.
     let mut sub_ids: Vec<u64> = s.subsampling.iter().map(|p| p.config_id).collect();
     sub_ids.dedup();
     for id in sub_ids {
-        let pts: Vec<_> = s.subsampling.iter().filter(|p| p.config_id == id).cloned().collect();
+        let pts: Vec<_> = s
+            .subsampling
+            .iter()
+            .filter(|p| p.config_id == id)
+            .cloned()
+            .collect();
         for (sat, name) in [(false, "porosity"), (true, "saturation")] {
             let f = format!("subsampling_{name}_c{id:03}.svg");
             figures::subsampling(&dir.join(&f), &format!("Subdomain {name}"), &pts, sat)?;
@@ -222,9 +389,17 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
         let labelled: Vec<(String, &analysis::stages::ClusterStats)> = s
             .clusters
             .iter()
-            .filter_map(|c| s.config(c.config_id).map(|cc| (format!("N = {:.0}, {}-side", cc.n, cc.side), c)))
+            .filter_map(|c| {
+                s.config(c.config_id)
+                    .map(|cc| (format!("N = {:.0}, {}-side", cc.n, cc.side), c))
+            })
             .collect();
-        figures::cluster_histogram(&dir.join("clusters.svg"), "Trapped W clusters", &labelled, 25)?;
+        figures::cluster_histogram(
+            &dir.join("clusters.svg"),
+            "Trapped W clusters",
+            &labelled,
+            25,
+        )?;
         push("clusters.svg".into(), "Distribution of the local capillary pressure at which W clusters were trapped (cf. thesis fig. 4.5).".into());
     }
     Ok(figs)
@@ -235,7 +410,8 @@ pub fn build(study: &Study, dataset: &Path, reports_root: &Path) -> Result<PathB
     let opts = AnalysisOptions::from_table(study.file.analysis.as_ref())?;
     let summary = analysis::run_all(dataset, &opts)?;
     let dir = reports_root.join(study.name());
-    std::fs::create_dir_all(&dir).map_err(|e| ReportError::Io(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| ReportError::Io(format!("{}: {e}", dir.display())))?;
     let figs = render_figures(&summary, &dir)?;
     let md = markdown(study, &summary, &figs);
     let path = dir.join("report.md");
@@ -246,7 +422,11 @@ pub fn build(study: &Study, dataset: &Path, reports_root: &Path) -> Result<PathB
 /// The report text.
 pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
     let mut m = String::new();
-    let _ = writeln!(m, "# {}\n", study.file.title.as_deref().unwrap_or(study.name()));
+    let _ = writeln!(
+        m,
+        "# {}\n",
+        study.file.title.as_deref().unwrap_or(study.name())
+    );
     let _ = writeln!(
         m,
         "Study `{}` (spec hash `{}`), porestudy {}. {} runs in {} configurations; {:.1} CPU-s of simulation in total.\n",
@@ -262,20 +442,52 @@ pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
     let _ = writeln!(m, "| quantity | thesis | source | ours | ours − thesis |");
     let _ = writeln!(m, "|---|---|---|---|---|");
     for c in comparisons(s) {
-        let d = c.difference().map(|d| format!("{d:+.3}")).unwrap_or_else(|| "–".into());
-        let _ = writeln!(m, "| {} | {} | {} | {} | {} |", c.quantity, c.thesis, c.source, c.ours_text, d);
+        let d = c
+            .difference()
+            .map(|d| format!("{d:+.3}"))
+            .unwrap_or_else(|| "–".into());
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {} |",
+            c.quantity, c.thesis, c.source, c.ours_text, d
+        );
     }
     let _ = writeln!(m, "\n## Configurations\n");
-    let _ = writeln!(m, "| config | N | side | trapping | aspect | seeds | residual s_w (mean ± σ) |");
+    let _ = writeln!(
+        m,
+        "| config | N | side | trapping | aspect | seeds | residual s_w (mean ± σ) |"
+    );
     let _ = writeln!(m, "|---|---|---|---|---|---|---|");
     for c in &s.configs {
-        let (r, sd) = mean_of(s, c.config_id).map(|m| (*m.sw_mean.last().unwrap_or(&f64::NAN), *m.sw_std.last().unwrap_or(&f64::NAN))).unwrap_or((f64::NAN, f64::NAN));
-        let _ = writeln!(m, "| c{:03} | {:.0} | {} | {} | {} | {} | {:.3} ± {:.3} |", c.config_id, c.n, c.side, c.trapping, c.aspect, c.sw.len(), r, sd);
+        let (r, sd) = mean_of(s, c.config_id)
+            .map(|m| {
+                (
+                    *m.sw_mean.last().unwrap_or(&f64::NAN),
+                    *m.sw_std.last().unwrap_or(&f64::NAN),
+                )
+            })
+            .unwrap_or((f64::NAN, f64::NAN));
+        let _ = writeln!(
+            m,
+            "| c{:03} | {:.0} | {} | {} | {} | {} | {:.3} ± {:.3} |",
+            c.config_id,
+            c.n,
+            c.side,
+            c.trapping,
+            c.aspect,
+            c.sw.len(),
+            r,
+            sd
+        );
     }
     let _ = writeln!(m, "\n## Figures\n");
     for f in figs {
         let _ = writeln!(m, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
     }
-    let _ = writeln!(m, "## Study specification\n\n```toml\n{}```", study.canonical);
+    let _ = writeln!(
+        m,
+        "## Study specification\n\n```toml\n{}```",
+        study.canonical
+    );
     m
 }

@@ -56,7 +56,14 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { out: PathBuf::from("data"), jobs: 0, shard: None, force: false, progress: ProgressMode::Auto, max_seeds: None }
+        Self {
+            out: PathBuf::from("data"),
+            jobs: 0,
+            shard: None,
+            force: false,
+            progress: ProgressMode::Auto,
+            max_seeds: None,
+        }
     }
 }
 
@@ -64,7 +71,10 @@ impl Default for RunOptions {
 pub fn parse_shard(s: &str) -> Result<(usize, usize), RunnerError> {
     let bad = || RunnerError::Shard(s.to_string());
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
     if n == 0 || i >= n {
         return Err(bad());
     }
@@ -91,23 +101,41 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerEr
     if let Some((i, n)) = opts.shard {
         runs = expand::shard(&runs, i, n);
     }
-    let ds = Dataset::open(&opts.out, study.name(), &study.spec_hash, &study.canonical, opts.force)?;
+    let ds = Dataset::open(
+        &opts.out,
+        study.name(),
+        &study.spec_hash,
+        &study.canonical,
+        opts.force,
+    )?;
     let done = ds.done_runs()?;
     let total = runs.len();
-    let pending: Vec<RunSpec> = runs.into_iter().filter(|r| !done.contains(&r.run_id)).collect();
+    let pending: Vec<RunSpec> = runs
+        .into_iter()
+        .filter(|r| !done.contains(&r.run_id))
+        .collect();
     let skipped = total - pending.len();
     // Groups of adjacent runs sharing a packing.
     let mut groups: Vec<Vec<RunSpec>> = Vec::new();
     for r in pending {
         match groups.last_mut() {
-            Some(g) if g[0].packing_seed == r.packing_seed && g[0].seed_index == r.seed_index && g[0].config.packing_key == r.config.packing_key => g.push(r),
+            Some(g)
+                if g[0].packing_seed == r.packing_seed
+                    && g[0].seed_index == r.seed_index
+                    && g[0].config.packing_key == r.config.packing_key =>
+            {
+                g.push(r)
+            }
             _ => groups.push(vec![r]),
         }
     }
     let executed: usize = groups.iter().map(Vec::len).sum();
     let progress = progress::Progress::new(opts.progress, executed, skipped);
     let failures: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs).build().map_err(|e| RunnerError::Pool(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs)
+        .build()
+        .map_err(|e| RunnerError::Pool(e.to_string()))?;
     pool.install(|| {
         groups.par_iter().for_each(|g| {
             let results = pipeline::run_group(study, &ds, g);
@@ -129,7 +157,18 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerEr
     if !failures.is_empty() {
         failures.sort();
         let (run_id, message) = failures[0].clone();
-        return Err(RunnerError::RunsFailed { failed: failures.len(), total: executed, run_id, message });
+        return Err(RunnerError::RunsFailed {
+            failed: failures.len(),
+            total: executed,
+            run_id,
+            message,
+        });
     }
-    Ok(RunReport { dataset: ds, total, skipped, executed, seconds: t0.elapsed().as_secs_f64() })
+    Ok(RunReport {
+        dataset: ds,
+        total,
+        skipped,
+        executed,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
 }

@@ -8,7 +8,9 @@ use crate::packing::{self, info, Packing};
 use crate::store::tables::Columns;
 use crate::store::{Dataset, VERSION};
 use crate::study::expand::kebab;
-use crate::study::schema::{CascadeSpec, ScheduleSpec, SideSpec, SubdomainShape, TrappingSpec, WallThroatSpec, WallsSpec};
+use crate::study::schema::{
+    CascadeSpec, ScheduleSpec, SideSpec, SubdomainShape, TrappingSpec, WallThroatSpec, WallsSpec,
+};
 use crate::study::{Config, PackingSource, RunSpec, Study};
 use std::sync::Arc;
 use std::time::Instant;
@@ -26,9 +28,13 @@ pub struct Timings {
 /// Produces the packing of a run.
 pub fn packing_of(run: &RunSpec) -> Result<Packing, String> {
     match &run.config.packing {
-        PackingSource::Generate(spec) => packing::generate(spec, run.packing_seed).map_err(|e| e.to_string()),
+        PackingSource::Generate(spec) => {
+            packing::generate(spec, run.packing_seed).map_err(|e| e.to_string())
+        }
         PackingSource::Files(_) => {
-            let f = run.packing_file().ok_or_else(|| format!("no packing file for sample {}", run.seed_index))?;
+            let f = run
+                .packing_file()
+                .ok_or_else(|| format!("no packing file for sample {}", run.seed_index))?;
             packing::io::read(f).map_err(|e| e.to_string())
         }
     }
@@ -67,9 +73,14 @@ pub fn drainage_spec(c: &Config, schedule: &ScheduleSpec, d_mean: f64) -> Draina
             SideSpec::ClosedThroats => Side::ClosedThroats,
         },
         schedule: match schedule {
-            ScheduleSpec::Uniform { pc_norm_max, steps } => Schedule::Normalised { max: *pc_norm_max, steps: *steps },
+            ScheduleSpec::Uniform { pc_norm_max, steps } => Schedule::Normalised {
+                max: *pc_norm_max,
+                steps: *steps,
+            },
             // p̄c → pc = p̄c·γ/D̄ (thesis eq. 4.1).
-            ScheduleSpec::PcNorm(v) => Schedule::Pascal(v.iter().map(|x| x * c.gamma / d_mean).collect()),
+            ScheduleSpec::PcNorm(v) => {
+                Schedule::Pascal(v.iter().map(|x| x * c.gamma / d_mean).collect())
+            }
             ScheduleSpec::Pc(v) => Schedule::Pascal(v.clone()),
         },
         gamma: c.gamma,
@@ -97,14 +108,20 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
         .iter()
         .enumerate()
         .map(|(i, run)| {
-            let mut timings = Timings { packing: if i == 0 { t_packing } else { 0.0 }, ..Default::default() };
+            let mut timings = Timings {
+                packing: if i == 0 { t_packing } else { 0.0 },
+                ..Default::default()
+            };
             let c = &run.config;
             let key: NetKey = (c.wall_throat, c.walls, c.gamma.to_bits());
             let net = match nets.iter().find(|(k, _)| *k == key) {
                 Some((_, n)) => n.clone(),
                 None => {
                     let t = Instant::now();
-                    let n = Arc::new(network::build(&packing, &network_options(c)).map_err(|e| format!("network: {e}"))?);
+                    let n = Arc::new(
+                        network::build(&packing, &network_options(c))
+                            .map_err(|e| format!("network: {e}"))?,
+                    );
                     timings.network = t.elapsed().as_secs_f64();
                     nets.push((key, n.clone()));
                     n
@@ -118,10 +135,21 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
 /// Family key: the configuration key without the sample size (configurations of one family
 /// differ only by N, the axis of the σ–N analysis).
 pub fn family(c: &Config) -> String {
-    c.key.split(';').filter(|kv| !kv.starts_with("n=")).collect::<Vec<_>>().join(";")
+    c.key
+        .split(';')
+        .filter(|kv| !kv.starts_with("n="))
+        .collect::<Vec<_>>()
+        .join(";")
 }
 
-fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNetwork, mut timings: Timings) -> Result<(), String> {
+fn execute(
+    study: &Study,
+    ds: &Dataset,
+    run: &RunSpec,
+    p: &Packing,
+    net: &PoreNetwork,
+    mut timings: Timings,
+) -> Result<(), String> {
     let c = &run.config;
     let obs = &study.file.observe;
     let d_mean = p.mean_diameter();
@@ -136,7 +164,9 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
     }
     let s = |e: &dyn std::fmt::Display| e.to_string();
     // curves
-    let cv = observe::curve::curve(net, &events).map_err(|e| s(&e)).map_err(err("curve"))?;
+    let cv = observe::curve::curve(net, &events)
+        .map_err(|e| s(&e))
+        .map_err(err("curve"))?;
     let n = cv.step.len();
     let curves = Columns::new()
         .str_const("run_id", rid, n)
@@ -155,20 +185,42 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
     let at_steps = obs.at_steps.as_ref();
     let keep = |step: u32| at_steps.is_none_or(|v| v.contains(&(step as usize)));
     if obs.layers > 0 {
-        let ly = observe::layers::layers(net, &events, &LayerOptions { n_layers: obs.layers as usize, include_side: false })
-            .map_err(|e| s(&e))
-            .map_err(err("layers"))?;
+        let ly = observe::layers::layers(
+            net,
+            &events,
+            &LayerOptions {
+                n_layers: obs.layers as usize,
+                include_side: false,
+            },
+        )
+        .map_err(|e| s(&e))
+        .map_err(err("layers"))?;
         let idx: Vec<usize> = (0..ly.step.len()).filter(|&i| keep(ly.step[i])).collect();
         let pick = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
         let tab = Columns::new()
             .str_const("run_id", rid, idx.len())
             .u32("step", idx.iter().map(|&i| ly.step[i]).collect())
-            .f64("pc_norm", idx.iter().map(|&i| cv.pc_norm[ly.step[i] as usize]).collect())
+            .f64(
+                "pc_norm",
+                idx.iter()
+                    .map(|&i| cv.pc_norm[ly.step[i] as usize])
+                    .collect(),
+            )
             .u32("layer", idx.iter().map(|&i| ly.layer[i]).collect())
             .f64("y_lo", pick(&ly.y_lo))
             .f64("y_hi", pick(&ly.y_hi))
-            .f64("y_lo_norm", idx.iter().map(|&i| (ly.y_lo[i] - box_y.0) / box_y.1).collect())
-            .f64("y_hi_norm", idx.iter().map(|&i| (ly.y_hi[i] - box_y.0) / box_y.1).collect())
+            .f64(
+                "y_lo_norm",
+                idx.iter()
+                    .map(|&i| (ly.y_lo[i] - box_y.0) / box_y.1)
+                    .collect(),
+            )
+            .f64(
+                "y_hi_norm",
+                idx.iter()
+                    .map(|&i| (ly.y_hi[i] - box_y.0) / box_y.1)
+                    .collect(),
+            )
             .f64_or_null("porosity", pick(&ly.porosity))
             .f64_or_null("sw", pick(&ly.sw))
             .u32("n_pores", idx.iter().map(|&i| ly.n_pores[i]).collect())
@@ -185,8 +237,14 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
         for i in 0..sd.grid[0] {
             for j in 0..sd.grid[1] {
                 for k in 0..sd.grid[2] {
-                    let f = |ax: usize, q: u32, g: u32| b.min[ax] + (q as f64 + 0.5) / g as f64 * (b.max[ax] - b.min[ax]);
-                    let center = [f(0, i, sd.grid[0]), f(1, j, sd.grid[1]), f(2, k, sd.grid[2])];
+                    let f = |ax: usize, q: u32, g: u32| {
+                        b.min[ax] + (q as f64 + 0.5) / g as f64 * (b.max[ax] - b.min[ax])
+                    };
+                    let center = [
+                        f(0, i, sd.grid[0]),
+                        f(1, j, sd.grid[1]),
+                        f(2, k, sd.grid[2]),
+                    ];
                     for sz in &sd.sizes_dmean {
                         let size = sz.0 * d_mean;
                         let shape = match sd.shape {
@@ -201,7 +259,9 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
                 }
             }
         }
-        let st = observe::subdomains::subdomains(net, &events, &doms, true).map_err(|e| s(&e)).map_err(err("subdomains"))?;
+        let st = observe::subdomains::subdomains(net, &events, &doms, true)
+            .map_err(|e| s(&e))
+            .map_err(err("subdomains"))?;
         // Spheres whose centre lies inside each subdomain (N_sub of thesis §5.3).
         let n_sph: Vec<u32> = doms
             .iter()
@@ -209,8 +269,13 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
                 p.centers
                     .iter()
                     .filter(|x| match d.shape {
-                        Shape::Cube { side } => (0..3).all(|a| (x[a] - d.center[a]).abs() < 0.5 * side),
-                        Shape::Sphere { radius } => (0..3).map(|a| (x[a] - d.center[a]).powi(2)).sum::<f64>() < radius * radius,
+                        Shape::Cube { side } => {
+                            (0..3).all(|a| (x[a] - d.center[a]).abs() < 0.5 * side)
+                        }
+                        Shape::Sphere { radius } => {
+                            (0..3).map(|a| (x[a] - d.center[a]).powi(2)).sum::<f64>()
+                                < radius * radius
+                        }
                     })
                     .count() as u32
             })
@@ -220,8 +285,16 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
         let tab = Columns::new()
             .str_const("run_id", rid, idx.len())
             .u32("step", idx.iter().map(|&i| st.step[i]).collect())
-            .f64("pc_norm", idx.iter().map(|&i| cv.pc_norm[st.step[i] as usize]).collect())
-            .u32("center_id", idx.iter().map(|&i| centre_ids[dom(i)]).collect())
+            .f64(
+                "pc_norm",
+                idx.iter()
+                    .map(|&i| cv.pc_norm[st.step[i] as usize])
+                    .collect(),
+            )
+            .u32(
+                "center_id",
+                idx.iter().map(|&i| centre_ids[dom(i)]).collect(),
+            )
             .f64("size", idx.iter().map(|&i| sizes_d[dom(i)]).collect())
             .f64("size_m", idx.iter().map(|&i| st.size[i]).collect())
             .f64("cx", idx.iter().map(|&i| st.center_x[i]).collect())
@@ -235,17 +308,31 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
             .map_err(|e| format!("subdomains table: {e}"))?;
         parts.push(("subdomains", tab));
     }
-    let cl = observe::clusters::trapped_clusters(net, &events).map_err(|e| s(&e)).map_err(err("clusters"))?;
-    let counted: f64 = (0..net.n_pores()).filter(|&q| matches!(net.pore_class[q], PoreClass::Interior | PoreClass::Side)).map(|q| net.pore_volume[q]).sum();
+    let cl = observe::clusters::trapped_clusters(net, &events)
+        .map_err(|e| s(&e))
+        .map_err(err("clusters"))?;
+    let counted: f64 = (0..net.n_pores())
+        .filter(|&q| matches!(net.pore_class[q], PoreClass::Interior | PoreClass::Side))
+        .map(|q| net.pore_volume[q])
+        .sum();
     let nc = cl.cluster_id.len();
     let clusters = Columns::new()
         .str_const("run_id", rid, nc)
         .u32("cluster_id", cl.cluster_id.clone())
         .u32("n_pores", cl.n_pores.clone())
         .f64("volume", cl.volume.clone())
-        .f64("volume_fraction", cl.volume.iter().map(|v| if counted > 0.0 { v / counted } else { 0.0 }).collect())
+        .f64(
+            "volume_fraction",
+            cl.volume
+                .iter()
+                .map(|v| if counted > 0.0 { v / counted } else { 0.0 })
+                .collect(),
+        )
         .f64("trapped_at", cl.trapped_at.clone())
-        .f64("trapped_at_norm", cl.trapped_at.iter().map(|x| x * d_mean / c.gamma).collect())
+        .f64(
+            "trapped_at_norm",
+            cl.trapped_at.iter().map(|x| x * d_mean / c.gamma).collect(),
+        )
         .f64("cx", cl.centroid_x.clone())
         .f64("cy", cl.centroid_y.clone())
         .f64("cz", cl.centroid_z.clone())
@@ -262,8 +349,21 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
             .f64("y", net.pore_center.iter().map(|c| c[1]).collect())
             .f64("z", net.pore_center.iter().map(|c| c[2]).collect())
             .f64("volume", net.pore_volume.clone())
-            .str("class", net.pore_class.iter().map(|c| format!("{c:?}")).collect())
-            .u32("layer", net.pore_center.iter().map(|c| (((c[1] - box_y.0) / box_y.1 * nl).floor().clamp(0.0, nl - 1.0)) as u32).collect())
+            .str(
+                "class",
+                net.pore_class.iter().map(|c| format!("{c:?}")).collect(),
+            )
+            .u32(
+                "layer",
+                net.pore_center
+                    .iter()
+                    .map(|c| {
+                        (((c[1] - box_y.0) / box_y.1 * nl)
+                            .floor()
+                            .clamp(0.0, nl - 1.0)) as u32
+                    })
+                    .collect(),
+            )
             .f64_or_null("invaded_at", events.invaded_at.clone())
             .f64_or_null("trapped_at", events.trapped_at.clone())
             .finish()
@@ -272,15 +372,18 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
     }
     for pcn in &obs.vtk_at {
         let mut buf = Vec::new();
-        observe::vtk::write_vtk(&mut buf, net, &events, pcn * c.gamma / d_mean).map_err(|e| format!("vtk: {e}"))?;
+        observe::vtk::write_vtk(&mut buf, net, &events, pcn * c.gamma / d_mean)
+            .map_err(|e| format!("vtk: {e}"))?;
         let dir = ds.dir.join("vtk");
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        crate::store::write_atomic(&dir.join(format!("{rid}_pc{pcn}.vtk")), &buf).map_err(|e| e.to_string())?;
+        crate::store::write_atomic(&dir.join(format!("{rid}_pc{pcn}.vtk")), &buf)
+            .map_err(|e| e.to_string())?;
     }
     let inf = info::describe(p, 2.0);
     timings.observe = t.elapsed().as_secs_f64();
     for (table, batch) in &parts {
-        ds.write_part(table, rid, batch).map_err(|e| e.to_string())?;
+        ds.write_part(table, rid, batch)
+            .map_err(|e| e.to_string())?;
     }
     let timing_batch = Columns::new()
         .str_const("run_id", rid, 1)
@@ -291,7 +394,8 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
         .u32("threads", vec![rayon::current_num_threads() as u32])
         .finish()
         .map_err(|e| e.to_string())?;
-    ds.write_part("timings", rid, &timing_batch).map_err(|e| e.to_string())?;
+    ds.write_part("timings", rid, &timing_batch)
+        .map_err(|e| e.to_string())?;
     let size = p.bbox.size();
     let runs = Columns::new()
         .str_const("run_id", rid, 1)
@@ -303,7 +407,14 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
         .u64("packing_seed", vec![run.packing_seed])
         .str_const("psd", &c.psd_label, 1)
         .str_const("n_target", &c.n_label, 1)
-        .f64("aspect", vec![if c.aspect > 0.0 { c.aspect } else { size[1] / size[0] }])
+        .f64(
+            "aspect",
+            vec![if c.aspect > 0.0 {
+                c.aspect
+            } else {
+                size[1] / size[0]
+            }],
+        )
         .str_const("porosity_target", &c.porosity_label, 1)
         .str_const("wall_throat", &kebab(&c.wall_throat), 1)
         .str_const("walls", &kebab(&c.walls), 1)
@@ -327,6 +438,7 @@ fn execute(study: &Study, ds: &Dataset, run: &RunSpec, p: &Packing, net: &PoreNe
         .str_const("spec_hash", &study.spec_hash, 1)
         .finish()
         .map_err(|e| e.to_string())?;
-    ds.write_part("runs", rid, &runs).map_err(|e| e.to_string())?;
+    ds.write_part("runs", rid, &runs)
+        .map_err(|e| e.to_string())?;
     Ok(())
 }

@@ -29,7 +29,9 @@ impl Progress {
         let term = std::io::stderr().is_terminal();
         let bar = (mode == ProgressMode::Auto && term && total > 0).then(|| {
             let b = ProgressBar::new(total as u64);
-            if let Ok(style) = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs (ETA {eta}) {msg}") {
+            if let Ok(style) = ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs (ETA {eta}) {msg}",
+            ) {
                 b.set_style(style);
             }
             b.enable_steady_tick(Duration::from_millis(200));
@@ -39,7 +41,13 @@ impl Progress {
         if mode != ProgressMode::Quiet {
             eprintln!("runs: {total} to do, {skipped} already done");
         }
-        Self { bar, plain, total, state: Mutex::new((0, Instant::now())), start: Instant::now() }
+        Self {
+            bar,
+            plain,
+            total,
+            state: Mutex::new((0, Instant::now())),
+            start: Instant::now(),
+        }
     }
 
     pub fn inc(&self, run_id: &str) {
@@ -51,8 +59,15 @@ impl Progress {
             s.0 += 1;
             if self.plain && (s.1.elapsed() >= Duration::from_secs(10) || s.0 == self.total) {
                 let el = self.start.elapsed().as_secs_f64();
-                let eta = if s.0 > 0 { el / s.0 as f64 * (self.total - s.0) as f64 } else { 0.0 };
-                eprintln!("progress: {}/{} runs, {el:.1} s elapsed, ETA {eta:.0} s", s.0, self.total);
+                let eta = if s.0 > 0 {
+                    el / s.0 as f64 * (self.total - s.0) as f64
+                } else {
+                    0.0
+                };
+                eprintln!(
+                    "progress: {}/{} runs, {el:.1} s elapsed, ETA {eta:.0} s",
+                    s.0, self.total
+                );
                 s.1 = Instant::now();
             }
         }

@@ -19,13 +19,23 @@ pub struct SlurmOptions {
 }
 
 /// The sbatch script. `exe`, `study` and `out` should be absolute (the script `cd`s to `workdir`).
-pub fn script(exe: &Path, study: &Path, out: &Path, workdir: &Path, name: &str, o: &SlurmOptions) -> String {
+pub fn script(
+    exe: &Path,
+    study: &Path,
+    out: &Path,
+    workdir: &Path,
+    name: &str,
+    o: &SlurmOptions,
+) -> String {
     let q = |p: &Path| shell_quote(&p.display().to_string());
     let log_dir = out.join(name).join("slurm");
     let mut s = String::from("#!/bin/bash\n");
     s += &format!("#SBATCH --job-name=porestudy-{name}\n");
     let throttle = o.throttle.map(|k| format!("%{k}")).unwrap_or_default();
-    s += &format!("#SBATCH --array=0-{}{throttle}\n", o.tasks.saturating_sub(1));
+    s += &format!(
+        "#SBATCH --array=0-{}{throttle}\n",
+        o.tasks.saturating_sub(1)
+    );
     s += &format!("#SBATCH --cpus-per-task={}\n", o.cpus.max(1));
     if let Some(t) = &o.time {
         s += &format!("#SBATCH --time={t}\n");
@@ -48,7 +58,9 @@ pub fn script(exe: &Path, study: &Path, out: &Path, workdir: &Path, name: &str, 
 }
 
 fn shell_quote(s: &str) -> String {
-    if s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-+=:,".contains(c)) {
+    if s.chars()
+        .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,".contains(c))
+    {
         s.to_string()
     } else {
         format!("'{}'", s.replace('\'', "'\\''"))
@@ -63,7 +75,12 @@ pub fn submit(script_path: &Path) -> Result<String, String> {
         .map_err(|e| format!("cannot run sbatch: {e} (is Slurm installed and on PATH?)"))?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
-        return Err(format!("sbatch failed ({}): {}{}", out.status, stdout, String::from_utf8_lossy(&out.stderr)));
+        return Err(format!(
+            "sbatch failed ({}): {}{}",
+            out.status,
+            stdout,
+            String::from_utf8_lossy(&out.stderr)
+        ));
     }
     stdout
         .split_whitespace()

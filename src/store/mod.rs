@@ -11,8 +11,8 @@ pub mod tables;
 use arrow_array::RecordBatch;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
-use parquet::file::properties::WriterProperties;
 use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
 use std::collections::HashSet;
 use std::fs;
 use std::io::Write;
@@ -49,7 +49,10 @@ pub enum StoreError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
-    move |source| StoreError::Io { path: path.display().to_string(), source }
+    move |source| StoreError::Io {
+        path: path.display().to_string(),
+        source,
+    }
 }
 
 /// An open study dataset.
@@ -66,18 +69,31 @@ pub const MANIFEST: &str = "manifest.toml";
 impl Dataset {
     /// Opens (or creates) `<root>/<study>`. An existing dataset of a different spec hash is
     /// refused unless `force`, which deletes it first. Leftover temporary files are removed.
-    pub fn open(root: &Path, study: &str, spec_hash: &str, canonical: &str, force: bool) -> Result<Dataset, StoreError> {
+    pub fn open(
+        root: &Path,
+        study: &str,
+        spec_hash: &str,
+        canonical: &str,
+        force: bool,
+    ) -> Result<Dataset, StoreError> {
         let dir = root.join(study);
         let manifest = dir.join(MANIFEST);
         if manifest.exists() {
             let text = fs::read_to_string(&manifest).map_err(io_err(&manifest))?;
             let found = text
                 .lines()
-                .find_map(|l| l.strip_prefix("spec_hash = \"").map(|r| r.trim_end_matches('"').to_string()))
+                .find_map(|l| {
+                    l.strip_prefix("spec_hash = \"")
+                        .map(|r| r.trim_end_matches('"').to_string())
+                })
                 .unwrap_or_default();
             if found != spec_hash {
                 if !force {
-                    return Err(StoreError::SpecChanged { path: dir.display().to_string(), found, expected: spec_hash.to_string() });
+                    return Err(StoreError::SpecChanged {
+                        path: dir.display().to_string(),
+                        found,
+                        expected: spec_hash.to_string(),
+                    });
                 }
                 fs::remove_dir_all(&dir).map_err(io_err(&dir))?;
             }
@@ -90,19 +106,31 @@ impl Dataset {
             );
             write_atomic(&manifest, body.as_bytes())?;
         }
-        let ds = Dataset { dir, spec_hash: spec_hash.to_string(), study: study.to_string() };
+        let ds = Dataset {
+            dir,
+            spec_hash: spec_hash.to_string(),
+            study: study.to_string(),
+        };
         ds.remove_temporaries()?;
         Ok(ds)
     }
 
     fn remove_temporaries(&self) -> Result<(), StoreError> {
-        for entry in fs::read_dir(&self.dir).map_err(io_err(&self.dir))?.flatten() {
+        for entry in fs::read_dir(&self.dir)
+            .map_err(io_err(&self.dir))?
+            .flatten()
+        {
             let p = entry.path();
             if p.is_dir() {
                 for e in fs::read_dir(&p).map_err(io_err(&p))?.flatten() {
                     let name = e.file_name().to_string_lossy().into_owned();
                     // Only old temporaries: another shard may be writing a fresh one right now.
-                    let old = e.metadata().and_then(|m| m.modified()).ok().and_then(|t| t.elapsed().ok()).is_some_and(|age| age.as_secs() > 3600);
+                    let old = e
+                        .metadata()
+                        .and_then(|m| m.modified())
+                        .ok()
+                        .and_then(|t| t.elapsed().ok())
+                        .is_some_and(|age| age.as_secs() > 3600);
                     if name.starts_with('.') && name.ends_with(".tmp") && old {
                         let _ = fs::remove_file(e.path());
                     }
@@ -131,7 +159,10 @@ impl Dataset {
         }
         for e in fs::read_dir(&dir).map_err(io_err(&dir))?.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if let Some(id) = name.strip_prefix("part-").and_then(|s| s.strip_suffix(".parquet")) {
+            if let Some(id) = name
+                .strip_prefix("part-")
+                .and_then(|s| s.strip_suffix(".parquet"))
+            {
                 out.insert(id.to_string());
             }
         }
@@ -139,12 +170,20 @@ impl Dataset {
     }
 
     /// Writes one part file atomically, with the spec hash and version in its metadata.
-    pub fn write_part(&self, table: &str, run_id: &str, batch: &RecordBatch) -> Result<PathBuf, StoreError> {
+    pub fn write_part(
+        &self,
+        table: &str,
+        run_id: &str,
+        batch: &RecordBatch,
+    ) -> Result<PathBuf, StoreError> {
         let dir = self.table_dir(table);
         fs::create_dir_all(&dir).map_err(io_err(&dir))?;
         let path = self.part_path(table, run_id);
         let tmp = dir.join(format!(".part-{run_id}.parquet.{}.tmp", std::process::id()));
-        let perr = |source| StoreError::Parquet { path: path.display().to_string(), source };
+        let perr = |source| StoreError::Parquet {
+            path: path.display().to_string(),
+            source,
+        };
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(ZstdLevel::default()))
             .set_created_by(format!("porestudy {VERSION}"))
@@ -170,7 +209,9 @@ impl Dataset {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     let tmp = path.with_file_name(format!(
         ".{}.{}.tmp",
-        path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        path.file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         std::process::id()
     ));
     let mut f = fs::File::create(&tmp).map_err(io_err(&tmp))?;
@@ -182,8 +223,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 
 /// Reads every record batch of a Parquet file (used by tests and checks).
 pub fn read_parquet(path: &Path) -> Result<Vec<RecordBatch>, StoreError> {
-    let perr = |source| StoreError::Parquet { path: path.display().to_string(), source };
+    let perr = |source| StoreError::Parquet {
+        path: path.display().to_string(),
+        source,
+    };
     let f = fs::File::open(path).map_err(io_err(path))?;
-    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).map_err(perr)?.build().map_err(perr)?;
-    reader.collect::<Result<Vec<_>, _>>().map_err(StoreError::Arrow)
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+        .map_err(perr)?
+        .build()
+        .map_err(perr)?;
+    reader
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(StoreError::Arrow)
 }

@@ -23,7 +23,8 @@ impl Columns {
         match self.rows {
             None => self.rows = Some(a.len()),
             Some(n) if n != a.len() => {
-                self.error.get_or_insert(format!("column {name} has {} rows, expected {n}", a.len()));
+                self.error
+                    .get_or_insert(format!("column {name} has {} rows, expected {n}", a.len()));
             }
             _ => {}
         }
@@ -34,7 +35,8 @@ impl Columns {
     /// A float column; NaN or ∞ is an error (reported by `finish`).
     pub fn f64(mut self, name: &str, v: Vec<f64>) -> Self {
         if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            self.error.get_or_insert(format!("column {name} row {i} is {} (not finite)", v[i]));
+            self.error
+                .get_or_insert(format!("column {name} row {i} is {} (not finite)", v[i]));
         }
         self.push(name, DataType::Float64, Arc::new(Float64Array::from(v)))
     }

@@ -58,11 +58,22 @@ impl RunSpec {
     }
 }
 
-fn invalid(study: &Study, text: &str, section: &str, key: &str, value: String, reason: String) -> StudyError {
+fn invalid(
+    study: &Study,
+    text: &str,
+    section: &str,
+    key: &str,
+    value: String,
+    reason: String,
+) -> StudyError {
     StudyError::Invalid {
         file: study.source.clone(),
         line: locate(text, section, key),
-        key: if section.is_empty() { key.to_string() } else { format!("{section}.{key}") },
+        key: if section.is_empty() {
+            key.to_string()
+        } else {
+            format!("{section}.{key}")
+        },
         value,
         reason,
     }
@@ -77,9 +88,25 @@ fn resolve_psd(study: &Study, text: &str, r: &PsdRef) -> Result<Psd, StudyError>
             let path = study.base_dir.join(name);
             if name.ends_with(".csv") {
                 if !path.exists() {
-                    return Err(invalid(study, text, "packing", "psd", format!("\"{name}\""), format!("file {} does not exist", path.display())));
+                    return Err(invalid(
+                        study,
+                        text,
+                        "packing",
+                        "psd",
+                        format!("\"{name}\""),
+                        format!("file {} does not exist", path.display()),
+                    ));
                 }
-                return Psd::from_csv(&path).map_err(|e| invalid(study, text, "packing", "psd", format!("\"{name}\""), e.to_string()));
+                return Psd::from_csv(&path).map_err(|e| {
+                    invalid(
+                        study,
+                        text,
+                        "packing",
+                        "psd",
+                        format!("\"{name}\""),
+                        e.to_string(),
+                    )
+                });
             }
             Err(invalid(
                 study,
@@ -87,29 +114,59 @@ fn resolve_psd(study: &Study, text: &str, r: &PsdRef) -> Result<Psd, StudyError>
                 "packing",
                 "psd",
                 format!("\"{name}\""),
-                format!("unknown PSD; allowed: {} or a path to a .csv file", Psd::BUILTIN.join(", ")),
+                format!(
+                    "unknown PSD; allowed: {} or a path to a .csv file",
+                    Psd::BUILTIN.join(", ")
+                ),
             ))
         }
-        PsdRef::Inline(p) => Psd::new("inline", p.sizes_mm.iter().map(|d| d * 1e-3).collect(), p.cumulative_mass.clone())
-            .map_err(|e| invalid(study, text, "packing", "psd", "{ … }".into(), e.to_string())),
+        PsdRef::Inline(p) => Psd::new(
+            "inline",
+            p.sizes_mm.iter().map(|d| d * 1e-3).collect(),
+            p.cumulative_mass.clone(),
+        )
+        .map_err(|e| invalid(study, text, "packing", "psd", "{ … }".into(), e.to_string())),
     }
 }
 
 fn expand_files(study: &Study, text: &str, files: &[String]) -> Result<Vec<PathBuf>, StudyError> {
     if files.is_empty() {
-        return Err(invalid(study, text, "packing", "files", "[]".into(), "empty list: give at least one file or glob".into()));
+        return Err(invalid(
+            study,
+            text,
+            "packing",
+            "files",
+            "[]".into(),
+            "empty list: give at least one file or glob".into(),
+        ));
     }
     let mut out = Vec::new();
     for f in files {
         let pat = study.base_dir.join(f);
         let pat_s = pat.display().to_string();
         let mut matched: Vec<PathBuf> = glob::glob(&pat_s)
-            .map_err(|e| invalid(study, text, "packing", "files", format!("\"{f}\""), format!("bad glob: {e}")))?
+            .map_err(|e| {
+                invalid(
+                    study,
+                    text,
+                    "packing",
+                    "files",
+                    format!("\"{f}\""),
+                    format!("bad glob: {e}"),
+                )
+            })?
             .filter_map(Result::ok)
             .collect();
         matched.sort();
         if matched.is_empty() {
-            return Err(invalid(study, text, "packing", "files", format!("\"{f}\""), format!("no file matches {pat_s}")));
+            return Err(invalid(
+                study,
+                text,
+                "packing",
+                "files",
+                format!("\"{f}\""),
+                format!("no file matches {pat_s}"),
+            ));
         }
         out.extend(matched);
     }
@@ -152,30 +209,90 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
     // Packing alternatives: (source, psd label, n label, aspect, porosity label).
     let mut packs: Vec<(PackingSource, String, String, f64, String)> = Vec::new();
     if let Some(files) = &p.files {
-        for (k, present) in [("psd", p.psd.is_some()), ("n", p.n.is_some()), ("box_mm", p.box_mm.is_some()), ("porosity", p.porosity.is_some()), ("aspect", p.aspect.is_some())] {
+        for (k, present) in [
+            ("psd", p.psd.is_some()),
+            ("n", p.n.is_some()),
+            ("box_mm", p.box_mm.is_some()),
+            ("porosity", p.porosity.is_some()),
+            ("aspect", p.aspect.is_some()),
+        ] {
             if present {
-                return Err(invalid(study, text, "packing", k, "…".into(), "not allowed together with `files` (packings are read, not generated)".into()));
+                return Err(invalid(
+                    study,
+                    text,
+                    "packing",
+                    k,
+                    "…".into(),
+                    "not allowed together with `files` (packings are read, not generated)".into(),
+                ));
             }
         }
         if f.seeds.is_some() {
-            return Err(invalid(study, text, "", "seeds", "…".into(), "not allowed with packing `files`: each file is one sample".into()));
+            return Err(invalid(
+                study,
+                text,
+                "",
+                "seeds",
+                "…".into(),
+                "not allowed with packing `files`: each file is one sample".into(),
+            ));
         }
         let list = expand_files(study, text, files)?;
-        packs.push((PackingSource::Files(list), "file".into(), "file".into(), 0.0, "file".into()));
+        packs.push((
+            PackingSource::Files(list),
+            "file".into(),
+            "file".into(),
+            0.0,
+            "file".into(),
+        ));
     } else {
         if f.seeds.is_none() {
-            return Err(invalid(study, text, "", "seeds", "(missing)".into(), "generated packings need `seeds = <count>` or a list of seed indices".into()));
+            return Err(invalid(
+                study,
+                text,
+                "",
+                "seeds",
+                "(missing)".into(),
+                "generated packings need `seeds = <count>` or a list of seed indices".into(),
+            ));
         }
-        let sizes: Vec<(SampleSize, String)> = match (&p.n, &p.box_mm) {
-            (Some(n), None) => n.0.iter().map(|c| (SampleSize::Count(c.0), c.0.to_string())).collect(),
-            (None, Some(b)) => b
-                .0
-                .iter()
-                .map(|b| (SampleSize::Box([b.0[0] * 1e-3, b.0[1] * 1e-3, b.0[2] * 1e-3]), format!("{}x{}x{}mm", b.0[0], b.0[1], b.0[2])))
-                .collect(),
-            (Some(_), Some(_)) => return Err(invalid(study, text, "packing", "box_mm", "…".into(), "give either `n` or `box_mm`, not both".into())),
-            (None, None) => return Err(invalid(study, text, "packing", "n", "(missing)".into(), "generated packings need `n` (number of spheres) or `box_mm`, or give `files`".into())),
-        };
+        let sizes: Vec<(SampleSize, String)> =
+            match (&p.n, &p.box_mm) {
+                (Some(n), None) => {
+                    n.0.iter()
+                        .map(|c| (SampleSize::Count(c.0), c.0.to_string()))
+                        .collect()
+                }
+                (None, Some(b)) => {
+                    b.0.iter()
+                        .map(|b| {
+                            (
+                                SampleSize::Box([b.0[0] * 1e-3, b.0[1] * 1e-3, b.0[2] * 1e-3]),
+                                format!("{}x{}x{}mm", b.0[0], b.0[1], b.0[2]),
+                            )
+                        })
+                        .collect()
+                }
+                (Some(_), Some(_)) => {
+                    return Err(invalid(
+                        study,
+                        text,
+                        "packing",
+                        "box_mm",
+                        "…".into(),
+                        "give either `n` or `box_mm`, not both".into(),
+                    ))
+                }
+                (None, None) => return Err(invalid(
+                    study,
+                    text,
+                    "packing",
+                    "n",
+                    "(missing)".into(),
+                    "generated packings need `n` (number of spheres) or `box_mm`, or give `files`"
+                        .into(),
+                )),
+            };
         let psds: Vec<(Psd, String)> = match &p.psd {
             Some(list) => {
                 let mut v = Vec::new();
@@ -183,7 +300,10 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                     let psd = resolve_psd(study, text, r)?;
                     let label = match r {
                         PsdRef::Named(n) => n.clone(),
-                        PsdRef::Inline(_) => format!("inline:{:016x}", fnv1a(format!("{:?}{:?}", psd.sizes, psd.cumm).as_bytes())),
+                        PsdRef::Inline(_) => format!(
+                            "inline:{:016x}",
+                            fnv1a(format!("{:?}{:?}", psd.sizes, psd.cumm).as_bytes())
+                        ),
                     };
                     v.push((psd, label));
                 }
@@ -191,8 +311,16 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
             }
             None => vec![(Psd::glass_beads(), "glass-beads".into())],
         };
-        let aspects: Vec<f64> = p.aspect.as_ref().map(|a| a.0.iter().map(|x| x.0).collect()).unwrap_or_else(|| vec![1.0]);
-        let porosities: Vec<PorositySpec> = p.porosity.as_ref().map(|v| v.0.clone()).unwrap_or_else(|| vec![PorositySpec::Densest]);
+        let aspects: Vec<f64> = p
+            .aspect
+            .as_ref()
+            .map(|a| a.0.iter().map(|x| x.0).collect())
+            .unwrap_or_else(|| vec![1.0]);
+        let porosities: Vec<PorositySpec> = p
+            .porosity
+            .as_ref()
+            .map(|v| v.0.clone())
+            .unwrap_or_else(|| vec![PorositySpec::Densest]);
         let on_unreachable = match p.on_unreachable.unwrap_or_default() {
             OnUnreachableSpec::Fail => OnUnreachable::Fail,
             OnUnreachableSpec::Densest => OnUnreachable::Densest,
@@ -203,11 +331,25 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                     for por in &porosities {
                         let porosity = match *por {
                             PorositySpec::Box(v) => PorosityTarget::Box(v),
-                            PorositySpec::Core { value, margin } => PorosityTarget::Core { value, margin },
+                            PorositySpec::Core { value, margin } => {
+                                PorosityTarget::Core { value, margin }
+                            }
                             PorositySpec::Densest => PorosityTarget::Densest,
                         };
-                        let spec = GenerateSpec { psd: psd.clone(), size: size.clone(), aspect, porosity, on_unreachable };
-                        packs.push((PackingSource::Generate(spec), plabel.clone(), nlabel.clone(), aspect, porosity_label(por)));
+                        let spec = GenerateSpec {
+                            psd: psd.clone(),
+                            size: size.clone(),
+                            aspect,
+                            porosity,
+                            on_unreachable,
+                        };
+                        packs.push((
+                            PackingSource::Generate(spec),
+                            plabel.clone(),
+                            nlabel.clone(),
+                            aspect,
+                            porosity_label(por),
+                        ));
                     }
                 }
             }
@@ -217,7 +359,10 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
     let d = &f.drainage;
     let mut out = Vec::new();
     for (src, plabel, nlabel, aspect, porl) in &packs {
-        let packing_key = format!("psd={plabel};n={nlabel};aspect={aspect};porosity={porl};on_unreachable={:?}", p.on_unreachable.unwrap_or_default());
+        let packing_key = format!(
+            "psd={plabel};n={nlabel};aspect={aspect};porosity={porl};on_unreachable={:?}",
+            p.on_unreachable.unwrap_or_default()
+        );
         for &wall_throat in &n.wall_throat.0 {
             for &walls in &n.walls.0 {
                 for &trapping in &d.trapping.0 {
@@ -270,12 +415,25 @@ pub fn runs(study: &Study) -> Result<Vec<RunSpec>, StudyError> {
         }
         let seeds: Vec<u64> = match &cfgs[i].packing {
             PackingSource::Files(f) => (0..f.len() as u64).collect(),
-            PackingSource::Generate(_) => study.file.seeds.as_ref().map(|s| s.0.clone()).unwrap_or_default(),
+            PackingSource::Generate(_) => study
+                .file
+                .seeds
+                .as_ref()
+                .map(|s| s.0.clone())
+                .unwrap_or_default(),
         };
         for &s in &seeds {
-            let packing_seed = splitmix64(fnv1a(format!("{}|{}", study.name(), cfgs[i].packing_key).as_bytes()) ^ splitmix64(s));
+            let packing_seed = splitmix64(
+                fnv1a(format!("{}|{}", study.name(), cfgs[i].packing_key).as_bytes())
+                    ^ splitmix64(s),
+            );
             for c in &cfgs[i..j] {
-                out.push(RunSpec { run_id: format!("c{:03}-s{:04}", c.id, s), config: c.clone(), seed_index: s, packing_seed });
+                out.push(RunSpec {
+                    run_id: format!("c{:03}-s{:04}", c.id, s),
+                    config: c.clone(),
+                    seed_index: s,
+                    packing_seed,
+                });
             }
         }
         i = j;
@@ -290,7 +448,10 @@ pub fn shard(runs: &[RunSpec], i: usize, n: usize) -> Vec<RunSpec> {
     let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
     let mut a = 0;
     for b in 1..=runs.len() {
-        if b == runs.len() || runs[b].packing_seed != runs[a].packing_seed || runs[b].seed_index != runs[a].seed_index {
+        if b == runs.len()
+            || runs[b].packing_seed != runs[a].packing_seed
+            || runs[b].seed_index != runs[a].seed_index
+        {
             groups.push(a..b);
             a = b;
         }

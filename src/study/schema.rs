@@ -31,7 +31,8 @@ impl<'de, T: DeserializeOwned> Deserialize<'de> for OneOrMany<T> {
                 let mut out = Vec::with_capacity(items.len());
                 for (i, it) in items.into_iter().enumerate() {
                     out.push(
-                        T::deserialize(it).map_err(|e| D::Error::custom(format!("list item {}: {e}", i + 1)))?,
+                        T::deserialize(it)
+                            .map_err(|e| D::Error::custom(format!("list item {}: {e}", i + 1)))?,
                     );
                 }
                 Ok(Self(out))
@@ -75,7 +76,12 @@ pub struct Name(pub String);
 impl TryFrom<String> for Name {
     type Error = String;
     fn try_from(s: String) -> Result<Self, String> {
-        if s.is_empty() || s.len() > 64 || !s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        if s.is_empty()
+            || s.len() > 64
+            || !s
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
             return Err(format!(
                 "invalid name `{s}`: use 1–64 letters, digits, `-` or `_` (it names folders)"
             ));
@@ -91,13 +97,17 @@ pub struct Seeds(pub Vec<u64>);
 impl<'de> Deserialize<'de> for Seeds {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         match toml::Value::deserialize(d)? {
-            toml::Value::Integer(n) if (1..=1_000_000).contains(&n) => Ok(Seeds((0..n as u64).collect())),
+            toml::Value::Integer(n) if (1..=1_000_000).contains(&n) => {
+                Ok(Seeds((0..n as u64).collect()))
+            }
             toml::Value::Integer(n) => Err(D::Error::custom(format!(
                 "seeds = {n}: the number of seeds must be between 1 and 1000000"
             ))),
             toml::Value::Array(a) => {
                 if a.is_empty() {
-                    return Err(D::Error::custom("seeds = []: empty list, give at least one seed index"));
+                    return Err(D::Error::custom(
+                        "seeds = []: empty list, give at least one seed index",
+                    ));
                 }
                 let mut v = Vec::new();
                 for x in a {
@@ -178,7 +188,9 @@ impl TryFrom<i64> for Count {
     type Error = String;
     fn try_from(n: i64) -> Result<Self, String> {
         if !(1..=10_000_000).contains(&n) {
-            return Err(format!("n = {n}: the number of spheres must be between 1 and 10000000"));
+            return Err(format!(
+                "n = {n}: the number of spheres must be between 1 and 10000000"
+            ));
         }
         Ok(Count(n as usize))
     }
@@ -208,7 +220,9 @@ impl TryFrom<Vec<f64>> for BoxMm {
     type Error = String;
     fn try_from(v: Vec<f64>) -> Result<Self, String> {
         if v.len() != 3 || !v.iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err(format!("box_mm = {v:?}: expected three positive edge lengths [x, y, z] in mm"));
+            return Err(format!(
+                "box_mm = {v:?}: expected three positive edge lengths [x, y, z] in mm"
+            ));
         }
         Ok(BoxMm([v[0], v[1], v[2]]))
     }
@@ -223,7 +237,9 @@ impl TryFrom<f64> for Porosity {
     type Error = String;
     fn try_from(x: f64) -> Result<Self, String> {
         if !(x.is_finite() && x > 0.0 && x < 1.0) {
-            return Err(format!("porosity {x} is impossible: it must lie strictly between 0 and 1"));
+            return Err(format!(
+                "porosity {x} is impossible: it must lie strictly between 0 and 1"
+            ));
         }
         Ok(Porosity(x))
     }
@@ -306,7 +322,11 @@ pub struct NetworkSection {
 
 impl Default for NetworkSection {
     fn default() -> Self {
-        Self { wall_throat: default_wall_throat(), walls: default_walls(), gamma: default_gamma() }
+        Self {
+            wall_throat: default_wall_throat(),
+            walls: default_walls(),
+            gamma: default_gamma(),
+        }
     }
 }
 fn default_wall_throat() -> OneOrMany<WallThroatSpec> {
@@ -404,7 +424,10 @@ pub enum ScheduleSpec {
 
 impl Default for ScheduleSpec {
     fn default() -> Self {
-        ScheduleSpec::Uniform { pc_norm_max: 25.0, steps: 200 }
+        ScheduleSpec::Uniform {
+            pc_norm_max: 25.0,
+            steps: 200,
+        }
     }
 }
 
@@ -503,7 +526,13 @@ pub struct ObserveSection {
 
 impl Default for ObserveSection {
     fn default() -> Self {
-        Self { layers: default_layers(), subdomains: None, vtk_at: Vec::new(), pores: false, at_steps: None }
+        Self {
+            layers: default_layers(),
+            subdomains: None,
+            vtk_at: Vec::new(),
+            pores: false,
+            at_steps: None,
+        }
     }
 }
 fn default_layers() -> u32 {
