@@ -100,7 +100,7 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
         ("sw=0.2", 0.6, "eq. 5.1"),
         ("residual", 0.6, "§5.5 conclusions"),
     ] {
-        if let Some(a) = alpha("open", target) {
+        if let Some(a) = alpha("open", target).filter(|a| a.sizes.len() >= 2) {
             let mut c = Comparison::new(
                 &format!("α of σ(s_w) = α/√N at {target}, open side"),
                 eq,
@@ -158,8 +158,9 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
             out.push(cmp);
         }
     }
+    let n_sizes = |fam: &str| s.configs.iter().filter(|c| c.family == fam).count();
     for (fam, target, n) in &s.representative_n {
-        if !family_has(fam, "trapping=with") {
+        if !family_has(fam, "trapping=with") || n_sizes(fam) < 2 {
             continue;
         }
         let mut c = Comparison::new(
