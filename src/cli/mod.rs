@@ -1,6 +1,7 @@
 //! clap subcommands.
 mod packing_cmd;
 mod run_cmd;
+mod sim_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -23,6 +24,10 @@ enum Cmd {
         #[command(subcommand)]
         cmd: packing_cmd::PackingCmd,
     },
+    /// Build the pore network of a packing; print its summary; optionally check it and write tables.
+    Network(sim_cmd::NetworkArgs),
+    /// Quasi-static primary drainage of one packing: the per-step curve as CSV.
+    Drain(sim_cmd::DrainArgs),
     /// Run a study (default: the embedded quickstart) into a Parquet dataset; resumes.
     Run(run_cmd::RunArgs),
     /// `study check FILE` validates; `study FILE` runs and analyses.
@@ -44,6 +49,8 @@ pub fn run() -> Result<()> {
     match cli.cmd {
         Cmd::Packing { cmd } => packing_cmd::run(cmd),
         Cmd::Run(a) => run_cmd::run(&a),
+        Cmd::Network(a) => sim_cmd::network_cmd(&a),
+        Cmd::Drain(a) => sim_cmd::drain_cmd(&a),
         Cmd::Study {
             cmd: Some(run_cmd::StudyCmd::Check { file }),
             ..

@@ -713,7 +713,9 @@ fn box_mode(spec: &GenerateSpec, edges_m: [f64; 3], seed: u64) -> Result<Packing
                     best_core = Some((err, run));
                 }
                 continue;
-            } else if (got - phi).abs() > POROSITY_TOLERANCE && matches!(spec.porosity, PorosityTarget::Box(_)) {
+            } else if (got - phi).abs() > POROSITY_TOLERANCE
+                && matches!(spec.porosity, PorosityTarget::Box(_))
+            {
                 // (A `Densest` target in a given box is met by the densest whole-sphere count:
                 // in a small box one large sphere alone moves the porosity by ~0.01.)
                 return Err(spec_err(
