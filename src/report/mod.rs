@@ -438,6 +438,14 @@ pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
         s.configs.len(),
         s.total_seconds
     );
+    let planned = study.file.seeds.as_ref().map(|s| s.0.len()).unwrap_or(0);
+    let present = s.configs.iter().map(|c| c.sw.len()).max().unwrap_or(0);
+    if planned > present {
+        let _ = writeln!(
+            m,
+            "**Partial dataset:** {present} of the {planned} seeds of the study per configuration (run with `--max-seeds`); rerunning the study completes it.\n"
+        );
+    }
     let _ = writeln!(m, "Pressures are normalised as p̄c = pc·D̄/γ (thesis eq. 4.1) with D̄ the number-mean sphere diameter of each packing.\n");
     let _ = writeln!(m, "## Our numbers beside the thesis\n");
     let _ = writeln!(m, "| quantity | thesis | source | ours | ours − thesis |");
