@@ -25,6 +25,13 @@ pub fn wall_box(packing: &Packing, placement: WallPlacement) -> Aabb {
 pub fn build(packing: &Packing, opts: &NetworkOptions) -> Result<PoreNetwork, NetworkError> {
     let bbox = wall_box(packing, opts.walls);
     check_input(&packing.centers, &packing.radii, &bbox, opts)?;
+    // Inputs the model cannot represent are rejected, not silently altered (the triangulation
+    // would hide the second of two identical spheres, or a sphere inside another).
+    if let Some((i, j, reason)) = crate::packing::io::find_unsupported_pair(packing) {
+        return Err(NetworkError::Packing(format!(
+            "sphere {j} {reason} sphere {i}"
+        )));
+    }
     let tri = crate::geometry::triangulate(&packing.centers, &packing.radii, &bbox)?;
     build_from_triangulation(&packing.centers, &packing.radii, &bbox, &tri, opts)
 }
