@@ -586,9 +586,14 @@ pub fn subsampling(
                     sw_values: s,
                 });
             }
-            let ok: Vec<usize> = (0..ns.len())
+            // As the thesis (§5.3), α is adjusted on the larger subdomains: the upper half of
+            // the sizes by N_sub (at least two), where σ follows the 1/√N trend if at all.
+            let mut ok: Vec<usize> = (0..ns.len())
                 .filter(|&k| ns[k] > 0.0 && phis[k].len() > 1)
                 .collect();
+            ok.sort_by(|&a, &b| ns[a].total_cmp(&ns[b]));
+            let keep_from = (ok.len() / 2).min(ok.len().saturating_sub(2));
+            let ok: Vec<usize> = ok[keep_from..].to_vec();
             if ok.len() >= 2 {
                 let n2: Vec<f64> = ok.iter().map(|&k| ns[k]).collect();
                 let (a_phi, lo, hi) = fit_alpha_bootstrap(
