@@ -155,8 +155,22 @@ where
         }
     }
     if series.iter().any(|s| !s.label.is_empty()) {
+        // Put the legend in the right-hand corner (upper or lower) holding fewer data points.
+        let (xm, ym) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
+        let count = |upper: bool| {
+            series
+                .iter()
+                .flat_map(|s| &s.points)
+                .filter(|p| p.0 > xm && (p.1 > ym) == upper)
+                .count()
+        };
+        let pos = if count(true) <= count(false) {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::LowerRight
+        };
         ch.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(pos)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
