@@ -50,7 +50,8 @@ fn tmp() -> tempfile::TempDir {
 #[test]
 fn threads_and_shards_give_identical_datasets() {
     // Every table: curves, layers, subdomains, clusters, pores, runs (timings excluded).
-    let s = study("[observe]\npores = true\nsubdomains = { grid = [2, 2, 2], sizes_dmean = [2, 4] }\n");
+    let s =
+        study("[observe]\npores = true\nsubdomains = { grid = [2, 2, 2], sizes_dmean = [2, 4] }\n");
     let (a, b, c) = (tmp(), tmp(), tmp());
     runner::run_study(&s, &opts(a.path(), 1, None)).unwrap();
     runner::run_study(&s, &opts(b.path(), 2, None)).unwrap();
@@ -64,7 +65,13 @@ fn threads_and_shards_give_identical_datasets() {
     );
     assert_eq!(ca.keys().filter(|k| k.starts_with("runs/")).count(), 4);
     for t in ["curves", "layers", "subdomains", "clusters", "pores"] {
-        assert_eq!(ca.keys().filter(|k| k.starts_with(&format!("{t}/"))).count(), 4, "{t}");
+        assert_eq!(
+            ca.keys()
+                .filter(|k| k.starts_with(&format!("{t}/")))
+                .count(),
+            4,
+            "{t}"
+        );
     }
     assert_eq!(ca, cb, "1 vs 2 threads");
     assert_eq!(ca, cc, "1 vs 3 shards");

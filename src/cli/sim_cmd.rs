@@ -80,7 +80,10 @@ fn build(a: &NetArgs) -> Result<(porestudy::packing::Packing, network::PoreNetwo
     Ok((p, net, t.elapsed().as_secs_f64()))
 }
 
-fn write_csv(path: &std::path::Path, f: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Result<()> {
+fn write_csv(
+    path: &std::path::Path,
+    f: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>,
+) -> Result<()> {
     let mut buf = Vec::new();
     f(&mut buf)?;
     porestudy::store::write_atomic(path, &buf)?;
