@@ -1,7 +1,8 @@
 //! Crash safety: a study of 200 runs is SIGKILLed at pseudo-random moments several times and
 //! resumed; then every run is present exactly once, every Parquet file has a valid footer, no
 //! temporary file is taken for a part, and the contents equal an uninterrupted run.
-use std::collections::BTreeMap;
+mod common;
+use common::contents;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -16,24 +17,6 @@ porosity = 0.55
 side = ["open", "closed"]
 schedule = { pc_norm_max = 25, steps = 50 }
 "#;
-
-fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = BTreeMap::new();
-    for t in std::fs::read_dir(dir).unwrap().flatten() {
-        let tn = t.file_name().to_string_lossy().into_owned();
-        if !t.path().is_dir() || tn == "timings" {
-            continue;
-        }
-        for f in std::fs::read_dir(t.path()).unwrap().flatten() {
-            let name = f.file_name().to_string_lossy().into_owned();
-            if name.ends_with(".tmp") {
-                continue; // never matched by the `part-*.parquet` readers
-            }
-            m.insert(format!("{tn}/{name}"), std::fs::read(f.path()).unwrap());
-        }
-    }
-    m
-}
 
 #[test]
 fn sigkill_and_resume_loses_nothing() {

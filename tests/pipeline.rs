@@ -1,9 +1,10 @@
 //! Study → runs → Parquet dataset: determinism across threads and shards, resume, refusal of a
 //! changed spec.
+mod common;
+use common::contents;
 use porestudy::runner::{self, ProgressMode, RunOptions};
 use porestudy::store;
 use porestudy::study::Study;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn study(extra: &str) -> Study {
@@ -24,25 +25,6 @@ fn opts(out: &Path, jobs: usize, shard: Option<(usize, usize)>) -> RunOptions {
     }
 }
 
-/// Every part file of every table except `timings`, as (table/name → bytes).
-fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = BTreeMap::new();
-    for t in std::fs::read_dir(dir).unwrap().flatten() {
-        if !t.path().is_dir() || t.file_name() == "timings" {
-            continue;
-        }
-        for f in std::fs::read_dir(t.path()).unwrap().flatten() {
-            let name = f.file_name().to_string_lossy().into_owned();
-            assert!(!name.ends_with(".tmp"), "temporary file left: {name}");
-            m.insert(
-                format!("{}/{name}", t.file_name().to_string_lossy()),
-                std::fs::read(f.path()).unwrap(),
-            );
-        }
-    }
-    m
-}
-
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
@@ -57,6 +39,10 @@ fn threads_and_shards_give_identical_datasets() {
     runner::run_study(&s, &opts(b.path(), 2, None)).unwrap();
     for i in 0..3 {
         runner::run_study(&s, &opts(c.path(), 1, Some((i, 3)))).unwrap();
+    }
+    for d in [&a, &b, &c] {
+        let left = common::temporaries(&d.path().join("pipe"));
+        assert!(left.is_empty(), "temporary files left: {left:?}");
     }
     let (ca, cb, cc) = (
         contents(&a.path().join("pipe")),

@@ -1,26 +1,10 @@
 //! Scale-out: a study run as a Slurm job array on a local single-node cluster
 //! (../shared/tools/slurm-local.sh) gives the same dataset as one process.
 //! Skipped, with the reason printed, only when Slurm cannot be started here.
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+mod common;
+use common::contents;
+use std::path::PathBuf;
 use std::process::Command;
-
-fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = BTreeMap::new();
-    for t in std::fs::read_dir(dir).unwrap().flatten() {
-        let tn = t.file_name().to_string_lossy().into_owned();
-        if !t.path().is_dir() || tn == "timings" || tn == "slurm" {
-            continue;
-        }
-        for f in std::fs::read_dir(t.path()).unwrap().flatten() {
-            m.insert(
-                format!("{tn}/{}", f.file_name().to_string_lossy()),
-                std::fs::read(f.path()).unwrap(),
-            );
-        }
-    }
-    m
-}
 
 #[test]
 fn slurm_job_array_matches_single_process() {
