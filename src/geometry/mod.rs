@@ -114,7 +114,8 @@ pub fn triangulate(
     let nv = WALLS as usize + centers.len();
     // Internal numbering = insertion order (memory locality); `keys` maps back to the stable
     // vertex ids, which are also the SoS keys, so the result does not depend on the numbering.
-    let order = sort::brio_order(centers);
+    let hkeys = sort::hilbert_keys(centers);
+    let order = sort::brio_order(&hkeys);
     let mut pts = Vec::with_capacity(nv);
     let mut h = Vec::with_capacity(nv);
     let mut keys = Vec::with_capacity(nv);
@@ -138,35 +139,66 @@ pub fn triangulate(
     }
     hidden.extend(b.removed.iter().map(|&v| keys[v as usize]));
     hidden.sort_unstable();
-    // Compact: drop dead cells and all-wall cells.
-    let mut map = vec![NO_CELL; b.cv.len()];
-    let mut cells = Vec::with_capacity(b.cv.len());
+    // Compact (drop dead and all-wall cells) in a spatially coherent order: cells sorted by the
+    // smallest Hilbert rank of their spheres (a stable counting sort over the cell slots), so
+    // that pores and throats close in space are close in memory, which the network build and
+    // the drainage traversals rely on for cache locality. Deterministic: depends only on the
+    // input.
+    let ranks = sort::hilbert_ranks(&hkeys);
+    let n = centers.len();
+    let cell_rank = |t: &[u32; 4]| {
+        t.iter()
+            .filter(|&&v| v >= WALLS)
+            .map(|&v| ranks[(v - WALLS) as usize])
+            .min()
+    };
+    let mut start = vec![0u32; n + 1];
     let mut wall_cells = Vec::new();
+    let mut slot_rank = vec![u32::MAX; b.cv.len()];
     for c in 0..b.cv.len() {
         if !b.alive(c) {
             continue;
         }
         let t = b.cv[c].map(|v| keys[v as usize]);
-        if t.iter().all(|&v| v < WALLS) {
-            wall_cells.push(t);
-        } else {
-            map[c] = cells.len() as u32;
-            cells.push(t);
+        match cell_rank(&t) {
+            Some(r) => {
+                slot_rank[c] = r;
+                start[r as usize + 1] += 1;
+            }
+            None => wall_cells.push(t),
         }
     }
-    let mut neighbors = Vec::with_capacity(cells.len());
+    for r in 0..n {
+        start[r + 1] += start[r];
+    }
+    let n_cells = start[n] as usize;
+    let mut map = vec![NO_CELL; b.cv.len()];
+    let mut slots = vec![0u32; n_cells];
     for c in 0..b.cv.len() {
-        if map[c] != NO_CELL {
-            let n = b.cn[c];
-            neighbors.push(n.map(|x| {
+        let r = slot_rank[c];
+        if r != u32::MAX {
+            let k = &mut start[r as usize];
+            map[c] = *k;
+            slots[*k as usize] = c as u32;
+            *k += 1;
+        }
+    }
+    let cells: Vec<[u32; 4]> = slots
+        .iter()
+        .map(|&c| b.cv[c as usize].map(|v| keys[v as usize]))
+        .collect();
+    let neighbors: Vec<[u32; 4]> = slots
+        .iter()
+        .map(|&c| {
+            b.cn[c as usize].map(|x| {
                 if x == NO_CELL {
                     NO_CELL
                 } else {
                     map[x as usize]
                 }
-            }));
-        }
-    }
+            })
+        })
+        .collect();
     Ok(Triangulation {
         cells,
         neighbors,

@@ -61,12 +61,8 @@ pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
     key
 }
 
-/// Insertion order of `points` (indices into the slice): BRIO rounds, each Hilbert-sorted.
-pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
-    let n = points.len();
-    if n == 0 {
-        return Vec::new();
-    }
+/// Hilbert keys of `points` on a 2^21 grid over their bounding cube.
+pub fn hilbert_keys(points: &[[f64; 3]]) -> Vec<u64> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in points {
@@ -81,7 +77,7 @@ pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
     } else {
         0.0
     };
-    let keys: Vec<u64> = points
+    points
         .iter()
         .map(|p| {
             let mut q = [0u32; 3];
@@ -91,7 +87,27 @@ pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
             }
             hilbert_key(q)
         })
-        .collect();
+        .collect()
+}
+
+/// Rank of every point along the Hilbert curve (a permutation of 0..n; ties by index).
+pub fn hilbert_ranks(keys: &[u64]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..keys.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| (keys[i as usize], i));
+    let mut rank = vec![0u32; keys.len()];
+    for (r, &i) in order.iter().enumerate() {
+        rank[i as usize] = r as u32;
+    }
+    rank
+}
+
+/// Insertion order of `points` (indices into the slice): BRIO rounds, each Hilbert-sorted
+/// by `keys` ([`hilbert_keys`]).
+pub fn brio_order(keys: &[u64]) -> Vec<u32> {
+    let n = keys.len();
+    if n == 0 {
+        return Vec::new();
+    }
     // Fisher–Yates shuffle, fixed seed.
     let mut order: Vec<u32> = (0..n as u32).collect();
     let mut s = 0x005E_ED0F_B410_u64;
@@ -157,8 +173,8 @@ mod tests {
                 ]
             })
             .collect();
-        let a = brio_order(&pts);
-        let b = brio_order(&pts);
+        let a = brio_order(&hilbert_keys(&pts));
+        let b = brio_order(&hilbert_keys(&pts));
         assert_eq!(a, b);
         let mut c = a.clone();
         c.sort_unstable();

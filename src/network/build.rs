@@ -112,141 +112,188 @@ pub fn build_from_triangulation(
     }
     let walls = Walls::new(bbox);
     let resolve = |v: u32| vertex(v, centers, radii);
-
-    // --- pores (parallel, order-preserving: bit-identical for any thread count) ---
-    let pores: Vec<_> = tri
-        .cells
-        .par_iter()
-        .map(|cell| {
-            let v = [
-                resolve(cell[0]),
-                resolve(cell[1]),
-                resolve(cell[2]),
-                resolve(cell[3]),
-            ];
-            pore_geometry(&v, &walls)
-        })
-        .collect();
-
-    // --- throats: one per facet shared by two cells, created from the lower cell id ---
-    let mut pore_throats = vec![[NO_THROAT; 4]; nc];
-    let mut throat_pores: Vec<[u32; 2]> = Vec::with_capacity(2 * nc + 16);
-    let mut throat_vertices: Vec<[u32; 3]> = Vec::with_capacity(2 * nc + 16);
-    for c in 0..nc {
-        for j in 0..4 {
-            let nb = tri.neighbors[c][j];
-            if nb == NO_CELL {
-                continue;
-            }
-            let nbu = nb as usize;
-            if nbu >= nc || nbu == c {
-                return Err(NetworkError::Triangulation(format!(
-                    "cell {c}: bad neighbour {nb}"
-                )));
-            }
-            if nbu < c {
-                continue; // created from the other side
-            }
-            let m = (0..4)
-                .find(|&m| tri.neighbors[nbu][m] == c as u32)
-                .ok_or_else(|| {
-                    NetworkError::Triangulation(format!(
-                        "cells {c} and {nb} are not mutual neighbours"
-                    ))
-                })?;
-            let fv = FACET_VERTICES[j].map(|i| tri.cells[c][i]);
-            let mut a = fv;
-            let mut b = FACET_VERTICES[m].map(|i| tri.cells[nbu][i]);
-            a.sort_unstable();
-            b.sort_unstable();
-            if a != b {
-                return Err(NetworkError::Triangulation(format!(
-                    "cells {c} and {nb} do not share facet {fv:?}"
-                )));
-            }
-            let t = throat_pores.len() as u32;
-            if pore_throats[nbu][m] != NO_THROAT {
-                return Err(NetworkError::Triangulation(format!(
-                    "cell {nb}: facet {m} shared twice"
-                )));
-            }
-            pore_throats[c][j] = t;
-            pore_throats[nbu][m] = t;
-            throat_pores.push([c as u32, nb]);
-            throat_vertices.push(fv);
-        }
-    }
-    let throats: Vec<_> = throat_vertices
-        .par_iter()
-        .map(|fv| {
-            let v = [resolve(fv[0]), resolve(fv[1]), resolve(fv[2])];
-            throat_geometry(&v, &walls, opts.wall_throat, opts.msp_solver)
-        })
-        .collect();
-
-    // --- edges (sphere pairs incl. walls) with their incident pores, CSR ---
-    let (edge_vertices, edge_pore_offsets, edge_pores) = edges(&tri.cells, nv as usize);
-
     let gamma = opts.gamma;
-    let nt = throats.len();
+
+    // --- throats: one per facet shared by two cells, numbered from the lower cell id in
+    // (cell, facet) order; parallel and independent of the thread count ---
+    let pore_throats = throat_ids(&tri.cells, &tri.neighbors)?;
+    let nt = pore_throats
+        .iter()
+        .flatten()
+        .filter(|&&t| t != NO_THROAT)
+        .count()
+        / 2;
+    let (throat_pores, throat_vertices): (Vec<[u32; 2]>, Vec<[u32; 3]>) = (0..nc)
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let nbs = tri.neighbors[c];
+            (0..4).filter_map(move |j| {
+                let nb = nbs[j];
+                (nb != NO_CELL && nb as usize > c)
+                    .then(|| ([c as u32, nb], FACET_VERTICES[j].map(|i| tri.cells[c][i])))
+            })
+        })
+        .unzip();
+    if throat_pores.len() != nt {
+        return Err(NetworkError::Triangulation(
+            "facets are not shared by exactly two cells".into(),
+        ));
+    }
+
     let mut net = PoreNetwork {
         bbox: *bbox,
         n_spheres: n,
         pore_vertices: tri.cells.clone(),
         pore_throats,
         throat_pores,
-        edge_vertices,
-        edge_pore_offsets,
-        edge_pores,
         gamma,
         d_mean: if n > 0 {
             2.0 * radii.iter().sum::<f64>() / n as f64
         } else {
             0.0
         },
-        pore_class: Vec::with_capacity(nc),
-        pore_total_volume: Vec::with_capacity(nc),
-        pore_volume: Vec::with_capacity(nc),
-        pore_center: Vec::with_capacity(nc),
-        pore_barycenter: Vec::with_capacity(nc),
-        pore_walls: Vec::with_capacity(nc),
-        throat_walls: Vec::with_capacity(nt),
-        throat_area: Vec::with_capacity(nt),
-        throat_void_area: Vec::with_capacity(nt),
-        throat_sector_area: Vec::with_capacity(nt),
-        throat_solid_length: Vec::with_capacity(nt),
-        throat_entry_radius: Vec::with_capacity(nt),
-        throat_entry_pressure: Vec::with_capacity(nt),
-        throat_inscribed_radius: Vec::with_capacity(nt),
-        throat_vertices: Vec::new(),
+        pore_class: vec![PoreClass::Interior; nc],
+        pore_total_volume: vec![0.0; nc],
+        pore_volume: vec![0.0; nc],
+        pore_center: vec![[0.0; 3]; nc],
+        pore_barycenter: vec![[0.0; 3]; nc],
+        pore_walls: vec![0; nc],
+        throat_walls: vec![0; nt],
+        throat_area: vec![0.0; nt],
+        throat_void_area: vec![0.0; nt],
+        throat_sector_area: vec![[0.0; 3]; nt],
+        throat_solid_length: vec![[0.0; 3]; nt],
+        throat_entry_radius: vec![0.0; nt],
+        throat_entry_pressure: vec![0.0; nt],
+        throat_inscribed_radius: vec![0.0; nt],
+        ..Default::default()
     };
-    // One pass per table (struct-of-arrays columns).
-    for p in &pores {
-        net.pore_class.push(classify(p.walls));
-        net.pore_total_volume.push(p.total);
-        net.pore_volume.push(p.total - p.solid);
-        net.pore_center.push(p.center);
-        net.pore_barycenter.push(p.barycenter);
-        net.pore_walls.push(p.walls);
-    }
-    for (t, fv) in throats.iter().zip(&throat_vertices) {
-        net.throat_walls.push(
-            fv.iter()
-                .filter(|&&v| v < WALLS)
-                .fold(0u8, |m, &v| m | (1 << v)),
-        );
-        net.throat_area.push(t.area);
-        net.throat_void_area
-            .push(t.area - t.sector.iter().sum::<f64>());
-        net.throat_sector_area.push(t.sector);
-        net.throat_solid_length.push(t.solid_length);
-        net.throat_entry_radius.push(t.entry_radius);
-        net.throat_entry_pressure
-            .push(entry_pressure(gamma, t.entry_radius));
-        net.throat_inscribed_radius.push(t.inscribed_radius);
-    }
+
+    // --- pore and throat geometry straight into the columns (parallel, element-wise: the
+    // result does not depend on the thread count), and the edges beside them ---
+    let ((), edges) = rayon::join(
+        || {
+            (
+                net.pore_class.par_iter_mut(),
+                net.pore_total_volume.par_iter_mut(),
+                net.pore_volume.par_iter_mut(),
+                net.pore_center.par_iter_mut(),
+                net.pore_barycenter.par_iter_mut(),
+                net.pore_walls.par_iter_mut(),
+                tri.cells.par_iter(),
+            )
+                .into_par_iter()
+                .for_each(|(class, total, void, center, bary, wmask, cell)| {
+                    let p = pore_geometry(&cell.map(resolve), &walls);
+                    *class = classify(p.walls);
+                    *total = p.total;
+                    *void = p.total - p.solid;
+                    *center = p.center;
+                    *bary = p.barycenter;
+                    *wmask = p.walls;
+                });
+            (
+                net.throat_walls.par_iter_mut(),
+                net.throat_area.par_iter_mut(),
+                net.throat_void_area.par_iter_mut(),
+                net.throat_sector_area.par_iter_mut(),
+                net.throat_solid_length.par_iter_mut(),
+                net.throat_entry_radius.par_iter_mut(),
+                net.throat_entry_pressure.par_iter_mut(),
+                net.throat_inscribed_radius.par_iter_mut(),
+                throat_vertices.par_iter(),
+            )
+                .into_par_iter()
+                .for_each(|(wmask, area, void, sector, solid, re, pe, rins, fv)| {
+                    let t = throat_geometry(
+                        &fv.map(resolve),
+                        &walls,
+                        opts.wall_throat,
+                        opts.msp_solver,
+                    );
+                    *wmask = fv
+                        .iter()
+                        .filter(|&&v| v < WALLS)
+                        .fold(0u8, |m, &v| m | (1 << v));
+                    *area = t.area;
+                    *void = t.area - t.sector.iter().sum::<f64>();
+                    *sector = t.sector;
+                    *solid = t.solid_length;
+                    *re = t.entry_radius;
+                    *pe = entry_pressure(gamma, t.entry_radius);
+                    *rins = t.inscribed_radius;
+                });
+        },
+        || edges(&tri.cells, nv as usize),
+    );
+    (net.edge_vertices, net.edge_pore_offsets, net.edge_pores) = edges;
     net.throat_vertices = throat_vertices;
     Ok(net)
+}
+
+/// `pore_throats` of every cell: the throat id of each facet (`NO_THROAT` on the hull).
+/// Throat ids count the facets (c, j) whose neighbour is a higher cell, in (c, j) order; the
+/// lower cell of a pair owns the id and the higher one finds it through its mirror facet.
+/// Checks that neighbours are mutual, distinct and share the facet's three vertices.
+fn throat_ids(cells: &[[u32; 4]], neighbors: &[[u32; 4]]) -> Result<Vec<[u32; 4]>, NetworkError> {
+    let nc = cells.len();
+    let owned = |c: usize, j: usize| {
+        let nb = neighbors[c][j];
+        nb != NO_CELL && nb as usize > c
+    };
+    // Throats owned per cell, then the exclusive prefix sum (serial, O(cells)).
+    let mut first: Vec<u32> = neighbors
+        .par_iter()
+        .enumerate()
+        .map(|(c, _)| (0..4).filter(|&j| owned(c, j)).count() as u32)
+        .collect();
+    let mut acc = 0u32;
+    for f in first.iter_mut() {
+        let k = *f;
+        *f = acc;
+        acc += k;
+    }
+    let id = |c: usize, j: usize| first[c] + (0..j).filter(|&i| owned(c, i)).count() as u32;
+    (0..nc)
+        .into_par_iter()
+        .map(|c| {
+            let mut out = [NO_THROAT; 4];
+            for j in 0..4 {
+                let nb = neighbors[c][j];
+                if nb == NO_CELL {
+                    continue;
+                }
+                let nbu = nb as usize;
+                if nbu >= nc || nbu == c || (0..j).any(|i| neighbors[c][i] == nb) {
+                    return Err(NetworkError::Triangulation(format!(
+                        "cell {c}: bad neighbour {nb}"
+                    )));
+                }
+                let m = (0..4)
+                    .find(|&m| neighbors[nbu][m] == c as u32)
+                    .ok_or_else(|| {
+                        NetworkError::Triangulation(format!(
+                            "cells {c} and {nb} are not mutual neighbours"
+                        ))
+                    })?;
+                if nbu > c {
+                    let mut a = FACET_VERTICES[j].map(|i| cells[c][i]);
+                    let mut b = FACET_VERTICES[m].map(|i| cells[nbu][i]);
+                    a.sort_unstable();
+                    b.sort_unstable();
+                    if a != b {
+                        return Err(NetworkError::Triangulation(format!(
+                            "cells {c} and {nb} do not share facet {a:?}"
+                        )));
+                    }
+                    out[j] = id(c, j);
+                } else {
+                    out[j] = id(nbu, m);
+                }
+            }
+            Ok(out)
+        })
+        .collect()
 }
 
 /// Triangulation edges (a < b) with their incident cells, sorted by (a, b, cell): a counting
@@ -275,12 +322,21 @@ fn edges(cells: &[[u32; 4]], nv: usize) -> (Vec<[u32; 2]>, Vec<u32>, Vec<u32>) {
             }
         }
     }
-    let mut edge_vertices = Vec::new();
-    let mut offsets = vec![0u32];
+    // Sort the buckets in parallel (disjoint slices; the result is order-independent).
+    let mut buckets = Vec::with_capacity(nv);
+    let mut rest = ent.as_mut_slice();
+    for a in 0..nv {
+        let (bucket, tail) = rest.split_at_mut((start[a + 1] - start[a]) as usize);
+        buckets.push(bucket);
+        rest = tail;
+    }
+    buckets.par_iter_mut().for_each(|b| b.sort_unstable());
+    let mut edge_vertices = Vec::with_capacity(ent.len() / 4);
+    let mut offsets = Vec::with_capacity(ent.len() / 4);
+    offsets.push(0u32);
     let mut pores = Vec::with_capacity(ent.len());
     for a in 0..nv {
-        let bucket = &mut ent[start[a] as usize..start[a + 1] as usize];
-        bucket.sort_unstable();
+        let bucket = &ent[start[a] as usize..start[a + 1] as usize];
         for (i, &(b, c)) in bucket.iter().enumerate() {
             if i > 0 && bucket[i - 1].0 != b {
                 offsets.push(pores.len() as u32);
