@@ -27,12 +27,17 @@ pub fn build(packing: &Packing, opts: &NetworkOptions) -> Result<PoreNetwork, Ne
     check_input(&packing.centers, &packing.radii, &bbox, opts)?;
     // Inputs the model cannot represent are rejected, not silently altered (the triangulation
     // would hide the second of two identical spheres, or a sphere inside another).
-    if let Some((i, j, reason)) = crate::packing::io::find_unsupported_pair(packing) {
+    // The check runs beside the (serial) triangulation, which tolerates such input.
+    let (bad, tri) = rayon::join(
+        || crate::packing::io::find_unsupported_pair(packing),
+        || crate::geometry::triangulate(&packing.centers, &packing.radii, &bbox),
+    );
+    if let Some((i, j, reason)) = bad {
         return Err(NetworkError::Packing(format!(
             "sphere {j} {reason} sphere {i}"
         )));
     }
-    let tri = crate::geometry::triangulate(&packing.centers, &packing.radii, &bbox)?;
+    let tri = tri?;
     build_from_triangulation(&packing.centers, &packing.radii, &bbox, &tri, opts)
 }
 
@@ -116,29 +121,34 @@ pub fn build_from_triangulation(
 
     // --- throats: one per facet shared by two cells, numbered from the lower cell id in
     // (cell, facet) order; parallel and independent of the thread count ---
-    let pore_throats = throat_ids(&tri.cells, &tri.neighbors)?;
-    let nt = pore_throats
-        .iter()
-        .flatten()
-        .filter(|&&t| t != NO_THROAT)
-        .count()
-        / 2;
-    let (throat_pores, throat_vertices): (Vec<[u32; 2]>, Vec<[u32; 3]>) = (0..nc)
-        .into_par_iter()
-        .flat_map_iter(|c| {
-            let nbs = tri.neighbors[c];
-            (0..4).filter_map(move |j| {
-                let nb = nbs[j];
-                (nb != NO_CELL && nb as usize > c)
-                    .then(|| ([c as u32, nb], FACET_VERTICES[j].map(|i| tri.cells[c][i])))
-            })
-        })
-        .unzip();
-    if throat_pores.len() != nt {
-        return Err(NetworkError::Triangulation(
-            "facets are not shared by exactly two cells".into(),
-        ));
+    let (pore_throats, first) = throat_ids(&tri.cells, &tri.neighbors)?;
+    let nt = first[nc] as usize;
+    let mut throat_pores = vec![[0u32; 2]; nt];
+    let mut throat_vertices = vec![[0u32; 3]; nt];
+    // Cell blocks own contiguous throat ranges: fill them in parallel.
+    const BLOCK: usize = 4096;
+    let mut parts = Vec::with_capacity(nc / BLOCK + 1);
+    let (mut tp, mut tv) = (throat_pores.as_mut_slice(), throat_vertices.as_mut_slice());
+    for c0 in (0..nc).step_by(BLOCK) {
+        let len = (first[(c0 + BLOCK).min(nc)] - first[c0]) as usize;
+        let (a, ra) = tp.split_at_mut(len);
+        let (b, rb) = tv.split_at_mut(len);
+        parts.push((c0, a, b));
+        (tp, tv) = (ra, rb);
     }
+    parts.into_par_iter().for_each(|(c0, tp, tv)| {
+        let mut k = 0;
+        for c in c0..(c0 + BLOCK).min(nc) {
+            for j in 0..4 {
+                let nb = tri.neighbors[c][j];
+                if nb != NO_CELL && nb as usize > c {
+                    tp[k] = [c as u32, nb];
+                    tv[k] = FACET_VERTICES[j].map(|i| tri.cells[c][i]);
+                    k += 1;
+                }
+            }
+        }
+    });
 
     let mut net = PoreNetwork {
         bbox: *bbox,
@@ -231,11 +241,24 @@ pub fn build_from_triangulation(
     Ok(net)
 }
 
-/// `pore_throats` of every cell: the throat id of each facet (`NO_THROAT` on the hull).
+/// A vertex triple in ascending order (three compare-exchanges).
+#[inline]
+fn sort3([a, b, c]: [u32; 3]) -> [u32; 3] {
+    let (a, b) = (a.min(b), a.max(b));
+    let (b, c) = (b.min(c), b.max(c));
+    let (a, b) = (a.min(b), a.max(b));
+    [a, b, c]
+}
+
+/// `pore_throats` of every cell and the first throat id owned by each cell (plus the total
+/// at the end): the throat id of each facet (`NO_THROAT` on the hull).
 /// Throat ids count the facets (c, j) whose neighbour is a higher cell, in (c, j) order; the
 /// lower cell of a pair owns the id and the higher one finds it through its mirror facet.
 /// Checks that neighbours are mutual, distinct and share the facet's three vertices.
-fn throat_ids(cells: &[[u32; 4]], neighbors: &[[u32; 4]]) -> Result<Vec<[u32; 4]>, NetworkError> {
+fn throat_ids(
+    cells: &[[u32; 4]],
+    neighbors: &[[u32; 4]],
+) -> Result<(Vec<[u32; 4]>, Vec<u32>), NetworkError> {
     let nc = cells.len();
     let owned = |c: usize, j: usize| {
         let nb = neighbors[c][j];
@@ -253,6 +276,7 @@ fn throat_ids(cells: &[[u32; 4]], neighbors: &[[u32; 4]]) -> Result<Vec<[u32; 4]
         *f = acc;
         acc += k;
     }
+    first.push(acc);
     let id = |c: usize, j: usize| first[c] + (0..j).filter(|&i| owned(c, i)).count() as u32;
     (0..nc)
         .into_par_iter()
@@ -277,10 +301,8 @@ fn throat_ids(cells: &[[u32; 4]], neighbors: &[[u32; 4]]) -> Result<Vec<[u32; 4]
                         ))
                     })?;
                 if nbu > c {
-                    let mut a = FACET_VERTICES[j].map(|i| cells[c][i]);
-                    let mut b = FACET_VERTICES[m].map(|i| cells[nbu][i]);
-                    a.sort_unstable();
-                    b.sort_unstable();
+                    let a = sort3(FACET_VERTICES[j].map(|i| cells[c][i]));
+                    let b = sort3(FACET_VERTICES[m].map(|i| cells[nbu][i]));
                     if a != b {
                         return Err(NetworkError::Triangulation(format!(
                             "cells {c} and {nb} do not share facet {a:?}"
@@ -293,7 +315,8 @@ fn throat_ids(cells: &[[u32; 4]], neighbors: &[[u32; 4]]) -> Result<Vec<[u32; 4]
             }
             Ok(out)
         })
-        .collect()
+        .collect::<Result<Vec<_>, _>>()
+        .map(|ids| (ids, first))
 }
 
 /// Triangulation edges (a < b) with their incident cells, sorted by (a, b, cell): a counting
@@ -311,13 +334,14 @@ fn edges(cells: &[[u32; 4]], nv: usize) -> (Vec<[u32; 2]>, Vec<u32>, Vec<u32>) {
         start[a + 1] += start[a];
     }
     let mut fill = start.clone();
-    let mut ent = vec![(0u32, 0u32); 6 * cells.len()];
+    // Entry (b, cell) packed as b·2³² + cell, so that a bucket sorts by (b, cell) as u64s.
+    let mut ent = vec![0u64; 6 * cells.len()];
     for (c, cell) in cells.iter().enumerate() {
         for i in 0..4 {
             for j in i + 1..4 {
                 let (a, b) = (cell[i].min(cell[j]), cell[i].max(cell[j]));
                 let k = &mut fill[a as usize];
-                ent[*k as usize] = (b, c as u32);
+                ent[*k as usize] = ((b as u64) << 32) | c as u64;
                 *k += 1;
             }
         }
@@ -337,12 +361,15 @@ fn edges(cells: &[[u32; 4]], nv: usize) -> (Vec<[u32; 2]>, Vec<u32>, Vec<u32>) {
     let mut pores = Vec::with_capacity(ent.len());
     for a in 0..nv {
         let bucket = &ent[start[a] as usize..start[a + 1] as usize];
-        for (i, &(b, c)) in bucket.iter().enumerate() {
-            if i > 0 && bucket[i - 1].0 != b {
-                offsets.push(pores.len() as u32);
-            }
-            if i == 0 || bucket[i - 1].0 != b {
+        let mut prev = u32::MAX;
+        for &x in bucket {
+            let (b, c) = ((x >> 32) as u32, x as u32);
+            if b != prev {
+                if prev != u32::MAX {
+                    offsets.push(pores.len() as u32);
+                }
                 edge_vertices.push([a as u32, b]);
+                prev = b;
             }
             pores.push(c);
         }

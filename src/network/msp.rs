@@ -16,20 +16,23 @@
 //! [`WallThroat::Msp`] solves the same MS-P balance with straight wall edges (the limit of
 //! the appendix geometry when the wall sphere radius → ∞).
 
-use super::vec3::{acos_clamped, cross, dot, norm, scale, sub, V3};
+use super::vec3::{acos_clamped, atan_ratio, cross, dot, norm, scale, sub, V3};
 use super::WallThroat;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Root finder of the MS-P balance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MspSolver {
-    /// Brent's method on the bracket [r_min, r_max], relative tolerance ≈ 4ε + 1e-14.
+    /// Brent's method on the bracket [r_min, r_max], relative tolerance ≈ 1e-13 ([`BRENT_RTOL`]).
     #[default]
     Brent,
     /// YADE's bisection (tolerance 1e-6·r_max), reproduced exactly.
     YadeBisection,
 }
 
+/// Relative tolerance of the Brent root (the issue asks ≤ 1e-12; tested against a bisection
+/// to machine precision).
+pub const BRENT_RTOL: f64 = 1e-13;
 /// Lower floor of r_min when no gap is open (YADE HEAD `computeMSPRcByPosRadius`: 1e-11).
 pub const R_MIN_FLOOR: f64 = 1e-11;
 /// r_max fallback when the Apollonius solution is negative (YADE `computeEffRcByPosRadius`).
@@ -156,40 +159,43 @@ impl SphereThroat {
         (l_nw + l_ns) - s_interface / r
     }
 
-    /// ΔF(r) as [`Self::delta_force`] with fewer transcendental calls (used by the Brent
-    /// solver): per corner, φ and one α from the law of cosines, the other α = π − φ − α
-    /// (angle sum of the corner triangle), sin φ = √(1 − cos²φ). Equal to `delta_force` up to
-    /// round-off.
+    /// ΔF(r) as [`Self::delta_force`] with cheaper angle formulas (used by the Brent solver).
+    /// Per corner triangle (sides e_k, R_i = r_i + r, R_j = r_j + r) the half-angle
+    /// tangents tan(A/2) = ρ/(s − a), with s the half perimeter and ρ² = (s − e)(s − R_i)(s −
+    /// R_j)/s the squared inradius (Heron), give φ and α_i; α_j = π − φ − α_i (angle sum) and
+    /// the triangle area ½R_iR_j sin φ = ρs (appendix eq. 7.13). Two [`atan_ratio`] and one
+    /// `sqrt` per corner instead of two libm `acos`; equal to `delta_force` up to round-off (tested).
     pub fn delta_force_fast(&self, r: f64) -> f64 {
         let [ra, rb, rc] = self.r;
         let e = self.e;
         let rrc = [ra + r, rb + r, rc + r];
-        // corner k between spheres i, j (k = A: pair B, C; …): returns (φ_k, sin φ_k, α_i, α_j)
+        // corner between spheres i, j at distance ek: (φ, triangle area, α_i, α_j)
         let corner = |ek: f64, ri: f64, rj: f64| {
-            let cphi = ((ri * ri + rj * rj - ek * ek) / (2.0 * ri * rj)).clamp(-1.0, 1.0);
-            let phi = cphi.acos();
-            let ai = tri_radian(rj, ek, ri);
-            let aj = (PI - phi - ai).max(0.0);
-            (phi, (1.0 - cphi * cphi).max(0.0).sqrt(), ai, aj)
+            let s = 0.5 * (ek + ri + rj);
+            let (x, yi, yj) = (s - ek, s - rj, s - ri);
+            if x <= 0.0 {
+                // circles do not meet (a gap wider than the meniscus): φ = π (clamped cosines)
+                (PI, 0.0, 0.0, 0.0)
+            } else if yi <= 0.0 {
+                (0.0, 0.0, PI, 0.0)
+            } else if yj <= 0.0 {
+                (0.0, 0.0, 0.0, PI)
+            } else {
+                let rho = (x * yi * yj / s).sqrt();
+                let phi = 2.0 * atan_ratio(rho, x);
+                let ai = 2.0 * atan_ratio(rho, yi);
+                (phi, rho * s, ai, (PI - phi - ai).max(0.0))
+            }
         };
-        let (p0, s0, a0b, a0c) = corner(e[0], rrc[1], rrc[2]);
-        let (p1, s1, a1c, a1a) = corner(e[1], rrc[2], rrc[0]);
-        let (p2, s2, a2a, a2b) = corner(e[2], rrc[0], rrc[1]);
+        let (p0, k0, a0b, a0c) = corner(e[0], rrc[1], rrc[2]);
+        let (p1, k1, a1c, a1a) = corner(e[1], rrc[2], rrc[0]);
+        let (p2, k2, a2a, a2b) = corner(e[2], rrc[0], rrc[1]);
         let [t0, t1, t2] = self.theta;
         let l_nw = (p0 + p1 + p2) * r;
         let l_ns = (t0 - a1a - a2a) * ra + (t1 - a2b - a0b) * rb + (t2 - a1c - a0c) * rc;
-        let sw0 = 0.5 * rrc[1] * rrc[2] * s0
-            - 0.5 * p0 * r * r
-            - 0.5 * a0b * rb * rb
-            - 0.5 * a0c * rc * rc;
-        let sw1 = 0.5 * rrc[2] * rrc[0] * s1
-            - 0.5 * p1 * r * r
-            - 0.5 * a1c * rc * rc
-            - 0.5 * a1a * ra * ra;
-        let sw2 = 0.5 * rrc[0] * rrc[1] * s2
-            - 0.5 * p2 * r * r
-            - 0.5 * a2a * ra * ra
-            - 0.5 * a2b * rb * rb;
+        let sw0 = k0 - 0.5 * p0 * r * r - 0.5 * a0b * rb * rb - 0.5 * a0c * rc * rc;
+        let sw1 = k1 - 0.5 * p1 * r * r - 0.5 * a1c * rc * rc - 0.5 * a1a * ra * ra;
+        let sw2 = k2 - 0.5 * p2 * r * r - 0.5 * a2a * ra * ra - 0.5 * a2b * rb * rb;
         let s_interface = self.s_void - (sw0 + sw1 + sw2);
         (l_nw + l_ns) - s_interface / r
     }
@@ -261,7 +267,17 @@ pub fn solve_balance<F: Fn(f64) -> f64>(f: F, r_min: f64, r_max: f64, solver: Ms
     } else {
         match solver {
             MspSolver::YadeBisection => yade_bisection(&f, r_min, r_max, r_max * 1.0e-6),
-            MspSolver::Brent => brent(&f, r_min, f_min, r_max, f_max, 1e-14 * r_min.min(r_max)),
+            // Brent on g(r) = r·ΔF(r): same root and sign for r > 0, but bounded as r → 0
+            // (ΔF ~ −A_eff/r there), so the interpolation steps work from the first one
+            // (≈ 3.8 instead of 4.8 evaluations per throat, both bounds included).
+            MspSolver::Brent => brent(
+                &|r| r * f(r),
+                r_min,
+                r_min * f_min,
+                r_max,
+                r_max * f_max,
+                BRENT_RTOL,
+            ),
         }
     }
 }
@@ -284,8 +300,8 @@ fn yade_bisection<F: Fn(f64) -> f64>(f: &F, mut a: f64, mut b: f64, tol: f64) ->
 }
 
 /// Brent's root finder (Brent 1973, "zeroin") on a bracket with f(a)·f(b) ≤ 0.
-/// Converges to |error| ≤ 4ε|x| + tol.
-fn brent<F: Fn(f64) -> f64>(f: &F, a0: f64, fa0: f64, b0: f64, fb0: f64, tol: f64) -> f64 {
+/// Converges to |error| ≤ (4ε + rtol)|x|.
+fn brent<F: Fn(f64) -> f64>(f: &F, a0: f64, fa0: f64, b0: f64, fb0: f64, rtol: f64) -> f64 {
     let (mut a, mut fa, mut b, mut fb) = (a0, fa0, b0, fb0);
     if fa == 0.0 {
         return a;
@@ -311,7 +327,7 @@ fn brent<F: Fn(f64) -> f64>(f: &F, a0: f64, fa0: f64, b0: f64, fb0: f64, tol: f6
             fb = fc;
             fc = fa;
         }
-        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let tol1 = (2.0 * f64::EPSILON + 0.5 * rtol) * b.abs();
         let xm = 0.5 * (c - b);
         if xm.abs() <= tol1 || fb == 0.0 {
             return b;

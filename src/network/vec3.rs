@@ -39,3 +39,63 @@ pub fn det3(a: V3, b: V3, c: V3) -> f64 {
 pub fn acos_clamped(c: f64) -> f64 {
     c.clamp(-1.0, 1.0).acos()
 }
+
+/// atan(n/d) for n ≥ 0, d > 0 without forming n/d first: Cephes `atan` (S. L. Moshier, Cephes
+/// Math Library 2.8, atan.c: range reduction to |x| ≤ 0.66 and a (4, 5) rational minimax
+/// approximation, relative error ≈ 1e-16), with the reduction done on the pair (n, d).
+/// Only +, −, ×, ÷: the same bits on every IEEE-754 machine, unlike libm's `atan`.
+#[inline]
+pub fn atan_ratio(n: f64, d: f64) -> f64 {
+    const P: [f64; 5] = [
+        -8.750_608_600_031_904e-1,
+        -1.615_753_718_733_365e1,
+        -7.500_855_792_314_705e1,
+        -1.228_866_684_490_136e2,
+        -6.485_021_904_942_025e1,
+    ];
+    const Q: [f64; 5] = [
+        2.485_846_490_142_306e1,
+        1.650_270_098_316_988e2,
+        4.328_810_604_912_903e2,
+        4.853_903_996_359_137e2,
+        1.945_506_571_482_614e2,
+    ];
+    const T3P8: f64 = 2.414_213_562_373_095; // tan(3π/8)
+    const MOREBITS: f64 = 6.123_233_995_736_766e-17; // π/2 − fl(π/2)
+    let (y, x, more) = if n > T3P8 * d {
+        (std::f64::consts::FRAC_PI_2, -d / n, MOREBITS)
+    } else if n <= 0.66 * d {
+        (0.0, n / d, 0.0)
+    } else {
+        (
+            std::f64::consts::FRAC_PI_4,
+            (n - d) / (n + d),
+            0.5 * MOREBITS,
+        )
+    };
+    let z = x * x;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    y + ((x * (z * p / q) + x) + more)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::atan_ratio;
+
+    #[test]
+    fn atan_ratio_matches_libm_to_a_few_ulp() {
+        let mut worst = 0.0f64;
+        let mut x = 1e-12f64;
+        while x < 1e12 {
+            for d in [1.0, 3.7e-4, 2.5e3] {
+                let (a, b) = (atan_ratio(x * d, d), x.atan());
+                worst = worst.max((a - b).abs() / b);
+            }
+            x *= 1.0 + 1.0 / 1024.0;
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
+        assert_eq!(atan_ratio(0.0, 1.0), 0.0);
+        assert!((atan_ratio(1.0, 0.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-16);
+    }
+}
