@@ -88,6 +88,16 @@ pub fn inscribed_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64) -> f6
     }
 }
 
+/// The angle in [0, π] with sine ∝ `sin_num` ≥ 0 and cosine ∝ `cos_num` (same factor).
+#[inline]
+fn angle(sin_num: f64, cos_num: f64) -> f64 {
+    if cos_num >= 0.0 {
+        atan_ratio(sin_num, cos_num)
+    } else {
+        PI - atan_ratio(sin_num, -cos_num)
+    }
+}
+
 /// Throat between three spheres, with the r-independent parts of ΔF precomputed.
 #[derive(Debug, Clone, Copy)]
 pub struct SphereThroat {
@@ -103,15 +113,17 @@ pub struct SphereThroat {
 impl SphereThroat {
     pub fn new(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64) -> Self {
         let e = [norm(sub(pb, pc)), norm(sub(pc, pa)), norm(sub(pb, pa))];
-        // θ from normalised dot products (appendix eqs. 7.10–7.12), clamped.
-        let theta = [
-            acos_clamped(dot(sub(pb, pa), sub(pc, pa)) / (e[2] * e[1])),
-            acos_clamped(dot(sub(pc, pb), sub(pa, pb)) / (e[0] * e[2])),
-            acos_clamped(dot(sub(pa, pc), sub(pb, pc)) / (e[1] * e[0])),
-        ];
+        // θ at each centre from tan θ = 2K / (u·v), K the triangle area from the cross product
+        // (appendix eqs. 7.10–7.12; well conditioned for small and obtuse angles).
         let fs = scale(cross(sub(pa, pc), sub(pb, pc)), 0.5);
-        let s_void = dot(fs, fs).sqrt()
-            - (0.5 * theta[0] * ra * ra + 0.5 * theta[1] * rb * rb + 0.5 * theta[2] * rc * rc);
+        let area = dot(fs, fs).sqrt();
+        let theta = [
+            angle(2.0 * area, dot(sub(pb, pa), sub(pc, pa))),
+            angle(2.0 * area, dot(sub(pc, pb), sub(pa, pb))),
+            angle(2.0 * area, dot(sub(pa, pc), sub(pb, pc))),
+        ];
+        let s_void =
+            area - (0.5 * theta[0] * ra * ra + 0.5 * theta[1] * rb * rb + 0.5 * theta[2] * rc * rc);
         Self {
             r: [ra, rb, rc],
             e,
