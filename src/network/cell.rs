@@ -14,7 +14,7 @@
 //! (Van Oosterom–Strackee), where a wall vertex contributes the direction toward its plane —
 //! the exact limit of YADE's far wall-sphere centre.
 
-use super::vec3::{add, cross, det3, dot, norm, scale, sub, V3};
+use super::vec3::{add, angle, cross, det3, dot, norm, scale, sub, V3};
 use super::walls::{Vertex, Walls};
 
 /// Geometry of one pore.
@@ -29,12 +29,13 @@ pub struct PoreGeom {
 
 /// Solid angle subtended at the origin by the trihedron of edge vectors a, b, c
 /// (Van Oosterom & Strackee 1983): tan(Ω/2) = |det| / (|a||b||c| + (a·b)|c| + (a·c)|b| + (b·c)|a|).
-/// The atan2 form is valid for Ω > π as well (YADE's |2 atan(·)| is not).
+/// The atan2 form (here [`angle`], portable) is valid for Ω > π as well (YADE's |2 atan(·)|
+/// is not).
 pub fn solid_angle(a: V3, b: V3, c: V3) -> f64 {
     let (la, lb, lc) = (norm(a), norm(b), norm(c));
     let num = det3(a, b, c).abs();
     let den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
-    2.0 * num.atan2(den)
+    2.0 * angle(num, den)
 }
 
 /// Pore geometry of a cell with vertices `v` (walls resolved to planes).

@@ -10,7 +10,7 @@
 //! Void area = area − Σ sectors (YADE HEAD; appendix eq. 7.14 without the menisci).
 
 use super::msp::{self, MspSolver};
-use super::vec3::{acos_clamped, cross, norm, sub};
+use super::vec3::{angle, cross, norm, sub};
 use super::walls::{Vertex, Walls};
 use super::WallThroat;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -91,8 +91,9 @@ pub fn throat_geometry(
             let d = norm(sub(walls.project(k, q), walls.project(k, p)));
             let e = norm(sub(q, p));
             g.area = 0.5 * (hp + hq) * d;
+            // cos θ_P = (h_P − h_Q)/e, sin θ_P = d/e (e² = d² + (h_P − h_Q)²)
             let (tp, tq) = if e > 0.0 {
-                (acos_clamped((hp - hq) / e), acos_clamped((hq - hp) / e))
+                (angle(d, hp - hq), angle(d, hq - hp))
             } else {
                 (FRAC_PI_2, FRAC_PI_2)
             };

@@ -16,7 +16,7 @@
 //! [`WallThroat::Msp`] solves the same MS-P balance with straight wall edges (the limit of
 //! the appendix geometry when the wall sphere radius → ∞).
 
-use super::vec3::{acos_clamped, atan_ratio, cross, dot, norm, scale, sub, V3};
+use super::vec3::{acos_clamped, angle, atan_ratio, cross, dot, norm, scale, sub, V3};
 use super::WallThroat;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -85,16 +85,6 @@ pub fn inscribed_radius(pa: V3, ra: f64, pb: V3, rb: f64, pc: V3, rc: f64) -> f6
         R_MAX_FLOOR
     } else {
         r
-    }
-}
-
-/// The angle in [0, π] with sine ∝ `sin_num` ≥ 0 and cosine ∝ `cos_num` (same factor).
-#[inline]
-fn angle(sin_num: f64, cos_num: f64) -> f64 {
-    if cos_num >= 0.0 {
-        atan_ratio(sin_num, cos_num)
-    } else {
-        PI - atan_ratio(sin_num, -cos_num)
     }
 }
 
@@ -454,7 +444,7 @@ fn wall_corner(h: f64, rs: f64, r: f64) -> (f64, f64) {
     let rr = rs + r;
     let dh = h - r;
     let delta = (rr * rr - dh * dh).max(0.0).sqrt();
-    (delta, acos_clamped(dh / rr))
+    (delta, angle(delta, dh))
 }
 
 /// Wetting area of a sphere–wall corner: trapezoid (centre, its foot, the meniscus centre's
@@ -483,8 +473,8 @@ impl Wall1Throat {
     pub fn new(hp: f64, rp: f64, hq: f64, rq: f64, d: f64) -> Self {
         let e = (d * d + (hq - hp) * (hq - hp)).sqrt();
         // Angle at P between PQ and the direction to the wall (−n): cos = (hp − hq)/e.
-        let theta_p = acos_clamped((hp - hq) / e);
-        let theta_q = acos_clamped((hq - hp) / e);
+        let theta_p = angle(d, hp - hq);
+        let theta_q = angle(d, hq - hp);
         let s_void = 0.5 * d * (hp + hq) - 0.5 * rp * rp * theta_p - 0.5 * rq * rq * theta_q;
         Self {
             hp,

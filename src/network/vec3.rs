@@ -79,9 +79,38 @@ pub fn atan_ratio(n: f64, d: f64) -> f64 {
     y + ((x * (z * p / q) + x) + more)
 }
 
+/// The angle in [0, π] whose sine and cosine are proportional (same positive factor) to
+/// `sin_num` ≥ 0 and `cos_num`: atan2(sin_num, cos_num) with the portable [`atan_ratio`];
+/// 0 when both are 0 (as atan2).
+#[inline]
+pub fn angle(sin_num: f64, cos_num: f64) -> f64 {
+    if sin_num == 0.0 && cos_num == 0.0 {
+        0.0
+    } else if cos_num >= 0.0 {
+        atan_ratio(sin_num, cos_num)
+    } else {
+        std::f64::consts::PI - atan_ratio(sin_num, -cos_num)
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::atan_ratio;
+    use super::{angle, atan_ratio};
+
+    #[test]
+    fn angle_matches_atan2_on_the_upper_half_plane() {
+        let mut worst = 0.0f64;
+        for i in 0..=2000 {
+            let t = std::f64::consts::PI * i as f64 / 2000.0;
+            for r in [1e-9, 1.0, 1e6] {
+                let (y, x) = (r * t.sin().abs(), r * t.cos());
+                worst = worst.max((angle(y, x) - y.atan2(x)).abs());
+            }
+        }
+        assert!(worst < 4e-16 * std::f64::consts::PI, "worst {worst:e}");
+        assert_eq!(angle(0.0, 0.0), 0.0);
+        assert_eq!(angle(0.0, -1.0), std::f64::consts::PI);
+    }
 
     #[test]
     fn atan_ratio_matches_libm_to_a_few_ulp() {
