@@ -139,11 +139,10 @@ pub fn build_from_triangulation(
     parts.into_par_iter().for_each(|(c0, tp, tv)| {
         let mut k = 0;
         for c in c0..(c0 + BLOCK).min(nc) {
-            for j in 0..4 {
-                let nb = tri.neighbors[c][j];
+            for (&nb, fv) in tri.neighbors[c].iter().zip(&FACET_VERTICES) {
                 if nb != NO_CELL && nb as usize > c {
                     tp[k] = [c as u32, nb];
-                    tv[k] = FACET_VERTICES[j].map(|i| tri.cells[c][i]);
+                    tv[k] = fv.map(|i| tri.cells[c][i]);
                     k += 1;
                 }
             }
