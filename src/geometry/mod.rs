@@ -132,11 +132,19 @@ pub fn triangulate(
     }
     let mut b = regular::Builder::new(&pts, &h, &keys, 8 * nv)?;
     let mut hidden = Vec::new();
-    for v in WALLS..nv as u32 {
-        if !b.insert(v)? {
-            hidden.push(keys[v as usize]);
-        }
-    }
+    // The Hilbert ranks for the output order are sorted beside the (serial) insertion.
+    let (inserted, ranks) = rayon::join(
+        || -> Result<(), GeometryError> {
+            for v in WALLS..nv as u32 {
+                if !b.insert(v)? {
+                    hidden.push(keys[v as usize]);
+                }
+            }
+            Ok(())
+        },
+        || sort::hilbert_ranks(&hkeys),
+    );
+    inserted?;
     hidden.extend(b.removed.iter().map(|&v| keys[v as usize]));
     hidden.sort_unstable();
     // Compact (drop dead and all-wall cells) in a spatially coherent order: cells sorted by the
@@ -144,7 +152,6 @@ pub fn triangulate(
     // that pores and throats close in space are close in memory, which the network build and
     // the drainage traversals rely on for cache locality. Deterministic: depends only on the
     // input.
-    let ranks = sort::hilbert_ranks(&hkeys);
     let n = centers.len();
     let cell_rank = |t: &[u32; 4]| {
         t.iter()

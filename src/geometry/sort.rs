@@ -2,6 +2,8 @@
 //! 3-D Hilbert curve (Skilling 2004, "Programming the Hilbert curve"). Deterministic: the
 //! random round assignment uses a fixed-seed SplitMix64 generator.
 
+use rayon::prelude::*;
+
 /// Bits per axis of the Hilbert key (3 × 21 = 63 bits).
 const BITS: u32 = 21;
 /// A round keeps this fraction of the remaining points for earlier rounds (BRIO ratio).
@@ -78,7 +80,7 @@ pub fn hilbert_keys(points: &[[f64; 3]]) -> Vec<u64> {
         0.0
     };
     points
-        .iter()
+        .par_iter()
         .map(|p| {
             let mut q = [0u32; 3];
             for k in 0..3 {
