@@ -22,7 +22,8 @@
 //!   sphere of radius 50000·L_y cancels terms of order R_f² down to r²: its result changes by
 //!   up to 8.5e-4 relative with the mere order of the three vertices. Our plane formula is
 //!   exact; the test asserts the deviation stays within that round-off spread.
-//! * Solid angles use atan2 (valid beyond π); YADE's |2 atan(·)| folds angles > π.
+//! * Solid angles use the atan2 form (valid beyond π; `vec3::angle`); YADE's |2 atan(·)|
+//!   folds angles > π.
 //! * Cells with two walls on the same axis (a sample one grain thick) get volume 0, and a
 //!   cell touching both y walls is classed NW reservoir (YADE assigns `boundingCells[3]` last).
 
