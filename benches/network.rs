@@ -91,7 +91,7 @@ fn main() {
                 .build()
                 .expect("pool");
             pool.install(|| {
-                let reps = if n > 20_000 { 2 } else { 3 };
+                let reps = if n > 20_000 { 5 } else { 7 };
                 let (t_tri, c_tri, tri) = time(reps, || {
                     porestudy::geometry::triangulate(&p.centers, &p.radii, &p.bbox)
                         .expect("triangulate")
