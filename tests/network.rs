@@ -755,6 +755,83 @@ fn bad_inputs_are_errors() {
 }
 
 #[test]
+fn throat_numbering_is_consistent_and_corrupt_triangulations_are_rejected() {
+    let (c, r, bbox) = small_packing(3, 5);
+    let tri = brute_triangulation(&c, &r, &bbox);
+    let opts = NetworkOptions::default();
+    let net = build_from_triangulation(&c, &r, &bbox, &tri, &opts).unwrap();
+    // Every shared facet is one throat, numbered from the lower cell in (cell, facet) order.
+    let shared: usize = tri
+        .neighbors
+        .iter()
+        .flatten()
+        .filter(|&&n| n != NO_CELL)
+        .count();
+    assert_eq!(2 * net.n_throats(), shared);
+    let mut expected = 0u32;
+    for (p, ids) in net.pore_throats.iter().enumerate() {
+        for (j, &t) in ids.iter().enumerate() {
+            let nb = tri.neighbors[p][j];
+            if nb == NO_CELL {
+                assert_eq!(t, network::NO_THROAT);
+                continue;
+            }
+            let [a, b] = net.throat_pores[t as usize];
+            assert_eq!(
+                [a, b],
+                [p.min(nb as usize) as u32, p.max(nb as usize) as u32]
+            );
+            if (nb as usize) > p {
+                assert_eq!(t, expected);
+                expected += 1;
+            }
+            let mut fv: Vec<u32> = (0..4)
+                .filter(|&i| i != j)
+                .map(|i| tri.cells[p][i])
+                .collect();
+            let mut tv = net.throat_vertices[t as usize].to_vec();
+            fv.sort_unstable();
+            tv.sort_unstable();
+            assert_eq!(fv, tv);
+        }
+    }
+    let err = |t: &Triangulation| {
+        build_from_triangulation(&c, &r, &bbox, t, &opts)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    // (a) a one-sided neighbour link
+    let (p, j) = (0..tri.cells.len())
+        .flat_map(|p| (0..4).map(move |j| (p, j)))
+        .find(|&(p, j)| tri.neighbors[p][j] != NO_CELL)
+        .unwrap();
+    let q = tri.neighbors[p][j] as usize;
+    let far = (0..tri.cells.len())
+        .find(|&x| x != p && x != q && !tri.neighbors[p].contains(&(x as u32)))
+        .unwrap();
+    let mut t1 = tri.clone();
+    t1.neighbors[p][j] = far as u32;
+    assert!(
+        err(&t1).contains("mutual") || err(&t1).contains("share"),
+        "{}",
+        err(&t1)
+    );
+    // (b) mutual neighbours that do not share the facet's vertices
+    let mut t2 = tri.clone();
+    let k = (0..4).find(|&i| i != j).unwrap();
+    t2.cells[p][k] = (0..(WALLS + c.len() as u32))
+        .find(|v| !tri.cells[p].contains(v) && !tri.cells[q].contains(v))
+        .unwrap();
+    assert!(err(&t2).contains("share"), "{}", err(&t2));
+    // (c) the same neighbour across two facets
+    let mut t3 = tri.clone();
+    let j2 = (0..4).find(|&i| i != j).unwrap();
+    t3.neighbors[p][j2] = q as u32;
+    assert!(!err(&t3).is_empty());
+}
+
+#[test]
 fn brent_needs_few_evaluations() {
     // Cost guard: Brent from the [r_min, r_max] bracket converges in a handful of ΔF calls.
     let packing = read_packing("packing_N1000.txt");
@@ -796,7 +873,8 @@ fn brent_needs_few_evaluations() {
     }
     let mean = calls as f64 / solves as f64;
     eprintln!("mean ΔF evaluations per throat: {mean}");
-    assert!(mean < 14.0, "{mean}");
+    // 3.3 with Brent on r·ΔF (both bounds included); 4.8 before, on ΔF itself.
+    assert!(mean < 4.0, "{mean}");
 }
 
 #[test]

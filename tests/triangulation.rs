@@ -554,3 +554,43 @@ fn wall_vertices_follow_yade() {
         }
     }
 }
+
+#[test]
+fn cells_are_listed_in_a_spatially_coherent_order() {
+    // Cells are sorted along a Hilbert curve of their spheres, so neighbouring cells are
+    // close in memory: in a random order the median index gap would be ≈ n/3.
+    let mut s = 12345u64;
+    let mut u = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let m = 14;
+    let mut centers = Vec::new();
+    let mut radii = Vec::new();
+    // shuffled file order: the output order must not depend on it
+    let mut ids: Vec<usize> = (0..m * m * m).collect();
+    for i in (1..ids.len()).rev() {
+        ids.swap(i, (u() * (i + 1) as f64) as usize % (i + 1));
+    }
+    for &k in &ids {
+        let (x, y, z) = (k % m, (k / m) % m, k / (m * m));
+        centers.push([x, y, z].map(|a| a as f64 + 0.5 + 0.3 * (u() - 0.5)));
+        radii.push(0.3 + 0.15 * u());
+    }
+    let walls = Aabb::new([0.0; 3], [m as f64; 3]);
+    let tri = triangulate(&centers, &radii, &walls).unwrap();
+    let n = tri.cells.len();
+    let mut gaps: Vec<usize> = (0..n)
+        .flat_map(|c| tri.neighbors[c].iter().map(move |&b| (c, b)))
+        .filter(|&(_, b)| b != NO_CELL)
+        .map(|(c, b)| c.abs_diff(b as usize))
+        .collect();
+    gaps.sort_unstable();
+    let median = gaps[gaps.len() / 2];
+    assert!(
+        median * 200 < n,
+        "median neighbour index gap {median} of {n} cells"
+    );
+}
