@@ -98,22 +98,29 @@ pub fn build_from_triangulation(
         return Err(NetworkError::Triangulation("too many cells".into()));
     }
     let nv = n as u32 + WALLS;
-    for (c, cell) in tri.cells.iter().enumerate() {
+    // The first bad cell (parallel search, deterministic: `find_first`).
+    let bad_cell = |cell: &[u32; 4]| -> Option<&'static str> {
         if cell.iter().any(|&v| v >= nv) {
-            return Err(NetworkError::Triangulation(format!(
-                "cell {c}: vertex id out of range {cell:?}"
-            )));
+            Some("vertex id out of range")
+        } else if (0..4).any(|i| (i + 1..4).any(|j| cell[i] == cell[j])) {
+            Some("repeated vertex")
+        } else if cell.iter().all(|&v| v < WALLS) {
+            Some("only wall vertices")
+        } else {
+            None
         }
-        if (0..4).any(|i| (i + 1..4).any(|j| cell[i] == cell[j])) {
-            return Err(NetworkError::Triangulation(format!(
-                "cell {c}: repeated vertex {cell:?}"
-            )));
-        }
-        if cell.iter().all(|&v| v < WALLS) {
-            return Err(NetworkError::Triangulation(format!(
-                "cell {c}: only wall vertices"
-            )));
-        }
+    };
+    if let Some((c, why)) = tri
+        .cells
+        .par_iter()
+        .enumerate()
+        .filter_map(|(c, cell)| bad_cell(cell).map(|why| (c, why)))
+        .find_first(|_| true)
+    {
+        return Err(NetworkError::Triangulation(format!(
+            "cell {c}: {why} {:?}",
+            tri.cells[c]
+        )));
     }
     let walls = Walls::new(bbox);
     let resolve = |v: u32| vertex(v, centers, radii);

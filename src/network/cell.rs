@@ -168,7 +168,16 @@ pub fn power_center(sp: &[(V3, f64)], wk: &[usize], walls: &Walls) -> Option<V3>
         let a = Walls::axis(k);
         fixed[a] = Some(walls.coord[k] - p0[a]);
     }
-    let free: Vec<usize> = (0..3).filter(|&a| fixed[a].is_none()).collect();
+    // Free axes (no heap allocation: this runs once per pore).
+    let mut free_buf = [0usize; 3];
+    let mut n_free = 0;
+    for a in 0..3 {
+        if fixed[a].is_none() {
+            free_buf[n_free] = a;
+            n_free += 1;
+        }
+    }
+    let free = &free_buf[..n_free];
     let mut rows = [[0.0; 3]; 3];
     let mut rhs = [0.0; 3];
     for (i, &(pi, ri)) in sp.iter().enumerate().skip(1) {
