@@ -171,8 +171,8 @@ pub fn power_center(sp: &[(V3, f64)], wk: &[usize], walls: &Walls) -> Option<V3>
     // Free axes (no heap allocation: this runs once per pore).
     let mut free_buf = [0usize; 3];
     let mut n_free = 0;
-    for a in 0..3 {
-        if fixed[a].is_none() {
+    for (a, f) in fixed.iter().enumerate() {
+        if f.is_none() {
             free_buf[n_free] = a;
             n_free += 1;
         }
