@@ -18,6 +18,29 @@ use super::predicates::{PredicateStats, Predicates};
 use super::sort::splitmix;
 use super::{GeometryError, NO_CELL};
 
+/// `OTHER_TWO[i][k]`: the two indices of {0, 1, 2, 3} other than i and k (i ≠ k).
+const OTHER_TWO: [[[usize; 2]; 4]; 4] = {
+    let mut t = [[[0usize; 2]; 4]; 4];
+    let mut i = 0;
+    while i < 4 {
+        let mut k = 0;
+        while k < 4 {
+            let mut n = 0;
+            let mut m = 0;
+            while m < 4 {
+                if m != i && m != k && n < 2 {
+                    t[i][k][n] = m;
+                    n += 1;
+                }
+                m += 1;
+            }
+            k += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
 /// Marks a dead (free) cell in `cv`.
 const DEAD: u32 = u32::MAX;
 
@@ -318,16 +341,8 @@ impl<'a> Builder<'a> {
                     continue;
                 }
                 // Facet k contains p and the edge {verts[a], verts[b]}, a, b ∉ {i, k}.
-                let (mut a, mut b) = (NO_CELL, NO_CELL);
-                for (m, &v) in f.verts.iter().enumerate() {
-                    if m != i && m != k {
-                        if a == NO_CELL {
-                            a = v;
-                        } else {
-                            b = v;
-                        }
-                    }
-                }
+                let [ia, ib] = OTHER_TWO[i][k];
+                let (a, b) = (f.verts[ia], f.verts[ib]);
                 let key = ((a.min(b) as u64) << 32) | (a.max(b) as u64) | (1u64 << 63);
                 let mut slot = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
                 loop {
