@@ -1,6 +1,7 @@
-//! Drainage events + all observables on synthetic networks of the sizes of 10k- and
-//! 64k-sphere packings (~65k and ~420k pores) and on a 250,000-pore network (OpenPNM's
-//! benchmark size). Network build excluded.
+//! Drainage events + all observables on the real networks of 10k- and 64k-sphere packings (the
+//! YADE N4000 fixture tiled periodically and cropped, as benches/network.rs, built with
+//! `network::build`), on synthetic networks of the same pore counts (~65k and ~420k pores) and
+//! on a 250,000-pore synthetic network (OpenPNM's benchmark size). Network build excluded.
 //!
 //! Synthetic network: jittered cubic lattice of pores in a cube, each lattice edge kept with
 //! probability 2/3 (mean degree 4, as the tetrahedra of a regular triangulation), p̄_e = p_e·D̄/γ
@@ -8,17 +9,65 @@
 //! throats between two wall pores median 5 (wall effect, thesis §5.4.1).
 //!
 //! Run: `cargo bench --no-default-features --bench drainage`
+//! (`DRAINAGE_BENCH_ONLY=real` / `synthetic`: only those rows.)
 
 use porestudy::drainage::{solve, Cascade, DrainageSpec, Side, Trapping};
-use porestudy::network::{PoreClass, PoreNetwork};
+use porestudy::network::{self, NetworkOptions, PoreClass, PoreNetwork};
 use porestudy::observe::{self, LayerOptions, Shape, Subdomain};
-use porestudy::packing::Aabb;
+use porestudy::packing::{Aabb, Packing};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
 
 const GAMMA: f64 = 0.0728;
 const D_MEAN: f64 = 7.0e-4;
+const FIX: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/fixtures/yade/packing_N4000.txt"
+);
+
+/// The base packing tiled periodically (translations by the box size) and cropped to a box
+/// holding ≈ `n_target` spheres (copied from benches/network.rs).
+fn tiled(base: &Packing, n_target: usize) -> Packing {
+    let s = base.bbox.size();
+    let reps = ((n_target as f64 / base.len() as f64).cbrt().ceil() as usize).max(1);
+    // crop edge so that the crop holds ≈ n_target spheres
+    let frac = (n_target as f64 / (base.len() * reps * reps * reps) as f64).cbrt();
+    let max = [
+        base.bbox.min[0] + frac * reps as f64 * s[0],
+        base.bbox.min[1] + frac * reps as f64 * s[1],
+        base.bbox.min[2] + frac * reps as f64 * s[2],
+    ];
+    let mut centers = Vec::new();
+    let mut radii = Vec::new();
+    for i in 0..reps {
+        for j in 0..reps {
+            for k in 0..reps {
+                for (c, r) in base.centers.iter().zip(&base.radii) {
+                    let p = [
+                        c[0] + i as f64 * s[0],
+                        c[1] + j as f64 * s[1],
+                        c[2] + k as f64 * s[2],
+                    ];
+                    if (0..3).all(|a| p[a] < max[a]) {
+                        centers.push(p);
+                        radii.push(*r);
+                    }
+                }
+            }
+        }
+    }
+    Packing {
+        bbox: Aabb::new(base.bbox.min, max),
+        centers,
+        radii,
+    }
+}
+
+/// Number-mean diameter of a packing (D̄ of thesis eq. 4.1).
+fn d_mean(p: &Packing) -> f64 {
+    2.0 * p.radii.iter().sum::<f64>() / p.len() as f64
+}
 
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     // Box–Muller.
@@ -139,14 +188,20 @@ fn main() {
     );
     println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    // DRAINAGE_BENCH_SOLVE_ONLY=<pores>: only time `solve` (with-trap per-step) on one size, for
-    // profiling.
-    if let Some(n) = std::env::var("DRAINAGE_BENCH_SOLVE_ONLY")
-        .ok()
-        .and_then(|s| s.parse().ok())
-    {
-        let net = synthetic(n, 1);
-        let spec = DrainageSpec::yade(Trapping::With, Side::Open, D_MEAN);
+    // DRAINAGE_BENCH_SOLVE_ONLY=<pores> (synthetic) or real:<spheres>: only time `solve`
+    // (with-trap per-step) on one network, for profiling.
+    if let Ok(arg) = std::env::var("DRAINAGE_BENCH_SOLVE_ONLY") {
+        let (net, d) = match arg.strip_prefix("real:") {
+            Some(n) => {
+                let base =
+                    porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+                let p = tiled(&base, n.parse().expect("sphere count"));
+                let net = network::build(&p, &NetworkOptions::default()).expect("network build");
+                (net, d_mean(&p))
+            }
+            None => (synthetic(arg.parse().expect("pore count"), 1), D_MEAN),
+        };
+        let spec = DrainageSpec::yade(Trapping::With, Side::Open, d);
         let t = median_ms(
             || {
                 std::hint::black_box(solve(&net, &spec).unwrap());
@@ -156,14 +211,38 @@ fn main() {
         println!("solve only, {} pores: {t:.1} ms", net.n_pores());
         return;
     }
-    for (label, n) in [
-        ("10k spheres", 65_000),
-        ("64k spheres", 420_000),
-        ("OpenPNM size", 250_000),
-    ] {
-        let net = synthetic(n, 1);
+    let only = std::env::var("DRAINAGE_BENCH_ONLY").unwrap_or_default();
+    let mut nets: Vec<(String, PoreNetwork, f64)> = Vec::new();
+    if only.is_empty() || only == "real" {
+        let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+        for (label, n) in [
+            ("10k spheres (real)", 10_000),
+            ("64k spheres (real)", 64_000),
+        ] {
+            let p = tiled(&base, n);
+            let net = network::build(&p, &NetworkOptions::default()).expect("network build");
+            nets.push((format!("{label}, {} spheres", p.len()), net, d_mean(&p)));
+        }
+    }
+    if only.is_empty() || only == "synthetic" {
+        for (label, n) in [
+            ("10k-size synthetic", 65_000),
+            ("64k-size synthetic", 420_000),
+            ("OpenPNM size synthetic", 250_000),
+        ] {
+            nets.push((label.to_string(), synthetic(n, 1), D_MEAN));
+        }
+    }
+    for (label, net, d_mean) in &nets {
+        let (net, d_mean) = (net, *d_mean);
+        // 4×4×4 cube centres over the box, edges 0.1, 0.2, 0.25 of the smallest box edge.
         let centers = observe::lattice_centers(&net.bbox, 4);
-        let l = net.bbox.size()[0];
+        let l = net
+            .bbox
+            .size()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
         let doms: Vec<Subdomain> = [0.1, 0.2, 0.25]
             .iter()
             .flat_map(|&f| {
@@ -182,46 +261,46 @@ fn main() {
             ),
             ("with-trap continuous", Trapping::With, Cascade::Continuous),
         ] {
-            let mut spec = DrainageSpec::yade(trapping, Side::Open, D_MEAN);
+            let mut spec = DrainageSpec::yade(trapping, Side::Open, d_mean);
             spec.cascade = cascade;
             let reps = 3;
-            let mut ev = solve(&net, &spec).unwrap();
-            let t_solve = median_ms(|| ev = solve(&net, &spec).unwrap(), reps);
+            let mut ev = solve(net, &spec).unwrap();
+            let t_solve = median_ms(|| ev = solve(net, &spec).unwrap(), reps);
             let t_curve = median_ms(
                 || {
-                    std::hint::black_box(observe::curve(&net, &ev).unwrap());
+                    std::hint::black_box(observe::curve(net, &ev).unwrap());
                 },
                 reps,
             );
             let t_layers = median_ms(
                 || {
                     std::hint::black_box(
-                        observe::layers(&net, &ev, &LayerOptions::default()).unwrap(),
+                        observe::layers(net, &ev, &LayerOptions::default()).unwrap(),
                     );
                 },
                 reps,
             );
             let t_sub = median_ms(
                 || {
-                    std::hint::black_box(observe::subdomains(&net, &ev, &doms, false).unwrap());
+                    std::hint::black_box(observe::subdomains(net, &ev, &doms, false).unwrap());
                 },
                 reps,
             );
             let t_cl = median_ms(
                 || {
-                    std::hint::black_box(observe::trapped_clusters(&net, &ev).unwrap());
+                    std::hint::black_box(observe::trapped_clusters(net, &ev).unwrap());
                 },
                 reps,
             );
             let t_vtk = median_ms(
                 || {
                     let mut buf = Vec::with_capacity(64 << 20);
-                    observe::vtk::write_vtk(&mut buf, &net, &ev, ev.schedule.pc[120]).unwrap();
+                    observe::vtk::write_vtk(&mut buf, net, &ev, ev.schedule.pc[120]).unwrap();
                     std::hint::black_box(buf);
                 },
                 3,
             );
-            let c = observe::curve(&net, &ev).unwrap();
+            let c = observe::curve(net, &ev).unwrap();
             eprintln!(
                 "{label} {mode}: final sw {:.3}, D* at step 120 {:.3}",
                 c.sw.last().unwrap(),
