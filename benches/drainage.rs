@@ -211,6 +211,12 @@ fn main() {
         println!("solve only, {} pores: {t:.1} ms", net.n_pores());
         return;
     }
+    // DRAINAGE_BENCH_DIGEST=1: print a hash of every output (events and all observables, every
+    // mode, two schedules), to check that an optimisation leaves them bit-identical.
+    if std::env::var("DRAINAGE_BENCH_DIGEST").is_ok() {
+        digest();
+        return;
+    }
     let only = std::env::var("DRAINAGE_BENCH_ONLY").unwrap_or_default();
     let mut nets: Vec<(String, PoreNetwork, f64)> = Vec::new();
     if only.is_empty() || only == "real" {
@@ -315,4 +321,103 @@ fn main() {
         }
     }
     eprintln!("bench wall time {:.1} s", wall.elapsed().as_secs_f64());
+}
+
+/// Hash of the `Debug` text of a value (f64 `Debug` round-trips bits, −0.0 included).
+fn hash_of(x: &impl std::fmt::Debug) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    format!("{x:?}").hash(&mut h);
+    h.finish()
+}
+
+fn digest() {
+    use porestudy::drainage::Schedule;
+    let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+    let p = tiled(&base, 10_000);
+    let nets = [
+        (
+            "real 10k".to_string(),
+            network::build(&p, &NetworkOptions::default()).expect("build"),
+            d_mean(&p),
+        ),
+        ("synthetic 20k".to_string(), synthetic(20_000, 7), D_MEAN),
+    ];
+    let unit = GAMMA / D_MEAN;
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut irregular: Vec<f64> = (0..57).map(|_| unit * 14.0 * rng.random::<f64>()).collect();
+    irregular.sort_by(f64::total_cmp);
+    irregular[10] = irregular[9]; // a repeated value
+    irregular[30] = irregular[29];
+    for (label, net, d) in &nets {
+        let l = net
+            .bbox
+            .size()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let centers = observe::lattice_centers(&net.bbox, 4);
+        let mut doms: Vec<Subdomain> = Vec::new();
+        for &f in &[0.1, 0.2, 0.25] {
+            for &c in &centers {
+                doms.push(Subdomain {
+                    center: c,
+                    shape: Shape::Cube { side: f * l },
+                });
+                doms.push(Subdomain {
+                    center: c,
+                    shape: Shape::Sphere {
+                        radius: 0.6 * f * l,
+                    },
+                });
+            }
+        }
+        doms.push(Subdomain {
+            center: [0.0; 3],
+            shape: Shape::Cube { side: 0.3 * l },
+        });
+        doms.push(Subdomain {
+            center: [-1.0; 3],
+            shape: Shape::Sphere { radius: 0.1 * l },
+        });
+        doms.push(Subdomain {
+            center: centers[5],
+            shape: Shape::Cube { side: 4.0 * l },
+        });
+        for (sname, schedule) in [
+            ("yade", Schedule::yade_fixture()),
+            ("irregular", Schedule::Pascal(irregular.clone())),
+        ] {
+            for trapping in [Trapping::With, Trapping::Without] {
+                for cascade in [Cascade::PerStep, Cascade::Continuous] {
+                    for side in [Side::Open, Side::Closed, Side::ClosedThroats] {
+                        let mut spec = DrainageSpec::yade(trapping, side, *d);
+                        spec.cascade = cascade;
+                        spec.schedule = schedule.clone();
+                        let ev = solve(net, &spec).unwrap();
+                        let h = [
+                            hash_of(&ev),
+                            hash_of(&observe::curve(net, &ev).unwrap()),
+                            hash_of(&observe::layers(net, &ev, &LayerOptions::default()).unwrap()),
+                            hash_of(
+                                &observe::layers(
+                                    net,
+                                    &ev,
+                                    &LayerOptions {
+                                        n_layers: 7,
+                                        include_side: true,
+                                    },
+                                )
+                                .unwrap(),
+                            ),
+                            hash_of(&observe::subdomains(net, &ev, &doms, false).unwrap()),
+                            hash_of(&observe::subdomains(net, &ev, &doms, true).unwrap()),
+                            hash_of(&observe::trapped_clusters(net, &ev).unwrap()),
+                        ];
+                        println!("{label} {sname} {trapping:?} {cascade:?} {side:?}: {h:016x?}");
+                    }
+                }
+            }
+        }
+    }
 }
