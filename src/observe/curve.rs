@@ -1,6 +1,6 @@
 //! The per-step drainage curve: pc, p̄c, s_w, s_w with side pores, D* and counts.
 
-use super::{check, counted, saturation, steps_of, StepSums};
+use super::{check, saturation, StepIndex, StepSums};
 use crate::drainage::{DrainageError, Events, Side};
 use crate::network::{PoreClass, PoreNetwork};
 
@@ -30,43 +30,45 @@ pub struct Curve {
 /// The curve at every step of the events' schedule.
 pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageError> {
     check(network, events)?;
-    let n = network.n_pores();
-    let vol = |p: usize| network.pore_volume[p];
-    let interior: Vec<u32> = (0..n as u32)
-        .filter(|&p| counted(network, events, p as usize, false))
-        .collect();
-    let with_side: Vec<u32> = (0..n as u32)
-        .filter(|&p| counted(network, events, p as usize, true))
-        .collect();
-    let nw_res_or_invadable: Vec<u32> = (0..n as u32)
-        .filter(|&p| events.invaded_at[p as usize] < f64::INFINITY)
-        .collect();
-    let non_res: Vec<u32> = (0..n as u32)
-        .filter(|&p| {
-            !matches!(
-                network.pore_class[p as usize],
-                PoreClass::WReservoir | PoreClass::NwReservoir
-            )
-        })
-        .collect();
-    let inv_step = steps_of(events, &events.invaded_at);
-    let trap_step = steps_of(events, &events.trapped_at);
-    let sw_in = StepSums::new(events, &interior, &inv_step, vol);
-    let sw_side = StepSums::new(events, &with_side, &inv_step, vol);
-    let invaded = StepSums::new(events, &non_res, &inv_step, |_| 1.0);
-    let trapped = StepSums::new(events, &non_res, &trap_step, |_| 1.0);
-
-    // Running min/max of the power-centre y over NW pores, by first step.
+    // One pass over the pores (ascending id, so every sum has a fixed order): W volume by
+    // first invasion step over interior and interior + side pores, invaded / trapped counts of
+    // non-reservoir pores, and the y-range of the NW pores by first step.
     let k_max = events.schedule.pc.len();
+    let idx = StepIndex::new(events);
+    let mut sw_in = StepSums::new(k_max);
+    let mut sw_side = StepSums::new(k_max);
+    let mut invaded = vec![0usize; k_max + 1];
+    let mut trapped = vec![0usize; k_max + 1];
     let mut lo = vec![f64::INFINITY; k_max + 1];
     let mut hi = vec![f64::NEG_INFINITY; k_max + 1];
-    for &p in &nw_res_or_invadable {
-        let s = inv_step[p as usize] as usize;
-        let y = network.pore_center[p as usize][1];
-        lo[s] = lo[s].min(y);
-        hi[s] = hi[s].max(y);
+    let side_counted = events.side != Side::Closed;
+    for (p, class) in network.pore_class.iter().enumerate() {
+        let inv = events.invaded_at[p];
+        let s = idx.step(inv);
+        let v = network.pore_volume[p];
+        match class {
+            PoreClass::Interior => {
+                sw_in.add(s, v);
+                sw_side.add(s, v);
+            }
+            PoreClass::Side if side_counted => sw_side.add(s, v),
+            _ => {}
+        }
+        if matches!(class, PoreClass::Interior | PoreClass::Side) {
+            invaded[s as usize] += 1;
+            trapped[idx.step(events.trapped_at[p]) as usize] += 1;
+        }
+        if inv < f64::INFINITY {
+            let y = network.pore_center[p][1];
+            let s = s as usize;
+            lo[s] = lo[s].min(y);
+            hi[s] = hi[s].max(y);
+        }
     }
+    let (sw_in, sw_side) = (sw_in.finish(), sw_side.finish());
     for i in 1..=k_max {
+        invaded[i] += invaded[i - 1];
+        trapped[i] += trapped[i - 1];
         lo[i] = lo[i].min(lo[i - 1]);
         hi[i] = hi[i].max(hi[i - 1]);
     }
@@ -91,8 +93,8 @@ pub fn curve(network: &PoreNetwork, events: &Events) -> Result<Curve, DrainageEr
         } else {
             0.0
         });
-        c.n_invaded.push(invaded.at(k).0 as u32);
-        c.n_trapped.push(trapped.at(k).0 as u32);
+        c.n_invaded.push(invaded[k] as u32);
+        c.n_trapped.push(trapped[k] as u32);
     }
     Ok(c)
 }

@@ -1,7 +1,7 @@
 //! Layer profiles along the drainage axis y (thesis §5.4, fig. 5.9: 10 layers, ID-1 at the W
 //! reservoir): per layer its porosity and, per step, its W saturation.
 
-use super::{check, counted, saturation, steps_of, StepSums};
+use super::{check, counted, saturation, StepIndex, StepSums};
 use crate::drainage::{DrainageError, Events};
 use crate::network::PoreNetwork;
 
@@ -59,7 +59,14 @@ pub fn layers(
     }
     let y0 = network.bbox.min[1];
     let dy = (network.bbox.max[1] - y0) / opts.n_layers as f64;
-    let mut members: Vec<Vec<u32>> = vec![Vec::new(); opts.n_layers];
+    // One pass over the pores (ascending id: fixed summation order per layer).
+    let k_max = events.schedule.pc.len();
+    let idx = StepIndex::new(events);
+    let mut prefixes: Vec<StepSums> = (0..opts.n_layers).map(|_| StepSums::new(k_max)).collect();
+    let mut n_members = vec![0u32; opts.n_layers];
+    // Σ void, Σ total per layer (from −0.0, as `Iterator::sum`).
+    let mut void = vec![-0.0f64; opts.n_layers];
+    let mut total = vec![-0.0f64; opts.n_layers];
     for p in 0..network.n_pores() {
         if !counted(network, events, p, opts.include_side) {
             continue;
@@ -72,24 +79,18 @@ pub fn layers(
         let i = f as usize;
         let (lo, hi) = (y0 + i as f64 * dy, y0 + (i + 1) as f64 * dy);
         if lo < y && y < hi {
-            members[i].push(p as u32);
+            let v = network.pore_volume[p];
+            prefixes[i].add(idx.step(events.invaded_at[p]), v);
+            n_members[i] += 1;
+            void[i] += v;
+            total[i] += network.pore_total_volume[p];
         }
     }
-    let inv_step = steps_of(events, &events.invaded_at);
-    let prefixes: Vec<StepSums> = members
-        .iter()
-        .map(|m| StepSums::new(events, m, &inv_step, |p| network.pore_volume[p]))
-        .collect();
-    let porosity: Vec<f64> = members
-        .iter()
-        .map(|m| {
-            let void: f64 = m.iter().map(|&p| network.pore_volume[p as usize]).sum();
-            let total: f64 = m
-                .iter()
-                .map(|&p| network.pore_total_volume[p as usize])
-                .sum();
-            if total > 0.0 {
-                void / total
+    let prefixes: Vec<StepSums> = prefixes.into_iter().map(StepSums::finish).collect();
+    let porosity: Vec<f64> = (0..opts.n_layers)
+        .map(|i| {
+            if total[i] > 0.0 {
+                void[i] / total[i]
             } else {
                 f64::NAN
             }
@@ -105,7 +106,7 @@ pub fn layers(
             out.porosity.push(porosity[i]);
             let (_, v) = pre.at(k);
             out.sw.push(saturation(pre.total(), v));
-            out.n_pores.push(members[i].len() as u32);
+            out.n_pores.push(n_members[i]);
         }
     }
     Ok(out)

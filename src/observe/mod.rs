@@ -57,59 +57,135 @@ pub(crate) fn check(network: &PoreNetwork, events: &Events) -> Result<(), Draina
 }
 
 /// First schedule step at which an event recorded at `at` has happened (`len` if never):
-/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]).
-#[inline]
-pub(crate) fn first_step(events: &Events, at: f64) -> usize {
-    let pc = &events.schedule.pc;
-    match events.cascade {
-        crate::drainage::Cascade::PerStep => pc.partition_point(|&x| x < at),
-        crate::drainage::Cascade::Continuous => pc.partition_point(|&x| x <= at),
-    }
+/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]). Built once per call
+/// of an observable; [`StepIndex::step`] is the exact `partition_point` of the schedule, found
+/// by a walk from a guess read off a uniform table over the schedule's range (O(1) per pore
+/// for evenly spaced schedules instead of a binary search).
+pub(crate) struct StepIndex<'a> {
+    pc: &'a [f64],
+    strict: bool,
+    lo: f64,
+    scale: f64,
+    guess: Vec<u32>,
 }
 
-/// [`first_step`] of every pore's event.
-pub(crate) fn steps_of(events: &Events, at: &[f64]) -> Vec<u32> {
-    at.iter().map(|&a| first_step(events, a) as u32).collect()
+impl<'a> StepIndex<'a> {
+    pub fn new(events: &'a Events) -> Self {
+        let pc = &events.schedule.pc[..];
+        let strict = events.cascade == crate::drainage::Cascade::Continuous;
+        let (lo, hi) = match (pc.first(), pc.last()) {
+            (Some(&a), Some(&b)) => (a, b),
+            _ => (0.0, 0.0),
+        };
+        let cells = 2 * pc.len() + 1;
+        let span = hi - lo;
+        let scale = if span > 0.0 && span.is_finite() {
+            cells as f64 / span
+        } else {
+            0.0
+        };
+        let mut idx = Self {
+            pc,
+            strict,
+            lo,
+            scale,
+            guess: Vec::new(),
+        };
+        let mut guess = Vec::with_capacity(cells + 1);
+        let mut i = 0usize;
+        for c in 0..=cells {
+            // Any guess is correct (the walk is exact); this one is the partition point of the
+            // cell's lower edge.
+            let edge = if scale > 0.0 {
+                lo + c as f64 / scale
+            } else {
+                lo
+            };
+            while i < pc.len() && idx.before(pc[i], edge) {
+                i += 1;
+            }
+            guess.push(i as u32);
+        }
+        idx.guess = guess;
+        idx
+    }
+    /// Whether step value `x` comes before an event at `at` (the event has not happened).
+    #[inline]
+    fn before(&self, x: f64, at: f64) -> bool {
+        if self.strict {
+            x <= at
+        } else {
+            x < at
+        }
+    }
+    /// [`first_step`] of an event at `at`.
+    #[inline]
+    pub fn step(&self, at: f64) -> u32 {
+        let k = self.pc.len();
+        if at.is_nan() || at == f64::NEG_INFINITY {
+            return 0; // no schedule value precedes it
+        }
+        if at == f64::INFINITY {
+            return k as u32; // every finite value precedes it
+        }
+        let f = (at - self.lo) * self.scale;
+        let c = if f > 0.0 {
+            (f as usize).min(self.guess.len() - 1)
+        } else {
+            0
+        };
+        let mut i = self.guess[c] as usize;
+        while i > 0 && !self.before(self.pc[i - 1], at) {
+            i -= 1;
+        }
+        while i < k && self.before(self.pc[i], at) {
+            i += 1;
+        }
+        i as u32
+    }
 }
 
 /// Per schedule step, the number of members whose event has happened and the total weight of
 /// those whose event has **not** happened (so a fully drained set has exactly 0): a histogram
-/// over first steps (members in the given order, so sums are deterministic), then prefix /
-/// suffix sums over steps. O(m log K + K).
+/// over first steps (members added in pore order, so sums are deterministic), then prefix /
+/// suffix sums over steps. O(m + K).
 pub(crate) struct StepSums {
     count: Vec<usize>,
-    /// `rest[k]` = weight of the members whose event has not happened at step k.
+    /// Histogram, then (after [`StepSums::finish`]) `rest[k]` = weight of the members whose
+    /// event has not happened at step k.
     rest: Vec<f64>,
     total: f64,
 }
 
 impl StepSums {
-    /// `step_of[p]` = [`first_step`] of the member's event.
-    pub fn new(
-        events: &Events,
-        members: &[u32],
-        step_of: &[u32],
-        w_of: impl Fn(usize) -> f64,
-    ) -> Self {
-        let k = events.schedule.pc.len();
-        let mut count = vec![0usize; k + 1];
-        let mut sum = vec![0.0f64; k + 1];
-        let mut total = 0.0;
-        for &p in members {
-            let s = step_of[p as usize] as usize;
-            let w = w_of(p as usize);
-            count[s] += 1;
-            sum[s] += w;
-            total += w;
+    /// Empty sums over a schedule of `k` steps.
+    pub fn new(k: usize) -> Self {
+        Self {
+            count: vec![0; k + 1],
+            rest: vec![0.0; k + 1],
+            total: 0.0,
         }
+    }
+    /// Add a member whose event happens first at step `s` (`k` = never), of weight `w`.
+    #[inline]
+    pub fn add(&mut self, s: u32, w: f64) {
+        self.count[s as usize] += 1;
+        self.rest[s as usize] += w;
+        self.total += w;
+    }
+    /// Turn the histograms into prefix counts / suffix weights.
+    pub fn finish(mut self) -> Self {
+        let k = self.count.len() - 1;
         for i in 1..=k {
-            count[i] += count[i - 1];
+            self.count[i] += self.count[i - 1];
         }
+        let sum = std::mem::take(&mut self.rest);
         let mut rest = vec![0.0f64; k + 1];
         for i in (0..k).rev() {
             rest[i] = rest[i + 1] + sum[i + 1];
         }
-        Self { count, rest, total }
+        self.rest = rest;
+        self
     }
     /// (count of happened, weight of not happened) at schedule step `k`.
     pub fn at(&self, k: usize) -> (usize, f64) {
@@ -118,6 +194,18 @@ impl StepSums {
     pub fn total(&self) -> f64 {
         self.total
     }
+}
+
+/// Suffix sums of a weight histogram over steps `0..=k` (`hist[s]` = weight of the members
+/// first happening at step s): `rest[i]` = Σ_{s > i} hist[s], the same recurrence as
+/// [`StepSums::finish`].
+pub(crate) fn suffix_rest(hist: &[f64]) -> Vec<f64> {
+    let k = hist.len() - 1;
+    let mut rest = vec![0.0f64; k + 1];
+    for i in (0..k).rev() {
+        rest[i] = rest[i + 1] + hist[i + 1];
+    }
+    rest
 }
 
 /// W saturation of a pore set from its total volume and W volume (NaN if empty).

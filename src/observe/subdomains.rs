@@ -7,7 +7,7 @@
 //! Σ void / Σ total volume of those pores, i.e. the solid volume is that of the same pores
 //! (as YADE does), not an exact clip of the spheres by the subdomain.
 
-use super::{check, counted, saturation, steps_of, StepSums};
+use super::{check, counted, saturation, suffix_rest, StepIndex};
 use crate::drainage::{DrainageError, Events};
 use crate::network::PoreNetwork;
 use crate::packing::Aabb;
@@ -95,8 +95,9 @@ pub fn subdomains(
             expected: network.n_pores(),
         });
     }
-    // Counted pores bucketed in a uniform g×g×g grid over the box: each subdomain only scans
-    // the buckets its bounding cube overlaps.
+    // A uniform g×g×g grid over the box; each cell lists the subdomains whose bounding cube
+    // overlaps it. One pass over the counted pores in ascending id tests each pore against its
+    // cell's subdomains only, so every subdomain's sums run in pore-id order (deterministic).
     let bb = &network.bbox;
     let ext = bb.size();
     let g = ((network.n_pores() as f64 / 8.0).cbrt().ceil() as usize).clamp(1, 64);
@@ -112,61 +113,83 @@ pub fn subdomains(
             (f as usize).min(g - 1)
         }
     };
-    let mut bucket_start = vec![0usize; g * g * g + 1];
-    let mut pore_bucket = Vec::new();
-    for p in 0..network.n_pores() {
-        if counted(network, events, p, include_side) {
-            let c = network.pore_center[p];
-            let b = cell_of(c[0], 0) + g * (cell_of(c[1], 1) + g * cell_of(c[2], 2));
-            bucket_start[b + 1] += 1;
-            pore_bucket.push((p as u32, b));
-        }
-    }
-    for b in 0..g * g * g {
-        bucket_start[b + 1] += bucket_start[b];
-    }
-    let mut fill = bucket_start.clone();
-    let mut bucketed = vec![0u32; pore_bucket.len()];
-    for &(p, b) in &pore_bucket {
-        bucketed[fill[b]] = p;
-        fill[b] += 1;
-    }
-    let mut members: Vec<Vec<u32>> = Vec::with_capacity(domains.len());
-    let mut porosity = Vec::with_capacity(domains.len());
-    for d in domains {
-        let h = 0.5 * d.shape.size();
-        let lo = [0, 1, 2].map(|k| cell_of(d.center[k] - h, k));
-        let hi = [0, 1, 2].map(|k| cell_of(d.center[k] + h, k));
-        let mut inside: Vec<u32> = Vec::new();
-        for k in lo[2]..=hi[2] {
-            for j in lo[1]..=hi[1] {
-                for i in lo[0]..=hi[0] {
-                    let b = i + g * (j + g * k);
-                    for &p in &bucketed[bucket_start[b]..bucket_start[b + 1]] {
-                        if d.shape.contains(d.center, network.pore_center[p as usize]) {
-                            inside.push(p);
-                        }
-                    }
+    let ranges: Vec<([usize; 3], [usize; 3])> = domains
+        .iter()
+        .map(|d| {
+            let h = 0.5 * d.shape.size();
+            (
+                [0, 1, 2].map(|k| cell_of(d.center[k] - h, k)),
+                [0, 1, 2].map(|k| cell_of(d.center[k] + h, k)),
+            )
+        })
+        .collect();
+    let mut cell_start = vec![0u32; g * g * g + 1];
+    let each_cell = |r: &([usize; 3], [usize; 3]), f: &mut dyn FnMut(usize)| {
+        for k in r.0[2]..=r.1[2] {
+            for j in r.0[1]..=r.1[1] {
+                for i in r.0[0]..=r.1[0] {
+                    f(i + g * (j + g * k));
                 }
             }
         }
-        inside.sort_unstable(); // pore-id order: fixed summation order
-        let void: f64 = inside
-            .iter()
-            .map(|&p| network.pore_volume[p as usize])
-            .sum();
-        let total: f64 = inside
-            .iter()
-            .map(|&p| network.pore_total_volume[p as usize])
-            .sum();
-        porosity.push(if total > 0.0 { void / total } else { f64::NAN });
-        members.push(inside);
+    };
+    for r in &ranges {
+        each_cell(r, &mut |b| cell_start[b + 1] += 1);
     }
-    let inv_step = steps_of(events, &events.invaded_at);
-    let prefixes: Vec<StepSums> = members
-        .iter()
-        .map(|m| StepSums::new(events, m, &inv_step, |p| network.pore_volume[p]))
+    for b in 0..g * g * g {
+        cell_start[b + 1] += cell_start[b];
+    }
+    let mut fill = cell_start.clone();
+    let mut cell_domains = vec![0u32; cell_start[g * g * g] as usize];
+    for (i, r) in ranges.iter().enumerate() {
+        each_cell(r, &mut |b| {
+            cell_domains[fill[b] as usize] = i as u32;
+            fill[b] += 1;
+        });
+    }
+    let k_max = events.schedule.pc.len();
+    let idx = StepIndex::new(events);
+    let nd = domains.len();
+    let mut n_pores = vec![0u32; nd];
+    // Σ void and Σ total from −0.0 (as `Iterator::sum`), Σ W weight from 0.0 (as StepSums).
+    let mut void = vec![-0.0f64; nd];
+    let mut total = vec![-0.0f64; nd];
+    let mut weight = vec![0.0f64; nd];
+    let mut hist = vec![0.0f64; nd * (k_max + 1)];
+    for p in 0..network.n_pores() {
+        if !counted(network, events, p, include_side) {
+            continue;
+        }
+        let c = network.pore_center[p];
+        let b = cell_of(c[0], 0) + g * (cell_of(c[1], 1) + g * cell_of(c[2], 2));
+        let cands = &cell_domains[cell_start[b] as usize..cell_start[b + 1] as usize];
+        if cands.is_empty() {
+            continue;
+        }
+        let s = idx.step(events.invaded_at[p]) as usize;
+        let (v, tv) = (network.pore_volume[p], network.pore_total_volume[p]);
+        for &i in cands {
+            let d = &domains[i as usize];
+            if d.shape.contains(d.center, c) {
+                let i = i as usize;
+                n_pores[i] += 1;
+                void[i] += v;
+                total[i] += tv;
+                weight[i] += v;
+                hist[i * (k_max + 1) + s] += v;
+            }
+        }
+    }
+    let porosity: Vec<f64> = (0..nd)
+        .map(|i| {
+            if total[i] > 0.0 {
+                void[i] / total[i]
+            } else {
+                f64::NAN
+            }
+        })
         .collect();
+    let rest: Vec<Vec<f64>> = hist.chunks(k_max + 1).map(suffix_rest).collect();
     let mut out = Subdomains::default();
     for k in 0..events.schedule.pc.len() {
         for (i, d) in domains.iter().enumerate() {
@@ -177,10 +200,9 @@ pub fn subdomains(
             out.center_z.push(d.center[2]);
             out.size.push(d.shape.size());
             out.is_sphere.push(matches!(d.shape, Shape::Sphere { .. }));
-            out.n_pores.push(members[i].len() as u32);
+            out.n_pores.push(n_pores[i]);
             out.porosity.push(porosity[i]);
-            let (_, v) = prefixes[i].at(k);
-            out.sw.push(saturation(prefixes[i].total(), v));
+            out.sw.push(saturation(weight[i], rest[i][k]));
         }
     }
     Ok(out)
