@@ -71,6 +71,97 @@ pub fn validate(network: &PoreNetwork) -> Result<(), DrainageError> {
     Ok(())
 }
 
+/// Pore roles in a side mode.
+pub struct Roles {
+    /// Can be invaded (Interior or Side, not inert).
+    pub invadable: Vec<bool>,
+    /// Takes part in the W phase (not NW reservoir, not inert).
+    pub w_member: Vec<bool>,
+    pub w_reservoir: Vec<bool>,
+}
+
+impl Roles {
+    pub fn new(network: &PoreNetwork, side: Side) -> Self {
+        let class = &network.pore_class;
+        let inert = |c: PoreClass| side == Side::Closed && c == PoreClass::Side;
+        Self {
+            invadable: class
+                .iter()
+                .map(|&c| matches!(c, PoreClass::Interior | PoreClass::Side) && !inert(c))
+                .collect(),
+            w_member: class
+                .iter()
+                .map(|&c| c != PoreClass::NwReservoir && !inert(c))
+                .collect(),
+            w_reservoir: class.iter().map(|&c| c == PoreClass::WReservoir).collect(),
+        }
+    }
+}
+
+/// Whether throat `t` (between distinct pores `a`, `b`) is open to the NW phase in the side
+/// mode: NaN or +∞ entry pressures never are (YADE: NaN radii are impermeable, yade-2pfv.md
+/// §7.9).
+#[inline]
+fn passable(network: &PoreNetwork, side: Side, t: usize, a: usize, b: usize) -> bool {
+    let pe = network.throat_entry_pressure[t];
+    let inert = |p: usize| side == Side::Closed && network.pore_class[p] == PoreClass::Side;
+    !(pe.is_nan() || pe == f64::INFINITY)
+        && match side {
+            Side::Open => true,
+            Side::Closed => !inert(a) && !inert(b),
+            // Closed when both pores have a wall vertex (yade-2pfv.md §3).
+            Side::ClosedThroats => network.pore_walls[a] == 0 || network.pore_walls[b] == 0,
+        }
+}
+
+/// Invasion edges for the per-step cascade without pore-body criterion, where the key of a
+/// throat is the same in both directions: the throats between two pores that are each
+/// invadable or NW reservoir (at least one invadable), open in the side mode, whose step
+/// `key(p_e)` is below `k_max`; returned grouped by step (`edges[start[k]..start[k+1]]`, throat
+/// order inside a step). Entering a non-invadable pore is never possible, and a throat leaving
+/// one is only usable from the NW reservoir, so these are exactly the usable throats of the
+/// directed graph of [`Graphs::build`].
+pub fn step_edges(
+    network: &PoreNetwork,
+    side: Side,
+    roles: &Roles,
+    k_max: u32,
+    key: impl Fn(f64) -> u32,
+) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let class = &network.pore_class;
+    let reach = |p: usize| roles.invadable[p] || class[p] == PoreClass::NwReservoir;
+    let mut tkey = vec![k_max; network.n_throats()];
+    let mut start = vec![0u32; k_max as usize + 2];
+    for (t, &[a, b]) in network.throat_pores.iter().enumerate() {
+        let (ai, bi) = (a as usize, b as usize);
+        if ai == bi
+            || !(roles.invadable[ai] || roles.invadable[bi])
+            || !(reach(ai) && reach(bi))
+            || !passable(network, side, t, ai, bi)
+        {
+            continue;
+        }
+        let k = key(network.throat_entry_pressure[t]);
+        if k < k_max {
+            tkey[t] = k;
+            start[k as usize + 1] += 1;
+        }
+    }
+    for k in 0..=k_max as usize {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut edges = vec![[0u32; 2]; start[k_max as usize] as usize];
+    for (&k, &ab) in tkey.iter().zip(&network.throat_pores) {
+        if k < k_max {
+            edges[fill[k as usize] as usize] = ab;
+            fill[k as usize] += 1;
+        }
+    }
+    start.truncate(k_max as usize + 1);
+    (start, edges)
+}
+
 impl<T: Copy + Default> Graphs<T> {
     /// Build with `key(threshold)` mapping an entry threshold (Pa) to the key type and `closed`
     /// marking impassable directions.
@@ -124,16 +215,7 @@ impl<T: Copy + Default> Graphs<T> {
                 continue;
             }
             let pe = network.throat_entry_pressure[t];
-            // NaN or +∞: never invadable (YADE: NaN radii are impermeable, yade-2pfv.md §7.9).
-            let passable = !(pe.is_nan() || pe == f64::INFINITY)
-                && match side {
-                    Side::Open => true,
-                    Side::Closed => !inert(ai) && !inert(bi),
-                    // Closed when both pores have a wall vertex (yade-2pfv.md §3).
-                    Side::ClosedThroats => {
-                        network.pore_walls[ai] == 0 || network.pore_walls[bi] == 0
-                    }
-                };
+            let passable = passable(network, side, t, ai, bi);
             let (inv_a, inv_b) = (passable && invadable(ai), passable && invadable(bi));
             let (k_ab, k_ba) = match (body, inv_a, inv_b) {
                 (_, false, false) => (closed, closed),

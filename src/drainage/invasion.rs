@@ -5,6 +5,7 @@
 //! a path of throats with p_e ≤ pc joins it to the NW reservoir. O((n + t) log t).
 
 use super::graph::Csr;
+use super::trapping::LinkForest;
 use crate::network::PoreClass;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -118,6 +119,35 @@ pub fn step_levels(invade: &Csr<u32>, class: &[PoreClass], k_max: usize) -> Vec<
             done[qi] = true;
             level[qi] = k as u32;
             push_edges(qi, k as u32, &mut buckets, &done);
+        }
+    }
+    level
+}
+
+/// [`step_levels`] for symmetric keys (per-step cascade, no pore-body criterion), from the
+/// throats grouped by step ([`super::graph::step_edges`]): Kruskal's algorithm in ascending
+/// step with the NW reservoir pores linked from the start, so a pore's first invasion step is
+/// the step of the union that joins it to the NW phase (the minimax path step, as the bucket
+/// queue computes it). O(n α(n) + t) and sequential over the throats. Returns the step per
+/// pore (`k_max` = never; 0 for NW-reservoir pores).
+pub fn step_levels_by_edges(
+    start: &[u32],
+    edges: &[[u32; 2]],
+    class: &[PoreClass],
+    k_max: usize,
+) -> Vec<u32> {
+    let n = class.len();
+    let mut level = vec![k_max as u32; n];
+    let mut forest = LinkForest::new(n);
+    for (p, c) in class.iter().enumerate() {
+        if *c == PoreClass::NwReservoir {
+            level[p] = 0;
+            forest.link(p as u32);
+        }
+    }
+    for (k, w) in start.windows(2).enumerate() {
+        for &[a, b] in &edges[w[0] as usize..w[1] as usize] {
+            forest.union(a, b, k as u32, &mut level);
         }
     }
     level

@@ -39,6 +39,7 @@ pub mod invasion;
 mod schedule;
 pub mod trapping;
 
+pub(crate) use schedule::StepLookup;
 pub use schedule::{PcSchedule, Schedule, PC_NORM_FLOOR};
 
 use crate::network::{PoreClass, PoreNetwork};
@@ -226,35 +227,31 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
     let pc = &schedule.pc;
     let k_max = pc.len();
     let body = spec.pore_body_pressure.as_deref();
-    // PerStep: graph keyed by throat step (first k with pc_k > threshold, strict as YADE),
-    // invaded by bucket queue; Continuous: keyed by threshold, invasion-percolation order by
-    // heap.
-    let (steps, inv, w_member, w_reservoir, adj_u32, adj_f64) = match spec.cascade {
-        Cascade::PerStep => {
-            let g = graph::Graphs::build(network, spec.side, body, k_max as u32, |x| {
-                pc.partition_point(|&v| v <= x) as u32
-            })?;
-            let steps = invasion::step_levels(&g.adj, &network.pore_class, k_max);
-            (
-                steps,
-                invasion::Invasion::default(),
-                g.w_member,
-                g.w_reservoir,
-                Some(g.adj),
-                None,
-            )
+    // PerStep: throats keyed by step (first k with pc_k > threshold, strict as YADE); without
+    // pore-body criterion the keys are symmetric and the throats, grouped by step, are unioned
+    // in ascending step (Kruskal), otherwise a directed graph is invaded by bucket queue.
+    // Continuous: keyed by threshold, invasion-percolation order by heap.
+    let step_of = StepLookup::new(pc, true);
+    let key = |x: f64| step_of.count(x);
+    let (steps, inv, w_member, w_reservoir) = match (spec.cascade, body) {
+        (Cascade::PerStep, None) => {
+            graph::validate(network)?;
+            let roles = graph::Roles::new(network, spec.side);
+            let (start, edges) = graph::step_edges(network, spec.side, &roles, k_max as u32, key);
+            let steps = invasion::step_levels_by_edges(&start, &edges, &network.pore_class, k_max);
+            let inv = invasion::Invasion::default();
+            (steps, inv, roles.w_member, roles.w_reservoir)
         }
-        Cascade::Continuous => {
+        (Cascade::PerStep, Some(_)) => {
+            let g = graph::Graphs::build(network, spec.side, body, k_max as u32, key)?;
+            let steps = invasion::step_levels(&g.adj, &network.pore_class, k_max);
+            let inv = invasion::Invasion::default();
+            (steps, inv, g.w_member, g.w_reservoir)
+        }
+        (Cascade::Continuous, _) => {
             let g = graph::Graphs::build(network, spec.side, body, f64::INFINITY, |x| x)?;
             let inv = invasion::bottleneck_order(&g.adj, &network.pore_class, n);
-            (
-                Vec::new(),
-                inv,
-                g.w_member,
-                g.w_reservoir,
-                None,
-                Some(g.adj),
-            )
+            (Vec::new(), inv, g.w_member, g.w_reservoir)
         }
     };
     let mut invaded_at = vec![f64::INFINITY; n];
@@ -297,12 +294,12 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                     add_level[p] = k as u32;
                 }
             }
-            let conn = match &adj_u32 {
-                Some(adj) => {
-                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, k_max)
-                }
-                None => Vec::new(),
-            };
+            let conn = trapping::last_connected_level(
+                &network.throat_pores,
+                &add_level,
+                &w_reservoir,
+                k_max,
+            );
             for p in 0..n {
                 if !w_member[p] || w_reservoir[p] {
                     continue;
@@ -335,12 +332,8 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                 pos[p as usize] = t;
                 add_level[p as usize] = t as u32;
             }
-            let conn = match &adj_f64 {
-                Some(adj) => {
-                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, m)
-                }
-                None => Vec::new(),
-            };
+            let conn =
+                trapping::last_connected_level(&network.throat_pores, &add_level, &w_reservoir, m);
             for p in 0..n {
                 if !w_member[p] || w_reservoir[p] {
                     continue;

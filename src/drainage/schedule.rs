@@ -96,3 +96,132 @@ impl PcSchedule {
         self.pc.is_empty()
     }
 }
+
+/// Exact `partition_point` over a non-decreasing schedule: [`StepLookup::count`]`(x)` = the
+/// number of values v with v < x (or v ≤ x when `inclusive`), found by a walk from a guess
+/// read off a uniform table over the schedule's range. Any guess gives the exact answer (the
+/// walk stops at the partition point); for evenly spaced schedules the walk is O(1) instead
+/// of a binary search with unpredictable branches.
+pub struct StepLookup<'a> {
+    pc: &'a [f64],
+    inclusive: bool,
+    lo: f64,
+    scale: f64,
+    guess: Vec<u32>,
+}
+
+impl<'a> StepLookup<'a> {
+    pub fn new(pc: &'a [f64], inclusive: bool) -> Self {
+        let (lo, hi) = match (pc.first(), pc.last()) {
+            (Some(&a), Some(&b)) => (a, b),
+            _ => (0.0, 0.0),
+        };
+        let cells = 2 * pc.len() + 1;
+        let span = hi - lo;
+        let scale = if span > 0.0 && span.is_finite() {
+            cells as f64 / span
+        } else {
+            0.0
+        };
+        let mut lookup = Self {
+            pc,
+            inclusive,
+            lo,
+            scale,
+            guess: Vec::new(),
+        };
+        let mut guess = Vec::with_capacity(cells + 1);
+        let mut i = 0usize;
+        for c in 0..=cells {
+            // The partition point of the cell's lower edge (any guess would do).
+            let edge = if scale > 0.0 {
+                lo + c as f64 / scale
+            } else {
+                lo
+            };
+            while i < pc.len() && lookup.below(pc[i], edge) {
+                i += 1;
+            }
+            guess.push(i as u32);
+        }
+        lookup.guess = guess;
+        lookup
+    }
+    /// Whether schedule value `v` is counted for `x`.
+    #[inline]
+    fn below(&self, v: f64, x: f64) -> bool {
+        if self.inclusive {
+            v <= x
+        } else {
+            v < x
+        }
+    }
+    /// Number of schedule values below `x` (`pc.partition_point(|v| v < x)`, or `<=`).
+    #[inline]
+    pub fn count(&self, x: f64) -> u32 {
+        let k = self.pc.len();
+        if x.is_nan() || x == f64::NEG_INFINITY {
+            return 0; // no (finite) schedule value compares below
+        }
+        if x == f64::INFINITY {
+            return k as u32; // every finite value does
+        }
+        let f = (x - self.lo) * self.scale;
+        let c = if f > 0.0 {
+            (f as usize).min(self.guess.len() - 1)
+        } else {
+            0
+        };
+        let mut i = self.guess[c] as usize;
+        while i > 0 && !self.below(self.pc[i - 1], x) {
+            i -= 1;
+        }
+        while i < k && self.below(self.pc[i], x) {
+            i += 1;
+        }
+        i as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::StepLookup;
+
+    #[test]
+    fn step_lookup_is_partition_point() {
+        let schedules: [Vec<f64>; 4] = [
+            (0..=200)
+                .map(|k| (25.0 * k as f64 / 200.0).max(1e-5))
+                .collect(),
+            vec![0.5, 0.5, 0.5, 2.0, 2.0, 9.0, 1e6, 1e6],
+            vec![3.0],
+            vec![-1.0, 0.0, 0.0, 1e-300, 7.5],
+        ];
+        let mut xs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            1e300,
+            -1e300,
+        ];
+        for s in &schedules {
+            for &v in s {
+                xs.extend([v, v.next_up(), v.next_down(), 0.5 * v, 1.5 * v + 0.1]);
+            }
+        }
+        for s in &schedules {
+            for inclusive in [false, true] {
+                let l = StepLookup::new(s, inclusive);
+                for &x in &xs {
+                    let want = if inclusive {
+                        s.partition_point(|&v| v <= x)
+                    } else {
+                        s.partition_point(|&v| v < x)
+                    };
+                    assert_eq!(l.count(x) as usize, want, "{s:?} {inclusive} {x}");
+                }
+            }
+        }
+    }
+}

@@ -20,7 +20,7 @@ pub use curve::{curve, Curve};
 pub use layers::{layers, LayerOptions, Layers};
 pub use subdomains::{lattice_centers, subdomains, Shape, Subdomain, Subdomains};
 
-use crate::drainage::{DrainageError, Events, Side};
+use crate::drainage::{DrainageError, Events, Side, StepLookup};
 use crate::network::{PoreClass, PoreNetwork};
 
 /// Whether pore `p` counts in a saturation.
@@ -57,91 +57,21 @@ pub(crate) fn check(network: &PoreNetwork, events: &Events) -> Result<(), Draina
 }
 
 /// First schedule step at which an event recorded at `at` has happened (`len` if never):
-/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]). Built once per call
-/// of an observable; [`StepIndex::step`] is the exact `partition_point` of the schedule, found
-/// by a walk from a guess read off a uniform table over the schedule's range (O(1) per pore
-/// for evenly spaced schedules instead of a binary search).
-pub(crate) struct StepIndex<'a> {
-    pc: &'a [f64],
-    strict: bool,
-    lo: f64,
-    scale: f64,
-    guess: Vec<u32>,
-}
+/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]), by a
+/// [`StepLookup`] (exact `partition_point`, O(1) per pore for evenly spaced schedules).
+pub(crate) struct StepIndex<'a>(StepLookup<'a>);
 
 impl<'a> StepIndex<'a> {
     pub fn new(events: &'a Events) -> Self {
-        let pc = &events.schedule.pc[..];
-        let strict = events.cascade == crate::drainage::Cascade::Continuous;
-        let (lo, hi) = match (pc.first(), pc.last()) {
-            (Some(&a), Some(&b)) => (a, b),
-            _ => (0.0, 0.0),
-        };
-        let cells = 2 * pc.len() + 1;
-        let span = hi - lo;
-        let scale = if span > 0.0 && span.is_finite() {
-            cells as f64 / span
-        } else {
-            0.0
-        };
-        let mut idx = Self {
-            pc,
-            strict,
-            lo,
-            scale,
-            guess: Vec::new(),
-        };
-        let mut guess = Vec::with_capacity(cells + 1);
-        let mut i = 0usize;
-        for c in 0..=cells {
-            // Any guess is correct (the walk is exact); this one is the partition point of the
-            // cell's lower edge.
-            let edge = if scale > 0.0 {
-                lo + c as f64 / scale
-            } else {
-                lo
-            };
-            while i < pc.len() && idx.before(pc[i], edge) {
-                i += 1;
-            }
-            guess.push(i as u32);
-        }
-        idx.guess = guess;
-        idx
+        // The event has not happened at pc_k while pc_k < at (PerStep) / pc_k <= at
+        // (Continuous).
+        let inclusive = events.cascade == crate::drainage::Cascade::Continuous;
+        Self(StepLookup::new(&events.schedule.pc, inclusive))
     }
-    /// Whether step value `x` comes before an event at `at` (the event has not happened).
-    #[inline]
-    fn before(&self, x: f64, at: f64) -> bool {
-        if self.strict {
-            x <= at
-        } else {
-            x < at
-        }
-    }
-    /// [`first_step`] of an event at `at`.
+    /// First step at which an event at `at` has happened.
     #[inline]
     pub fn step(&self, at: f64) -> u32 {
-        let k = self.pc.len();
-        if at.is_nan() || at == f64::NEG_INFINITY {
-            return 0; // no schedule value precedes it
-        }
-        if at == f64::INFINITY {
-            return k as u32; // every finite value precedes it
-        }
-        let f = (at - self.lo) * self.scale;
-        let c = if f > 0.0 {
-            (f as usize).min(self.guess.len() - 1)
-        } else {
-            0
-        };
-        let mut i = self.guess[c] as usize;
-        while i > 0 && !self.before(self.pc[i - 1], at) {
-            i -= 1;
-        }
-        while i < k && self.before(self.pc[i], at) {
-            i += 1;
-        }
-        i as u32
+        self.0.count(at)
     }
 }
 
