@@ -201,6 +201,20 @@ fn main() {
             }
             None => (synthetic(arg.parse().expect("pore count"), 1), D_MEAN),
         };
+        // Locality of the pore numbering: share of throats whose two pore ids differ by
+        // < 64 (same few cache lines of a per-pore u32 column) and < 4096.
+        let near = |w: u32| {
+            net.throat_pores
+                .iter()
+                .filter(|[a, b]| a.abs_diff(*b) < w)
+                .count() as f64
+                / net.n_throats() as f64
+        };
+        eprintln!(
+            "throats with |a − b| < 64: {:.1} %, < 4096: {:.1} %",
+            100.0 * near(64),
+            100.0 * near(4096)
+        );
         let spec = DrainageSpec::yade(Trapping::With, Side::Open, d);
         let t = median_ms(
             || {

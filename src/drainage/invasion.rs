@@ -137,7 +137,8 @@ pub fn step_levels_by_edges(
     k_max: usize,
 ) -> Vec<u32> {
     let n = class.len();
-    let mut level = vec![k_max as u32; n];
+    let never = k_max as u32;
+    let mut level = vec![never; n];
     let mut forest = LinkForest::new(n);
     for (p, c) in class.iter().enumerate() {
         if *c == PoreClass::NwReservoir {
@@ -147,7 +148,10 @@ pub fn step_levels_by_edges(
     }
     for (k, w) in start.windows(2).enumerate() {
         for &[a, b] in &edges[w[0] as usize..w[1] as usize] {
-            forest.union(a, b, k as u32, &mut level);
+            // Both already NW (linked components behave as one): nothing can change.
+            if level[a as usize] == never || level[b as usize] == never {
+                forest.union(a, b, k as u32, &mut level);
+            }
         }
     }
     level

@@ -160,11 +160,8 @@ impl<'a> StepLookup<'a> {
     #[inline]
     pub fn count(&self, x: f64) -> u32 {
         let k = self.pc.len();
-        if x.is_nan() || x == f64::NEG_INFINITY {
-            return 0; // no (finite) schedule value compares below
-        }
-        if x == f64::INFINITY {
-            return k as u32; // every finite value does
+        if k == 0 || x.is_nan() {
+            return 0; // nothing compares below NaN
         }
         let f = (x - self.lo) * self.scale;
         let c = if f > 0.0 {
@@ -172,12 +169,23 @@ impl<'a> StepLookup<'a> {
         } else {
             0
         };
+        let pc = self.pc;
         let mut i = self.guess[c] as usize;
-        while i > 0 && !self.below(self.pc[i - 1], x) {
-            i -= 1;
+        // Two branch-free steps up (enough when the guess cell is right: a cell holds at most
+        // about one value of an evenly spaced schedule), then a check, and the exact walk only
+        // if the check fails.
+        for _ in 0..2 {
+            i += usize::from((i < k) & self.below(pc[i.min(k - 1)], x));
         }
-        while i < k && self.below(self.pc[i], x) {
-            i += 1;
+        let done_up = (i == k) | !self.below(pc[i.min(k - 1)], x);
+        let done_down = (i == 0) | self.below(pc[i.saturating_sub(1)], x);
+        if !(done_up & done_down) {
+            while i > 0 && !self.below(pc[i - 1], x) {
+                i -= 1;
+            }
+            while i < k && self.below(pc[i], x) {
+                i += 1;
+            }
         }
         i as u32
     }
@@ -189,13 +197,15 @@ mod tests {
 
     #[test]
     fn step_lookup_is_partition_point() {
-        let schedules: [Vec<f64>; 4] = [
+        let schedules: [Vec<f64>; 6] = [
             (0..=200)
                 .map(|k| (25.0 * k as f64 / 200.0).max(1e-5))
                 .collect(),
             vec![0.5, 0.5, 0.5, 2.0, 2.0, 9.0, 1e6, 1e6],
             vec![3.0],
             vec![-1.0, 0.0, 0.0, 1e-300, 7.5],
+            vec![f64::NEG_INFINITY, 1.0, 2.0, f64::INFINITY, f64::INFINITY],
+            vec![],
         ];
         let mut xs = vec![
             f64::NAN,

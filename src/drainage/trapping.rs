@@ -146,7 +146,12 @@ pub fn last_connected_level(
     let mut conn = vec![NEVER; n];
     for l in (0..=top).rev() {
         for &[a, b] in &unions[start[l] as usize..start[l + 1] as usize] {
-            forest.union(a, b, l as u32, &mut conn);
+            // Both already joined to the reservoir (the reservoir node counts as joined):
+            // nothing can change.
+            let joined = |p: u32| conn.get(p as usize).is_none_or(|&c| c != NEVER);
+            if !(joined(a) && joined(b)) {
+                forest.union(a, b, l as u32, &mut conn);
+            }
         }
     }
     conn
