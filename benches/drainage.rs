@@ -216,6 +216,28 @@ fn main() {
             100.0 * near(4096)
         );
         let spec = DrainageSpec::yade(Trapping::With, Side::Open, d);
+        // DRAINAGE_BENCH_OBSERVABLE=curve|layers|subdomains|clusters: time that one instead.
+        if let Ok(which) = std::env::var("DRAINAGE_BENCH_OBSERVABLE") {
+            let ev = solve(&net, &spec).unwrap();
+            let doms = cube_subdomains(&net);
+            let t = median_ms(
+                || match which.as_str() {
+                    "curve" => drop(std::hint::black_box(observe::curve(&net, &ev).unwrap())),
+                    "layers" => drop(std::hint::black_box(
+                        observe::layers(&net, &ev, &LayerOptions::default()).unwrap(),
+                    )),
+                    "subdomains" => drop(std::hint::black_box(
+                        observe::subdomains(&net, &ev, &doms, false).unwrap(),
+                    )),
+                    _ => drop(std::hint::black_box(
+                        observe::trapped_clusters(&net, &ev).unwrap(),
+                    )),
+                },
+                200,
+            );
+            println!("{which} only, {} pores: {t:.2} ms", net.n_pores());
+            return;
+        }
         let t = median_ms(
             || {
                 std::hint::black_box(solve(&net, &spec).unwrap());
@@ -255,23 +277,7 @@ fn main() {
     }
     for (label, net, d_mean) in &nets {
         let (net, d_mean) = (net, *d_mean);
-        // 4×4×4 cube centres over the box, edges 0.1, 0.2, 0.25 of the smallest box edge.
-        let centers = observe::lattice_centers(&net.bbox, 4);
-        let l = net
-            .bbox
-            .size()
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
-        let doms: Vec<Subdomain> = [0.1, 0.2, 0.25]
-            .iter()
-            .flat_map(|&f| {
-                centers.iter().map(move |&c| Subdomain {
-                    center: c,
-                    shape: Shape::Cube { side: f * l },
-                })
-            })
-            .collect();
+        let doms = cube_subdomains(net);
         for (mode, trapping, cascade) in [
             ("with-trap per-step 201", Trapping::With, Cascade::PerStep),
             (
@@ -335,6 +341,27 @@ fn main() {
         }
     }
     eprintln!("bench wall time {:.1} s", wall.elapsed().as_secs_f64());
+}
+
+/// 192 cubes: the 4×4×4 centres of [`observe::lattice_centers`], edges 0.1, 0.2 and 0.25 of
+/// the smallest box edge.
+fn cube_subdomains(net: &PoreNetwork) -> Vec<Subdomain> {
+    let centers = observe::lattice_centers(&net.bbox, 4);
+    let l = net
+        .bbox
+        .size()
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    [0.1, 0.2, 0.25]
+        .iter()
+        .flat_map(|&f| {
+            centers.iter().map(move |&c| Subdomain {
+                center: c,
+                shape: Shape::Cube { side: f * l },
+            })
+        })
+        .collect()
 }
 
 /// Hash of the `Debug` text of a value (f64 `Debug` round-trips bits, −0.0 included).

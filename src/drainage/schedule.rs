@@ -163,6 +163,13 @@ impl<'a> StepLookup<'a> {
         if k == 0 || x.is_nan() {
             return 0; // nothing compares below NaN
         }
+        // ±∞ (never / from the start) are the most common event values: exact shortcuts.
+        if x == f64::INFINITY && (self.inclusive || self.pc[k - 1] < x) {
+            return k as u32;
+        }
+        if x == f64::NEG_INFINITY && (!self.inclusive || self.pc[0] > x) {
+            return 0;
+        }
         let f = (x - self.lo) * self.scale;
         let c = if f > 0.0 {
             (f as usize).min(self.guess.len() - 1)

@@ -38,7 +38,12 @@ pub fn trapped_clusters(
         .iter()
         .map(|t| *t < f64::INFINITY)
         .collect();
-    let inert = |p: usize| events.side == Side::Closed && network.pore_class[p] == PoreClass::Side;
+    // Trapped and carrying W connectivity (not inert): one flag per pore, one branch per throat.
+    let joins: Vec<bool> = (0..n)
+        .map(|p| {
+            trapped[p] && !(events.side == Side::Closed && network.pore_class[p] == PoreClass::Side)
+        })
+        .collect();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(parent: &mut [u32], mut x: u32) -> u32 {
         while parent[x as usize] != x {
@@ -57,7 +62,7 @@ pub fn trapped_clusters(
                 n_pores: n,
             });
         }
-        if trapped[ai] && trapped[bi] && !inert(ai) && !inert(bi) {
+        if joins[ai] & joins[bi] {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             if ra != rb {
                 // Smaller id as root: cluster numbering by smallest pore id.
