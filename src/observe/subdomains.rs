@@ -189,9 +189,9 @@ pub fn subdomains(
             }
         })
         .collect();
-    let rest: Vec<Vec<f64>> = hist.chunks(k_max + 1).map(suffix_rest).collect();
+    let rest: Vec<f64> = hist.chunks(k_max + 1).flat_map(suffix_rest).collect();
     let mut out = Subdomains::default();
-    for k in 0..events.schedule.pc.len() {
+    for k in 0..k_max {
         for (i, d) in domains.iter().enumerate() {
             out.step.push(k as u32);
             out.subdomain.push(i as u32);
@@ -202,7 +202,8 @@ pub fn subdomains(
             out.is_sphere.push(matches!(d.shape, Shape::Sphere { .. }));
             out.n_pores.push(n_pores[i]);
             out.porosity.push(porosity[i]);
-            out.sw.push(saturation(weight[i], rest[i][k]));
+            out.sw
+                .push(saturation(weight[i], rest[i * (k_max + 1) + k]));
         }
     }
     Ok(out)
