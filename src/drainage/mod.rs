@@ -281,19 +281,14 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
         (Cascade::PerStep, Trapping::With) => {
             // Level ℓ+1 ∈ 0..=K ↔ the state after step ℓ (ℓ = −1: before the first step). A pore
             // invaded (no-trap) at step k is W at levels 0..=k, so it is added at level k.
-            let mut add_level = vec![trapping::ABSENT; n];
-            let mut step = vec![k_max; n];
-            for p in 0..n {
-                if w_member[p] {
-                    let k = if invadable(p) {
-                        steps[p] as usize
-                    } else {
-                        k_max
-                    };
-                    step[p] = k;
-                    add_level[p] = k as u32;
-                }
-            }
+            // add_level = the pore's invasion step (k_max if never) for W members.
+            let add_level: Vec<u32> = (0..n)
+                .map(|p| match (w_member[p], invadable(p)) {
+                    (false, _) => trapping::ABSENT,
+                    (true, true) => steps[p],
+                    (true, false) => k_max as u32,
+                })
+                .collect();
             let conn = trapping::last_connected_level(
                 &network.throat_pores,
                 &add_level,
@@ -310,10 +305,11 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                     trapping::NEVER => 0,
                     l => l as usize,
                 };
-                if trap_step < step[p] {
+                let step = add_level[p] as usize;
+                if trap_step < step {
                     trapped_at[p] = pc[trap_step];
-                } else if step[p] < k_max {
-                    invaded_at[p] = pc[step[p]];
+                } else if step < k_max {
+                    invaded_at[p] = pc[step];
                 }
             }
         }

@@ -100,7 +100,8 @@ impl PcSchedule {
 /// Exact `partition_point` over a non-decreasing schedule: [`StepLookup::count`]`(x)` = the
 /// number of values v with v < x (or v ≤ x when `inclusive`), found by a walk from a guess
 /// read off a uniform table over the schedule's range. Any guess gives the exact answer (the
-/// walk stops at the partition point); for evenly spaced schedules the walk is O(1) instead
+/// walk stops at the partition point); with 16 cells per value the guess is right for most x
+/// of an evenly spaced schedule, so that a lookup is a table read and two comparisons instead
 /// of a binary search with unpredictable branches.
 pub struct StepLookup<'a> {
     pc: &'a [f64],
@@ -116,7 +117,8 @@ impl<'a> StepLookup<'a> {
             (Some(&a), Some(&b)) => (a, b),
             _ => (0.0, 0.0),
         };
-        let cells = 2 * pc.len() + 1;
+        // Many more cells than values (at most 64k): the guess is then mostly exact already.
+        let cells = (16 * pc.len() + 1).min(1 << 16);
         let span = hi - lo;
         let scale = if span > 0.0 && span.is_finite() {
             cells as f64 / span
@@ -157,7 +159,7 @@ impl<'a> StepLookup<'a> {
         }
     }
     /// Number of schedule values below `x` (`pc.partition_point(|v| v < x)`, or `<=`).
-    #[inline]
+    #[inline(always)]
     pub fn count(&self, x: f64) -> u32 {
         let k = self.pc.len();
         if k == 0 || x.is_nan() {
@@ -178,12 +180,7 @@ impl<'a> StepLookup<'a> {
         };
         let pc = self.pc;
         let mut i = self.guess[c] as usize;
-        // Two branch-free steps up (enough when the guess cell is right: a cell holds at most
-        // about one value of an evenly spaced schedule), then a check, and the exact walk only
-        // if the check fails.
-        for _ in 0..2 {
-            i += usize::from((i < k) & self.below(pc[i.min(k - 1)], x));
-        }
+        // Check the guess (branch-free) and walk only if it is off.
         let done_up = (i == k) | !self.below(pc[i.min(k - 1)], x);
         let done_down = (i == 0) | self.below(pc[i.saturating_sub(1)], x);
         if !(done_up & done_down) {
