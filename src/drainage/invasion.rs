@@ -149,7 +149,7 @@ pub fn step_levels_by_edges(
     for (k, w) in start.windows(2).enumerate() {
         for &[a, b] in &edges[w[0] as usize..w[1] as usize] {
             // Both already NW (linked components behave as one): nothing can change.
-            if level[a as usize] == never || level[b as usize] == never {
+            if !(forest.is_linked(a) && forest.is_linked(b)) {
                 forest.union(a, b, k as u32, &mut level);
             }
         }

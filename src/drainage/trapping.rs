@@ -26,6 +26,9 @@ pub(crate) struct LinkForest {
     flags: Vec<u8>,
     /// Circular member lists of unlinked components.
     next: Vec<u32>,
+    /// Bit per node: its component is linked (a bitset, small enough to stay in cache for the
+    /// per-union check).
+    joined: Vec<u64>,
 }
 
 impl LinkForest {
@@ -34,11 +37,22 @@ impl LinkForest {
             parent: (0..n as u32).collect(),
             flags: vec![0; n],
             next: (0..n as u32).collect(),
+            joined: vec![0; n.div_ceil(64)],
         }
+    }
+    /// Whether `x`'s component is linked.
+    #[inline]
+    pub fn is_linked(&self, x: u32) -> bool {
+        self.joined[x as usize / 64] >> (x % 64) & 1 != 0
+    }
+    #[inline]
+    fn mark(&mut self, x: u32) {
+        self.joined[x as usize / 64] |= 1 << (x % 64);
     }
     /// Mark singleton `x` as linked from the start.
     pub fn link(&mut self, x: u32) {
         self.flags[x as usize] |= LINKED;
+        self.mark(x);
     }
     #[inline]
     fn find(&mut self, mut x: u32) -> u32 {
@@ -69,6 +83,7 @@ impl LinkForest {
                 if let Some(o) = out.get_mut(m as usize) {
                     *o = level;
                 }
+                self.mark(m);
                 m = self.next[m as usize];
                 if m == start {
                     break;
@@ -146,10 +161,8 @@ pub fn last_connected_level(
     let mut conn = vec![NEVER; n];
     for l in (0..=top).rev() {
         for &[a, b] in &unions[start[l] as usize..start[l + 1] as usize] {
-            // Both already joined to the reservoir (the reservoir node counts as joined):
-            // nothing can change.
-            let joined = |p: u32| conn.get(p as usize).is_none_or(|&c| c != NEVER);
-            if !(joined(a) && joined(b)) {
+            // Both already joined to the reservoir: nothing can change.
+            if !(forest.is_linked(a) && forest.is_linked(b)) {
                 forest.union(a, b, l as u32, &mut conn);
             }
         }
