@@ -117,8 +117,8 @@ fn passable(network: &PoreNetwork, side: Side, t: usize, a: usize, b: usize) -> 
 /// Invasion edges for the per-step cascade without pore-body criterion, where the key of a
 /// throat is the same in both directions: the throats between two pores that are each
 /// invadable or NW reservoir (at least one invadable), open in the side mode, whose step
-/// `key(p_e)` is below `k_max`; returned grouped by step (`edges[start[k]..start[k+1]]`, throat
-/// order inside a step). Entering a non-invadable pore is never possible, and a throat leaving
+/// `key(p_e)` is below `k_max`; returned grouped by step (list k, throat order inside a
+/// step). Entering a non-invadable pore is never possible, and a throat leaving
 /// one is only usable from the NW reservoir, so these are exactly the usable throats of the
 /// directed graph of [`Graphs::build`].
 pub fn step_edges(
@@ -127,11 +127,11 @@ pub fn step_edges(
     roles: &Roles,
     k_max: u32,
     key: impl Fn(f64) -> u32,
-) -> (Vec<u32>, Vec<[u32; 2]>) {
+) -> Vec<Vec<[u32; 2]>> {
     let class = &network.pore_class;
     let reach = |p: usize| roles.invadable[p] || class[p] == PoreClass::NwReservoir;
-    let mut tkey = vec![k_max; network.n_throats()];
-    let mut start = vec![0u32; k_max as usize + 2];
+    // One pass, one growing list per step (K is small; no per-throat key column).
+    let mut by_step: Vec<Vec<[u32; 2]>> = vec![Vec::new(); k_max as usize];
     for (t, &[a, b]) in network.throat_pores.iter().enumerate() {
         let (ai, bi) = (a as usize, b as usize);
         if ai == bi
@@ -141,25 +141,11 @@ pub fn step_edges(
         {
             continue;
         }
-        let k = key(network.throat_entry_pressure[t]);
-        if k < k_max {
-            tkey[t] = k;
-            start[k as usize + 1] += 1;
+        if let Some(list) = by_step.get_mut(key(network.throat_entry_pressure[t]) as usize) {
+            list.push([a, b]);
         }
     }
-    for k in 0..=k_max as usize {
-        start[k + 1] += start[k];
-    }
-    let mut fill = start.clone();
-    let mut edges = vec![[0u32; 2]; start[k_max as usize] as usize];
-    for (&k, &ab) in tkey.iter().zip(&network.throat_pores) {
-        if k < k_max {
-            edges[fill[k as usize] as usize] = ab;
-            fill[k as usize] += 1;
-        }
-    }
-    start.truncate(k_max as usize + 1);
-    (start, edges)
+    by_step
 }
 
 impl<T: Copy + Default> Graphs<T> {

@@ -131,8 +131,7 @@ pub fn step_levels(invade: &Csr<u32>, class: &[PoreClass], k_max: usize) -> Vec<
 /// queue computes it). O(n α(n) + t) and sequential over the throats. Returns the step per
 /// pore (`k_max` = never; 0 for NW-reservoir pores).
 pub fn step_levels_by_edges(
-    start: &[u32],
-    edges: &[[u32; 2]],
+    by_step: &[Vec<[u32; 2]>],
     class: &[PoreClass],
     k_max: usize,
 ) -> Vec<u32> {
@@ -146,8 +145,8 @@ pub fn step_levels_by_edges(
             forest.link(p as u32);
         }
     }
-    for (k, w) in start.windows(2).enumerate() {
-        for &[a, b] in &edges[w[0] as usize..w[1] as usize] {
+    for (k, edges) in by_step.iter().enumerate() {
+        for &[a, b] in edges {
             // Both already NW (linked components behave as one): nothing can change.
             if !(forest.is_linked(a) && forest.is_linked(b)) {
                 forest.union(a, b, k as u32, &mut level);

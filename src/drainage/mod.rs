@@ -237,8 +237,8 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
         (Cascade::PerStep, None) => {
             graph::validate(network)?;
             let roles = graph::Roles::new(network, spec.side);
-            let (start, edges) = graph::step_edges(network, spec.side, &roles, k_max as u32, key);
-            let steps = invasion::step_levels_by_edges(&start, &edges, &network.pore_class, k_max);
+            let by_step = graph::step_edges(network, spec.side, &roles, k_max as u32, key);
+            let steps = invasion::step_levels_by_edges(&by_step, &network.pore_class, k_max);
             let inv = invasion::Invasion::default();
             (steps, inv, roles.w_member, roles.w_reservoir)
         }
