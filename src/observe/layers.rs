@@ -72,7 +72,9 @@ pub fn layers(
             continue;
         }
         let y = network.pore_center[p][1];
-        let f = ((y - y0) / dy).floor();
+        // i = floor(f) for f ∈ [0, n) (the same test as on floor(f); NaN fails it); the
+        // truncating conversion is that floor without a libm call.
+        let f = (y - y0) / dy;
         if !(f >= 0.0 && f < opts.n_layers as f64) {
             continue;
         }
