@@ -155,3 +155,71 @@ pub fn step_levels_by_edges(
     }
     level
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::graph::{self, Graphs, Roles};
+    use super::super::{schedule::StepLookup, Side};
+    use super::*;
+    use crate::network::PoreNetwork;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Random graph: mixed pore classes and wall flags, multi-edges and self-loops, entry
+    /// pressures with ties, NaN and +∞.
+    fn random_network(rng: &mut ChaCha8Rng, n: usize, t: usize) -> PoreNetwork {
+        let mut net = PoreNetwork::default();
+        for _ in 0..n {
+            let class = match rng.random_range(0..10) {
+                0 => PoreClass::NwReservoir,
+                1 => PoreClass::WReservoir,
+                2 | 3 => PoreClass::Side,
+                _ => PoreClass::Interior,
+            };
+            net.pore_class.push(class);
+            net.pore_walls.push(if class == PoreClass::Interior {
+                0
+            } else {
+                rng.random_range(1..64)
+            });
+            net.pore_volume.push(1.0);
+            net.pore_center.push([0.0; 3]);
+            net.pore_vertices.push([0; 4]);
+        }
+        for _ in 0..t {
+            let (a, b) = (rng.random_range(0..n as u32), rng.random_range(0..n as u32));
+            let pe = match rng.random_range(0..20) {
+                0 => f64::NAN,
+                1 => f64::INFINITY,
+                2 => 5.0, // exactly a schedule value
+                _ => rng.random_range(0.0..12.0_f64).round() * 0.5,
+            };
+            net.throat_pores.push([a, b]);
+            net.throat_entry_pressure.push(pe);
+        }
+        net
+    }
+
+    /// The Kruskal path (symmetric keys) equals the bucket-queue invasion of the directed
+    /// graph, pore for pore, in every side mode.
+    #[test]
+    fn kruskal_levels_equal_bucket_queue_levels() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let pc: Vec<f64> = (0..=10).map(|k| k as f64).collect();
+        let step_of = StepLookup::new(&pc, true);
+        let key = |x: f64| step_of.count(x);
+        let k_max = pc.len();
+        for case in 0..60 {
+            let (n, t) = (rng.random_range(2..80), rng.random_range(0..200));
+            let net = random_network(&mut rng, n, t);
+            for side in [Side::Open, Side::Closed, Side::ClosedThroats] {
+                let g: Graphs<u32> = Graphs::build(&net, side, None, k_max as u32, key).unwrap();
+                let want = step_levels(&g.adj, &net.pore_class, k_max);
+                let roles = Roles::new(&net, side);
+                let by_step = graph::step_edges(&net, side, &roles, k_max as u32, key);
+                let got = step_levels_by_edges(&by_step, &net.pore_class, k_max);
+                assert_eq!(got, want, "case {case}, {side:?}");
+            }
+        }
+    }
+}
