@@ -10,17 +10,22 @@
 //! - invasion: bottleneck (minimax) paths from the NW reservoir over the invadable throats —
 //!   Dijkstra with `max` instead of `+`. `Continuous`: a binary-heap Prim pass giving the
 //!   pore-by-pore invasion-percolation order and bottleneck pressures, O((n + t) log t).
-//!   `PerStep`: throats keyed by their first passable step, then a bucket queue over the K
-//!   steps (Dial's algorithm), O(n + t log K + K) ([`invasion`]);
-//! - trapping: the pores are added back in reverse invasion order to a disjoint-set forest that
-//!   contains the W reservoir as one node; a W cluster is trapped from the level after the one at
-//!   which (going backwards) it first joins the reservoir, O(n α(n)) ([`trapping`]).
+//!   `PerStep`: throats keyed by their first passable step (a table-guided lookup, exact
+//!   `partition_point`); without pore-body criterion the key is the same both ways and the
+//!   minimax step is found by Kruskal's algorithm — throats grouped by step, unioned in
+//!   ascending step into a disjoint-set forest whose NW-reservoir pores are linked from the
+//!   start — O(n α(n) + t); with it (asymmetric keys) a bucket queue over the K steps (Dial's
+//!   algorithm), O(n + t + K) ([`invasion`]);
+//! - trapping: the W throats, bucketed by the level from which both their pores are W, are
+//!   unioned in reverse level order into a disjoint-set forest that contains the W reservoir as
+//!   one node; a W cluster is trapped from the level after the one at which (going backwards)
+//!   it first joins the reservoir, O(n α(n) + t) ([`trapping`]).
 //!
 //! Both are exact (tests/drainage.rs checks them pore for pore against brute-force references)
 //! because a trapped cluster is enclosed by NW pores: paths through it are never needed by later
 //! invasions, so the invasion of untrapped pores is that of the no-trap problem (Masson 2016;
 //! yade-2pfv.md §4 "key property"), in both the per-step and the pore-by-pore semantics. The
-//! cost does not depend on the number of pressure steps beyond the O(t log K) keying.
+//! cost hardly depends on the number of pressure steps (O(K) tables and buckets).
 //!
 //! The event pressures on the YADE fixtures' own networks (fixtures/yade/cells_*.csv) and on our
 //! `network::build` of the fixture packings reproduce YADE 2023.02a's curves within 0.002 in s_w
