@@ -125,7 +125,7 @@ pub fn step_levels(invade: &Csr<u32>, class: &[PoreClass], k_max: usize) -> Vec<
 }
 
 /// [`step_levels`] for symmetric keys (per-step cascade, no pore-body criterion), from the
-/// throats grouped by step ([`super::graph::step_edges`]): Kruskal's algorithm in ascending
+/// throats grouped by step (`graph::step_edges`): Kruskal's algorithm in ascending
 /// step with the NW reservoir pores linked from the start, so a pore's first invasion step is
 /// the step of the union that joins it to the NW phase (the minimax path step, as the bucket
 /// queue computes it). O(n α(n) + t) and sequential over the throats. Returns the step per

@@ -1,7 +1,7 @@
 //! Trapping by the reverse-order disjoint-set method (Masson 2016; survey.md §4.1).
 //!
 //! Drainage only removes pores from the W phase, so "level" ℓ (a state of the drainage, ℓ = 0
-//! the initial one) has W set S_ℓ = {p : add_level[p] ≥ ℓ}, shrinking with ℓ. Walking ℓ from
+//! the initial one) has W set S_ℓ = {p : `add_level[p]` ≥ ℓ}, shrinking with ℓ. Walking ℓ from
 //! the top down, the W throats present at ℓ (both pores in S_ℓ, i.e. from level
 //! min(add_level) down) are unioned; the W reservoir is one extra node, joined by each
 //! W-reservoir pore from its own level. The W component of p at level ℓ contains the reservoir
