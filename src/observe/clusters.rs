@@ -33,16 +33,14 @@ pub fn trapped_clusters(
 ) -> Result<TrappedClusters, DrainageError> {
     check(network, events)?;
     let n = network.n_pores();
-    let trapped: Vec<bool> = events
+    let trapped = |p: usize| events.trapped_at[p] < f64::INFINITY;
+    // Trapped and carrying W connectivity (not inert): one flag per pore, one branch per throat.
+    let closed = events.side == Side::Closed;
+    let joins: Vec<bool> = events
         .trapped_at
         .iter()
-        .map(|t| *t < f64::INFINITY)
-        .collect();
-    // Trapped and carrying W connectivity (not inert): one flag per pore, one branch per throat.
-    let joins: Vec<bool> = (0..n)
-        .map(|p| {
-            trapped[p] && !(events.side == Side::Closed && network.pore_class[p] == PoreClass::Side)
-        })
+        .zip(&network.pore_class)
+        .map(|(&t, &c)| t < f64::INFINITY && !(closed && c == PoreClass::Side))
         .collect();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -78,7 +76,7 @@ pub fn trapped_clusters(
     let mut acc: Vec<[f64; 4]> = Vec::new(); // Σ v·x, Σ v·y, Σ v·z, Σ x (for the fallback)
     let mut plain: Vec<[f64; 3]> = Vec::new();
     for p in 0..n {
-        if !trapped[p] {
+        if !trapped(p) {
             continue;
         }
         let r = find(&mut parent, p as u32) as usize;
