@@ -1,6 +1,7 @@
-//! Drainage events + all observables on synthetic networks of the sizes of 10k- and
-//! 64k-sphere packings (~65k and ~420k pores) and on a 250,000-pore network (OpenPNM's
-//! benchmark size). Network build excluded.
+//! Drainage events + all observables on the real networks of 10k- and 64k-sphere packings (the
+//! YADE N4000 fixture tiled periodically and cropped, as benches/network.rs, built with
+//! `network::build`), on synthetic networks of the same pore counts (~65k and ~420k pores) and
+//! on a 250,000-pore synthetic network (OpenPNM's benchmark size). Network build excluded.
 //!
 //! Synthetic network: jittered cubic lattice of pores in a cube, each lattice edge kept with
 //! probability 2/3 (mean degree 4, as the tetrahedra of a regular triangulation), p̄_e = p_e·D̄/γ
@@ -8,17 +9,65 @@
 //! throats between two wall pores median 5 (wall effect, thesis §5.4.1).
 //!
 //! Run: `cargo bench --no-default-features --bench drainage`
+//! (`DRAINAGE_BENCH_ONLY=real` / `synthetic`: only those rows.)
 
 use porestudy::drainage::{solve, Cascade, DrainageSpec, Side, Trapping};
-use porestudy::network::{PoreClass, PoreNetwork};
+use porestudy::network::{self, NetworkOptions, PoreClass, PoreNetwork};
 use porestudy::observe::{self, LayerOptions, Shape, Subdomain};
-use porestudy::packing::Aabb;
+use porestudy::packing::{Aabb, Packing};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
 
 const GAMMA: f64 = 0.0728;
 const D_MEAN: f64 = 7.0e-4;
+const FIX: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/fixtures/yade/packing_N4000.txt"
+);
+
+/// The base packing tiled periodically (translations by the box size) and cropped to a box
+/// holding ≈ `n_target` spheres (copied from benches/network.rs).
+fn tiled(base: &Packing, n_target: usize) -> Packing {
+    let s = base.bbox.size();
+    let reps = ((n_target as f64 / base.len() as f64).cbrt().ceil() as usize).max(1);
+    // crop edge so that the crop holds ≈ n_target spheres
+    let frac = (n_target as f64 / (base.len() * reps * reps * reps) as f64).cbrt();
+    let max = [
+        base.bbox.min[0] + frac * reps as f64 * s[0],
+        base.bbox.min[1] + frac * reps as f64 * s[1],
+        base.bbox.min[2] + frac * reps as f64 * s[2],
+    ];
+    let mut centers = Vec::new();
+    let mut radii = Vec::new();
+    for i in 0..reps {
+        for j in 0..reps {
+            for k in 0..reps {
+                for (c, r) in base.centers.iter().zip(&base.radii) {
+                    let p = [
+                        c[0] + i as f64 * s[0],
+                        c[1] + j as f64 * s[1],
+                        c[2] + k as f64 * s[2],
+                    ];
+                    if (0..3).all(|a| p[a] < max[a]) {
+                        centers.push(p);
+                        radii.push(*r);
+                    }
+                }
+            }
+        }
+    }
+    Packing {
+        bbox: Aabb::new(base.bbox.min, max),
+        centers,
+        radii,
+    }
+}
+
+/// Number-mean diameter of a packing (D̄ of thesis eq. 4.1).
+fn d_mean(p: &Packing) -> f64 {
+    2.0 * p.radii.iter().sum::<f64>() / p.len() as f64
+}
 
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     // Box–Muller.
@@ -139,14 +188,56 @@ fn main() {
     );
     println!("| network | pores | throats | mode | solve ms | curve ms | layers ms | subdomains ms | clusters ms | total ms | vtk ms |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    // DRAINAGE_BENCH_SOLVE_ONLY=<pores>: only time `solve` (with-trap per-step) on one size, for
-    // profiling.
-    if let Some(n) = std::env::var("DRAINAGE_BENCH_SOLVE_ONLY")
-        .ok()
-        .and_then(|s| s.parse().ok())
-    {
-        let net = synthetic(n, 1);
-        let spec = DrainageSpec::yade(Trapping::With, Side::Open, D_MEAN);
+    // DRAINAGE_BENCH_SOLVE_ONLY=<pores> (synthetic) or real:<spheres>: only time `solve`
+    // (with-trap per-step) on one network, for profiling.
+    if let Ok(arg) = std::env::var("DRAINAGE_BENCH_SOLVE_ONLY") {
+        let (net, d) = match arg.strip_prefix("real:") {
+            Some(n) => {
+                let base =
+                    porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+                let p = tiled(&base, n.parse().expect("sphere count"));
+                let net = network::build(&p, &NetworkOptions::default()).expect("network build");
+                (net, d_mean(&p))
+            }
+            None => (synthetic(arg.parse().expect("pore count"), 1), D_MEAN),
+        };
+        // Locality of the pore numbering: share of throats whose two pore ids differ by
+        // < 64 (same few cache lines of a per-pore u32 column) and < 4096.
+        let near = |w: u32| {
+            net.throat_pores
+                .iter()
+                .filter(|[a, b]| a.abs_diff(*b) < w)
+                .count() as f64
+                / net.n_throats() as f64
+        };
+        eprintln!(
+            "throats with |a − b| < 64: {:.1} %, < 4096: {:.1} %",
+            100.0 * near(64),
+            100.0 * near(4096)
+        );
+        let spec = DrainageSpec::yade(Trapping::With, Side::Open, d);
+        // DRAINAGE_BENCH_OBSERVABLE=curve|layers|subdomains|clusters: time that one instead.
+        if let Ok(which) = std::env::var("DRAINAGE_BENCH_OBSERVABLE") {
+            let ev = solve(&net, &spec).unwrap();
+            let doms = cube_subdomains(&net);
+            let t = median_ms(
+                || match which.as_str() {
+                    "curve" => drop(std::hint::black_box(observe::curve(&net, &ev).unwrap())),
+                    "layers" => drop(std::hint::black_box(
+                        observe::layers(&net, &ev, &LayerOptions::default()).unwrap(),
+                    )),
+                    "subdomains" => drop(std::hint::black_box(
+                        observe::subdomains(&net, &ev, &doms, false).unwrap(),
+                    )),
+                    _ => drop(std::hint::black_box(
+                        observe::trapped_clusters(&net, &ev).unwrap(),
+                    )),
+                },
+                200,
+            );
+            println!("{which} only, {} pores: {t:.2} ms", net.n_pores());
+            return;
+        }
         let t = median_ms(
             || {
                 std::hint::black_box(solve(&net, &spec).unwrap());
@@ -156,23 +247,37 @@ fn main() {
         println!("solve only, {} pores: {t:.1} ms", net.n_pores());
         return;
     }
-    for (label, n) in [
-        ("10k spheres", 65_000),
-        ("64k spheres", 420_000),
-        ("OpenPNM size", 250_000),
-    ] {
-        let net = synthetic(n, 1);
-        let centers = observe::lattice_centers(&net.bbox, 4);
-        let l = net.bbox.size()[0];
-        let doms: Vec<Subdomain> = [0.1, 0.2, 0.25]
-            .iter()
-            .flat_map(|&f| {
-                centers.iter().map(move |&c| Subdomain {
-                    center: c,
-                    shape: Shape::Cube { side: f * l },
-                })
-            })
-            .collect();
+    // DRAINAGE_BENCH_DIGEST=1: print a hash of every output (events and all observables, every
+    // mode, two schedules), to check that an optimisation leaves them bit-identical.
+    if std::env::var("DRAINAGE_BENCH_DIGEST").is_ok() {
+        digest();
+        return;
+    }
+    let only = std::env::var("DRAINAGE_BENCH_ONLY").unwrap_or_default();
+    let mut nets: Vec<(String, PoreNetwork, f64)> = Vec::new();
+    if only.is_empty() || only == "real" {
+        let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+        for (label, n) in [
+            ("10k spheres (real)", 10_000),
+            ("64k spheres (real)", 64_000),
+        ] {
+            let p = tiled(&base, n);
+            let net = network::build(&p, &NetworkOptions::default()).expect("network build");
+            nets.push((format!("{label}, {} spheres", p.len()), net, d_mean(&p)));
+        }
+    }
+    if only.is_empty() || only == "synthetic" {
+        for (label, n) in [
+            ("10k-size synthetic", 65_000),
+            ("64k-size synthetic", 420_000),
+            ("OpenPNM size synthetic", 250_000),
+        ] {
+            nets.push((label.to_string(), synthetic(n, 1), D_MEAN));
+        }
+    }
+    for (label, net, d_mean) in &nets {
+        let (net, d_mean) = (net, *d_mean);
+        let doms = cube_subdomains(net);
         for (mode, trapping, cascade) in [
             ("with-trap per-step 201", Trapping::With, Cascade::PerStep),
             (
@@ -182,46 +287,46 @@ fn main() {
             ),
             ("with-trap continuous", Trapping::With, Cascade::Continuous),
         ] {
-            let mut spec = DrainageSpec::yade(trapping, Side::Open, D_MEAN);
+            let mut spec = DrainageSpec::yade(trapping, Side::Open, d_mean);
             spec.cascade = cascade;
             let reps = 3;
-            let mut ev = solve(&net, &spec).unwrap();
-            let t_solve = median_ms(|| ev = solve(&net, &spec).unwrap(), reps);
+            let mut ev = solve(net, &spec).unwrap();
+            let t_solve = median_ms(|| ev = solve(net, &spec).unwrap(), reps);
             let t_curve = median_ms(
                 || {
-                    std::hint::black_box(observe::curve(&net, &ev).unwrap());
+                    std::hint::black_box(observe::curve(net, &ev).unwrap());
                 },
                 reps,
             );
             let t_layers = median_ms(
                 || {
                     std::hint::black_box(
-                        observe::layers(&net, &ev, &LayerOptions::default()).unwrap(),
+                        observe::layers(net, &ev, &LayerOptions::default()).unwrap(),
                     );
                 },
                 reps,
             );
             let t_sub = median_ms(
                 || {
-                    std::hint::black_box(observe::subdomains(&net, &ev, &doms, false).unwrap());
+                    std::hint::black_box(observe::subdomains(net, &ev, &doms, false).unwrap());
                 },
                 reps,
             );
             let t_cl = median_ms(
                 || {
-                    std::hint::black_box(observe::trapped_clusters(&net, &ev).unwrap());
+                    std::hint::black_box(observe::trapped_clusters(net, &ev).unwrap());
                 },
                 reps,
             );
             let t_vtk = median_ms(
                 || {
                     let mut buf = Vec::with_capacity(64 << 20);
-                    observe::vtk::write_vtk(&mut buf, &net, &ev, ev.schedule.pc[120]).unwrap();
+                    observe::vtk::write_vtk(&mut buf, net, &ev, ev.schedule.pc[120]).unwrap();
                     std::hint::black_box(buf);
                 },
                 3,
             );
-            let c = observe::curve(&net, &ev).unwrap();
+            let c = observe::curve(net, &ev).unwrap();
             eprintln!(
                 "{label} {mode}: final sw {:.3}, D* at step 120 {:.3}",
                 c.sw.last().unwrap(),
@@ -236,4 +341,124 @@ fn main() {
         }
     }
     eprintln!("bench wall time {:.1} s", wall.elapsed().as_secs_f64());
+}
+
+/// 192 cubes: the 4×4×4 centres of [`observe::lattice_centers`], edges 0.1, 0.2 and 0.25 of
+/// the smallest box edge.
+fn cube_subdomains(net: &PoreNetwork) -> Vec<Subdomain> {
+    let centers = observe::lattice_centers(&net.bbox, 4);
+    let l = net
+        .bbox
+        .size()
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    [0.1, 0.2, 0.25]
+        .iter()
+        .flat_map(|&f| {
+            centers.iter().map(move |&c| Subdomain {
+                center: c,
+                shape: Shape::Cube { side: f * l },
+            })
+        })
+        .collect()
+}
+
+/// Hash of the `Debug` text of a value (f64 `Debug` round-trips bits, −0.0 included).
+fn hash_of(x: &impl std::fmt::Debug) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    format!("{x:?}").hash(&mut h);
+    h.finish()
+}
+
+fn digest() {
+    use porestudy::drainage::Schedule;
+    let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+    let p = tiled(&base, 10_000);
+    let nets = [
+        (
+            "real 10k".to_string(),
+            network::build(&p, &NetworkOptions::default()).expect("build"),
+            d_mean(&p),
+        ),
+        ("synthetic 20k".to_string(), synthetic(20_000, 7), D_MEAN),
+    ];
+    let unit = GAMMA / D_MEAN;
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut irregular: Vec<f64> = (0..57).map(|_| unit * 14.0 * rng.random::<f64>()).collect();
+    irregular.sort_by(f64::total_cmp);
+    irregular[10] = irregular[9]; // a repeated value
+    irregular[30] = irregular[29];
+    for (label, net, d) in &nets {
+        let l = net
+            .bbox
+            .size()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let centers = observe::lattice_centers(&net.bbox, 4);
+        let mut doms: Vec<Subdomain> = Vec::new();
+        for &f in &[0.1, 0.2, 0.25] {
+            for &c in &centers {
+                doms.push(Subdomain {
+                    center: c,
+                    shape: Shape::Cube { side: f * l },
+                });
+                doms.push(Subdomain {
+                    center: c,
+                    shape: Shape::Sphere {
+                        radius: 0.6 * f * l,
+                    },
+                });
+            }
+        }
+        doms.push(Subdomain {
+            center: [0.0; 3],
+            shape: Shape::Cube { side: 0.3 * l },
+        });
+        doms.push(Subdomain {
+            center: [-1.0; 3],
+            shape: Shape::Sphere { radius: 0.1 * l },
+        });
+        doms.push(Subdomain {
+            center: centers[5],
+            shape: Shape::Cube { side: 4.0 * l },
+        });
+        for (sname, schedule) in [
+            ("yade", Schedule::yade_fixture()),
+            ("irregular", Schedule::Pascal(irregular.clone())),
+        ] {
+            for trapping in [Trapping::With, Trapping::Without] {
+                for cascade in [Cascade::PerStep, Cascade::Continuous] {
+                    for side in [Side::Open, Side::Closed, Side::ClosedThroats] {
+                        let mut spec = DrainageSpec::yade(trapping, side, *d);
+                        spec.cascade = cascade;
+                        spec.schedule = schedule.clone();
+                        let ev = solve(net, &spec).unwrap();
+                        let h = [
+                            hash_of(&ev),
+                            hash_of(&observe::curve(net, &ev).unwrap()),
+                            hash_of(&observe::layers(net, &ev, &LayerOptions::default()).unwrap()),
+                            hash_of(
+                                &observe::layers(
+                                    net,
+                                    &ev,
+                                    &LayerOptions {
+                                        n_layers: 7,
+                                        include_side: true,
+                                    },
+                                )
+                                .unwrap(),
+                            ),
+                            hash_of(&observe::subdomains(net, &ev, &doms, false).unwrap()),
+                            hash_of(&observe::subdomains(net, &ev, &doms, true).unwrap()),
+                            hash_of(&observe::trapped_clusters(net, &ev).unwrap()),
+                        ];
+                        println!("{label} {sname} {trapping:?} {cascade:?} {side:?}: {h:016x?}");
+                    }
+                }
+            }
+        }
+    }
 }

@@ -10,17 +10,22 @@
 //! - invasion: bottleneck (minimax) paths from the NW reservoir over the invadable throats —
 //!   Dijkstra with `max` instead of `+`. `Continuous`: a binary-heap Prim pass giving the
 //!   pore-by-pore invasion-percolation order and bottleneck pressures, O((n + t) log t).
-//!   `PerStep`: throats keyed by their first passable step, then a bucket queue over the K
-//!   steps (Dial's algorithm), O(n + t log K + K) ([`invasion`]);
-//! - trapping: the pores are added back in reverse invasion order to a disjoint-set forest that
-//!   contains the W reservoir as one node; a W cluster is trapped from the level after the one at
-//!   which (going backwards) it first joins the reservoir, O(n α(n)) ([`trapping`]).
+//!   `PerStep`: throats keyed by their first passable step (a table-guided lookup, exact
+//!   `partition_point`); without pore-body criterion the key is the same both ways and the
+//!   minimax step is found by Kruskal's algorithm — throats grouped by step, unioned in
+//!   ascending step into a disjoint-set forest whose NW-reservoir pores are linked from the
+//!   start — O(n α(n) + t); with it (asymmetric keys) a bucket queue over the K steps (Dial's
+//!   algorithm), O(n + t + K) ([`invasion`]);
+//! - trapping: the W throats, bucketed by the level from which both their pores are W, are
+//!   unioned in reverse level order into a disjoint-set forest that contains the W reservoir as
+//!   one node; a W cluster is trapped from the level after the one at which (going backwards)
+//!   it first joins the reservoir, O(n α(n) + t) ([`trapping`]).
 //!
 //! Both are exact (tests/drainage.rs checks them pore for pore against brute-force references)
 //! because a trapped cluster is enclosed by NW pores: paths through it are never needed by later
 //! invasions, so the invasion of untrapped pores is that of the no-trap problem (Masson 2016;
 //! yade-2pfv.md §4 "key property"), in both the per-step and the pore-by-pore semantics. The
-//! cost does not depend on the number of pressure steps beyond the O(t log K) keying.
+//! cost hardly depends on the number of pressure steps (O(K) tables and buckets).
 //!
 //! The event pressures on the YADE fixtures' own networks (fixtures/yade/cells_*.csv) and on our
 //! `network::build` of the fixture packings reproduce YADE 2023.02a's curves within 0.002 in s_w
@@ -39,6 +44,7 @@ pub mod invasion;
 mod schedule;
 pub mod trapping;
 
+pub(crate) use schedule::StepLookup;
 pub use schedule::{PcSchedule, Schedule, PC_NORM_FLOOR};
 
 use crate::network::{PoreClass, PoreNetwork};
@@ -226,35 +232,31 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
     let pc = &schedule.pc;
     let k_max = pc.len();
     let body = spec.pore_body_pressure.as_deref();
-    // PerStep: graph keyed by throat step (first k with pc_k > threshold, strict as YADE),
-    // invaded by bucket queue; Continuous: keyed by threshold, invasion-percolation order by
-    // heap.
-    let (steps, inv, w_member, w_reservoir, adj_u32, adj_f64) = match spec.cascade {
-        Cascade::PerStep => {
-            let g = graph::Graphs::build(network, spec.side, body, k_max as u32, |x| {
-                pc.partition_point(|&v| v <= x) as u32
-            })?;
-            let steps = invasion::step_levels(&g.adj, &network.pore_class, k_max);
-            (
-                steps,
-                invasion::Invasion::default(),
-                g.w_member,
-                g.w_reservoir,
-                Some(g.adj),
-                None,
-            )
+    // PerStep: throats keyed by step (first k with pc_k > threshold, strict as YADE); without
+    // pore-body criterion the keys are symmetric and the throats, grouped by step, are unioned
+    // in ascending step (Kruskal), otherwise a directed graph is invaded by bucket queue.
+    // Continuous: keyed by threshold, invasion-percolation order by heap.
+    let step_of = StepLookup::new(pc, true);
+    let key = |x: f64| step_of.count(x);
+    let (steps, inv, w_member, w_reservoir) = match (spec.cascade, body) {
+        (Cascade::PerStep, None) => {
+            graph::validate(network)?;
+            let roles = graph::Roles::new(network, spec.side);
+            let by_step = graph::step_edges(network, spec.side, &roles, k_max as u32, key);
+            let steps = invasion::step_levels_by_edges(&by_step, &network.pore_class, k_max);
+            let inv = invasion::Invasion::default();
+            (steps, inv, roles.w_member, roles.w_reservoir)
         }
-        Cascade::Continuous => {
+        (Cascade::PerStep, Some(_)) => {
+            let g = graph::Graphs::build(network, spec.side, body, k_max as u32, key)?;
+            let steps = invasion::step_levels(&g.adj, &network.pore_class, k_max);
+            let inv = invasion::Invasion::default();
+            (steps, inv, g.w_member, g.w_reservoir)
+        }
+        (Cascade::Continuous, _) => {
             let g = graph::Graphs::build(network, spec.side, body, f64::INFINITY, |x| x)?;
             let inv = invasion::bottleneck_order(&g.adj, &network.pore_class, n);
-            (
-                Vec::new(),
-                inv,
-                g.w_member,
-                g.w_reservoir,
-                None,
-                Some(g.adj),
-            )
+            (Vec::new(), inv, g.w_member, g.w_reservoir)
         }
     };
     let mut invaded_at = vec![f64::INFINITY; n];
@@ -284,25 +286,20 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
         (Cascade::PerStep, Trapping::With) => {
             // Level ℓ+1 ∈ 0..=K ↔ the state after step ℓ (ℓ = −1: before the first step). A pore
             // invaded (no-trap) at step k is W at levels 0..=k, so it is added at level k.
-            let mut add_level = vec![trapping::ABSENT; n];
-            let mut step = vec![k_max; n];
-            for p in 0..n {
-                if w_member[p] {
-                    let k = if invadable(p) {
-                        steps[p] as usize
-                    } else {
-                        k_max
-                    };
-                    step[p] = k;
-                    add_level[p] = k as u32;
-                }
-            }
-            let conn = match &adj_u32 {
-                Some(adj) => {
-                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, k_max)
-                }
-                None => Vec::new(),
-            };
+            // add_level = the pore's invasion step (k_max if never) for W members.
+            let add_level: Vec<u32> = (0..n)
+                .map(|p| match (w_member[p], invadable(p)) {
+                    (false, _) => trapping::ABSENT,
+                    (true, true) => steps[p],
+                    (true, false) => k_max as u32,
+                })
+                .collect();
+            let conn = trapping::last_connected_level(
+                &network.throat_pores,
+                &add_level,
+                &w_reservoir,
+                k_max,
+            );
             for p in 0..n {
                 if !w_member[p] || w_reservoir[p] {
                     continue;
@@ -313,10 +310,11 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                     trapping::NEVER => 0,
                     l => l as usize,
                 };
-                if trap_step < step[p] {
+                let step = add_level[p] as usize;
+                if trap_step < step {
                     trapped_at[p] = pc[trap_step];
-                } else if step[p] < k_max {
-                    invaded_at[p] = pc[step[p]];
+                } else if step < k_max {
+                    invaded_at[p] = pc[step];
                 }
             }
         }
@@ -335,12 +333,8 @@ pub fn solve(network: &PoreNetwork, spec: &DrainageSpec) -> Result<Events, Drain
                 pos[p as usize] = t;
                 add_level[p as usize] = t as u32;
             }
-            let conn = match &adj_f64 {
-                Some(adj) => {
-                    trapping::last_connected_level(adj, &w_member, &add_level, &w_reservoir, m)
-                }
-                None => Vec::new(),
-            };
+            let conn =
+                trapping::last_connected_level(&network.throat_pores, &add_level, &w_reservoir, m);
             for p in 0..n {
                 if !w_member[p] || w_reservoir[p] {
                     continue;

@@ -20,7 +20,7 @@ pub use curve::{curve, Curve};
 pub use layers::{layers, LayerOptions, Layers};
 pub use subdomains::{lattice_centers, subdomains, Shape, Subdomain, Subdomains};
 
-use crate::drainage::{DrainageError, Events, Side};
+use crate::drainage::{DrainageError, Events, Side, StepLookup};
 use crate::network::{PoreClass, PoreNetwork};
 
 /// Whether pore `p` counts in a saturation.
@@ -57,59 +57,65 @@ pub(crate) fn check(network: &PoreNetwork, events: &Events) -> Result<(), Draina
 }
 
 /// First schedule step at which an event recorded at `at` has happened (`len` if never):
-/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]).
-#[inline]
-pub(crate) fn first_step(events: &Events, at: f64) -> usize {
-    let pc = &events.schedule.pc;
-    match events.cascade {
-        crate::drainage::Cascade::PerStep => pc.partition_point(|&x| x < at),
-        crate::drainage::Cascade::Continuous => pc.partition_point(|&x| x <= at),
-    }
-}
+/// PerStep `at <= pc_k`, Continuous `at < pc_k` ([`Events::happened`]), by a
+/// [`StepLookup`] (exact `partition_point`, O(1) per pore for evenly spaced schedules).
+pub(crate) struct StepIndex<'a>(StepLookup<'a>);
 
-/// [`first_step`] of every pore's event.
-pub(crate) fn steps_of(events: &Events, at: &[f64]) -> Vec<u32> {
-    at.iter().map(|&a| first_step(events, a) as u32).collect()
+impl<'a> StepIndex<'a> {
+    pub fn new(events: &'a Events) -> Self {
+        // The event has not happened at pc_k while pc_k < at (PerStep) / pc_k <= at
+        // (Continuous).
+        let inclusive = events.cascade == crate::drainage::Cascade::Continuous;
+        Self(StepLookup::new(&events.schedule.pc, inclusive))
+    }
+    /// First step at which an event at `at` has happened.
+    #[inline]
+    pub fn step(&self, at: f64) -> u32 {
+        self.0.count(at)
+    }
 }
 
 /// Per schedule step, the number of members whose event has happened and the total weight of
 /// those whose event has **not** happened (so a fully drained set has exactly 0): a histogram
-/// over first steps (members in the given order, so sums are deterministic), then prefix /
-/// suffix sums over steps. O(m log K + K).
+/// over first steps (members added in pore order, so sums are deterministic), then prefix /
+/// suffix sums over steps. O(m + K).
 pub(crate) struct StepSums {
     count: Vec<usize>,
-    /// `rest[k]` = weight of the members whose event has not happened at step k.
+    /// Histogram, then (after [`StepSums::finish`]) `rest[k]` = weight of the members whose
+    /// event has not happened at step k.
     rest: Vec<f64>,
     total: f64,
 }
 
 impl StepSums {
-    /// `step_of[p]` = [`first_step`] of the member's event.
-    pub fn new(
-        events: &Events,
-        members: &[u32],
-        step_of: &[u32],
-        w_of: impl Fn(usize) -> f64,
-    ) -> Self {
-        let k = events.schedule.pc.len();
-        let mut count = vec![0usize; k + 1];
-        let mut sum = vec![0.0f64; k + 1];
-        let mut total = 0.0;
-        for &p in members {
-            let s = step_of[p as usize] as usize;
-            let w = w_of(p as usize);
-            count[s] += 1;
-            sum[s] += w;
-            total += w;
+    /// Empty sums over a schedule of `k` steps.
+    pub fn new(k: usize) -> Self {
+        Self {
+            count: vec![0; k + 1],
+            rest: vec![0.0; k + 1],
+            total: 0.0,
         }
+    }
+    /// Add a member whose event happens first at step `s` (`k` = never), of weight `w`.
+    #[inline]
+    pub fn add(&mut self, s: u32, w: f64) {
+        self.count[s as usize] += 1;
+        self.rest[s as usize] += w;
+        self.total += w;
+    }
+    /// Turn the histograms into prefix counts / suffix weights.
+    pub fn finish(mut self) -> Self {
+        let k = self.count.len() - 1;
         for i in 1..=k {
-            count[i] += count[i - 1];
+            self.count[i] += self.count[i - 1];
         }
+        let sum = std::mem::take(&mut self.rest);
         let mut rest = vec![0.0f64; k + 1];
         for i in (0..k).rev() {
             rest[i] = rest[i + 1] + sum[i + 1];
         }
-        Self { count, rest, total }
+        self.rest = rest;
+        self
     }
     /// (count of happened, weight of not happened) at schedule step `k`.
     pub fn at(&self, k: usize) -> (usize, f64) {
@@ -118,6 +124,18 @@ impl StepSums {
     pub fn total(&self) -> f64 {
         self.total
     }
+}
+
+/// Suffix sums of a weight histogram over steps `0..=k` (`hist[s]` = weight of the members
+/// first happening at step s): `rest[i]` = Σ_{s > i} hist[s], the same recurrence as
+/// [`StepSums::finish`].
+pub(crate) fn suffix_rest(hist: &[f64]) -> Vec<f64> {
+    let k = hist.len() - 1;
+    let mut rest = vec![0.0f64; k + 1];
+    for i in (0..k).rev() {
+        rest[i] = rest[i + 1] + hist[i + 1];
+    }
+    rest
 }
 
 /// W saturation of a pore set from its total volume and W volume (NaN if empty).
