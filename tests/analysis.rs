@@ -114,34 +114,49 @@ fn stages_recover_known_answers() {
 
 #[test]
 fn bias_and_representative_size() {
-    let tmp = tempfile::tempdir().unwrap();
-    // Bias 0.05 at N = 1000, 0.01 at 4000, 0 at 16000 (the reference).
-    synthetic(tmp.path(), 8, |n| match n {
+    // Bias 0.05 at N = 1000, 0.01 at 4000, 0 at 16000 (the reference); σ(s_w) = 1.5/√N.
+    let bias_of = |n| match n {
         1000 => 0.05,
         4000 => 0.01,
         _ => 0.0,
-    });
-    let s = analysis::run_all(
-        &tmp.path().join("syn"),
-        &AnalysisOptions {
-            bootstrap: 50,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let b: Vec<_> = s.bias.iter().filter(|b| b.target == "residual").collect();
-    assert_eq!(b.len(), 3);
-    assert!(
-        (b[0].bias - 0.05).abs() < 1e-9
-            && (b[1].bias - 0.01).abs() < 1e-9
-            && b[2].bias.abs() < 1e-12
-    );
-    let rep = s
-        .representative_n
-        .iter()
-        .find(|r| r.1 == "residual")
+    };
+    let rep_with = |seeds: usize| {
+        let tmp = tempfile::tempdir().unwrap();
+        synthetic(tmp.path(), seeds, bias_of);
+        let s = analysis::run_all(
+            &tmp.path().join("syn"),
+            &AnalysisOptions {
+                bootstrap: 50,
+                ..Default::default()
+            },
+        )
         .unwrap();
-    assert_eq!(rep.2, Some(4000.0));
+        let b: Vec<_> = s.bias.iter().filter(|b| b.target == "residual").collect();
+        assert_eq!(b.len(), 3);
+        assert!(
+            (b[0].bias - 0.05).abs() < 1e-9
+                && (b[1].bias - 0.01).abs() < 1e-9
+                && b[2].bias.abs() < 1e-12
+        );
+        // ci95 = 1.96·√(σ²/n + σ_ref²/n) with the exact sample σ of the synthetic offsets
+        let se = ((1.5f64.powi(2) / 4000.0 + 1.5f64.powi(2) / 16000.0) / seeds as f64).sqrt();
+        assert!(
+            (b[1].ci95 - 1.96 * se).abs() < 1e-9,
+            "{} vs {}",
+            b[1].ci95,
+            1.96 * se
+        );
+        s.representative_n
+            .iter()
+            .find(|r| r.1 == "residual")
+            .unwrap()
+            .2
+    };
+    // 100 seeds: at N = 4000, |bias| + ci95 = 0.01 + 0.0052 < 0.02 → representative.
+    assert_eq!(rep_with(100), Some(4000.0));
+    // 8 seeds: 0.01 + 0.0184 > 0.02 — the bias is not confidently below the threshold at any
+    // size but the reference: not resolved.
+    assert_eq!(rep_with(8), None);
 }
 
 #[test]

@@ -33,7 +33,8 @@ pub struct AnalysisOptions {
     pub sigma_targets: Vec<Option<f64>>,
     /// Sizes N ≥ this enter the α fit (thesis: the larger samples).
     pub fit_min_n: f64,
-    /// |bias| threshold for the "representative" size (thesis: 0.02).
+    /// Bias threshold for the "representative" size (thesis: 0.02): the smallest N from which
+    /// on |bias| + its 95 % half-interval stays below it.
     pub bias_threshold: f64,
     /// p̄c values of the layer profiles.
     pub layers_at: Vec<f64>,

@@ -407,10 +407,14 @@ pub fn bias_vs_n(
                     ci95: 1.96 * se,
                 });
             }
-            // Smallest N from which on every size has |bias| < threshold (the largest has 0).
+            // Smallest N from which on every size has its bias confidently below the
+            // threshold: the whole 95 % interval inside ±threshold, |bias| + ci95 < threshold
+            // (thesis §5.2 asks for a bias below 0.02; with 100 seeds the interval is ≈ 0.005–
+            // 0.015 wide, so a point estimate alone would pick sizes by noise). The largest
+            // size is the reference (bias 0 by construction) and always qualifies.
             let mut rep_n = None;
             for p in fam_pts.iter().rev() {
-                if p.bias.abs() < threshold {
+                if p.n == big.n || p.bias.abs() + p.ci95 < threshold {
                     rep_n = Some(p.n);
                 } else {
                     break;

@@ -165,7 +165,7 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
         }
         let mut c = Comparison::new(
             &format!(
-                "smallest N with |bias| < 0.02 at {target}, {}",
+                "smallest N with |bias| + 95 % CI < 0.02 at {target}, {}",
                 figures::short_family(fam)
             ),
             "§5.2",
@@ -178,6 +178,45 @@ pub fn comparisons(s: &Summary) -> Vec<Comparison> {
             None => "not resolved: only the largest size (the reference) qualifies".into(),
         };
         out.push(c);
+    }
+    // Bias magnitudes the thesis quotes (§5.2): N = 20,000 against N = 40,000 (0.02 near
+    // s_w = 0.4, 0.002 at residual) and N = 100 against N = 40,000 (0.34 and ≈ 0.1). The
+    // reference of every bias is the largest N of the family.
+    let quoted = [
+        (20000.0, "sw=0.4", 0.02, "0.02"),
+        (20000.0, "residual", 0.002, "0.002"),
+        (100.0, "sw=0.4", 0.34, "0.34"),
+        (100.0, "residual", 0.1, "≈ 0.1"),
+    ];
+    for (n, target, thesis, thesis_text) in quoted {
+        for b in s
+            .bias
+            .iter()
+            .filter(|b| b.target == target && b.n == n && family_has(&b.family, "trapping=with"))
+        {
+            let n_ref = s
+                .bias
+                .iter()
+                .filter(|x| x.family == b.family && x.target == b.target)
+                .map(|x| x.n)
+                .fold(0.0, f64::max);
+            if n_ref <= n {
+                continue;
+            }
+            let mut c = Comparison::new(
+                &format!(
+                    "bias |s̄_w(N = {n:.0}) − s̄_w(N = {n_ref:.0})| at {target} (p̄c = {:.2}), {}",
+                    b.pc_norm_at,
+                    figures::short_family(&b.family)
+                ),
+                "§5.2",
+                thesis_text,
+                Some(thesis),
+                Some(b.bias.abs()),
+            );
+            c.ours_text = format!("{:.3} ± {:.3}", b.bias.abs(), b.ci95);
+            out.push(c);
+        }
     }
     // σ of the residual saturation of the smallest size.
     if let Some(p) = s
@@ -455,10 +494,16 @@ pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
             .difference()
             .map(|d| format!("{d:+.3}"))
             .unwrap_or_else(|| "–".into());
+        // A `|` inside a cell would end it (GitHub-flavoured Markdown tables).
+        let cell = |t: &str| t.replace('|', "\\|");
         let _ = writeln!(
             m,
             "| {} | {} | {} | {} | {} |",
-            c.quantity, c.thesis, c.source, c.ours_text, d
+            cell(&c.quantity),
+            cell(&c.thesis),
+            cell(&c.source),
+            cell(&c.ours_text),
+            d
         );
     }
     let _ = writeln!(m, "\n## Configurations\n");
