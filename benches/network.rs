@@ -1,4 +1,4 @@
-//! Network build time (triangulation + geometry + MS-P) for ~10k and ~64k sphere packings,
+//! Network build time (triangulation + geometry + MS-P) for ~10k, ~40k and ~64k sphere packings,
 //! 1 and 2 threads.
 //!
 //! Packings: the YADE N4000 fixture tiled periodically (translations by the box size) and
@@ -83,7 +83,7 @@ fn main() {
     let opts = NetworkOptions::default();
     println!("| spheres | threads | triangulate s (cpu s) | network s (cpu s) | build total s (cpu s) | pores | throats |");
     println!("|---|---|---|---|---|---|---|");
-    for n in [10_000usize, 64_000] {
+    for n in [10_000usize, 40_000, 64_000] {
         let p = tiled(&base, n);
         for threads in [1usize, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
