@@ -21,48 +21,8 @@ use std::time::Instant;
 
 const GAMMA: f64 = 0.0728;
 const D_MEAN: f64 = 7.0e-4;
-const FIX: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/fixtures/yade/packing_N4000.txt"
-);
-
-/// The base packing tiled periodically (translations by the box size) and cropped to a box
-/// holding ≈ `n_target` spheres (copied from benches/network.rs).
-fn tiled(base: &Packing, n_target: usize) -> Packing {
-    let s = base.bbox.size();
-    let reps = ((n_target as f64 / base.len() as f64).cbrt().ceil() as usize).max(1);
-    // crop edge so that the crop holds ≈ n_target spheres
-    let frac = (n_target as f64 / (base.len() * reps * reps * reps) as f64).cbrt();
-    let max = [
-        base.bbox.min[0] + frac * reps as f64 * s[0],
-        base.bbox.min[1] + frac * reps as f64 * s[1],
-        base.bbox.min[2] + frac * reps as f64 * s[2],
-    ];
-    let mut centers = Vec::new();
-    let mut radii = Vec::new();
-    for i in 0..reps {
-        for j in 0..reps {
-            for k in 0..reps {
-                for (c, r) in base.centers.iter().zip(&base.radii) {
-                    let p = [
-                        c[0] + i as f64 * s[0],
-                        c[1] + j as f64 * s[1],
-                        c[2] + k as f64 * s[2],
-                    ];
-                    if (0..3).all(|a| p[a] < max[a]) {
-                        centers.push(p);
-                        radii.push(*r);
-                    }
-                }
-            }
-        }
-    }
-    Packing {
-        bbox: Aabb::new(base.bbox.min, max),
-        centers,
-        radii,
-    }
-}
+mod common;
+use common::tiled;
 
 /// Number-mean diameter of a packing (D̄ of thesis eq. 4.1).
 fn d_mean(p: &Packing) -> f64 {
@@ -193,8 +153,7 @@ fn main() {
     if let Ok(arg) = std::env::var("DRAINAGE_BENCH_SOLVE_ONLY") {
         let (net, d) = match arg.strip_prefix("real:") {
             Some(n) => {
-                let base =
-                    porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+                let base = common::fixture();
                 let p = tiled(&base, n.parse().expect("sphere count"));
                 let net = network::build(&p, &NetworkOptions::default()).expect("network build");
                 (net, d_mean(&p))
@@ -256,7 +215,7 @@ fn main() {
     let only = std::env::var("DRAINAGE_BENCH_ONLY").unwrap_or_default();
     let mut nets: Vec<(String, PoreNetwork, f64)> = Vec::new();
     if only.is_empty() || only == "real" {
-        let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+        let base = common::fixture();
         for (label, n) in [
             ("10k spheres (real)", 10_000),
             ("64k spheres (real)", 64_000),
@@ -374,7 +333,7 @@ fn hash_of(x: &impl std::fmt::Debug) -> u64 {
 
 fn digest() {
     use porestudy::drainage::Schedule;
-    let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+    let base = common::fixture();
     let p = tiled(&base, 10_000);
     let nets = [
         (

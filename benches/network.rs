@@ -7,49 +7,10 @@
 //!     CARGO_TARGET_DIR=/work/targets/net cargo bench --no-default-features --bench network
 
 use porestudy::network::{self, NetworkOptions};
-use porestudy::packing::{Aabb, Packing};
 use std::time::Instant;
 
-const FIX: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/fixtures/yade/packing_N4000.txt"
-);
-
-fn tiled(base: &Packing, n_target: usize) -> Packing {
-    let s = base.bbox.size();
-    let reps = ((n_target as f64 / base.len() as f64).cbrt().ceil() as usize).max(1);
-    // crop edge so that the crop holds ≈ n_target spheres
-    let frac = (n_target as f64 / (base.len() * reps * reps * reps) as f64).cbrt();
-    let max = [
-        base.bbox.min[0] + frac * reps as f64 * s[0],
-        base.bbox.min[1] + frac * reps as f64 * s[1],
-        base.bbox.min[2] + frac * reps as f64 * s[2],
-    ];
-    let mut centers = Vec::new();
-    let mut radii = Vec::new();
-    for i in 0..reps {
-        for j in 0..reps {
-            for k in 0..reps {
-                for (c, r) in base.centers.iter().zip(&base.radii) {
-                    let p = [
-                        c[0] + i as f64 * s[0],
-                        c[1] + j as f64 * s[1],
-                        c[2] + k as f64 * s[2],
-                    ];
-                    if (0..3).all(|a| p[a] < max[a]) {
-                        centers.push(p);
-                        radii.push(*r);
-                    }
-                }
-            }
-        }
-    }
-    Packing {
-        bbox: Aabb::new(base.bbox.min, max),
-        centers,
-        radii,
-    }
-}
+mod common;
+use common::tiled;
 
 /// Process CPU time (user + system, all threads) from /proc/self/stat, seconds (Linux).
 fn cpu_seconds() -> f64 {
@@ -79,7 +40,7 @@ fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, f64, T) {
 }
 
 fn main() {
-    let base = porestudy::packing::io::read(std::path::Path::new(FIX)).expect("fixture");
+    let base = common::fixture();
     let opts = NetworkOptions::default();
     println!("| spheres | threads | triangulate s (cpu s) | network s (cpu s) | build total s (cpu s) | pores | throats |");
     println!("|---|---|---|---|---|---|---|");
