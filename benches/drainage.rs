@@ -302,16 +302,20 @@ fn main() {
     eprintln!("bench wall time {:.1} s", wall.elapsed().as_secs_f64());
 }
 
+/// The smallest edge of the network's box.
+fn min_edge(net: &PoreNetwork) -> f64 {
+    net.bbox
+        .size()
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// 192 cubes: the 4×4×4 centres of [`observe::lattice_centers`], edges 0.1, 0.2 and 0.25 of
 /// the smallest box edge.
 fn cube_subdomains(net: &PoreNetwork) -> Vec<Subdomain> {
     let centers = observe::lattice_centers(&net.bbox, 4);
-    let l = net
-        .bbox
-        .size()
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let l = min_edge(net);
     [0.1, 0.2, 0.25]
         .iter()
         .flat_map(|&f| {
@@ -350,12 +354,7 @@ fn digest() {
     irregular[10] = irregular[9]; // a repeated value
     irregular[30] = irregular[29];
     for (label, net, d) in &nets {
-        let l = net
-            .bbox
-            .size()
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let l = min_edge(net);
         let centers = observe::lattice_centers(&net.bbox, 4);
         let mut doms: Vec<Subdomain> = Vec::new();
         for &f in &[0.1, 0.2, 0.25] {
