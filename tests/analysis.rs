@@ -210,3 +210,30 @@ fn figures_and_report() {
         assert!(text.contains(needle), "report lacks {needle}");
     }
 }
+
+#[test]
+fn series_past_the_palette_are_dashed() {
+    // 8 colours: the 9th and 10th curves reuse colours 1 and 2 and must be drawn dashed (many
+    // short segments), the first 8 as one polyline each.
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("c.svg");
+    let curves: Vec<(String, Vec<(f64, f64)>)> = (0..10)
+        .map(|k| {
+            let pts = (0..=50)
+                .map(|i| (0.5 * i as f64, 1.0 - 0.01 * (i + 3 * k) as f64))
+                .collect();
+            (format!("curve {k}"), pts)
+        })
+        .collect();
+    porestudy::figures::curves_by_label(&path, "t", "s_w (–)", &curves).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    let count = |c: &str| {
+        svg.lines()
+            .filter(|l| l.contains("<polyline") && l.contains(c) && l.contains("width=\"2\""))
+            .count()
+    };
+    // colour 3 (#2CA02C): one solid line + its legend sample
+    assert_eq!(count("#2CA02C"), 2);
+    // colour 1 (#1F77B4): solid curve 0 + legend, dashed curve 8 (≥ 10 dashes) + 2 legend dashes
+    assert!(count("#1F77B4") >= 14, "{}", count("#1F77B4"));
+}

@@ -126,10 +126,13 @@ where
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
+        // Past the palette, lines repeat its colours dashed so that every series stays
+        // distinguishable (e.g. 16 configurations of a size study).
+        let dashed = s.dashed || (!s.markers && i >= COLORS.len());
         let anno = if s.markers {
             ch.draw_series(pts.iter().map(|p| Circle::new(*p, 2, c.mix(0.5).filled())))
                 .map_err(&e)?
-        } else if s.dashed {
+        } else if dashed {
             ch.draw_series(DashedLineSeries::new(pts.clone(), 6, 4, c.stroke_width(2)))
                 .map_err(&e)?
         } else {
@@ -137,9 +140,18 @@ where
                 .map_err(&e)?
         };
         if !s.label.is_empty() {
-            anno.label(s.label.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-            });
+            let anno = anno.label(s.label.clone());
+            if dashed {
+                anno.legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (7, 0)], c.stroke_width(2))
+                        + PathElement::new(vec![(11, 0), (18, 0)], c.stroke_width(2))
+                });
+            } else {
+                anno.legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
+            }
         }
         if let Some(err) = &s.err {
             ch.draw_series(
