@@ -1080,6 +1080,46 @@ struct YadeCase {
     side: Side,
 }
 
+/// The YADE fixture runs compared below: (N, run name, trapping, side).
+const YADE_CASES: [YadeCase; 6] = [
+    YadeCase {
+        n: 400,
+        run: "trap_open",
+        trapping: Trapping::With,
+        side: Side::Open,
+    },
+    YadeCase {
+        n: 1000,
+        run: "trap_open",
+        trapping: Trapping::With,
+        side: Side::Open,
+    },
+    YadeCase {
+        n: 1000,
+        run: "notrap_open",
+        trapping: Trapping::Without,
+        side: Side::Open,
+    },
+    YadeCase {
+        n: 1000,
+        run: "trap_closed",
+        trapping: Trapping::With,
+        side: Side::ClosedThroats,
+    },
+    YadeCase {
+        n: 1000,
+        run: "notrap_closed",
+        trapping: Trapping::Without,
+        side: Side::ClosedThroats,
+    },
+    YadeCase {
+        n: 4000,
+        run: "trap_open",
+        trapping: Trapping::With,
+        side: Side::Open,
+    },
+];
+
 /// γ/R_body per cell from YADE's cells file (its pore-body criterion).
 fn yade_body_pressure(rows: &[Vec<String>], head: &[String]) -> Vec<f64> {
     rows.iter()
@@ -1140,38 +1180,8 @@ fn check_yade(
 
 #[test]
 fn yade_curves_on_yades_networks() {
-    let cases = [
-        YadeCase {
-            n: 400,
-            run: "trap_open",
-            trapping: Trapping::With,
-            side: Side::Open,
-        },
-        YadeCase {
-            n: 1000,
-            run: "trap_open",
-            trapping: Trapping::With,
-            side: Side::Open,
-        },
-        YadeCase {
-            n: 1000,
-            run: "notrap_open",
-            trapping: Trapping::Without,
-            side: Side::Open,
-        },
-        YadeCase {
-            n: 1000,
-            run: "trap_closed",
-            trapping: Trapping::With,
-            side: Side::ClosedThroats,
-        },
-        YadeCase {
-            n: 1000,
-            run: "notrap_closed",
-            trapping: Trapping::Without,
-            side: Side::ClosedThroats,
-        },
-    ];
+    // YADE's own network dumps exist for N = 400 and 1000.
+    let cases: Vec<&YadeCase> = YADE_CASES.iter().filter(|c| c.n <= 1000).collect();
     let (n400, r400, h400) = yade_network(400);
     let (n1000, r1000, h1000) = yade_network(1000);
     for case in &cases {
@@ -1247,44 +1257,7 @@ fn built_network(n: usize) -> PoreNetwork {
 
 #[test]
 fn yade_curves_on_our_networks() {
-    let cases = [
-        YadeCase {
-            n: 400,
-            run: "trap_open",
-            trapping: Trapping::With,
-            side: Side::Open,
-        },
-        YadeCase {
-            n: 1000,
-            run: "trap_open",
-            trapping: Trapping::With,
-            side: Side::Open,
-        },
-        YadeCase {
-            n: 1000,
-            run: "notrap_open",
-            trapping: Trapping::Without,
-            side: Side::Open,
-        },
-        YadeCase {
-            n: 1000,
-            run: "trap_closed",
-            trapping: Trapping::With,
-            side: Side::ClosedThroats,
-        },
-        YadeCase {
-            n: 1000,
-            run: "notrap_closed",
-            trapping: Trapping::Without,
-            side: Side::ClosedThroats,
-        },
-        YadeCase {
-            n: 4000,
-            run: "trap_open",
-            trapping: Trapping::With,
-            side: Side::Open,
-        },
-    ];
+    let cases = YADE_CASES;
     let mut nets: Vec<(usize, PoreNetwork)> = Vec::new();
     for case in &cases {
         if !nets.iter().any(|(n, _)| *n == case.n) {
