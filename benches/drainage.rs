@@ -12,7 +12,7 @@
 //! (`DRAINAGE_BENCH_ONLY=real` / `synthetic`: only those rows.)
 
 use porestudy::drainage::{solve, Cascade, DrainageSpec, Side, Trapping};
-use porestudy::network::{self, NetworkOptions, PoreClass, PoreNetwork};
+use porestudy::network::{self, NetworkOptions, PoreNetwork};
 use porestudy::observe::{self, LayerOptions, Shape, Subdomain};
 use porestudy::packing::{Aabb, Packing};
 use rand::{Rng, SeedableRng};
@@ -61,15 +61,7 @@ fn synthetic(target_pores: usize, seed: u64) -> PoreNetwork {
                         walls |= 1 << b;
                     }
                 }
-                let class = if walls & 8 != 0 {
-                    PoreClass::NwReservoir
-                } else if walls & 4 != 0 {
-                    PoreClass::WReservoir
-                } else if walls != 0 {
-                    PoreClass::Side
-                } else {
-                    PoreClass::Interior
-                };
+                let class = network::classify(walls);
                 let h = l / m as f64;
                 let c = [i, j, k].map(|x| (x as f64 + 0.5 + 0.4 * (rng.random::<f64>() - 0.5)) * h);
                 let v = h * h * h * (0.2 + 0.4 * rng.random::<f64>());

@@ -139,15 +139,7 @@ fn random_graph(n: usize, deg: usize, seed: u64) -> PoreNetwork {
 }
 
 fn push_pore(net: &mut PoreNetwork, walls: u8, c: [f64; 3], rng: &mut ChaCha8Rng) {
-    let class = if walls & 8 != 0 {
-        PoreClass::NwReservoir
-    } else if walls & 4 != 0 {
-        PoreClass::WReservoir
-    } else if walls != 0 {
-        PoreClass::Side
-    } else {
-        PoreClass::Interior
-    };
+    let class = porestudy::network::classify(walls);
     let v = 0.5 + rng.random::<f64>();
     net.pore_vertices.push([0; 4]);
     net.pore_total_volume.push(v / 0.4);

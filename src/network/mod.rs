@@ -37,7 +37,7 @@ mod validate;
 mod vec3;
 pub mod walls;
 
-pub use build::{build, build_from_triangulation, wall_box};
+pub use build::{build, build_from_triangulation, classify, wall_box};
 pub use msp::MspSolver;
 pub use summary::NetworkSummary;
 pub use validate::{validate, violations};
