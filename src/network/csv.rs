@@ -1,6 +1,6 @@
 //! Plain CSV dumps of pores and throats, written to any `io::Write` (the caller opens files).
 
-use super::PoreNetwork;
+use super::{PoreNetwork, NO_THROAT};
 use std::io::{self, Write};
 
 /// One line per pore: id, 4 vertex ids, 4 throat ids (−1 on the hull), class, wall mask,
@@ -12,7 +12,7 @@ pub fn write_pores<W: Write>(net: &PoreNetwork, mut w: W) -> io::Result<()> {
     )?;
     for p in 0..net.n_pores() {
         let v = net.pore_vertices[p];
-        let t = net.pore_throats[p].map(|t| if t == u32::MAX { -1 } else { t as i64 });
+        let t = net.pore_throats[p].map(|t| if t == NO_THROAT { -1 } else { t as i64 });
         let c = net.pore_center[p];
         let b = net.pore_barycenter[p];
         writeln!(
