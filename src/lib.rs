@@ -9,9 +9,11 @@ pub mod drainage;
 #[cfg(feature = "analysis")]
 pub mod figures;
 pub mod geometry;
+pub mod mechanics;
 pub mod network;
 pub mod observe;
 pub mod packing;
+pub mod pendular;
 #[cfg(feature = "analysis")]
 pub mod report;
 pub mod runner;
