@@ -113,7 +113,7 @@ fn seeds(n: usize, count: u64, targets: &[PorosityTarget]) {
 
 fn yade(n: usize) {
     let path = format!(
-        "{}/../shared/fixtures/yade/packing_N{n}.txt",
+        "{}/tests/fixtures/yade/packing_N{n}.txt",
         env!("CARGO_MANIFEST_DIR")
     );
     match packing::io::read(Path::new(&path)) {

@@ -101,7 +101,7 @@ fn main() {
     bench("jittered 64000 shuffled", &c, &r, &w, 3);
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/fixtures/yade/packing_N4000.txt"
+        "/tests/fixtures/yade/packing_N4000.txt"
     );
     match porestudy::packing::io::read(std::path::Path::new(path)) {
         Ok(p) => bench("YADE packing_N4000", &p.centers, &p.radii, &p.bbox, 5),

@@ -904,7 +904,7 @@ fn normalised_schedule_is_yades() {
 // drainage algorithm independently of our network build.
 // ---------------------------------------------------------------------------------------------
 
-const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/yade/");
+const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade/");
 const GAMMA: f64 = 0.0728;
 
 fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {

@@ -16,7 +16,7 @@ use porestudy::network::{
 use porestudy::packing::Aabb;
 use rand::{Rng, SeedableRng};
 
-const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/yade/");
+const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade/");
 
 fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()

@@ -15,7 +15,7 @@ use porestudy::geometry::WALLS;
 use porestudy::network::{self, msp, MspSolver, NetworkOptions, NetworkSummary, PoreClass};
 use std::collections::HashMap;
 
-const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/yade/");
+const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade/");
 
 struct YadeCell {
     v: [u32; 4],

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 fn study(extra: &str) -> Study {
     let text = format!(
-        "name = \"pipe\"\n[packing]\nfiles = [\"../shared/fixtures/yade/packing_N400.txt\", \"../shared/fixtures/yade/packing_N1000.txt\"]\n[drainage]\nside = [\"open\", \"closed\"]\n{extra}"
+        "name = \"pipe\"\n[packing]\nfiles = [\"tests/fixtures/yade/packing_N400.txt\", \"tests/fixtures/yade/packing_N1000.txt\"]\n[drainage]\nside = [\"open\", \"closed\"]\n{extra}"
     );
     Study::parse(&text, "pipe.toml", Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap()
 }

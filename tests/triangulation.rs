@@ -446,7 +446,7 @@ fn bad_input_is_an_error() {
 
 fn fixture(name: &str) -> String {
     format!(
-        "{}/../shared/fixtures/yade/{}",
+        "{}/tests/fixtures/yade/{}",
         env!("CARGO_MANIFEST_DIR"),
         name
     )

@@ -2,13 +2,13 @@
 
 use porestudy::packing::{Aabb, Packing};
 
-/// The YADE 2023.02a N4000 packing of ../shared/fixtures (cube, glass-beads PSD).
+/// The YADE 2023.02a N4000 packing of tests/fixtures/yade (cube, glass-beads PSD).
 pub const FIX: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/fixtures/yade/packing_N4000.txt"
+    "/tests/fixtures/yade/packing_N4000.txt"
 );
 
-/// The fixture packing (panics with the path if ../shared is missing: benches only).
+/// The fixture packing (panics with the path if it is missing).
 pub fn fixture() -> Packing {
     porestudy::packing::io::read(std::path::Path::new(FIX)).expect(FIX)
 }

@@ -1,6 +1,6 @@
 //! Packing files.
 //!
-//! **YADE-style text** (as in `../shared/fixtures/yade`): line 1
+//! **YADE-style text** (as in `tests/fixtures/yade`): line 1
 //! `# xmin=.. ymin=.. zmin=.. xmax=.. ymax=.. zmax=.. n=..` (other `key=value` pairs allowed and
 //! ignored; `n` optional but checked when present), then one `x y z r` line per sphere, SI units,
 //! whitespace separated. Blank lines and further `#` lines are ignored.
@@ -361,7 +361,7 @@ mod tests {
 
     #[test]
     fn fixture_packings_load_with_their_porosity() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/yade");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/yade");
         for name in [
             "packing_N400",
             "packing_N1000",
