@@ -2,7 +2,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use porestudy::runner::{self, ProgressMode, RunOptions};
-use porestudy::study::expand::kebab;
+use porestudy::study::StableKey;
 use porestudy::study::{expand, Study};
 use std::path::PathBuf;
 
@@ -100,11 +100,11 @@ pub fn check(file: &std::path::Path) -> Result<()> {
             c.n_label,
             c.aspect,
             c.porosity_label,
-            kebab(&c.wall_throat),
-            kebab(&c.walls),
-            kebab(&c.trapping),
-            kebab(&c.side),
-            kebab(&c.cascade)
+            c.wall_throat.key(),
+            c.walls.key(),
+            c.trapping.key(),
+            c.side.key(),
+            c.cascade.key()
         );
     }
     let steps = study.file.drainage.schedule.len() as f64;

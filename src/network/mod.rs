@@ -31,6 +31,7 @@ mod build;
 pub mod cell;
 pub mod csv;
 pub mod facet;
+pub mod hygiene;
 pub mod msp;
 mod summary;
 mod validate;
@@ -53,6 +54,21 @@ pub enum NetworkError {
     Triangulation(String),
     #[error("network invariants violated ({} problems), first: {}", .0.len(), .0.first().map(String::as_str).unwrap_or(""))]
     Invalid(Vec<String>),
+    /// A sphere crosses a wall by more than the tolerance (an input error; [`hygiene`]).
+    #[error("sphere {sphere} (0-based) crosses the {wall} wall by {fraction:.4} of its radius (limit {limit})")]
+    WallCrossing {
+        sphere: usize,
+        wall: &'static str,
+        fraction: f64,
+        limit: f64,
+    },
+    /// A pore whose sphere sectors exceed its tetrahedron ([`hygiene`]).
+    #[error("pore {pore} has a negative void volume {volume:e} m³ (vertices {vertices:?}; ids ≥ 6 are spheres 0.. + 6): its spheres overlap too much")]
+    NegativeVoidVolume {
+        pore: usize,
+        volume: f64,
+        vertices: [u32; 4],
+    },
 }
 
 /// Pore class (thesis §3.2.2; YADE `Pcondition`/`isFictious`).

@@ -10,7 +10,7 @@
 //!
 //! Readers reject, with file, line and reason: a missing or incomplete header, a wrong column
 //! count, non-numbers, NaN/∞, non-positive radii, centres outside the box or spheres crossing a
-//! wall by more than half their radius, a count different from `n`, and (after reading) two
+//! wall by more than [`MAX_WALL_PENETRATION`] (5 %) of their radius, a count different from `n`, and (after reading) two
 //! spheres with the same centre or one sphere inside another.
 
 use super::{grid, Aabb, Packing, PackingError};
@@ -34,9 +34,12 @@ impl Format {
     }
 }
 
-/// Largest wall penetration accepted by the readers, as a fraction of the sphere radius.
-/// (YADE's DEM packings penetrate their walls by up to ≈ 2.5 % of r.)
-pub const MAX_WALL_PENETRATION: f64 = 0.5;
+/// Largest wall penetration accepted by the readers (and by the runner's hygiene check,
+/// `network::hygiene`), as a fraction of the sphere radius: 5 %. Consolidated DEM states press
+/// into their walls (YADE's oedometer state `tests/fixtures/yade-mech/oed_N1000_s1_trap_packing.txt`
+/// by up to ≈ 2.5 % of r); more than that is an input error (void volumes of wall pores can
+/// turn negative).
+pub const MAX_WALL_PENETRATION: f64 = 0.05;
 
 /// Reads a packing file (format from the extension).
 pub fn read(path: &Path) -> Result<Packing, PackingError> {
@@ -193,7 +196,9 @@ pub fn parse(text: &str, file: &str, format: Format) -> Result<Packing, PackingE
                 return Err(perr(
                     i + 1,
                     format!(
-                        "sphere crosses the {axis} wall by {:.3} of its radius (limit {MAX_WALL_PENETRATION})",
+                        "sphere {} (0-based) crosses the {axis}_{} wall by {:.4} of its radius (limit {MAX_WALL_PENETRATION})",
+                        centers.len(),
+                        if lo - (v[k] - v[3]) >= (v[k] + v[3]) - hi { "min" } else { "max" },
                         pen / v[3]
                     ),
                 ));
@@ -345,7 +350,8 @@ mod tests {
             .contains("t.txt:2: radius -0.1 must be positive"));
         assert!(err(&format!("{HDR}0.5 2.5 0.5 0.1\n"))
             .contains("t.txt:2: centre y = 2.5 lies outside"));
-        assert!(err(&format!("{HDR}0.5 0.05 0.5 0.2\n")).contains("crosses the y wall"));
+        assert!(err(&format!("{HDR}0.5 0.05 0.5 0.2\n"))
+            .contains("t.txt:2: sphere 0 (0-based) crosses the y_min wall by 0.7500 of its radius"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 abc\n")).contains("column r `abc` is not a number"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n")).contains("n=2 but the file holds 1"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n0.5 0.5 0.5 0.1\n"))
@@ -379,6 +385,39 @@ mod tests {
                 p.box_porosity()
             );
         }
+    }
+
+    /// Wall crossings: ≤ 5 % of r is accepted, 10 % is an input error naming file, line, sphere,
+    /// wall and value.
+    #[test]
+    fn wall_crossing_tolerance_is_five_percent_of_r() {
+        let hdr = "# xmin=0 ymin=0 zmin=0 xmax=1 ymax=1 zmax=1\n";
+        let ok = format!("{hdr}0.5 0.5 0.5 0.1\n0.902 0.25 0.25 0.1\n");
+        let p = parse(&ok, "t.txt", Format::Text).unwrap();
+        assert_eq!(p.len(), 2);
+        let bad = format!("{hdr}0.5 0.5 0.5 0.1\n0.91 0.25 0.25 0.1\n");
+        let e = parse(&bad, "t.txt", Format::Text).unwrap_err().to_string();
+        assert!(
+            e.contains("t.txt:3: sphere 1 (0-based) crosses the x_max wall by 0.1000 of its radius (limit 0.05)"),
+            "{e}"
+        );
+    }
+
+    /// The consolidated YADE oedometer state (tests/fixtures/yade-mech, spheres pressed into the
+    /// walls by up to ≈ 2.5 % of r) is accepted.
+    #[test]
+    fn consolidated_yade_state_is_accepted() {
+        let f = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/yade-mech/oed_N1000_s1_trap_packing.txt");
+        let p = read(&f).unwrap();
+        assert_eq!(p.len(), 1000);
+        let worst = (0..p.len())
+            .flat_map(|k| {
+                let (c, r) = (p.centers[k], p.radii[k]);
+                (0..3).flat_map(move |a| [(p.bbox.min[a] - (c[a] - r)) / r, (c[a] + r - p.bbox.max[a]) / r])
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(worst > 0.01 && worst < MAX_WALL_PENETRATION, "worst crossing {worst}");
     }
 
     /// Minimal reader of a top-level numeric field of a JSON text (tests only).

@@ -2,12 +2,13 @@
 //! tables (the `runs` part last: it marks the run as done).
 
 use crate::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping};
+use crate::network::hygiene::{self, Hygiene};
 use crate::network::{self, NetworkOptions, PoreClass, PoreNetwork, WallPlacement, WallThroat};
 use crate::observe::{self, layers::LayerOptions, subdomains::Shape, subdomains::Subdomain};
 use crate::packing::{self, info, Packing};
 use crate::store::tables::Columns;
 use crate::store::{Dataset, VERSION};
-use crate::study::expand::kebab;
+use crate::study::StableKey;
 use crate::study::schema::{
     CascadeSpec, ScheduleSpec, SideSpec, SubdomainShape, TrappingSpec, WallThroatSpec, WallsSpec,
 };
@@ -103,7 +104,7 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
         Err(e) => return group.iter().map(|_| Err(format!("packing: {e}"))).collect(),
     };
     let t_packing = t.elapsed().as_secs_f64();
-    let mut nets: Vec<(NetKey, Arc<PoreNetwork>)> = Vec::new();
+    let mut nets: Vec<(NetKey, Arc<PoreNetwork>, Hygiene)> = Vec::new();
     group
         .iter()
         .enumerate()
@@ -114,22 +115,43 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
             };
             let c = &run.config;
             let key: NetKey = (c.wall_throat, c.walls, c.gamma.to_bits());
-            let net = match nets.iter().find(|(k, _)| *k == key) {
-                Some((_, n)) => n.clone(),
+            let (net, hygiene) = match nets.iter().find(|(k, _, _)| *k == key) {
+                Some((_, n, h)) => (n.clone(), *h),
                 None => {
                     let t = Instant::now();
                     let n = Arc::new(
                         network::build(&packing, &network_options(c))
-                            .map_err(|e| format!("network: {e}"))?,
+                            .map_err(|e| format!("network of {}: {e}", source_name(run)))?,
                     );
+                    let h = checked(&packing, &n)
+                        .map_err(|e| format!("network of {}: {e}", source_name(run)))?;
                     timings.network = t.elapsed().as_secs_f64();
-                    nets.push((key, n.clone()));
-                    n
+                    nets.push((key, n.clone(), h));
+                    (n, h)
                 }
             };
-            execute(study, ds, run, &packing, &net, timings)
+            execute(study, ds, run, &packing, &net, &hygiene, timings)
         })
         .collect()
+}
+
+/// Where a run's packing comes from, for error messages: the file, or the generator seed.
+fn source_name(run: &RunSpec) -> String {
+    match run.packing_file() {
+        Some(f) => f.display().to_string(),
+        None => format!(
+            "the generated packing of {} (packing seed {})",
+            run.run_id, run.packing_seed
+        ),
+    }
+}
+
+/// The network invariants (O(n), `network::validate`) and the geometry hygiene checks
+/// (`network::hygiene`: hidden spheres, wall crossings, void volumes) of a run's network.
+pub fn checked(packing: &Packing, net: &PoreNetwork) -> Result<Hygiene, network::NetworkError> {
+    let h = hygiene::check(packing, net)?;
+    network::validate(net)?;
+    Ok(h)
 }
 
 /// Family key: the configuration key without the sample size (configurations of one family
@@ -148,6 +170,7 @@ fn execute(
     run: &RunSpec,
     p: &Packing,
     net: &PoreNetwork,
+    hyg: &Hygiene,
     mut timings: Timings,
 ) -> Result<(), String> {
     let c = &run.config;
@@ -416,12 +439,12 @@ fn execute(
             }],
         )
         .str_const("porosity_target", &c.porosity_label, 1)
-        .str_const("wall_throat", &kebab(&c.wall_throat), 1)
-        .str_const("walls", &kebab(&c.walls), 1)
+        .str_const("wall_throat", c.wall_throat.key(), 1)
+        .str_const("walls", c.walls.key(), 1)
         .f64("gamma", vec![c.gamma])
-        .str_const("trapping", &kebab(&c.trapping), 1)
-        .str_const("side", &kebab(&c.side), 1)
-        .str_const("cascade", &kebab(&c.cascade), 1)
+        .str_const("trapping", c.trapping.key(), 1)
+        .str_const("side", c.side.key(), 1)
+        .str_const("cascade", c.cascade.key(), 1)
         .u64("n_spheres", vec![p.len() as u64])
         .u64("n_pores", vec![net.n_pores() as u64])
         .u64("n_throats", vec![net.n_throats() as u64])
@@ -434,6 +457,10 @@ fn execute(
         .str_const("d_mean_kind", "number", 1)
         .f64("coordination", vec![inf.coordination])
         .f64("max_overlap", vec![inf.max_overlap])
+        .u64("n_hidden", vec![hyg.n_hidden])
+        .u64("n_wall_crossing", vec![hyg.n_wall_crossing])
+        .f64("max_wall_crossing", vec![hyg.max_wall_crossing])
+        .f64_or_null("min_void_volume", vec![hyg.min_void_volume])
         .str_const("version", VERSION, 1)
         .str_const("spec_hash", &study.spec_hash, 1)
         .finish()

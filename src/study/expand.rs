@@ -1,5 +1,6 @@
 //! Expansion of a study into configurations and runs; semantic validation.
 
+use super::keys::StableKey;
 use super::schema::*;
 use super::{fnv1a, locate, splitmix64, Study, StudyError};
 use crate::packing::{GenerateSpec, OnUnreachable, PorosityTarget, Psd, SampleSize};
@@ -178,28 +179,23 @@ pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
     configs(study, text).map(|_| ())
 }
 
+/// The hashed text of an inline PSD: `[d1, d2, …][c1, c2, …]`, each number in Rust's shortest
+/// round-trip form with a decimal point (`1e-5` → `1e-5`, `2` → `2.0`) — the text of the
+/// first datasets (`Debug` of the two vectors), written out so that it cannot drift.
+fn inline_psd_text(sizes: &[f64], cumm: &[f64]) -> String {
+    let list = |v: &[f64]| {
+        let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+        format!("[{}]", items.join(", "))
+    };
+    format!("{}{}", list(sizes), list(cumm))
+}
+
 fn porosity_label(p: &PorositySpec) -> String {
     match p {
         PorositySpec::Box(v) => format!("box:{v}"),
         PorositySpec::Core { value, margin } => format!("core:{value}@{margin}"),
         PorositySpec::Densest => "densest".into(),
     }
-}
-
-pub fn kebab<T: std::fmt::Debug>(v: &T) -> String {
-    let s = format!("{v:?}");
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if c.is_uppercase() {
-            if i > 0 {
-                out.push('-');
-            }
-            out.extend(c.to_lowercase());
-        } else {
-            out.push(c);
-        }
-    }
-    out
 }
 
 /// All configurations of the study, in a fixed order (packing axes outermost).
@@ -302,7 +298,7 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                         PsdRef::Named(n) => n.clone(),
                         PsdRef::Inline(_) => format!(
                             "inline:{:016x}",
-                            fnv1a(format!("{:?}{:?}", psd.sizes, psd.cumm).as_bytes())
+                            fnv1a(inline_psd_text(&psd.sizes, &psd.cumm).as_bytes())
                         ),
                     };
                     v.push((psd, label));
@@ -360,8 +356,8 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
     let mut out = Vec::new();
     for (src, plabel, nlabel, aspect, porl) in &packs {
         let packing_key = format!(
-            "psd={plabel};n={nlabel};aspect={aspect};porosity={porl};on_unreachable={:?}",
-            p.on_unreachable.unwrap_or_default()
+            "psd={plabel};n={nlabel};aspect={aspect};porosity={porl};on_unreachable={}",
+            p.on_unreachable.unwrap_or_default().key()
         );
         for &wall_throat in &n.wall_throat.0 {
             for &walls in &n.walls.0 {
@@ -370,12 +366,12 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                         for &cascade in &d.cascade.0 {
                             let key = format!(
                                 "{packing_key};wall_throat={};walls={};gamma={};trapping={};side={};cascade={}",
-                                kebab(&wall_throat),
-                                kebab(&walls),
+                                wall_throat.key(),
+                                walls.key(),
                                 n.gamma.0,
-                                kebab(&trapping),
-                                kebab(&side),
-                                kebab(&cascade)
+                                trapping.key(),
+                                side.key(),
+                                cascade.key()
                             );
                             out.push(Config {
                                 id: out.len(),

@@ -4,9 +4,11 @@
 //! Cartesian product) and a set of seed indices; each (configuration, seed) pair is a run.
 
 pub mod expand;
+pub mod keys;
 pub mod schema;
 
 pub use expand::{Config, PackingSource, RunSpec};
+pub use keys::StableKey;
 pub use schema::StudyFile;
 
 use std::path::{Path, PathBuf};

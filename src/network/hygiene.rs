@@ -1,0 +1,229 @@
+//! Geometry hygiene of a run (ARCHITECTURE.md §4, "Hygiene"): cheap O(n) checks of a packing and
+//! its network that the runner applies to every run and records in the `runs` table.
+//!
+//! * **Hidden spheres**: spheres with an empty power cell are not vertices of any pore (the
+//!   regular triangulation drops them, `Triangulation::hidden`); counted, not an error.
+//! * **Wall crossings**: a sphere crosses a wall when it passes the wall plane by more than
+//!   [`CROSSING_EPS`]·r (rounding of spheres touching a wall is not a crossing). Up to
+//!   [`MAX_WALL_PENETRATION`]·r (5 % of r) is accepted and counted: consolidated DEM states
+//!   press into their walls (YADE's oedometer state in `tests/fixtures/yade-mech` by up to
+//!   ≈ 2.5 % of r); beyond that it is an input error.
+//! * **Void volumes**: a pore's void volume (tetrahedron minus the sphere sectors, thesis §3.2)
+//!   turns negative when strongly overlapping spheres count the same solid twice; that is an
+//!   error, never a volume used in a saturation. The smallest void volume is recorded.
+
+pub use crate::packing::io::MAX_WALL_PENETRATION;
+use crate::packing::{Aabb, Packing};
+
+use super::{NetworkError, PoreNetwork};
+
+/// Crossings up to this fraction of r are rounding, not crossings.
+pub const CROSSING_EPS: f64 = 1e-9;
+
+/// What the checks found (the `runs` columns `n_hidden`, `n_wall_crossing`,
+/// `max_wall_crossing`, `min_void_volume`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hygiene {
+    /// Spheres that are no pore's vertex (empty power cell).
+    pub n_hidden: u64,
+    /// Spheres crossing at least one wall plane by more than [`CROSSING_EPS`]·r.
+    pub n_wall_crossing: u64,
+    /// Largest crossing of any sphere, as a fraction of its radius (0 when none).
+    pub max_wall_crossing: f64,
+    /// Smallest pore void volume (m³; +∞ for a network without pores).
+    pub min_void_volume: f64,
+}
+
+/// The worst wall crossing of a set of spheres: (count of crossing spheres, worst as
+/// (sphere, wall index k as in ARCHITECTURE.md §3, fraction of r)).
+pub fn wall_crossings(
+    centers: &[[f64; 3]],
+    radii: &[f64],
+    walls: &Aabb,
+) -> (u64, Option<(usize, usize, f64)>) {
+    let mut n = 0;
+    let mut worst: Option<(usize, usize, f64)> = None;
+    for (k, (c, &r)) in centers.iter().zip(radii).enumerate() {
+        let mut crossed = false;
+        for ax in 0..3 {
+            // wall 2·ax at min, 2·ax + 1 at max
+            for (wall, pen) in [
+                (2 * ax, walls.min[ax] - (c[ax] - r)),
+                (2 * ax + 1, (c[ax] + r) - walls.max[ax]),
+            ] {
+                let frac = pen / r;
+                if frac > CROSSING_EPS {
+                    crossed = true;
+                    if worst.is_none_or(|w| frac > w.2) {
+                        worst = Some((k, wall, frac));
+                    }
+                }
+            }
+        }
+        n += crossed as u64;
+    }
+    (n, worst)
+}
+
+/// Name of wall k (0 x_min, 1 x_max, 2 y_min, 3 y_max, 4 z_min, 5 z_max).
+pub fn wall_name(k: usize) -> &'static str {
+    ["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"][k.min(5)]
+}
+
+/// Checks a packing and its network; errors on a wall crossing beyond
+/// [`MAX_WALL_PENETRATION`]·r or a negative void volume, else returns the counts.
+pub fn check(packing: &Packing, net: &PoreNetwork) -> Result<Hygiene, NetworkError> {
+    let (n_wall_crossing, worst) = wall_crossings(&packing.centers, &packing.radii, &net.bbox);
+    if let Some((sphere, wall, fraction)) = worst {
+        if fraction > MAX_WALL_PENETRATION {
+            return Err(NetworkError::WallCrossing {
+                sphere,
+                wall: wall_name(wall),
+                fraction,
+                limit: MAX_WALL_PENETRATION,
+            });
+        }
+    }
+    let mut min_void_volume = f64::INFINITY;
+    for (p, &v) in net.pore_volume.iter().enumerate() {
+        if v < 0.0 {
+            return Err(NetworkError::NegativeVoidVolume {
+                pore: p,
+                volume: v,
+                vertices: net.pore_vertices[p],
+            });
+        }
+        min_void_volume = min_void_volume.min(v);
+    }
+    let mut seen = vec![false; net.n_spheres];
+    for vs in &net.pore_vertices {
+        for &v in vs {
+            if let Some(s) = (v as usize).checked_sub(6).and_then(|k| seen.get_mut(k)) {
+                *s = true;
+            }
+        }
+    }
+    let n_hidden = seen.iter().filter(|s| !**s).count() as u64;
+    Ok(Hygiene {
+        n_hidden,
+        n_wall_crossing,
+        max_wall_crossing: worst.map_or(0.0, |w| w.2),
+        min_void_volume,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::{build, NetworkOptions};
+
+    fn packing(centers: Vec<[f64; 3]>, radii: Vec<f64>, size: f64) -> Packing {
+        Packing {
+            bbox: Aabb::new([0.0; 3], [size; 3]),
+            centers,
+            radii,
+        }
+    }
+
+    /// A cubic lattice of touching spheres: nothing hidden, nothing crossing, positive voids.
+    #[test]
+    fn lattice_is_clean() {
+        let mut c = Vec::new();
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..4 {
+                    // slightly jittered so the triangulation is not degenerate
+                    let jit = ((i * 16 + j * 4 + k) as f64 * 0.618).fract() * 0.01;
+                    c.push([
+                        0.5 + i as f64 + jit,
+                        0.5 + j as f64 - jit,
+                        0.5 + k as f64 + 0.5 * jit,
+                    ]);
+                }
+            }
+        }
+        let r = vec![0.45; c.len()];
+        let p = packing(c, r, 4.0);
+        let net = build(&p, &NetworkOptions::default()).unwrap();
+        let h = check(&p, &net).unwrap();
+        assert_eq!(h.n_hidden, 0);
+        assert_eq!(h.n_wall_crossing, 0);
+        assert_eq!(h.max_wall_crossing, 0.0);
+        assert!(h.min_void_volume > 0.0);
+        let min = net.pore_volume.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert_eq!(h.min_void_volume, min);
+    }
+
+    /// A small sphere between two large ones, all centres on one line: its power cell is
+    /// empty (along the line it would win only for 2.982 < x < 2.929), so it is hidden and
+    /// counted (not an error).
+    #[test]
+    fn hidden_sphere_is_counted() {
+        let p = Packing {
+            bbox: Aabb::new([0.0; 3], [6.0, 4.0, 4.0]),
+            centers: vec![
+                [2.0, 2.0, 2.0],
+                [2.75, 2.0, 2.0],
+                [3.9, 2.0, 2.0],
+                [1.0, 1.0, 1.0],
+                [5.0, 3.0, 3.0],
+                [1.0, 3.0, 3.0],
+            ],
+            radii: vec![1.0, 0.3, 1.0, 0.5, 0.5, 0.4],
+        };
+        let net = build(&p, &NetworkOptions::default()).unwrap();
+        let h = check(&p, &net).unwrap();
+        assert_eq!(h.n_hidden, 1, "{h:?}");
+        assert!(!net.pore_vertices.iter().flatten().any(|&v| v == 6 + 1));
+    }
+
+    /// Crossings: 2 % of r is accepted and counted, 10 % is an error naming sphere and wall.
+    #[test]
+    fn wall_crossing_limits() {
+        let base = |pen: f64| {
+            packing(
+                vec![[1.0 - pen, 2.0, 2.0], [3.0, 2.0, 2.0], [2.0, 3.0, 2.5]],
+                vec![1.0, 0.5, 0.5],
+                4.0,
+            )
+        };
+        let p = base(0.02);
+        let (n, worst) = wall_crossings(&p.centers, &p.radii, &p.bbox);
+        assert_eq!(n, 1);
+        let (k, wall, frac) = worst.unwrap();
+        assert_eq!((k, wall), (0, 0));
+        assert!((frac - 0.02).abs() < 1e-12);
+        let p = base(0.10);
+        let net = build(&p, &NetworkOptions::default()).unwrap();
+        let e = check(&p, &net).unwrap_err().to_string();
+        assert!(e.contains("sphere 0") && e.contains("x_min") && e.contains("0.1"), "{e}");
+    }
+
+    /// Four strongly overlapping spheres on a regular tetrahedron of edge a, r = 0.9 a: the
+    /// four sectors (4·Ω r³/3 ≈ 0.54 a³, Ω ≈ 0.551 sr) exceed the tetrahedron (a³/6√2 ≈
+    /// 0.118 a³), so the central pore's void volume is negative: an error.
+    #[test]
+    fn negative_void_volume_is_an_error() {
+        let a = 1.0;
+        let s = a / 2f64.sqrt();
+        let o = 5.0;
+        let c = vec![
+            [o + s / 2.0, o + s / 2.0, o + s / 2.0],
+            [o + s / 2.0, o - s / 2.0, o - s / 2.0],
+            [o - s / 2.0, o + s / 2.0, o - s / 2.0],
+            [o - s / 2.0, o - s / 2.0, o + s / 2.0],
+        ];
+        let p = packing(c, vec![0.9 * a; 4], 10.0);
+        let net = build(&p, &NetworkOptions::default()).unwrap();
+        assert!(
+            net.pore_volume.iter().any(|&v| v < 0.0),
+            "the constructed case should have a negative void volume"
+        );
+        let e = check(&p, &net).unwrap_err();
+        assert!(
+            matches!(e, NetworkError::NegativeVoidVolume { volume, .. } if volume < 0.0),
+            "{e}"
+        );
+        assert!(e.to_string().contains("negative void volume"), "{e}");
+    }
+}
