@@ -91,6 +91,14 @@ fn main() {
                         "  phases (1 thread): pores {tp:.3} s, throats {tt:.3} s, rest {:.3} s",
                         t_net - tp - tt
                     );
+                    // the runner's per-network checks (invariants + hygiene), serial
+                    let (tc, _, _) = time(reps, || {
+                        porestudy::runner::pipeline::checked(&p, &net).expect("checks")
+                    });
+                    eprintln!(
+                        "  runner checks (validate + hygiene, 1 thread): {tc:.4} s = {:.1} % of the build",
+                        100.0 * tc / t_all
+                    );
                 }
                 println!(
                     "| {} | {} | {:.3} ({:.2}) | {:.3} ({:.2}) | {:.3} ({:.2}) | {} | {} |",

@@ -6,8 +6,9 @@ use porestudy::study::{expand, fnv1a, RunSpec, Study};
 use std::path::Path;
 
 fn load(name: &str) -> (Study, Vec<RunSpec>) {
-    let s = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("studies/{name}.toml")))
-        .unwrap();
+    let s =
+        Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("studies/{name}.toml")))
+            .unwrap();
     let runs = expand::runs(&s).unwrap();
     (s, runs)
 }
@@ -58,9 +59,8 @@ fn quickstart_ids_and_seeds_are_pinned() {
     let want: Vec<String> = [250, 1000, 4000]
         .iter()
         .flat_map(|n| {
-            ["open", "closed"].map(|side| {
-                format!("psd=glass-beads;n={n};{tail};side={side};cascade=per-step")
-            })
+            ["open", "closed"]
+                .map(|side| format!("psd=glass-beads;n={n};{tail};side={side};cascade=per-step"))
         })
         .collect();
     assert_eq!(cfgs, want);
@@ -68,7 +68,11 @@ fn quickstart_ids_and_seeds_are_pinned() {
     for (run_id, seed) in PIN_QUICKSTART {
         assert_eq!(seed_of(&runs, run_id), *seed, "{run_id}");
     }
-    assert_eq!(digest(&runs), DIGEST_QUICKSTART, "quickstart run list changed");
+    assert_eq!(
+        digest(&runs),
+        DIGEST_QUICKSTART,
+        "quickstart run list changed"
+    );
 }
 
 #[test]
@@ -89,7 +93,10 @@ fn print_pins() {
     for name in ["quickstart", "rev-size"] {
         let (_, runs) = load(name);
         println!("{name}: digest 0x{:016x}", digest(&runs));
-        for r in runs.iter().filter(|r| r.seed_index == 0 || r.seed_index == 9) {
+        for r in runs
+            .iter()
+            .filter(|r| r.seed_index == 0 || r.seed_index == 9)
+        {
             println!("    (\"{}\", {}),", r.run_id, r.packing_seed);
         }
     }

@@ -2,20 +2,22 @@
 //! count (a killed run may leave complete parts of other tables without its `runs` part).
 
 use super::AnalysisError;
+use crate::store::schema::runs;
 use polars::prelude::*;
 use std::path::Path;
 
-/// Columns of `runs` carried into every joined table.
+/// Columns of `runs` carried into every joined table (names from `store::schema`, the
+/// definition the runner writes with).
 pub const RUN_KEYS: [&str; 9] = [
-    "run_id",
-    "config_id",
-    "family",
-    "n_target",
-    "n_spheres",
-    "side",
-    "trapping",
-    "aspect",
-    "d_mean",
+    runs::RUN_ID.name,
+    runs::CONFIG_ID.name,
+    runs::FAMILY.name,
+    runs::N_TARGET.name,
+    runs::N_SPHERES.name,
+    runs::SIDE.name,
+    runs::TRAPPING.name,
+    runs::ASPECT.name,
+    runs::D_MEAN.name,
 ];
 
 fn scan(dir: &Path, table: &str) -> Result<Option<LazyFrame>, AnalysisError> {
@@ -38,13 +40,13 @@ fn scan(dir: &Path, table: &str) -> Result<Option<LazyFrame>, AnalysisError> {
 
 /// The `runs` table (one row per finished run), sorted by run id.
 pub fn runs(dir: &Path) -> Result<DataFrame, AnalysisError> {
-    let lf = scan(dir, "runs")?.ok_or_else(|| {
+    let lf = scan(dir, runs::TABLE.name)?.ok_or_else(|| {
         AnalysisError::Empty(format!(
             "{}: no finished runs (runs/ is empty)",
             dir.display()
         ))
     })?;
-    Ok(lf.sort(["run_id"], Default::default()).collect()?)
+    Ok(lf.sort([runs::RUN_ID.name], Default::default()).collect()?)
 }
 
 /// A table joined with the run keys, or None when the table has no parts.
@@ -52,14 +54,14 @@ pub fn table(dir: &Path, name: &str) -> Result<Option<DataFrame>, AnalysisError>
     let Some(lf) = scan(dir, name)? else {
         return Ok(None);
     };
-    let runs = scan(dir, "runs")?
+    let runs = scan(dir, runs::TABLE.name)?
         .ok_or_else(|| AnalysisError::Empty(format!("{}: no finished runs", dir.display())))?;
     let keys: Vec<Expr> = RUN_KEYS.iter().map(|k| col(*k)).collect();
     let joined = lf
         .join(
             runs.select(keys),
-            [col("run_id")],
-            [col("run_id")],
+            [col(runs::RUN_ID.name)],
+            [col(runs::RUN_ID.name)],
             JoinArgs::new(JoinType::Inner),
         )
         .collect()?;

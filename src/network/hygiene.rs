@@ -150,7 +150,11 @@ mod tests {
         assert_eq!(h.n_wall_crossing, 0);
         assert_eq!(h.max_wall_crossing, 0.0);
         assert!(h.min_void_volume > 0.0);
-        let min = net.pore_volume.iter().cloned().fold(f64::INFINITY, f64::min);
+        let min = net
+            .pore_volume
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
         assert_eq!(h.min_void_volume, min);
     }
 
@@ -196,7 +200,10 @@ mod tests {
         let p = base(0.10);
         let net = build(&p, &NetworkOptions::default()).unwrap();
         let e = check(&p, &net).unwrap_err().to_string();
-        assert!(e.contains("sphere 0") && e.contains("x_min") && e.contains("0.1"), "{e}");
+        assert!(
+            e.contains("sphere 0") && e.contains("x_min") && e.contains("0.1"),
+            "{e}"
+        );
     }
 
     /// Four strongly overlapping spheres on a regular tetrahedron of edge a, r = 0.9 a: the

@@ -350,8 +350,9 @@ mod tests {
             .contains("t.txt:2: radius -0.1 must be positive"));
         assert!(err(&format!("{HDR}0.5 2.5 0.5 0.1\n"))
             .contains("t.txt:2: centre y = 2.5 lies outside"));
-        assert!(err(&format!("{HDR}0.5 0.05 0.5 0.2\n"))
-            .contains("t.txt:2: sphere 0 (0-based) crosses the y_min wall by 0.7500 of its radius"));
+        assert!(err(&format!("{HDR}0.5 0.05 0.5 0.2\n")).contains(
+            "t.txt:2: sphere 0 (0-based) crosses the y_min wall by 0.7500 of its radius"
+        ));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 abc\n")).contains("column r `abc` is not a number"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n")).contains("n=2 but the file holds 1"));
         assert!(err(&format!("{HDR}0.5 0.5 0.5 0.1\n0.5 0.5 0.5 0.1\n"))
@@ -414,10 +415,18 @@ mod tests {
         let worst = (0..p.len())
             .flat_map(|k| {
                 let (c, r) = (p.centers[k], p.radii[k]);
-                (0..3).flat_map(move |a| [(p.bbox.min[a] - (c[a] - r)) / r, (c[a] + r - p.bbox.max[a]) / r])
+                (0..3).flat_map(move |a| {
+                    [
+                        (p.bbox.min[a] - (c[a] - r)) / r,
+                        (c[a] + r - p.bbox.max[a]) / r,
+                    ]
+                })
             })
             .fold(f64::NEG_INFINITY, f64::max);
-        assert!(worst > 0.01 && worst < MAX_WALL_PENETRATION, "worst crossing {worst}");
+        assert!(
+            worst > 0.01 && worst < MAX_WALL_PENETRATION,
+            "worst crossing {worst}"
+        );
     }
 
     /// Minimal reader of a top-level numeric field of a JSON text (tests only).

@@ -1,18 +1,25 @@
-//! One run as a pure chain packing → network → events → observables, and the writing of its
-//! tables (the `runs` part last: it marks the run as done).
+//! One run as a chain of pure compute stages — packing → network (+ hygiene) → events →
+//! observable tables — that return [`RunTables`], and ONE place that writes them,
+//! [`write_run`] (the `runs` part last: it marks the run as done).
+//!
+//! Adding a table: define it in `store::schema`, write a stage `fn x_table(..) ->
+//! Result<RecordBatch, String>` that fills a [`Batch`] of it, and push its result onto
+//! `RunTables::parts` in [`compute`]; nothing else changes.
 
 use crate::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping};
 use crate::network::hygiene::{self, Hygiene};
 use crate::network::{self, NetworkOptions, PoreClass, PoreNetwork, WallPlacement, WallThroat};
 use crate::observe::{self, layers::LayerOptions, subdomains::Shape, subdomains::Subdomain};
 use crate::packing::{self, info, Packing};
-use crate::store::tables::Columns;
+use crate::store::schema::{self as tab, Batch, TableDef};
 use crate::store::{Dataset, VERSION};
-use crate::study::StableKey;
 use crate::study::schema::{
     CascadeSpec, ScheduleSpec, SideSpec, SubdomainShape, TrappingSpec, WallThroatSpec, WallsSpec,
 };
+use crate::study::StableKey;
 use crate::study::{Config, PackingSource, RunSpec, Study};
+use arrow_array::RecordBatch;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -92,6 +99,18 @@ pub fn drainage_spec(c: &Config, schedule: &ScheduleSpec, d_mean: f64) -> Draina
 
 type NetKey = (WallThroatSpec, WallsSpec, u64);
 
+/// Everything one run produces, computed by the stages and written by [`write_run`].
+pub struct RunTables {
+    /// Observable tables, in write order.
+    pub parts: Vec<(&'static TableDef, RecordBatch)>,
+    /// Extra files (VTK snapshots), as paths relative to the dataset folder.
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+    /// The `timings` row (wall clock; not bit-identical between runs).
+    pub timings: RecordBatch,
+    /// The `runs` row, written last.
+    pub runs: RecordBatch,
+}
+
 /// Runs a group of runs sharing one packing; one result per run. Networks are shared between
 /// runs of the group with equal network options (e.g. open/closed side of one seed).
 pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(), String>> {
@@ -119,18 +138,15 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
                 Some((_, n, h)) => (n.clone(), *h),
                 None => {
                     let t = Instant::now();
-                    let n = Arc::new(
-                        network::build(&packing, &network_options(c))
-                            .map_err(|e| format!("network of {}: {e}", source_name(run)))?,
-                    );
-                    let h = checked(&packing, &n)
-                        .map_err(|e| format!("network of {}: {e}", source_name(run)))?;
+                    let (n, h) = network_stage(&packing, run)?;
+                    let n = Arc::new(n);
                     timings.network = t.elapsed().as_secs_f64();
                     nets.push((key, n.clone(), h));
                     (n, h)
                 }
             };
-            execute(study, ds, run, &packing, &net, &hygiene, timings)
+            let tables = compute(study, run, &packing, &net, &hygiene, timings)?;
+            write_run(ds, &run.run_id, &tables)
         })
         .collect()
 }
@@ -146,8 +162,17 @@ fn source_name(run: &RunSpec) -> String {
     }
 }
 
-/// The network invariants (O(n), `network::validate`) and the geometry hygiene checks
-/// (`network::hygiene`: hidden spheres, wall crossings, void volumes) of a run's network.
+/// Network stage: the network of the run's configuration, its invariants (O(n),
+/// `network::validate`) and its geometry hygiene (`network::hygiene`: hidden spheres, wall
+/// crossings, void volumes). Errors name the packing file (or generator seed).
+pub fn network_stage(packing: &Packing, run: &RunSpec) -> Result<(PoreNetwork, Hygiene), String> {
+    let at = |e: network::NetworkError| format!("network of {}: {e}", source_name(run));
+    let net = network::build(packing, &network_options(&run.config)).map_err(at)?;
+    let h = checked(packing, &net).map_err(at)?;
+    Ok((net, h))
+}
+
+/// The invariants and hygiene checks of a network (see [`network_stage`]).
 pub fn checked(packing: &Packing, net: &PoreNetwork) -> Result<Hygiene, network::NetworkError> {
     let h = hygiene::check(packing, net)?;
     network::validate(net)?;
@@ -164,308 +189,408 @@ pub fn family(c: &Config) -> String {
         .join(";")
 }
 
-fn execute(
+fn err(what: &'static str) -> impl Fn(String) -> String {
+    move |e| format!("{what}: {e}")
+}
+fn s(e: &dyn std::fmt::Display) -> String {
+    e.to_string()
+}
+
+/// Drainage and observable stages of one run: every table it writes (pure; no I/O).
+pub fn compute(
     study: &Study,
-    ds: &Dataset,
     run: &RunSpec,
     p: &Packing,
     net: &PoreNetwork,
     hyg: &Hygiene,
     mut timings: Timings,
-) -> Result<(), String> {
+) -> Result<RunTables, String> {
     let c = &run.config;
     let obs = &study.file.observe;
+    let rid = &run.run_id;
     let d_mean = p.mean_diameter();
     let spec = drainage_spec(c, &study.file.drainage.schedule, d_mean);
     let t = Instant::now();
     let events = drainage::solve(net, &spec).map_err(|e| format!("drainage: {e}"))?;
     timings.drainage = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let rid = &run.run_id;
-    fn err(what: &'static str) -> impl Fn(String) -> String {
-        move |e| format!("{what}: {e}")
-    }
-    let s = |e: &dyn std::fmt::Display| e.to_string();
-    // curves
+    let at_steps = obs.at_steps.as_ref();
+    let keep = |step: u32| at_steps.is_none_or(|v| v.contains(&(step as usize)));
     let cv = observe::curve::curve(net, &events)
         .map_err(|e| s(&e))
         .map_err(err("curve"))?;
-    let n = cv.step.len();
-    let curves = Columns::new()
-        .str_const("run_id", rid, n)
-        .u32("step", cv.step.clone())
-        .f64("pc", cv.pc.clone())
-        .f64("pc_norm", cv.pc_norm.clone())
-        .f64("sw", cv.sw.clone())
-        .f64_or_null("sw_with_side", cv.sw_with_side.clone())
-        .f64("depth_norm", cv.depth_norm.clone())
-        .u32("n_invaded", cv.n_invaded.clone())
-        .u32("n_trapped", cv.n_trapped.clone())
-        .finish()
-        .map_err(|e| format!("curves table: {e}"))?;
-    let mut parts = vec![("curves", curves)];
-    let box_y = (net.bbox.min[1], net.bbox.max[1] - net.bbox.min[1]);
-    let at_steps = obs.at_steps.as_ref();
-    let keep = |step: u32| at_steps.is_none_or(|v| v.contains(&(step as usize)));
+    let mut parts = vec![(&tab::curves::TABLE, curves_table(rid, &cv)?)];
     if obs.layers > 0 {
-        let ly = observe::layers::layers(
-            net,
-            &events,
-            &LayerOptions {
-                n_layers: obs.layers as usize,
-                include_side: false,
-            },
-        )
-        .map_err(|e| s(&e))
-        .map_err(err("layers"))?;
-        let idx: Vec<usize> = (0..ly.step.len()).filter(|&i| keep(ly.step[i])).collect();
-        let pick = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-        let tab = Columns::new()
-            .str_const("run_id", rid, idx.len())
-            .u32("step", idx.iter().map(|&i| ly.step[i]).collect())
-            .f64(
-                "pc_norm",
-                idx.iter()
-                    .map(|&i| cv.pc_norm[ly.step[i] as usize])
-                    .collect(),
-            )
-            .u32("layer", idx.iter().map(|&i| ly.layer[i]).collect())
-            .f64("y_lo", pick(&ly.y_lo))
-            .f64("y_hi", pick(&ly.y_hi))
-            .f64(
-                "y_lo_norm",
-                idx.iter()
-                    .map(|&i| (ly.y_lo[i] - box_y.0) / box_y.1)
-                    .collect(),
-            )
-            .f64(
-                "y_hi_norm",
-                idx.iter()
-                    .map(|&i| (ly.y_hi[i] - box_y.0) / box_y.1)
-                    .collect(),
-            )
-            .f64_or_null("porosity", pick(&ly.porosity))
-            .f64_or_null("sw", pick(&ly.sw))
-            .u32("n_pores", idx.iter().map(|&i| ly.n_pores[i]).collect())
-            .finish()
-            .map_err(|e| format!("layers table: {e}"))?;
-        parts.push(("layers", tab));
+        let t = layers_table(rid, net, &events, obs.layers, &cv.pc_norm, &keep)?;
+        parts.push((&tab::layers::TABLE, t));
     }
     if let Some(sd) = &obs.subdomains {
-        let b = net.bbox;
-        let mut doms = Vec::new();
-        let mut centre_ids = Vec::new();
-        let mut sizes_d = Vec::new();
-        let mut cid = 0u32;
-        for i in 0..sd.grid[0] {
-            for j in 0..sd.grid[1] {
-                for k in 0..sd.grid[2] {
-                    let f = |ax: usize, q: u32, g: u32| {
-                        b.min[ax] + (q as f64 + 0.5) / g as f64 * (b.max[ax] - b.min[ax])
+        let t = subdomains_table(rid, sd, p, net, &events, d_mean, &cv.pc_norm, &keep)?;
+        parts.push((&tab::subdomains::TABLE, t));
+    }
+    parts.push((
+        &tab::clusters::TABLE,
+        clusters_table(rid, net, &events, d_mean, c.gamma)?,
+    ));
+    if obs.pores {
+        parts.push((
+            &tab::pores::TABLE,
+            pores_table(rid, net, &events, obs.layers)?,
+        ));
+    }
+    let mut files = Vec::new();
+    for pcn in &obs.vtk_at {
+        let mut buf = Vec::new();
+        observe::vtk::write_vtk(&mut buf, net, &events, pcn * c.gamma / d_mean)
+            .map_err(|e| format!("vtk: {e}"))?;
+        files.push((PathBuf::from("vtk").join(format!("{rid}_pc{pcn}.vtk")), buf));
+    }
+    let runs = runs_row(study, run, p, net, hyg, d_mean)?;
+    timings.observe = t.elapsed().as_secs_f64();
+    Ok(RunTables {
+        parts,
+        files,
+        timings: timings_row(rid, &timings)?,
+        runs,
+    })
+}
+
+/// The one place that writes a run: extra files, observable tables, timings, and the `runs`
+/// part last (a run is done when its `runs` part exists).
+pub fn write_run(ds: &Dataset, rid: &str, t: &RunTables) -> Result<(), String> {
+    for (rel, bytes) in &t.files {
+        let path = ds.dir.join(rel);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        crate::store::write_atomic(&path, bytes).map_err(|e| e.to_string())?;
+    }
+    for (table, batch) in &t.parts {
+        ds.write_part(table.name, rid, batch)
+            .map_err(|e| e.to_string())?;
+    }
+    ds.write_part(tab::timings::TABLE.name, rid, &t.timings)
+        .map_err(|e| e.to_string())?;
+    ds.write_part(tab::runs::TABLE.name, rid, &t.runs)
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn curves_table(rid: &str, cv: &observe::curve::Curve) -> Result<RecordBatch, String> {
+    use tab::curves as t;
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, rid, cv.step.len())
+        .set(t::STEP, cv.step.clone())
+        .set(t::PC, cv.pc.clone())
+        .set(t::PC_NORM, cv.pc_norm.clone())
+        .set(t::SW, cv.sw.clone())
+        .set(t::SW_WITH_SIDE, cv.sw_with_side.clone())
+        .set(t::DEPTH_NORM, cv.depth_norm.clone())
+        .set(t::N_INVADED, cv.n_invaded.clone())
+        .set(t::N_TRAPPED, cv.n_trapped.clone())
+        .finish()
+        .map_err(|e| format!("curves table: {e}"))
+}
+
+fn layers_table(
+    rid: &str,
+    net: &PoreNetwork,
+    events: &drainage::Events,
+    n_layers: u32,
+    pc_norm: &[f64],
+    keep: &dyn Fn(u32) -> bool,
+) -> Result<RecordBatch, String> {
+    use tab::layers as t;
+    let box_y = (net.bbox.min[1], net.bbox.max[1] - net.bbox.min[1]);
+    let ly = observe::layers::layers(
+        net,
+        events,
+        &LayerOptions {
+            n_layers: n_layers as usize,
+            include_side: false,
+        },
+    )
+    .map_err(|e| s(&e))
+    .map_err(err("layers"))?;
+    let idx: Vec<usize> = (0..ly.step.len()).filter(|&i| keep(ly.step[i])).collect();
+    let pick = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, rid, idx.len())
+        .set(t::STEP, idx.iter().map(|&i| ly.step[i]).collect())
+        .set(
+            t::PC_NORM,
+            idx.iter().map(|&i| pc_norm[ly.step[i] as usize]).collect(),
+        )
+        .set(t::LAYER, idx.iter().map(|&i| ly.layer[i]).collect())
+        .set(t::Y_LO, pick(&ly.y_lo))
+        .set(t::Y_HI, pick(&ly.y_hi))
+        .set(
+            t::Y_LO_NORM,
+            idx.iter()
+                .map(|&i| (ly.y_lo[i] - box_y.0) / box_y.1)
+                .collect(),
+        )
+        .set(
+            t::Y_HI_NORM,
+            idx.iter()
+                .map(|&i| (ly.y_hi[i] - box_y.0) / box_y.1)
+                .collect(),
+        )
+        .set(t::POROSITY, pick(&ly.porosity))
+        .set(t::SW, pick(&ly.sw))
+        .set(t::N_PORES, idx.iter().map(|&i| ly.n_pores[i]).collect())
+        .finish()
+        .map_err(|e| format!("layers table: {e}"))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn subdomains_table(
+    rid: &str,
+    sd: &crate::study::schema::SubdomainSpec,
+    p: &Packing,
+    net: &PoreNetwork,
+    events: &drainage::Events,
+    d_mean: f64,
+    pc_norm: &[f64],
+    keep: &dyn Fn(u32) -> bool,
+) -> Result<RecordBatch, String> {
+    use tab::subdomains as t;
+    let b = net.bbox;
+    let mut doms = Vec::new();
+    let mut centre_ids = Vec::new();
+    let mut sizes_d = Vec::new();
+    let mut cid = 0u32;
+    for i in 0..sd.grid[0] {
+        for j in 0..sd.grid[1] {
+            for k in 0..sd.grid[2] {
+                let f = |ax: usize, q: u32, g: u32| {
+                    b.min[ax] + (q as f64 + 0.5) / g as f64 * (b.max[ax] - b.min[ax])
+                };
+                let center = [
+                    f(0, i, sd.grid[0]),
+                    f(1, j, sd.grid[1]),
+                    f(2, k, sd.grid[2]),
+                ];
+                for sz in &sd.sizes_dmean {
+                    let size = sz.0 * d_mean;
+                    let shape = match sd.shape {
+                        SubdomainShape::Cube => Shape::Cube { side: size },
+                        SubdomainShape::Sphere => Shape::Sphere { radius: 0.5 * size },
                     };
-                    let center = [
-                        f(0, i, sd.grid[0]),
-                        f(1, j, sd.grid[1]),
-                        f(2, k, sd.grid[2]),
-                    ];
-                    for sz in &sd.sizes_dmean {
-                        let size = sz.0 * d_mean;
-                        let shape = match sd.shape {
-                            SubdomainShape::Cube => Shape::Cube { side: size },
-                            SubdomainShape::Sphere => Shape::Sphere { radius: 0.5 * size },
-                        };
-                        doms.push(Subdomain { center, shape });
-                        centre_ids.push(cid);
-                        sizes_d.push(sz.0);
-                    }
-                    cid += 1;
+                    doms.push(Subdomain { center, shape });
+                    centre_ids.push(cid);
+                    sizes_d.push(sz.0);
                 }
+                cid += 1;
             }
         }
-        let st = observe::subdomains::subdomains(net, &events, &doms, true)
-            .map_err(|e| s(&e))
-            .map_err(err("subdomains"))?;
-        // Spheres whose centre lies inside each subdomain (N_sub of thesis §5.3).
-        let n_sph: Vec<u32> = doms
-            .iter()
-            .map(|d| {
-                p.centers
-                    .iter()
-                    .filter(|x| match d.shape {
-                        Shape::Cube { side } => {
-                            (0..3).all(|a| (x[a] - d.center[a]).abs() < 0.5 * side)
-                        }
-                        Shape::Sphere { radius } => {
-                            (0..3).map(|a| (x[a] - d.center[a]).powi(2)).sum::<f64>()
-                                < radius * radius
-                        }
-                    })
-                    .count() as u32
-            })
-            .collect();
-        let idx: Vec<usize> = (0..st.step.len()).filter(|&i| keep(st.step[i])).collect();
-        let dom = |i: usize| st.subdomain[i] as usize;
-        let tab = Columns::new()
-            .str_const("run_id", rid, idx.len())
-            .u32("step", idx.iter().map(|&i| st.step[i]).collect())
-            .f64(
-                "pc_norm",
-                idx.iter()
-                    .map(|&i| cv.pc_norm[st.step[i] as usize])
-                    .collect(),
-            )
-            .u32(
-                "center_id",
-                idx.iter().map(|&i| centre_ids[dom(i)]).collect(),
-            )
-            .f64("size", idx.iter().map(|&i| sizes_d[dom(i)]).collect())
-            .f64("size_m", idx.iter().map(|&i| st.size[i]).collect())
-            .f64("cx", idx.iter().map(|&i| st.center_x[i]).collect())
-            .f64("cy", idx.iter().map(|&i| st.center_y[i]).collect())
-            .f64("cz", idx.iter().map(|&i| st.center_z[i]).collect())
-            .u32("n_spheres", idx.iter().map(|&i| n_sph[dom(i)]).collect())
-            .u32("n_pores", idx.iter().map(|&i| st.n_pores[i]).collect())
-            .f64_or_null("porosity", idx.iter().map(|&i| st.porosity[i]).collect())
-            .f64_or_null("sw", idx.iter().map(|&i| st.sw[i]).collect())
-            .finish()
-            .map_err(|e| format!("subdomains table: {e}"))?;
-        parts.push(("subdomains", tab));
     }
-    let cl = observe::clusters::trapped_clusters(net, &events)
+    let st = observe::subdomains::subdomains(net, events, &doms, true)
+        .map_err(|e| s(&e))
+        .map_err(err("subdomains"))?;
+    // Spheres whose centre lies inside each subdomain (N_sub of thesis §5.3).
+    let n_sph: Vec<u32> = doms
+        .iter()
+        .map(|d| {
+            p.centers
+                .iter()
+                .filter(|x| match d.shape {
+                    Shape::Cube { side } => (0..3).all(|a| (x[a] - d.center[a]).abs() < 0.5 * side),
+                    Shape::Sphere { radius } => {
+                        (0..3).map(|a| (x[a] - d.center[a]).powi(2)).sum::<f64>() < radius * radius
+                    }
+                })
+                .count() as u32
+        })
+        .collect();
+    let idx: Vec<usize> = (0..st.step.len()).filter(|&i| keep(st.step[i])).collect();
+    let dom = |i: usize| st.subdomain[i] as usize;
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, rid, idx.len())
+        .set(t::STEP, idx.iter().map(|&i| st.step[i]).collect())
+        .set(
+            t::PC_NORM,
+            idx.iter().map(|&i| pc_norm[st.step[i] as usize]).collect(),
+        )
+        .set(
+            t::CENTER_ID,
+            idx.iter().map(|&i| centre_ids[dom(i)]).collect(),
+        )
+        .set(t::SIZE, idx.iter().map(|&i| sizes_d[dom(i)]).collect())
+        .set(t::SIZE_M, idx.iter().map(|&i| st.size[i]).collect())
+        .set(t::CX, idx.iter().map(|&i| st.center_x[i]).collect())
+        .set(t::CY, idx.iter().map(|&i| st.center_y[i]).collect())
+        .set(t::CZ, idx.iter().map(|&i| st.center_z[i]).collect())
+        .set(t::N_SPHERES, idx.iter().map(|&i| n_sph[dom(i)]).collect())
+        .set(t::N_PORES, idx.iter().map(|&i| st.n_pores[i]).collect())
+        .set(t::POROSITY, idx.iter().map(|&i| st.porosity[i]).collect())
+        .set(t::SW, idx.iter().map(|&i| st.sw[i]).collect())
+        .finish()
+        .map_err(|e| format!("subdomains table: {e}"))
+}
+
+fn clusters_table(
+    rid: &str,
+    net: &PoreNetwork,
+    events: &drainage::Events,
+    d_mean: f64,
+    gamma: f64,
+) -> Result<RecordBatch, String> {
+    use tab::clusters as t;
+    let cl = observe::clusters::trapped_clusters(net, events)
         .map_err(|e| s(&e))
         .map_err(err("clusters"))?;
     let counted: f64 = (0..net.n_pores())
         .filter(|&q| matches!(net.pore_class[q], PoreClass::Interior | PoreClass::Side))
         .map(|q| net.pore_volume[q])
         .sum();
-    let nc = cl.cluster_id.len();
-    let clusters = Columns::new()
-        .str_const("run_id", rid, nc)
-        .u32("cluster_id", cl.cluster_id.clone())
-        .u32("n_pores", cl.n_pores.clone())
-        .f64("volume", cl.volume.clone())
-        .f64(
-            "volume_fraction",
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, rid, cl.cluster_id.len())
+        .set(t::CLUSTER_ID, cl.cluster_id.clone())
+        .set(t::N_PORES, cl.n_pores.clone())
+        .set(t::VOLUME, cl.volume.clone())
+        .set(
+            t::VOLUME_FRACTION,
             cl.volume
                 .iter()
                 .map(|v| if counted > 0.0 { v / counted } else { 0.0 })
                 .collect(),
         )
-        .f64("trapped_at", cl.trapped_at.clone())
-        .f64(
-            "trapped_at_norm",
-            cl.trapped_at.iter().map(|x| x * d_mean / c.gamma).collect(),
+        .set(t::TRAPPED_AT, cl.trapped_at.clone())
+        // p̄c = pc·D̄/γ (thesis eq. 4.1)
+        .set(
+            t::TRAPPED_AT_NORM,
+            cl.trapped_at.iter().map(|x| x * d_mean / gamma).collect(),
         )
-        .f64("cx", cl.centroid_x.clone())
-        .f64("cy", cl.centroid_y.clone())
-        .f64("cz", cl.centroid_z.clone())
+        .set(t::CX, cl.centroid_x.clone())
+        .set(t::CY, cl.centroid_y.clone())
+        .set(t::CZ, cl.centroid_z.clone())
         .finish()
-        .map_err(|e| format!("clusters table: {e}"))?;
-    parts.push(("clusters", clusters));
-    if obs.pores {
-        let np = net.n_pores();
-        let nl = obs.layers.max(1) as f64;
-        let tab = Columns::new()
-            .str_const("run_id", rid, np)
-            .u32("pore_id", (0..np as u32).collect())
-            .f64("x", net.pore_center.iter().map(|c| c[0]).collect())
-            .f64("y", net.pore_center.iter().map(|c| c[1]).collect())
-            .f64("z", net.pore_center.iter().map(|c| c[2]).collect())
-            .f64("volume", net.pore_volume.clone())
-            .str(
-                "class",
-                net.pore_class.iter().map(|c| format!("{c:?}")).collect(),
-            )
-            .u32(
-                "layer",
-                net.pore_center
-                    .iter()
-                    .map(|c| {
-                        (((c[1] - box_y.0) / box_y.1 * nl)
-                            .floor()
-                            .clamp(0.0, nl - 1.0)) as u32
-                    })
-                    .collect(),
-            )
-            .f64_or_null("invaded_at", events.invaded_at.clone())
-            .f64_or_null("trapped_at", events.trapped_at.clone())
-            .finish()
-            .map_err(|e| format!("pores table: {e}"))?;
-        parts.push(("pores", tab));
+        .map_err(|e| format!("clusters table: {e}"))
+}
+
+/// Stable text of a pore class in the `pores` table.
+pub fn pore_class_name(c: PoreClass) -> &'static str {
+    match c {
+        PoreClass::Interior => "Interior",
+        PoreClass::Side => "Side",
+        PoreClass::WReservoir => "WReservoir",
+        PoreClass::NwReservoir => "NwReservoir",
     }
-    for pcn in &obs.vtk_at {
-        let mut buf = Vec::new();
-        observe::vtk::write_vtk(&mut buf, net, &events, pcn * c.gamma / d_mean)
-            .map_err(|e| format!("vtk: {e}"))?;
-        let dir = ds.dir.join("vtk");
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        crate::store::write_atomic(&dir.join(format!("{rid}_pc{pcn}.vtk")), &buf)
-            .map_err(|e| e.to_string())?;
-    }
+}
+
+fn pores_table(
+    rid: &str,
+    net: &PoreNetwork,
+    events: &drainage::Events,
+    n_layers: u32,
+) -> Result<RecordBatch, String> {
+    use tab::pores as t;
+    let np = net.n_pores();
+    let nl = n_layers.max(1) as f64;
+    let box_y = (net.bbox.min[1], net.bbox.max[1] - net.bbox.min[1]);
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, rid, np)
+        .set(t::PORE_ID, (0..np as u32).collect())
+        .set(t::X, net.pore_center.iter().map(|c| c[0]).collect())
+        .set(t::Y, net.pore_center.iter().map(|c| c[1]).collect())
+        .set(t::Z, net.pore_center.iter().map(|c| c[2]).collect())
+        .set(t::VOLUME, net.pore_volume.clone())
+        .set(
+            t::CLASS,
+            net.pore_class
+                .iter()
+                .map(|&c| pore_class_name(c).to_string())
+                .collect(),
+        )
+        .set(
+            t::LAYER,
+            net.pore_center
+                .iter()
+                .map(|c| {
+                    (((c[1] - box_y.0) / box_y.1 * nl)
+                        .floor()
+                        .clamp(0.0, nl - 1.0)) as u32
+                })
+                .collect(),
+        )
+        .set(t::INVADED_AT, events.invaded_at.clone())
+        .set(t::TRAPPED_AT, events.trapped_at.clone())
+        .finish()
+        .map_err(|e| format!("pores table: {e}"))
+}
+
+fn timings_row(rid: &str, tm: &Timings) -> Result<RecordBatch, String> {
+    use tab::timings as t;
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, rid, 1)
+        .set(t::PACKING_S, vec![tm.packing])
+        .set(t::NETWORK_S, vec![tm.network])
+        .set(t::DRAINAGE_S, vec![tm.drainage])
+        .set(t::OBSERVE_S, vec![tm.observe])
+        .set(t::THREADS, vec![rayon::current_num_threads() as u32])
+        .finish()
+        .map_err(|e| e.to_string())
+}
+
+fn runs_row(
+    study: &Study,
+    run: &RunSpec,
+    p: &Packing,
+    net: &PoreNetwork,
+    hyg: &Hygiene,
+    d_mean: f64,
+) -> Result<RecordBatch, String> {
+    use tab::runs as t;
+    let c = &run.config;
     let inf = info::describe(p, 2.0);
-    timings.observe = t.elapsed().as_secs_f64();
-    for (table, batch) in &parts {
-        ds.write_part(table, rid, batch)
-            .map_err(|e| e.to_string())?;
-    }
-    let timing_batch = Columns::new()
-        .str_const("run_id", rid, 1)
-        .f64("packing_s", vec![timings.packing])
-        .f64("network_s", vec![timings.network])
-        .f64("drainage_s", vec![timings.drainage])
-        .f64("observe_s", vec![timings.observe])
-        .u32("threads", vec![rayon::current_num_threads() as u32])
-        .finish()
-        .map_err(|e| e.to_string())?;
-    ds.write_part("timings", rid, &timing_batch)
-        .map_err(|e| e.to_string())?;
     let size = p.bbox.size();
-    let runs = Columns::new()
-        .str_const("run_id", rid, 1)
-        .str_const("study", study.name(), 1)
-        .u32("config_id", vec![c.id as u32])
-        .str_const("config_key", &c.key, 1)
-        .str_const("family", &family(c), 1)
-        .u64("seed_index", vec![run.seed_index])
-        .u64("packing_seed", vec![run.packing_seed])
-        .str_const("psd", &c.psd_label, 1)
-        .str_const("n_target", &c.n_label, 1)
-        .f64(
-            "aspect",
+    Batch::new(&t::TABLE)
+        .set_str(t::RUN_ID, &run.run_id, 1)
+        .set_str(t::STUDY, study.name(), 1)
+        .set(t::CONFIG_ID, vec![c.id as u32])
+        .set_str(t::CONFIG_KEY, &c.key, 1)
+        .set_str(t::FAMILY, &family(c), 1)
+        .set(t::SEED_INDEX, vec![run.seed_index])
+        .set(t::PACKING_SEED, vec![run.packing_seed])
+        .set_str(t::PSD, &c.psd_label, 1)
+        .set_str(t::N_TARGET, &c.n_label, 1)
+        .set(
+            t::ASPECT,
             vec![if c.aspect > 0.0 {
                 c.aspect
             } else {
                 size[1] / size[0]
             }],
         )
-        .str_const("porosity_target", &c.porosity_label, 1)
-        .str_const("wall_throat", c.wall_throat.key(), 1)
-        .str_const("walls", c.walls.key(), 1)
-        .f64("gamma", vec![c.gamma])
-        .str_const("trapping", c.trapping.key(), 1)
-        .str_const("side", c.side.key(), 1)
-        .str_const("cascade", c.cascade.key(), 1)
-        .u64("n_spheres", vec![p.len() as u64])
-        .u64("n_pores", vec![net.n_pores() as u64])
-        .u64("n_throats", vec![net.n_throats() as u64])
-        .f64("box_x", vec![size[0]])
-        .f64("box_y", vec![size[1]])
-        .f64("box_z", vec![size[2]])
-        .f64("porosity", vec![inf.box_porosity])
-        .f64_or_null("core_porosity", vec![inf.core_porosity.unwrap_or(f64::NAN)])
-        .f64("d_mean", vec![d_mean])
-        .str_const("d_mean_kind", "number", 1)
-        .f64("coordination", vec![inf.coordination])
-        .f64("max_overlap", vec![inf.max_overlap])
-        .u64("n_hidden", vec![hyg.n_hidden])
-        .u64("n_wall_crossing", vec![hyg.n_wall_crossing])
-        .f64("max_wall_crossing", vec![hyg.max_wall_crossing])
-        .f64_or_null("min_void_volume", vec![hyg.min_void_volume])
-        .str_const("version", VERSION, 1)
-        .str_const("spec_hash", &study.spec_hash, 1)
+        .set_str(t::POROSITY_TARGET, &c.porosity_label, 1)
+        .set_str(t::WALL_THROAT, c.wall_throat.key(), 1)
+        .set_str(t::WALLS, c.walls.key(), 1)
+        .set(t::GAMMA, vec![c.gamma])
+        .set_str(t::TRAPPING, c.trapping.key(), 1)
+        .set_str(t::SIDE, c.side.key(), 1)
+        .set_str(t::CASCADE, c.cascade.key(), 1)
+        .set(t::N_SPHERES, vec![p.len() as u64])
+        .set(t::N_PORES, vec![net.n_pores() as u64])
+        .set(t::N_THROATS, vec![net.n_throats() as u64])
+        .set(t::BOX_X, vec![size[0]])
+        .set(t::BOX_Y, vec![size[1]])
+        .set(t::BOX_Z, vec![size[2]])
+        .set(t::POROSITY, vec![inf.box_porosity])
+        .set(
+            t::CORE_POROSITY,
+            vec![inf.core_porosity.unwrap_or(f64::NAN)],
+        )
+        .set(t::D_MEAN, vec![d_mean])
+        .set_str(t::D_MEAN_KIND, "number", 1)
+        .set(t::COORDINATION, vec![inf.coordination])
+        .set(t::MAX_OVERLAP, vec![inf.max_overlap])
+        .set(t::N_HIDDEN, vec![hyg.n_hidden])
+        .set(t::N_WALL_CROSSING, vec![hyg.n_wall_crossing])
+        .set(t::MAX_WALL_CROSSING, vec![hyg.max_wall_crossing])
+        .set(t::MIN_VOID_VOLUME, vec![hyg.min_void_volume])
+        .set_str(t::VERSION, VERSION, 1)
+        .set_str(t::SPEC_HASH, &study.spec_hash, 1)
         .finish()
-        .map_err(|e| e.to_string())?;
-    ds.write_part("runs", rid, &runs)
-        .map_err(|e| e.to_string())?;
-    Ok(())
+        .map_err(|e| e.to_string())
 }

@@ -6,6 +6,7 @@
 //! complete parts of other tables without a `runs` part: readers join on `runs` (analysis does),
 //! and the rerun overwrites them with identical content (runs are deterministic).
 
+pub mod schema;
 pub mod tables;
 
 use arrow_array::RecordBatch;

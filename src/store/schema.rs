@@ -447,7 +447,10 @@ mod tests {
             .finish()
             .unwrap_err()
             .to_string();
-        assert!(foreign.contains("column sw is not part of the table"), "{foreign}");
+        assert!(
+            foreign.contains("column sw is not part of the table"),
+            "{foreign}"
+        );
         let rows = Batch::new(&timings::TABLE)
             .set_str(timings::RUN_ID, "r", 1)
             .set(timings::PACKING_S, vec![0.1, 0.2])
