@@ -14,6 +14,7 @@ pub mod network;
 pub mod observe;
 pub mod packing;
 pub mod pendular;
+pub mod provenance;
 #[cfg(feature = "analysis")]
 pub mod report;
 pub mod runner;

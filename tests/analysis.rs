@@ -97,6 +97,9 @@ fn stages_recover_known_answers() {
     for a in &s.alpha {
         assert!((a.alpha - ALPHA).abs() < 1e-9, "{a:?}");
         assert!(a.lo <= ALPHA + 1e-9 && ALPHA - 1e-9 <= a.hi, "{a:?}");
+        // The free log–log fit finds the exponent −½ of the synthetic law.
+        assert!((a.b + 0.5).abs() < 1e-9, "{a:?}");
+        assert!(a.b_lo <= -0.5 + 1e-9 && -0.5 - 1e-9 <= a.b_hi, "{a:?}");
     }
     assert_eq!(s.alpha.len(), 3); // sw=0.4, sw=0.2, residual
                                   // The mean curve hits 0.4 at p̄c = 5 + 10·0.6/0.8 = 12.5.
@@ -204,11 +207,73 @@ fn figures_and_report() {
             "{c}"
         );
     }
-    let text =
-        porestudy::report::markdown(&porestudy::study::Study::quickstart().unwrap(), &s, &figs);
-    for needle in ["eq. 5.2", "eq. 5.1", "| α of σ(s_w)", "ours − thesis"] {
-        assert!(text.contains(needle), "report lacks {needle}");
+    let prov = porestudy::report::Provenance {
+        dataset_spec_hash: "0123456789abcdef".into(),
+        data_revisions: vec![("abc".into(), 18)],
+        analysis_revision: "abc".into(),
+        date: "2026-01-01 00:00 UTC".into(),
+    };
+    let refs = porestudy::report::compare::parse(
+        r#"
+note = "test references"
+[[reference]]
+quantity = "alpha"
+target = 0.4
+value = 2.4
+source = "eq. 5.2"
+[[reference]]
+quantity = "residual_sw"
+n = 4000
+value = 0.18
+source = "§4.2.2"
+[[reference]]
+quantity = "residual_sw"
+n = 1234
+value = 0.18
+source = "§4.2.2"
+[[reference]]
+quantity = "residual_sw"
+n = 4000
+side = "closed"
+value = 0.18
+source = "§4.2.2"
+[[reference]]
+quantity = "representative_n"
+target = "residual"
+threshold = 0.05
+value = 20000
+source = "§5.2"
+"#,
+        "test",
+    )
+    .unwrap();
+    let text = porestudy::report::markdown(
+        &porestudy::study::Study::quickstart().unwrap(),
+        &s,
+        &figs,
+        &prov,
+        &refs,
+    );
+    for needle in [
+        "eq. 5.2",
+        "| α of σ(s_w) = α/√N at s_w = 0.4, open-side with-trap (fit over N = 1000, 4000, 16000",
+        "ours − thesis",
+        "exponent b of a free fit",
+        "−0.5 inside the 95 % CI",
+        "dataset spec hash `0123456789abcdef`",
+        "test references",
+        // N = 4000 is measured (mean residual 0.2 by construction) …
+        "mean residual s_w (last step), N = 4000, open-side with-trap (c001, 6 seeds) | 0.18 |",
+        // … N = 1234 and closed side are not.
+        "not measured at N = 1234 (this study has N = 1000, 4000, 16000)",
+        "not measured at N = 4000 (no closed-side with-trap configuration)",
+        // Thresholds come from the study settings, not the thesis's.
+        "smallest N with \\|bias\\| + 95 % CI < 0.02",
+        "not comparable: the thesis's threshold is 0.05, this study's bias_threshold 0.02",
+    ] {
+        assert!(text.contains(needle), "report lacks {needle}:\n{text}");
     }
+    assert!(!text.contains("0.000 ±"), "{text}");
 }
 
 #[test]

@@ -154,3 +154,115 @@ fn malformed_studies_are_rejected_with_position_and_reason() {
         assert!(e.starts_with("s.toml"), "{e}");
     }
 }
+
+/// Checks that a run would make only when generating a packing are made when the study is
+/// loaded (so `study check` fails before any run), naming file, line, key and value.
+#[test]
+fn run_time_checks_fail_at_load_with_file_key_and_value() {
+    let cases: &[(&str, &[&str])] = &[
+        // porosity below the random-packing limit (packing::generate::validate)
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = 0.1"),
+            &["s.toml:6", "packing.porosity = 0.1", "0.25"],
+        ),
+        // aspect ratio outside the generator's range
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = 0.4\naspect = 50"),
+            &["s.toml:7", "packing.aspect = 50", "[0.05, 20]"],
+        ),
+        // a box smaller than two largest diameters (n too small)
+        (
+            &GOOD.replace("n = [100, 200]", "n = [100, 2]"),
+            &["s.toml:5", "packing.n = 2", "two largest diameters"],
+        ),
+        // more spheres than the generator accepts
+        (
+            &GOOD.replace("n = [100, 200]", "n = 6000000"),
+            &["s.toml:5", "packing.n = 6000000", "5000000"],
+        ),
+        // [figures] does nothing: rejected, naming the option
+        (
+            &format!("{GOOD}[figures]\nformat = \"png\"\n"),
+            &["s.toml:10", "figures.format = \"png\"", "remove the [figures] section"],
+        ),
+        // a bad [analysis] target
+        (
+            &format!("{GOOD}[analysis]\nsigma_targets = [0.4, 1.5]\n"),
+            &["s.toml", "line 10", "sigma_targets", "1.5", "(0, 1)"],
+        ),
+        (
+            &format!("{GOOD}[analysis]\nsigma_targets = [\"resid\"]\n"),
+            &["line 10", "sigma_targets", "resid", "\"residual\""],
+        ),
+        // an unknown [analysis] key lists the allowed ones
+        (
+            &format!("{GOOD}[analysis]\nbias = 0.02\n"),
+            &["line 10", "bias", "bias_threshold"],
+        ),
+        (
+            &format!("{GOOD}[analysis]\nbias_threshold = 2\n"),
+            &["line 10", "bias_threshold = 2"],
+        ),
+        // observe steps beyond the schedule
+        (
+            &format!("{GOOD}[observe]\nat_steps = [0, 500]\n"),
+            &["s.toml:10", "observe.at_steps", "500", "0..=200"],
+        ),
+        // aspect is not used with box_mm
+        (
+            &GOOD.replace("n = [100, 200]", "box_mm = [5, 6, 5]\naspect = 2"),
+            &["packing.aspect", "box_mm"],
+        ),
+    ];
+    for (text, needles) in cases {
+        let e = err(text);
+        for n in *needles {
+            assert!(e.contains(n), "error for\n{text}\nlacks `{n}`:\n{e}");
+        }
+        assert!(e.starts_with("s.toml"), "{e}");
+    }
+    // A valid [analysis] table is read into the options.
+    let s = parse(&format!(
+        "{GOOD}[analysis]\nsigma_targets = [0.3, \"residual\"]\nbias_threshold = 0.01\n"
+    ))
+    .unwrap();
+    let a = s.file.analysis.unwrap();
+    assert_eq!(a.sigma_targets, vec![Some(0.3), None]);
+    assert_eq!(a.bias_threshold, 0.01);
+    assert_eq!(a.bootstrap, 1000);
+}
+
+/// The spec hash covers what changes a run's output and nothing else.
+#[test]
+fn spec_hash_covers_the_simulation_only() {
+    let base = parse(GOOD).unwrap();
+    let same = [
+        format!("title = \"A title\"\n{GOOD}"),
+        format!("{GOOD}[analysis]\nbias_threshold = 0.01\nfit_min_n = 100\n"),
+        // key order and layout
+        GOOD.replace("name = \"t\"\nseeds = 3", "seeds = 3\nname   =   \"t\""),
+    ];
+    for t in &same {
+        assert_eq!(parse(t).unwrap().spec_hash, base.spec_hash, "{t}");
+    }
+    let different = [
+        GOOD.replace("name = \"t\"", "name = \"u\""), // the name feeds the packing seeds
+        GOOD.replace("seeds = 3", "seeds = 4"),
+        GOOD.replace("n = [100, 200]", "n = [100, 300]"),
+        format!("{GOOD}[observe]\nlayers = 5\n"),
+        format!("{GOOD}[network]\ngamma = 0.07\n"),
+    ];
+    for t in &different {
+        assert_ne!(parse(t).unwrap().spec_hash, base.spec_hash, "{t}");
+    }
+    assert!(!base.sim_spec.contains("title"));
+    // Pinned: a change of the hash definition invalidates every dataset; it must be deliberate.
+    assert_eq!(
+        Study::quickstart().unwrap().spec_hash,
+        QUICKSTART_SPEC_HASH,
+        "the spec hash of the quickstart study changed"
+    );
+}
+
+/// Spec hash of `studies/quickstart.toml` (pinned by `spec_hash_covers_the_simulation_only`).
+const QUICKSTART_SPEC_HASH: &str = "0000000000000000";

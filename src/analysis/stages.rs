@@ -2,7 +2,9 @@
 //! structs (for figures and the report) and Parquet files in `analysis/`.
 
 use super::load::{self, f64s, strs, u64s};
-use super::stats::{ci95_half, crossing, fit_alpha_bootstrap, interp, mean_std};
+use super::stats::{
+    ci95_half, crossing, fit_alpha_bootstrap, fit_power_law, interp, mean_std, welch_ci95,
+};
 use super::{analysis_dir, AnalysisError, AnalysisOptions};
 use polars::prelude::*;
 use std::collections::BTreeMap;
@@ -57,7 +59,9 @@ pub struct SigmaPoint {
     pub samples: Vec<f64>,
 }
 
-/// α of σ = α/√N (thesis eq. 5.1) with a 95 % bootstrap interval.
+/// α of σ = α/√N (thesis eq. 5.1) with a 95 % bootstrap interval, and the exponent b of a
+/// free fit σ = a·N^b on the same points (95 % t interval; NaN with fewer than three sizes),
+/// which shows whether the data agree with the assumed b = −½.
 #[derive(Debug, Clone)]
 pub struct AlphaFit {
     pub family: String,
@@ -66,6 +70,11 @@ pub struct AlphaFit {
     pub lo: f64,
     pub hi: f64,
     pub sizes: Vec<f64>,
+    /// Fewest seeds of any size in the fit.
+    pub min_seeds: usize,
+    pub b: f64,
+    pub b_lo: f64,
+    pub b_hi: f64,
 }
 
 /// Bias of the mean s_w of size N against the largest size at the same pc (stage `bias-vs-n`).
@@ -74,9 +83,14 @@ pub struct BiasPoint {
     pub family: String,
     pub target: String,
     pub n: f64,
+    /// The reference size (largest N of the family).
+    pub n_ref: f64,
     pub pc_norm_at: f64,
     pub bias: f64,
+    /// Welch 95 % half-interval (t distribution); NaN when a size has one seed.
     pub ci95: f64,
+    pub n_seeds: usize,
+    pub n_seeds_ref: usize,
 }
 
 /// Mean layer saturation profile (stage `layers`).
@@ -347,6 +361,8 @@ pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<Alp
         let n: Vec<f64> = use_pts.iter().map(|p| p.n).collect();
         let samples: Vec<Vec<f64>> = use_pts.iter().map(|p| p.samples.clone()).collect();
         let (alpha, lo, hi) = fit_alpha_bootstrap(&n, &samples, bootstrap, 0x5eed);
+        let sig: Vec<f64> = use_pts.iter().map(|p| p.sigma).collect();
+        let (_, b, b_lo, b_hi) = fit_power_law(&n, &sig);
         out.push(AlphaFit {
             family,
             target,
@@ -354,14 +370,18 @@ pub fn alpha_fits(sigma: &[SigmaPoint], min_n: f64, bootstrap: usize) -> Vec<Alp
             lo,
             hi,
             sizes: n,
+            min_seeds: use_pts.iter().map(|p| p.n_seeds).min().unwrap_or(0),
+            b,
+            b_lo,
+            b_hi,
         });
     }
     out
 }
 
 /// Stage `bias-vs-n`: mean s_w of each size minus that of the largest size of its family, at the
-/// pc where the largest size's mean curve reaches the target; interval from Welch's standard
-/// error (normal quantile). Returns the points and, per (family, target), the smallest N whose
+/// pc where the largest size's mean curve reaches the target; Welch's 95 % interval (t
+/// distribution with the Welch–Satterthwaite degrees of freedom; NaN with one seed). Returns the points and, per (family, target), the smallest N whose
 /// |bias| and every larger size's |bias| stay below `threshold`.
 pub fn bias_vs_n(
     configs: &[ConfigCurves],
@@ -395,16 +415,21 @@ pub fn bias_vs_n(
             for c in &cs {
                 let v: Vec<f64> = c.sw.iter().map(|s| interp(&c.pc_norm, s, pc)).collect();
                 let (m, s) = mean_std(&v);
-                let se = (s * s / v.len().max(1) as f64
-                    + s_big * s_big / ref_pt.samples.len().max(1) as f64)
-                    .sqrt();
+                let ci95 = if c.config_id == big.config_id {
+                    0.0
+                } else {
+                    welch_ci95(s, v.len(), s_big, ref_pt.samples.len())
+                };
                 fam_pts.push(BiasPoint {
                     family: fam.clone(),
                     target: t.clone(),
                     n: c.n,
+                    n_ref: big.n,
                     pc_norm_at: pc,
                     bias: m - m_big,
-                    ci95: 1.96 * se,
+                    ci95,
+                    n_seeds: v.len(),
+                    n_seeds_ref: ref_pt.samples.len(),
                 });
             }
             // Smallest N from which on every size has its bias confidently below the
@@ -722,6 +747,18 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
                 .iter()
                 .map(|a| a.sizes.len() as u64)
                 .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "exponent_b".into(),
+            alpha.iter().map(|a| a.b).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "exponent_b_lo".into(),
+            alpha.iter().map(|a| a.b_lo).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "exponent_b_hi".into(),
+            alpha.iter().map(|a| a.b_hi).collect::<Vec<_>>(),
         ),
     ])?;
     load::write(&mut df, &out_dir.join("alpha_fits.parquet"))?;

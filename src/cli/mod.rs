@@ -6,11 +6,21 @@ mod sim_cmd;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+/// Exit codes (also in `--help` and the README).
+pub const EXIT_RUNTIME: u8 = 1;
+pub const EXIT_USAGE: u8 = 2;
+pub const EXIT_INPUT: u8 = 3;
+
+const EXIT_CODES_HELP: &str = "Exit codes: 0 success; 1 runtime failure (a run, the analysis or \
+writing output failed); 2 usage error (bad command line); 3 input error (invalid study, packing \
+or PSD file, dataset of a different study specification, missing dataset or output folder).";
+
 #[derive(Parser)]
 #[command(
     name = "porestudy",
     version,
-    about = "Pore-scale two-phase drainage studies of sphere packings (2PFV model, Yuan 2016)"
+    about = "Pore-scale two-phase drainage studies of sphere packings (2PFV model, Yuan 2016)",
+    after_help = EXIT_CODES_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -59,4 +69,91 @@ pub fn run() -> Result<()> {
         Cmd::Analyze(a) => run_cmd::analyze_cmd(&a),
         Cmd::Slurm(a) => run_cmd::slurm(&a),
     }
+}
+
+/// A bad command-line value found after parsing (exit code 2, like clap's own usage errors).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Bad input found by the CLI itself, e.g. a missing dataset (exit code 3).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+/// The exit code of an error: input errors are recognised by their type anywhere in the chain.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    use porestudy::packing::PackingError;
+    use porestudy::store::StoreError;
+    for c in e.chain() {
+        if c.is::<UsageError>() {
+            return EXIT_USAGE;
+        }
+        if c.is::<InputError>() || c.is::<porestudy::study::StudyError>() {
+            return EXIT_INPUT;
+        }
+        if let Some(p) = c.downcast_ref::<PackingError>() {
+            if matches!(
+                p,
+                PackingError::Parse { .. } | PackingError::Spec { .. } | PackingError::Psd { .. }
+            ) {
+                return EXIT_INPUT;
+            }
+        }
+        if let Some(s) = c.downcast_ref::<StoreError>() {
+            if matches!(
+                s,
+                StoreError::SpecChanged { .. }
+                    | StoreError::Manifest { .. }
+                    | StoreError::MissingFolder { .. }
+            ) {
+                return EXIT_INPUT;
+            }
+        }
+        #[cfg(feature = "analysis")]
+        if let Some(r) = c.downcast_ref::<porestudy::report::ReportError>() {
+            if matches!(
+                r,
+                porestudy::report::ReportError::SpecMismatch { .. }
+                    | porestudy::report::ReportError::MixedParts { .. }
+            ) {
+                return EXIT_INPUT;
+            }
+        }
+    }
+    EXIT_RUNTIME
+}
+
+/// The error and its causes on one line, each cause once: a cause whose text the message
+/// already contains (many errors print their source themselves) is not repeated.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for c in e.chain() {
+        let t = c.to_string();
+        if out.contains(&t) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&t);
+    }
+    out
+}
+
+/// Fails early (before any work) when the folder of an output file does not exist.
+pub fn check_output_folder(path: &std::path::Path) -> anyhow::Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(InputError(format!(
+            "cannot write {}: the folder {} does not exist (create it first)",
+            path.display(),
+            folder.display()
+        ))
+        .into());
+    }
+    Ok(())
 }

@@ -74,6 +74,7 @@ pub fn resolve_psd(s: &str) -> Result<Psd> {
 pub fn run(cmd: PackingCmd) -> Result<()> {
     match cmd {
         PackingCmd::Generate(a) => {
+            super::check_output_folder(&a.output)?;
             let porosity = match (a.porosity, a.core_porosity) {
                 (Some(v), _) => PorosityTarget::Box(v),
                 (None, Some(v)) => PorosityTarget::Core {

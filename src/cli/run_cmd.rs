@@ -19,7 +19,9 @@ pub struct RunArgs {
     /// Run only the i-th of n deterministic slices, e.g. 0/4.
     #[arg(long)]
     pub shard: Option<String>,
-    /// Replace an existing dataset written with a different study specification.
+    /// If <OUT>/<study> holds a dataset of a different study specification (spec hash), move
+    /// it aside to <OUT>/<study>.old-<UTC time> (nothing is deleted) and start a new dataset.
+    /// Without it such a dataset is refused (exit code 3).
     #[arg(long)]
     pub force: bool,
     #[arg(long, value_enum, default_value_t = Progress::Auto)]
@@ -65,6 +67,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
     };
     let rep = runner::run_study(&study, &opts)
         .with_context(|| format!("running study {}", study.name()))?;
+    if let Some(old) = &rep.dataset.moved_aside {
+        println!(
+            "--force: moved the previous dataset (a different study specification) to {}",
+            old.display()
+        );
+    }
     println!(
         "study {}: {} runs ({} done before, {} executed) in {:.1} s → {}",
         study.name(),
@@ -82,6 +90,8 @@ const SECONDS_PER_SPHERE: f64 = 4e-4;
 const BYTES_PER_CURVE_ROW: f64 = 40.0;
 
 pub fn check(file: &std::path::Path) -> Result<()> {
+    // Loading runs every check a run would make on its inputs (schema, packing specs, PSD and
+    // packing files, observe and [analysis] options); errors name file, line, key and value.
     let study = Study::load(file)?;
     let cfgs = expand::configs(&study, "")?;
     let runs = expand::runs(&study)?;
@@ -90,7 +100,10 @@ pub fn check(file: &std::path::Path) -> Result<()> {
         study.name(),
         study.file.title.as_deref().unwrap_or("")
     );
-    println!("spec hash  {}", study.spec_hash);
+    println!(
+        "spec hash  {} (covers everything but title and [analysis])",
+        study.spec_hash
+    );
     println!("configurations {}:", cfgs.len());
     for c in &cfgs {
         println!(
@@ -168,7 +181,9 @@ pub struct SlurmArgs {
 
 pub fn slurm(a: &SlurmArgs) -> Result<()> {
     use porestudy::runner::slurm::{self, SlurmOptions};
-    anyhow::ensure!(a.tasks >= 1, "--tasks must be at least 1");
+    if a.tasks < 1 {
+        return Err(super::UsageError("--tasks must be at least 1".into()).into());
+    }
     let study = Study::load(&a.study)?;
     let out = slurm::absolute(&a.out);
     let exe = std::env::current_exe().context("locating the porestudy executable")?;
@@ -216,11 +231,13 @@ pub struct AnalyzeArgs {
 #[cfg(feature = "analysis")]
 pub fn analyze(study: &Study, out: &std::path::Path, reports: &std::path::Path) -> Result<PathBuf> {
     let ds = out.join(study.name());
-    anyhow::ensure!(
-        ds.join(porestudy::store::MANIFEST).exists(),
-        "no dataset at {} — run the study first (porestudy run)",
-        ds.display()
-    );
+    if !ds.join(porestudy::store::MANIFEST).exists() {
+        return Err(super::InputError(format!(
+            "no dataset at {} — run the study first (porestudy run)",
+            ds.display()
+        ))
+        .into());
+    }
     let path = porestudy::report::build(study, &ds, reports)
         .with_context(|| format!("analysing {}", ds.display()))?;
     Ok(path)

@@ -1,6 +1,6 @@
 //! `porestudy network PACKING` and `porestudy drain PACKING`: one packing, no study.
 use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use porestudy::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping};
 use porestudy::network::{self, NetworkOptions, NetworkSummary, WallPlacement, WallThroat};
 use porestudy::observe;
@@ -9,27 +9,17 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum WallThroatArg {
-    Inscribed,
-    Msp,
-}
-#[derive(Clone, Copy, ValueEnum)]
-pub enum WallsArg {
-    FileBox,
-    SphereBounds,
-}
 
 #[derive(Args, Clone)]
 pub struct NetArgs {
     /// Packing file (YADE-style text or CSV).
     pub packing: PathBuf,
     /// Entry radius of throats touching a wall.
-    #[arg(long, value_enum, default_value_t = WallThroatArg::Inscribed)]
-    pub wall_throat: WallThroatArg,
+    #[arg(long, value_enum, default_value_t = WallThroat::Inscribed)]
+    pub wall_throat: WallThroat,
     /// Wall planes: the file's box or the spheres' bounding box (YADE boundaryUseMaxMin).
-    #[arg(long, value_enum, default_value_t = WallsArg::FileBox)]
-    pub walls: WallsArg,
+    #[arg(long, value_enum, default_value_t = WallPlacement::FileBox)]
+    pub walls: WallPlacement,
     /// Surface tension γ (N/m).
     #[arg(long, default_value_t = 0.0728)]
     pub gamma: f64,
@@ -38,14 +28,8 @@ pub struct NetArgs {
 impl NetArgs {
     fn options(&self) -> NetworkOptions {
         NetworkOptions {
-            wall_throat: match self.wall_throat {
-                WallThroatArg::Inscribed => WallThroat::Inscribed,
-                WallThroatArg::Msp => WallThroat::Msp,
-            },
-            walls: match self.walls {
-                WallsArg::FileBox => WallPlacement::FileBox,
-                WallsArg::SphereBounds => WallPlacement::SphereBounds,
-            },
+            wall_throat: self.wall_throat,
+            walls: self.walls,
             gamma: self.gamma,
             ..Default::default()
         }
@@ -68,11 +52,13 @@ pub struct NetworkArgs {
 }
 
 fn build(a: &NetArgs) -> Result<(porestudy::packing::Packing, network::PoreNetwork, f64)> {
-    anyhow::ensure!(
-        a.gamma.is_finite() && a.gamma > 0.0,
-        "--gamma {} must be a positive surface tension (N/m)",
-        a.gamma
-    );
+    if !(a.gamma.is_finite() && a.gamma > 0.0) {
+        return Err(super::UsageError(format!(
+            "--gamma {} must be a positive surface tension (N/m)",
+            a.gamma
+        ))
+        .into());
+    }
     let p = io::read(&a.packing)?;
     let t = Instant::now();
     let net = network::build(&p, &a.options())
@@ -92,6 +78,9 @@ fn write_csv(
 }
 
 pub fn network_cmd(a: &NetworkArgs) -> Result<()> {
+    for f in [&a.pores, &a.throats].into_iter().flatten() {
+        super::check_output_folder(f)?;
+    }
     let (_p, net, dt) = build(&a.net)?;
     println!("network of {} built in {dt:.3} s", a.net.packing.display());
     println!("{}", NetworkSummary::new(&net));
@@ -115,33 +104,17 @@ pub fn network_cmd(a: &NetworkArgs) -> Result<()> {
     Ok(())
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum TrappingArg {
-    With,
-    Without,
-}
-#[derive(Clone, Copy, ValueEnum)]
-pub enum SideArg {
-    Open,
-    Closed,
-    ClosedThroats,
-}
-#[derive(Clone, Copy, ValueEnum)]
-pub enum CascadeArg {
-    PerStep,
-    Continuous,
-}
 
 #[derive(Args)]
 pub struct DrainArgs {
     #[command(flatten)]
     pub net: NetArgs,
-    #[arg(long, value_enum, default_value_t = TrappingArg::With)]
-    pub trapping: TrappingArg,
-    #[arg(long, value_enum, default_value_t = SideArg::Open)]
-    pub side: SideArg,
-    #[arg(long, value_enum, default_value_t = CascadeArg::PerStep)]
-    pub cascade: CascadeArg,
+    #[arg(long, value_enum, default_value_t = Trapping::With)]
+    pub trapping: Trapping,
+    #[arg(long, value_enum, default_value_t = Side::Open)]
+    pub side: Side,
+    #[arg(long, value_enum, default_value_t = Cascade::PerStep)]
+    pub cascade: Cascade,
     /// Largest p̄c = pc·D̄/γ of the schedule (D̄ number-mean diameter; thesis eq. 4.1).
     #[arg(long, default_value_t = 25.0)]
     pub pc_max: f64,
@@ -157,22 +130,15 @@ pub struct DrainArgs {
 }
 
 pub fn drain_cmd(a: &DrainArgs) -> Result<()> {
+    if let Some(f) = &a.output {
+        super::check_output_folder(f)?;
+    }
     let (p, net, t_net) = build(&a.net)?;
     let d_mean = p.mean_diameter();
     let spec = DrainageSpec {
-        trapping: match a.trapping {
-            TrappingArg::With => Trapping::With,
-            TrappingArg::Without => Trapping::Without,
-        },
-        cascade: match a.cascade {
-            CascadeArg::PerStep => Cascade::PerStep,
-            CascadeArg::Continuous => Cascade::Continuous,
-        },
-        side: match a.side {
-            SideArg::Open => Side::Open,
-            SideArg::Closed => Side::Closed,
-            SideArg::ClosedThroats => Side::ClosedThroats,
-        },
+        trapping: a.trapping,
+        cascade: a.cascade,
+        side: a.side,
         schedule: Schedule::Normalised {
             max: a.pc_max,
             steps: a.steps,

@@ -49,20 +49,26 @@ pub use schedule::{PcSchedule, Schedule, PC_NORM_FLOOR};
 
 use crate::network::{PoreClass, PoreNetwork};
 
-/// Whether disconnected wetting clusters are frozen (thesis §3.2.2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+/// Whether disconnected wetting clusters are frozen (thesis §3.2.2). Also the study-file value
+/// (`trapping = "with" | "without"`, serde) and the CLI value (`--trapping`, clap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum Trapping {
     /// "with-trap": a W cluster that loses its last link to the W reservoir keeps its water and
     /// its local capillary pressure forever (YADE `isPhaseTrapped=True`, `invasion1`).
     #[default]
+    #[value(help = "with-trap: disconnected W clusters keep their water (YADE isPhaseTrapped)")]
     With,
     /// "without-trap": every W pore is treated as connected to the W reservoir (films), so
     /// everything the NW phase can reach drains (YADE `isPhaseTrapped=False`, `invasion2`).
+    #[value(help = "without-trap: every W pore stays connected (films); all reachable W drains")]
     Without,
 }
 
-/// How invasion and trapping interleave.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+/// How invasion and trapping interleave (study `cascade = "per-step" | "continuous"`, CLI
+/// `--cascade`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum Cascade {
     /// YADE's semantics (yade-2pfv.md §4, `invasion1`): at each imposed pc_k of the schedule the
     /// cascade invades every W pore reachable from the NW phase through throats with
@@ -72,6 +78,7 @@ pub enum Cascade {
     /// schedule. `invaded_at`/`trapped_at` are schedule values; a pore is NW at pc_k iff
     /// `invaded_at <= pc_k`.
     #[default]
+    #[value(help = "YADE: at each imposed pc the cascade invades, then trapping is decided")]
     PerStep,
     /// The step-independent invasion-percolation limit (Wilkinson & Willemsen 1983): pores are
     /// invaded one at a time, always through the accessible throat of smallest p_e (ties: lowest
@@ -81,22 +88,28 @@ pub enum Cascade {
     /// NW at pc iff `invaded_at < pc`. Mid-burst trapping makes this differ from the fine-step
     /// limit of `PerStep` (which invades whole Haines bursts before checking): it traps at least
     /// as much.
+    #[value(help = "step-independent invasion percolation; trapping after every invasion")]
     Continuous,
 }
 
-/// Treatment of the side (lateral-wall) boundary pores (thesis §3.2.2, §5.4.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+/// Treatment of the side (lateral-wall) boundary pores (thesis §3.2.2, §5.4.1); study
+/// `side = "open" | "closed" | "closed-throats"`, CLI `--side`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum Side {
     /// "open-side": side pores are invaded like any other (YADE `isInvadeBoundary=True`).
     #[default]
+    #[value(help = "side pores are invaded like any other (YADE isInvadeBoundary=True)")]
     Open,
     /// "closed-side" as the thesis defines it (§3.2.2: side pores "disregarded and not
     /// participating"; YADE before 2015-06): `Side` pores are inert — never invaded, no throat
     /// to or from them carries NW or W connectivity — and are excluded from every saturation.
+    #[value(help = "thesis closed-side: side pores inert, excluded from saturation")]
     Closed,
     /// YADE's code since 2015 (`isInvadeBoundary=False`, yade-2pfv.md §3): only throats between
     /// two pores that both have a wall vertex are closed to invasion; boundary pores stay
     /// invadable from interior pores; the W connectivity (trapping) ignores the closure.
+    #[value(help = "YADE since 2015: only throats between two boundary pores closed")]
     ClosedThroats,
 }
 

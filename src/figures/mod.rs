@@ -352,7 +352,14 @@ pub fn sigma_vs_n(path: &Path, title: &str, pts: &[SigmaPoint], fits: &[AlphaFit
                     .collect();
                 ch.draw_series(LineSeries::new(line, c.stroke_width(1)))
                     .map_err(&e)?
-                    .label(format!("α = {:.3} [{:.3}, {:.3}]", f.alpha, f.lo, f.hi))
+                    .label(if f.b.is_finite() {
+                        format!(
+                            "α = {:.3} [{:.3}, {:.3}]; free fit N^b: b = {:.2}",
+                            f.alpha, f.lo, f.hi, f.b
+                        )
+                    } else {
+                        format!("α = {:.3} [{:.3}, {:.3}]", f.alpha, f.lo, f.hi)
+                    })
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(1))
                     });

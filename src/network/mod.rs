@@ -69,23 +69,29 @@ pub enum PoreClass {
     NwReservoir = 3,
 }
 
-/// Which entry-radius formula wall throats use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Which entry-radius formula wall throats use (study `wall_throat`, CLI `--wall-throat`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum WallThroat {
     /// Inscribed circle tangent to the wall line(s) and the sphere(s) (YADE).
     #[default]
+    #[value(help = "inscribed circle tangent to wall and spheres (YADE)")]
     Inscribed,
     /// MS-P force balance with straight wall edges.
+    #[value(help = "MS-P force balance with straight wall edges")]
     Msp,
 }
 
-/// Where the six wall planes are.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Where the six wall planes are (study `walls = "file-box" | "sphere-bounds"`, CLI `--walls`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum WallPlacement {
     /// At the box of the packing file.
     #[default]
+    #[value(help = "at the box of the packing file")]
     FileBox,
     /// At the spheres' bounding box (YADE `boundaryUseMaxMin`).
+    #[value(help = "at the spheres' bounding box (YADE boundaryUseMaxMin)")]
     SphereBounds,
 }
 

@@ -78,8 +78,9 @@ pub enum PorosityTarget {
     Densest,
 }
 
-/// What to do when the target porosity cannot be reached.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// What to do when the target porosity cannot be reached (study `on_unreachable`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum OnUnreachable {
     /// Return [`PackingError::Unreachable`] naming the densest porosity reached.
     #[default]

@@ -16,241 +16,121 @@ pub enum ReportError {
     Figure(#[from] figures::FigureError),
     #[error("{0}")]
     Io(String),
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    /// The dataset was written for a different simulation specification.
+    #[error(
+        "dataset {dataset} was written for simulation spec hash {found}, but {study_file} has spec \
+         hash {expected}: the simulation settings differ, so its numbers do not describe this study. \
+         Nothing was changed. Analyse it with the study file that produced it (its specification \
+         is in {dataset}/manifest.toml), or run this study (porestudy run; --force moves the old \
+         dataset aside)"
+    )]
+    SpecMismatch {
+        dataset: String,
+        study_file: String,
+        found: String,
+        expected: String,
+    },
+    /// Part files of different specifications in one dataset folder.
+    #[error("dataset {dataset}: runs part {part} has spec hash {found}, the manifest {expected}")]
+    MixedParts {
+        dataset: String,
+        part: String,
+        found: String,
+        expected: String,
+    },
 }
 
-/// A number of the thesis and ours.
+/// Where a report's numbers come from.
 #[derive(Debug, Clone)]
-pub struct Comparison {
-    pub quantity: String,
-    pub source: String,
-    pub thesis: String,
-    pub thesis_value: Option<f64>,
-    pub ours: Option<f64>,
-    pub ours_text: String,
+pub struct Provenance {
+    /// Spec hash of the dataset (its manifest, checked against every `runs` part).
+    pub dataset_spec_hash: String,
+    /// Code revisions that wrote the finished runs, with their run counts (from the `runs`
+    /// parts' metadata; `unknown` for parts written before revisions were recorded).
+    pub data_revisions: Vec<(String, usize)>,
+    /// Code revision of this binary (which ran the analysis).
+    pub analysis_revision: String,
+    /// When the report was generated (UTC).
+    pub date: String,
 }
 
-impl Comparison {
-    fn new(
-        quantity: &str,
-        source: &str,
-        thesis: &str,
-        thesis_value: Option<f64>,
-        ours: Option<f64>,
-    ) -> Self {
-        Self {
-            quantity: quantity.into(),
-            source: source.into(),
-            thesis: thesis.into(),
-            thesis_value,
-            ours,
-            ours_text: ours
-                .map(|v| format!("{v:.3}"))
-                .unwrap_or_else(|| "n/a".into()),
+/// Checks that `dataset` belongs to `study` (same simulation spec hash in the manifest and in
+/// every `runs` part) and collects the provenance for the report. Reads only metadata.
+pub fn check_dataset(study: &Study, dataset: &Path) -> Result<Provenance, ReportError> {
+    let m = crate::store::Manifest::read(dataset)?;
+    if m.spec_hash != study.spec_hash {
+        return Err(ReportError::SpecMismatch {
+            dataset: dataset.display().to_string(),
+            study_file: study.source.clone(),
+            found: m.spec_hash,
+            expected: study.spec_hash.clone(),
+        });
+    }
+    let runs = dataset.join("runs");
+    let mut parts: Vec<PathBuf> = std::fs::read_dir(&runs)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| {
+                    p.file_name()
+                        .map(|n| n.to_string_lossy())
+                        .is_some_and(|n| n.starts_with("part-") && n.ends_with(".parquet"))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    parts.sort();
+    let mut revs: std::collections::BTreeMap<String, usize> = Default::default();
+    for p in &parts {
+        let kv = crate::store::part_metadata(p)?;
+        let get = |k: &str| kv.iter().find(|(key, _)| key == k).map(|(_, v)| v.clone());
+        let h = get("porestudy.spec_hash").unwrap_or_default();
+        if h != m.spec_hash {
+            return Err(ReportError::MixedParts {
+                dataset: dataset.display().to_string(),
+                part: p.display().to_string(),
+                found: h,
+                expected: m.spec_hash,
+            });
         }
+        *revs
+            .entry(get("porestudy.code_revision").unwrap_or_else(|| "unknown".into()))
+            .or_default() += 1;
     }
-    pub fn difference(&self) -> Option<f64> {
-        Some(self.ours? - self.thesis_value?)
-    }
+    let mut data_revisions: Vec<(String, usize)> = revs.into_iter().collect();
+    data_revisions.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    Ok(Provenance {
+        dataset_spec_hash: m.spec_hash,
+        data_revisions,
+        analysis_revision: crate::provenance::CODE_REVISION.to_string(),
+        date: crate::provenance::utc_date_time(crate::provenance::unix_now()),
+    })
 }
 
-fn family_has(fam: &str, kv: &str) -> bool {
-    fam.split(';').any(|x| x == kv)
-}
+pub mod compare;
+
+/// The sharp drop of a mean curve starts where the mean s_w falls below this…
+pub const DROP_START: f64 = 0.95;
+/// …and ends where it falls below the residual s_w plus this (capped at 0.9).
+pub const DROP_END_ABOVE_RESIDUAL: f64 = 0.05;
 
 fn residual(m: &MeanCurve) -> Option<f64> {
     m.sw_mean.last().copied()
 }
 
-/// p̄c span of the sharp drop of a mean curve: from mean s_w = 0.95 to mean s_w = residual + 0.05.
+/// p̄c span of the sharp drop of a mean curve: from mean s_w = [`DROP_START`] to mean s_w =
+/// residual + [`DROP_END_ABOVE_RESIDUAL`] (the thesis's "sharp decrease", §4.2.2).
 pub fn drop_span(m: &MeanCurve) -> Option<(f64, f64)> {
     let r = residual(m)?;
-    let a = stats::crossing(&m.pc_norm, &m.sw_mean, 0.95)?;
-    let b = stats::crossing(&m.pc_norm, &m.sw_mean, (r + 0.05).min(0.9))?;
+    let a = stats::crossing(&m.pc_norm, &m.sw_mean, DROP_START)?;
+    let b = stats::crossing(&m.pc_norm, &m.sw_mean, (r + DROP_END_ABOVE_RESIDUAL).min(0.9))?;
     Some((a, b))
-}
-
-/// The configuration of a side/trapping family whose N is closest to `n`.
-fn closest<'a>(s: &'a Summary, side: &str, trap: &str, n: f64) -> Option<&'a ConfigCurves> {
-    s.configs
-        .iter()
-        .filter(|c| c.side == side && c.trapping == trap)
-        .min_by(|a, b| {
-            (a.n.ln() - n.ln())
-                .abs()
-                .total_cmp(&(b.n.ln() - n.ln()).abs())
-        })
 }
 
 fn mean_of(s: &Summary, id: u64) -> Option<&MeanCurve> {
     s.mean.iter().find(|m| m.config_id == id)
-}
-
-/// Our numbers beside the thesis's.
-pub fn comparisons(s: &Summary) -> Vec<Comparison> {
-    let mut out = Vec::new();
-    let alpha = |side: &str, target: &str| {
-        s.alpha.iter().find(|a| {
-            family_has(&a.family, &format!("side={side}"))
-                && family_has(&a.family, "trapping=with")
-                && a.target == target
-        })
-    };
-    for (target, thesis, eq) in [
-        ("sw=0.4", 2.4, "eq. 5.2"),
-        ("sw=0.2", 0.6, "eq. 5.1"),
-        ("residual", 0.6, "§5.5 conclusions"),
-    ] {
-        if let Some(a) = alpha("open", target).filter(|a| a.sizes.len() >= 2) {
-            let mut c = Comparison::new(
-                &format!("α of σ(s_w) = α/√N at {target}, open side"),
-                eq,
-                &format!("{thesis}"),
-                Some(thesis),
-                Some(a.alpha),
-            );
-            c.ours_text = format!(
-                "{:.3} [{:.3}, {:.3}] ({} sizes)",
-                a.alpha,
-                a.lo,
-                a.hi,
-                a.sizes.len()
-            );
-            out.push(c);
-        }
-    }
-    for (side, trap, thesis, src) in [
-        ("open", "with", 0.18, "§4.2.2 (N = 1000)"),
-        ("open", "without", 0.0, "§4.2.2 (N = 1000)"),
-    ] {
-        if let Some(c) = closest(s, side, trap, 1000.0) {
-            if let Some(m) = mean_of(s, c.config_id) {
-                out.push(Comparison::new(
-                    &format!(
-                        "residual s_w at p̄c = {:.0}, {side} side, {trap}-trap, N = {:.0}",
-                        m.pc_norm.last().unwrap_or(&0.0),
-                        c.n
-                    ),
-                    src,
-                    &format!("≈ {thesis}"),
-                    Some(thesis),
-                    residual(m),
-                ));
-            }
-        }
-    }
-    if let Some(c) = closest(s, "open", "with", 1000.0) {
-        if let Some((a, b)) = mean_of(s, c.config_id).and_then(drop_span) {
-            let mut cmp = Comparison::new(
-                &format!(
-                    "p̄c span of the sharp drop (mean s_w 0.95 → residual + 0.05), N = {:.0}",
-                    c.n
-                ),
-                "§4.2.2",
-                "6.5 – 11.0",
-                Some(6.5),
-                Some(a),
-            );
-            cmp.ours_text = format!(
-                "{a:.2} – {b:.2} (differences {:+.2} / {:+.2})",
-                a - 6.5,
-                b - 11.0
-            );
-            out.push(cmp);
-        }
-    }
-    let n_sizes = |fam: &str| s.configs.iter().filter(|c| c.family == fam).count();
-    for (fam, target, n) in &s.representative_n {
-        if !family_has(fam, "trapping=with") || n_sizes(fam) < 2 {
-            continue;
-        }
-        let mut c = Comparison::new(
-            &format!(
-                "smallest N with |bias| + 95 % CI < 0.02 at {target}, {}",
-                figures::short_family(fam)
-            ),
-            "§5.2",
-            "≈ 20,000",
-            Some(20000.0),
-            *n,
-        );
-        c.ours_text = match n {
-            Some(v) => format!("{v:.0}"),
-            None => "not resolved: only the largest size (the reference) qualifies".into(),
-        };
-        out.push(c);
-    }
-    // Bias magnitudes the thesis quotes (§5.2): N = 20,000 against N = 40,000 (0.02 near
-    // s_w = 0.4, 0.002 at residual) and N = 100 against N = 40,000 (0.34 and ≈ 0.1). The
-    // reference of every bias is the largest N of the family.
-    let quoted = [
-        (20000.0, "sw=0.4", 0.02, "0.02"),
-        (20000.0, "residual", 0.002, "0.002"),
-        (100.0, "sw=0.4", 0.34, "0.34"),
-        (100.0, "residual", 0.1, "≈ 0.1"),
-    ];
-    for (n, target, thesis, thesis_text) in quoted {
-        for b in s
-            .bias
-            .iter()
-            .filter(|b| b.target == target && b.n == n && family_has(&b.family, "trapping=with"))
-        {
-            let n_ref = s
-                .bias
-                .iter()
-                .filter(|x| x.family == b.family && x.target == b.target)
-                .map(|x| x.n)
-                .fold(0.0, f64::max);
-            if n_ref <= n {
-                continue;
-            }
-            let mut c = Comparison::new(
-                &format!(
-                    "bias |s̄_w(N = {n:.0}) − s̄_w(N = {n_ref:.0})| at {target} (p̄c = {:.2}), {}",
-                    b.pc_norm_at,
-                    figures::short_family(&b.family)
-                ),
-                "§5.2",
-                thesis_text,
-                Some(thesis),
-                Some(b.bias.abs()),
-            );
-            c.ours_text = format!("{:.3} ± {:.3}", b.bias.abs(), b.ci95);
-            out.push(c);
-        }
-    }
-    // σ of the residual saturation of the smallest size.
-    if let Some(p) = s
-        .sigma
-        .iter()
-        .filter(|p| p.target == "residual" && family_has(&p.family, "side=open"))
-        .min_by(|a, b| a.n.total_cmp(&b.n))
-    {
-        out.push(Comparison::new(
-            &format!("σ(s_w) of the residual saturation, N = {:.0}", p.n),
-            "§5.2 (N = 100)",
-            "≈ 0.02",
-            Some(0.02),
-            Some(p.sigma),
-        ));
-    }
-    for (id, at, what, a, lo, hi) in &s.sub_alpha {
-        let (thesis, eq) = match (what.as_str(), *at) {
-            ("porosity", _) => (0.065, "eq. 5.3"),
-            ("saturation", x) if (x - 0.4).abs() < 0.05 => (2.3, "eq. 5.4"),
-            ("saturation", _) => (0.68, "eq. 5.5"),
-            _ => continue,
-        };
-        let mut c = Comparison::new(
-            &format!("α of σ({what} of subdomains) at global s_w ≈ {at} (c{id:03})"),
-            eq,
-            &format!("{thesis}"),
-            Some(thesis),
-            Some(*a),
-        );
-        c.ours_text = format!("{a:.3} [{lo:.3}, {hi:.3}]");
-        out.push(c);
-    }
-    out
 }
 
 /// A figure of the report.
@@ -447,36 +327,64 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
 
 /// Runs the analysis of an existing dataset and writes `reports/<study>/report.md` + SVGs.
 pub fn build(study: &Study, dataset: &Path, reports_root: &Path) -> Result<PathBuf, ReportError> {
-    let opts = AnalysisOptions::from_table(study.file.analysis.as_ref())?;
+    let prov = check_dataset(study, dataset)?;
+    let opts: AnalysisOptions = study.file.analysis.clone().unwrap_or_default();
     let summary = analysis::run_all(dataset, &opts)?;
     let dir = reports_root.join(study.name());
     std::fs::create_dir_all(&dir)
         .map_err(|e| ReportError::Io(format!("{}: {e}", dir.display())))?;
+    let refs = compare::for_study(study).map_err(ReportError::Io)?;
     let figs = render_figures(&summary, &dir)?;
-    let md = markdown(study, &summary, &figs);
+    let md = markdown(study, &summary, &figs, &prov, &refs);
     let path = dir.join("report.md");
     crate::store::write_atomic(&path, md.as_bytes()).map_err(|e| ReportError::Io(e.to_string()))?;
     Ok(path)
 }
 
 /// The report text.
-pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
+pub fn markdown(
+    study: &Study,
+    s: &Summary,
+    figs: &[Figure],
+    prov: &Provenance,
+    refs: &compare::References,
+) -> String {
+    let opts = study.file.analysis.clone().unwrap_or_default();
     let mut m = String::new();
     let _ = writeln!(
         m,
         "# {}\n",
         study.file.title.as_deref().unwrap_or(study.name())
     );
+    let data_revs = prov
+        .data_revisions
+        .iter()
+        .map(|(r, n)| format!("`{r}` ({n} runs)"))
+        .collect::<Vec<_>>()
+        .join(", ");
     let _ = writeln!(
         m,
-        "Study `{}` (spec hash `{}`), porestudy {}. {} runs in {} configurations; {:.1} CPU-s of simulation in total.\n",
+        "Study `{}`, dataset spec hash `{}`. Data written by code revision {}; analysed by \
+         porestudy {} at revision `{}` on {}. {} runs in {} configurations; {:.1} CPU-s of \
+         simulation in total.\n",
         study.name(),
-        study.spec_hash,
+        prov.dataset_spec_hash,
+        if data_revs.is_empty() { "–".to_string() } else { data_revs },
         crate::store::VERSION,
+        prov.analysis_revision,
+        prov.date,
         s.n_runs,
         s.configs.len(),
         s.total_seconds
     );
+    if prov.data_revisions.len() > 1 {
+        let _ = writeln!(
+            m,
+            "**Mixed code revisions:** the runs of this dataset were written by {} different \
+             revisions; numbers may mix results of different code.\n",
+            prov.data_revisions.len()
+        );
+    }
     let planned = study.file.seeds.as_ref().map(|s| s.0.len()).unwrap_or(0);
     let present = s.configs.iter().map(|c| c.sw.len()).max().unwrap_or(0);
     if planned > present {
@@ -487,24 +395,43 @@ pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
     }
     let _ = writeln!(m, "Pressures are normalised as p̄c = pc·D̄/γ (thesis eq. 4.1) with D̄ the number-mean sphere diameter of each packing.\n");
     let _ = writeln!(m, "## Our numbers beside the thesis\n");
-    let _ = writeln!(m, "| quantity | thesis | source | ours | ours − thesis |");
-    let _ = writeln!(m, "|---|---|---|---|---|");
-    for c in comparisons(s) {
-        let d = c
-            .difference()
-            .map(|d| format!("{d:+.3}"))
-            .unwrap_or_else(|| "–".into());
+    if let Some(n) = &refs.note {
+        let _ = writeln!(m, "{n}\n");
+    }
+    let _ = writeln!(
+        m,
+        "Each thesis number is compared only with our number of the same quantity, sample size N \
+         (within {:.0} %) and protocol (side, trapping); where this study has no such measurement \
+         the row says *not measured*, and where it cannot give one (a single seed) *not \
+         measurable*. Intervals are 95 %: bootstrap over seeds for α, Student t for the free \
+         exponent and Welch t for biases. Thesis numbers and sources: \
+         `studies/references/{}.toml`.\n",
+        compare::N_TOLERANCE * 100.0,
+        study.name()
+    );
+    let rows = compare::compare(s, &opts, &refs.reference);
+    if rows.is_empty() {
+        let _ = writeln!(m, "(no thesis reference numbers for this study)\n");
+    } else {
+        let _ = writeln!(m, "| quantity | thesis | source | ours | ours − thesis |");
+        let _ = writeln!(m, "|---|---|---|---|---|");
         // A `|` inside a cell would end it (GitHub-flavoured Markdown tables).
         let cell = |t: &str| t.replace('|', "\\|");
-        let _ = writeln!(
-            m,
-            "| {} | {} | {} | {} | {} |",
-            cell(&c.quantity),
-            cell(&c.thesis),
-            cell(&c.source),
-            cell(&c.ours_text),
-            d
-        );
+        for c in &rows {
+            let d = c
+                .difference
+                .map(|d| format!("{d:+.3}"))
+                .unwrap_or_else(|| "–".into());
+            let _ = writeln!(
+                m,
+                "| {} | {} | {} | {} | {} |",
+                cell(&c.quantity),
+                cell(&c.thesis),
+                cell(&c.source),
+                cell(&c.ours),
+                d
+            );
+        }
     }
     let _ = writeln!(m, "\n## Configurations\n");
     let _ = writeln!(
@@ -513,25 +440,26 @@ pub fn markdown(study: &Study, s: &Summary, figs: &[Figure]) -> String {
     );
     let _ = writeln!(m, "|---|---|---|---|---|---|---|");
     for c in &s.configs {
-        let (r, sd) = mean_of(s, c.config_id)
+        let resid = mean_of(s, c.config_id)
             .map(|m| {
-                (
-                    *m.sw_mean.last().unwrap_or(&f64::NAN),
-                    *m.sw_std.last().unwrap_or(&f64::NAN),
-                )
+                let r = *m.sw_mean.last().unwrap_or(&f64::NAN);
+                if c.sw.len() >= 2 {
+                    format!("{r:.3} ± {:.3}", m.sw_std.last().unwrap_or(&f64::NAN))
+                } else {
+                    format!("{r:.3} (1 seed: σ not measurable)")
+                }
             })
-            .unwrap_or((f64::NAN, f64::NAN));
+            .unwrap_or_else(|| "–".into());
         let _ = writeln!(
             m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {:.3} ± {:.3} |",
+            "| c{:03} | {:.0} | {} | {} | {} | {} | {} |",
             c.config_id,
             c.n,
             c.side,
             c.trapping,
             c.aspect,
             c.sw.len(),
-            r,
-            sd
+            resid
         );
     }
     let _ = writeln!(m, "\n## Figures\n");

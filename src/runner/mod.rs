@@ -46,7 +46,8 @@ pub struct RunOptions {
     pub jobs: usize,
     /// Run only the i-th of n slices.
     pub shard: Option<(usize, usize)>,
-    /// Replace an existing dataset of a different spec.
+    /// Move an existing dataset of a different spec aside (see [`crate::store::aside_path`])
+    /// instead of refusing it.
     pub force: bool,
     pub progress: ProgressMode,
     /// Run only the seed indices below this bound (a partial dataset of the same spec, which a
@@ -105,7 +106,7 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerEr
         &opts.out,
         study.name(),
         &study.spec_hash,
-        &study.canonical,
+        &study.sim_spec,
         opts.force,
     )?;
     let done = ds.done_runs()?;

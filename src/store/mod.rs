@@ -39,13 +39,18 @@ pub enum StoreError {
     Arrow(#[from] arrow_schema::ArrowError),
     #[error(
         "{path} holds a dataset of a different study specification (spec hash {found}, this study {expected}); \
-         use --force to replace it or --out to write elsewhere"
+         nothing was changed. Use --force to move it aside (renamed to {path}.old-<UTC time>, nothing \
+         is deleted) and start a new dataset, or --out to write elsewhere"
     )]
     SpecChanged {
         path: String,
         found: String,
         expected: String,
     },
+    #[error("cannot write {path}: the folder {folder} does not exist (create it first)")]
+    MissingFolder { path: String, folder: String },
+    #[error("{path}: not a porestudy dataset manifest (no `{key} = \"…\"` line)")]
+    Manifest { path: String, key: String },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
@@ -61,31 +66,103 @@ pub struct Dataset {
     pub dir: PathBuf,
     pub spec_hash: String,
     pub study: String,
+    /// Where `open(…, force = true)` moved an existing dataset of a different spec.
+    pub moved_aside: Option<PathBuf>,
 }
 
 /// Name of the manifest file in a dataset folder.
 pub const MANIFEST: &str = "manifest.toml";
 
+/// The identity of a dataset, as its manifest records it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Manifest {
+    pub study: String,
+    /// Spec hash of the study specification the dataset was created for.
+    pub spec_hash: String,
+    /// Toolkit version that created it.
+    pub version: String,
+    /// Code revision that created it (`unknown` for datasets older than this field).
+    pub code_revision: String,
+}
+
+impl Manifest {
+    /// Reads `<dataset>/manifest.toml`.
+    pub fn read(dataset: &Path) -> Result<Manifest, StoreError> {
+        let path = dataset.join(MANIFEST);
+        let text = fs::read_to_string(&path).map_err(io_err(&path))?;
+        let get = |key: &str| {
+            text.lines().find_map(|l| {
+                l.strip_prefix(key)
+                    .and_then(|r| r.trim_start().strip_prefix('='))
+                    .map(|r| r.trim().trim_matches('"').to_string())
+            })
+        };
+        let need = |key: &str| {
+            get(key).ok_or_else(|| StoreError::Manifest {
+                path: path.display().to_string(),
+                key: key.to_string(),
+            })
+        };
+        Ok(Manifest {
+            study: need("study")?,
+            spec_hash: need("spec_hash")?,
+            version: need("version")?,
+            code_revision: get("code_revision").unwrap_or_else(|| "unknown".into()),
+        })
+    }
+}
+
+/// Key-value metadata of a Parquet part file (empty when the file has none).
+pub fn part_metadata(path: &Path) -> Result<Vec<(String, String)>, StoreError> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let f = fs::File::open(path).map_err(io_err(path))?;
+    let r = SerializedFileReader::new(f).map_err(|source| StoreError::Parquet {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(r.metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default())
+}
+
+/// Where `--force` moves a dataset of a different spec: `<dir>.old-<UTC stamp>` (a numeric
+/// suffix is added if that name exists).
+pub fn aside_path(dir: &Path) -> PathBuf {
+    let stamp = crate::provenance::utc_stamp(crate::provenance::unix_now());
+    let base = format!("{}.old-{stamp}", dir.display());
+    let mut p = PathBuf::from(&base);
+    let mut k = 1;
+    while p.exists() {
+        k += 1;
+        p = PathBuf::from(format!("{base}-{k}"));
+    }
+    p
+}
+
 impl Dataset {
     /// Opens (or creates) `<root>/<study>`. An existing dataset of a different spec hash is
-    /// refused unless `force`, which deletes it first. Leftover temporary files are removed.
+    /// refused unless `force`, which moves it aside to [`aside_path`] (nothing is deleted).
+    /// `sim_spec` (the normalised text the spec hash covers) is recorded in a new manifest.
+    /// Leftover temporary files are removed.
     pub fn open(
         root: &Path,
         study: &str,
         spec_hash: &str,
-        canonical: &str,
+        sim_spec: &str,
         force: bool,
     ) -> Result<Dataset, StoreError> {
         let dir = root.join(study);
         let manifest = dir.join(MANIFEST);
+        let mut moved_aside = None;
         if manifest.exists() {
-            let text = fs::read_to_string(&manifest).map_err(io_err(&manifest))?;
-            let found = text
-                .lines()
-                .find_map(|l| {
-                    l.strip_prefix("spec_hash = \"")
-                        .map(|r| r.trim_end_matches('"').to_string())
-                })
+            let found = Manifest::read(&dir)
+                .map(|m| m.spec_hash)
                 .unwrap_or_default();
             if found != spec_hash {
                 if !force {
@@ -95,14 +172,17 @@ impl Dataset {
                         expected: spec_hash.to_string(),
                     });
                 }
-                fs::remove_dir_all(&dir).map_err(io_err(&dir))?;
+                let aside = aside_path(&dir);
+                fs::rename(&dir, &aside).map_err(io_err(&aside))?;
+                moved_aside = Some(aside);
             }
         }
         fs::create_dir_all(&dir).map_err(io_err(&dir))?;
         if !manifest.exists() {
             let body = format!(
-                "# porestudy dataset manifest\nstudy = \"{study}\"\nspec_hash = \"{spec_hash}\"\nversion = \"{VERSION}\"\n\n# the study specification (normalised)\n[spec]\n{}",
-                canonical.lines().map(|l| format!("# {l}\n")).collect::<String>()
+                "# porestudy dataset manifest\nstudy = \"{study}\"\nspec_hash = \"{spec_hash}\"\nversion = \"{VERSION}\"\ncode_revision = \"{}\"\n\n# the simulation specification the spec hash covers (normalised study file\n# without title and [analysis])\n{}",
+                crate::provenance::CODE_REVISION,
+                sim_spec.lines().map(|l| format!("# {l}\n")).collect::<String>()
             );
             write_atomic(&manifest, body.as_bytes())?;
         }
@@ -110,6 +190,7 @@ impl Dataset {
             dir,
             spec_hash: spec_hash.to_string(),
             study: study.to_string(),
+            moved_aside,
         };
         ds.remove_temporaries()?;
         Ok(ds)
@@ -191,6 +272,10 @@ impl Dataset {
                 KeyValue::new("porestudy.study".to_string(), self.study.clone()),
                 KeyValue::new("porestudy.spec_hash".to_string(), self.spec_hash.clone()),
                 KeyValue::new("porestudy.version".to_string(), VERSION.to_string()),
+                KeyValue::new(
+                    "porestudy.code_revision".to_string(),
+                    crate::provenance::CODE_REVISION.to_string(),
+                ),
                 KeyValue::new("porestudy.table".to_string(), table.to_string()),
             ]))
             .build();
@@ -206,7 +291,18 @@ impl Dataset {
 }
 
 /// Writes bytes to `path` atomically (temporary file + fsync + rename).
+/// Errors name `path` (the file the user asked for), never the temporary file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !folder.is_dir() {
+        return Err(StoreError::MissingFolder {
+            path: path.display().to_string(),
+            folder: folder.display().to_string(),
+        });
+    }
     let tmp = path.with_file_name(format!(
         ".{}.{}.tmp",
         path.file_name()
@@ -214,11 +310,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
             .unwrap_or_default(),
         std::process::id()
     ));
-    let mut f = fs::File::create(&tmp).map_err(io_err(&tmp))?;
-    f.write_all(bytes).map_err(io_err(&tmp))?;
-    f.sync_all().map_err(io_err(&tmp))?;
-    drop(f);
-    fs::rename(&tmp, path).map_err(io_err(path))
+    let write = || -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        fs::rename(&tmp, path)
+    };
+    write().map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        io_err(path)(e)
+    })
 }
 
 /// Reads every record batch of a Parquet file (used by tests and checks).

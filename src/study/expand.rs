@@ -173,9 +173,98 @@ fn expand_files(study: &Study, text: &str, files: &[String]) -> Result<Vec<PathB
     Ok(out)
 }
 
+/// Maps a failure of [`crate::packing::generate::validate`] to the study key it comes from,
+/// with the value as the study gives it.
+fn check_generate(
+    study: &Study,
+    text: &str,
+    spec: &GenerateSpec,
+    (psd, n, aspect, por): (&str, &str, f64, &PorositySpec),
+) -> Result<(), StudyError> {
+    use crate::packing::PackingError;
+    let Err(e) = crate::packing::generate::validate(spec) else {
+        return Ok(());
+    };
+    let by_box = matches!(spec.size, SampleSize::Box(_));
+    let size_key = if by_box { "box_mm" } else { "n" };
+    let por_value = match por {
+        PorositySpec::Box(v) => format!("{v}"),
+        PorositySpec::Core { value, margin } => format!("{{ core = {value}, margin = {margin} }}"),
+        PorositySpec::Densest => "\"densest\"".into(),
+    };
+    let (key, value, reason) = match &e {
+        PackingError::Spec {
+            field,
+            value,
+            reason,
+        } => {
+            let key = if field.starts_with("porosity") {
+                "porosity"
+            } else if field == "aspect" {
+                "aspect"
+            } else {
+                size_key
+            };
+            let shown = match key {
+                "porosity" => por_value,
+                "aspect" => format!("{aspect}"),
+                _ => n.to_string(),
+            };
+            let reason = if key == "porosity" || key == "aspect" {
+                reason.clone()
+            } else {
+                format!("{field} = {value}: {reason}")
+            };
+            (key, shown, reason)
+        }
+        other => ("psd", format!("\"{psd}\""), other.to_string()),
+    };
+    Err(invalid(study, text, "packing", key, value, reason))
+}
+
 /// Semantic checks that need more than one field (called by `Study::parse`).
 pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
-    configs(study, text).map(|_| ())
+    configs(study, text)?;
+    let o = &study.file.observe;
+    let steps = study.file.drainage.schedule.len();
+    if let Some(at) = &o.at_steps {
+        if let Some(bad) = at.iter().find(|&&k| k >= steps) {
+            return Err(invalid(
+                study,
+                text,
+                "observe",
+                "at_steps",
+                format!("{at:?}"),
+                format!(
+                    "step {bad} does not exist: the schedule has steps 0..={}",
+                    steps.saturating_sub(1)
+                ),
+            ));
+        }
+    }
+    if let Some(sd) = &o.subdomains {
+        if sd.grid.contains(&0) || sd.sizes_dmean.is_empty() {
+            return Err(invalid(
+                study,
+                text,
+                "observe",
+                "subdomains",
+                format!("{{ grid = {:?}, sizes_dmean = [{} sizes] }}", sd.grid, sd.sizes_dmean.len()),
+                "the grid needs at least one centre per axis and sizes_dmean at least one size".into(),
+            ));
+        }
+    }
+    if let Some(v) = o.vtk_at.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(invalid(
+            study,
+            text,
+            "observe",
+            "vtk_at",
+            format!("{v}"),
+            "VTK output pressures are positive p̄c values".into(),
+        ));
+    }
+    Ok(())
 }
 
 fn porosity_label(p: &PorositySpec) -> String {
@@ -311,6 +400,16 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
             }
             None => vec![(Psd::glass_beads(), "glass-beads".into())],
         };
+        if p.box_mm.is_some() && p.aspect.is_some() {
+            return Err(invalid(
+                study,
+                text,
+                "packing",
+                "aspect",
+                "…".into(),
+                "not used with `box_mm` (the box edges fix the aspect ratio); remove it".into(),
+            ));
+        }
         let aspects: Vec<f64> = p
             .aspect
             .as_ref()
@@ -343,6 +442,10 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                             porosity,
                             on_unreachable,
                         };
+                        // The generator's own checks (porosity range, aspect range, sphere
+                        // count, box ≥ 2 d_max …), run now so that `study check` and the
+                        // loading of a study fail before any run.
+                        check_generate(study, text, &spec, (plabel, nlabel, aspect, por))?;
                         packs.push((
                             PackingSource::Generate(spec),
                             plabel.clone(),

@@ -42,11 +42,22 @@ pub struct Study {
     pub source: String,
     /// Folder against which relative paths (PSD CSVs, packing files) resolve.
     pub base_dir: PathBuf,
-    /// Normalised text of the study (comments and layout removed) — what the spec hash covers.
+    /// Normalised text of the whole study (comments and layout removed), shown in reports.
     pub canonical: String,
-    /// FNV-1a 64 hash of `canonical`, hex.
+    /// Normalised text of the simulation specification: `canonical` without the keys that do
+    /// not change what a run writes (see [`SPEC_EXCLUDED`]) — what the spec hash covers.
+    pub sim_spec: String,
+    /// FNV-1a 64 hash of `sim_spec`, hex (16 digits).
     pub spec_hash: String,
 }
+
+/// Top-level keys left out of the spec hash: they change neither the runs nor their tables
+/// (`title` names the report, `[analysis]` only steers `porestudy analyze`). Everything else
+/// is covered, `name` included (it feeds the packing seeds). The hash is over the parsed TOML
+/// (comments, layout and key order do not count), not over the expanded defaults: writing a
+/// default value explicitly changes it. PSD and packing files are covered by their paths as
+/// written, not by their contents.
+pub const SPEC_EXCLUDED: [&str; 2] = ["title", "analysis"];
 
 /// The built-in quickstart study (`studies/quickstart.toml`), used when no study is given.
 pub const QUICKSTART: &str = include_str!("../../studies/quickstart.toml");
@@ -73,21 +84,48 @@ impl Study {
 
     /// Parses and validates study text; `file` names it in errors, `base_dir` resolves paths.
     pub fn parse(text: &str, file: &str, base_dir: &Path) -> Result<Study, StudyError> {
+        let value: toml::Value = toml::from_str(text).map_err(|e| StudyError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        if let Some(f) = value.get("figures") {
+            // `[figures]` was accepted and ignored by earlier versions; say so instead of the
+            // generic unknown-key error.
+            let (key, shown) = match f.as_table().and_then(|t| t.iter().next()) {
+                Some((k, v)) => (format!("figures.{k}"), v.to_string()),
+                None => ("figures".to_string(), f.to_string()),
+            };
+            let sub = key.strip_prefix("figures.").unwrap_or("");
+            return Err(StudyError::Invalid {
+                file: file.to_string(),
+                line: if !sub.is_empty() {
+                    locate(text, "figures", sub)
+                } else {
+                    text.lines()
+                        .position(|l| l.trim_start().starts_with("[figures"))
+                        .map(|i| i + 1)
+                        .unwrap_or_else(|| locate(text, "", "figures"))
+                },
+                key,
+                value: shown,
+                reason: "figure options do not exist: the report draws every figure its data \
+                         supports; remove the [figures] section"
+                    .into(),
+            });
+        }
         let parsed: StudyFile = toml::from_str(text).map_err(|e| StudyError::Parse {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        let value: toml::Value = toml::from_str(text).map_err(|e| StudyError::Parse {
-            file: file.to_string(),
-            message: e.to_string(),
-        })?;
         let canonical = toml::to_string(&value).unwrap_or_default();
+        let sim_spec = simulation_spec(&value);
         let study = Study {
             file: parsed,
             source: file.to_string(),
             base_dir: base_dir.to_path_buf(),
-            spec_hash: format!("{:016x}", fnv1a(canonical.as_bytes())),
+            spec_hash: format!("{:016x}", fnv1a(sim_spec.as_bytes())),
             canonical,
+            sim_spec,
         };
         expand::validate(&study, text)?;
         Ok(study)
@@ -96,6 +134,18 @@ impl Study {
     pub fn name(&self) -> &str {
         &self.file.name.0
     }
+}
+
+/// The normalised simulation specification of a parsed study: the TOML value without the
+/// [`SPEC_EXCLUDED`] keys, serialised by `toml` (tables sorted by key).
+pub fn simulation_spec(value: &toml::Value) -> String {
+    let mut v = value.clone();
+    if let toml::Value::Table(t) = &mut v {
+        for k in SPEC_EXCLUDED {
+            t.remove(k);
+        }
+    }
+    toml::to_string(&v).unwrap_or_default()
 }
 
 /// FNV-1a 64-bit hash (stable across platforms and versions; used for ids and seeds).

@@ -7,6 +7,13 @@
 use serde::de::{DeserializeOwned, Error as _};
 use serde::{Deserialize, Deserializer};
 
+// The study file's enumerated values are the library's own enums (serde kebab-case names,
+// the same values as the CLI flags): one definition each. The `*Spec` names remain for the
+// schema's readers.
+pub use crate::drainage::{Cascade as CascadeSpec, Side as SideSpec, Trapping as TrappingSpec};
+pub use crate::network::{WallPlacement as WallsSpec, WallThroat as WallThroatSpec};
+pub use crate::packing::OnUnreachable as OnUnreachableSpec;
+
 /// One value or a non-empty list of values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OneOrMany<T>(pub Vec<T>);
@@ -60,12 +67,9 @@ pub struct StudyFile {
     pub drainage: DrainageSection,
     #[serde(default)]
     pub observe: ObserveSection,
-    /// Analysis stages (read by `porestudy analyze`).
+    /// Analysis options (read by `porestudy analyze`; not part of the spec hash).
     #[serde(default)]
-    pub analysis: Option<toml::Table>,
-    /// Figures (read by `porestudy analyze`).
-    #[serde(default)]
-    pub figures: Option<toml::Value>,
+    pub analysis: Option<AnalysisOptions>,
 }
 
 /// A dataset name.
@@ -297,13 +301,6 @@ impl<'de> Deserialize<'de> for PorositySpec {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum OnUnreachableSpec {
-    #[default]
-    Fail,
-    Densest,
-}
 
 /// `[network]`.
 #[derive(Debug, Clone, Deserialize)]
@@ -339,19 +336,7 @@ fn default_gamma() -> Positive {
     Positive(0.0728)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallThroatSpec {
-    Inscribed,
-    Msp,
-}
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallsSpec {
-    FileBox,
-    SphereBounds,
-}
 
 /// `[drainage]`.
 #[derive(Debug, Clone, Deserialize)]
@@ -391,27 +376,8 @@ fn default_cascade() -> OneOrMany<CascadeSpec> {
     OneOrMany::one(CascadeSpec::PerStep)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum TrappingSpec {
-    With,
-    Without,
-}
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SideSpec {
-    Open,
-    Closed,
-    ClosedThroats,
-}
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum CascadeSpec {
-    PerStep,
-    Continuous,
-}
 
 /// pc schedule: `{ pc_norm_max = 25, steps = 200 }` (p̄c = max(k·max/steps, 1e-5), k = 0..steps,
 /// the YADE fixtures' schedule), `{ pc_norm = [...] }` or `{ pc = [...] }` (Pa).
@@ -556,4 +522,128 @@ pub enum SubdomainShape {
     #[default]
     Cube,
     Sphere,
+}
+
+/// `[analysis]`: what `porestudy analyze` computes (every key optional). Validated when the
+/// study is loaded, so `study check` reports a bad option before any run.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisOptions {
+    /// Mean saturations at which σ(s_w) and the bias are evaluated (`"residual"` = last step).
+    #[serde(deserialize_with = "de_targets")]
+    pub sigma_targets: Vec<Option<f64>>,
+    /// Sizes N ≥ this enter the α fit (thesis: the larger samples).
+    #[serde(deserialize_with = "de_positive_f64")]
+    pub fit_min_n: f64,
+    /// Bias threshold for the "representative" size (thesis §5.2: 0.02): the smallest N from
+    /// which on |bias| + its 95 % half-interval stays below it.
+    #[serde(deserialize_with = "de_fraction")]
+    pub bias_threshold: f64,
+    /// p̄c values of the layer profiles.
+    #[serde(deserialize_with = "de_positive_list")]
+    pub layers_at: Vec<f64>,
+    /// Global mean saturations at which subdomain statistics are taken (thesis: 0.4, 0.2).
+    #[serde(deserialize_with = "de_fraction_list")]
+    pub subsampling_at: Vec<f64>,
+    /// Bootstrap resamples for intervals (10 ..= 100000).
+    #[serde(deserialize_with = "de_bootstrap")]
+    pub bootstrap: usize,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        Self {
+            sigma_targets: vec![Some(0.4), Some(0.2), None],
+            fit_min_n: 1000.0,
+            bias_threshold: 0.02,
+            layers_at: vec![6.0, 8.0, 10.0, 15.0, 25.0],
+            subsampling_at: vec![0.4, 0.2],
+            bootstrap: 1000,
+        }
+    }
+}
+
+fn as_number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or(v.as_integer().map(|i| i as f64))
+}
+
+fn de_targets<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Option<f64>>, D::Error> {
+    let v = toml::Value::deserialize(d)?;
+    let items = match &v {
+        toml::Value::Array(a) if !a.is_empty() => a.clone(),
+        toml::Value::Array(_) => {
+            return Err(D::Error::custom(
+                "sigma_targets = []: empty list; give saturations in (0, 1) and/or \"residual\"",
+            ))
+        }
+        other => vec![other.clone()],
+    };
+    items
+        .iter()
+        .map(|x| match (as_number(x), x.as_str()) {
+            (Some(f), _) if f > 0.0 && f < 1.0 => Ok(Some(f)),
+            (_, Some("residual")) => Ok(None),
+            _ => Err(D::Error::custom(format!(
+                "sigma_targets: target {x} is not valid: each target is a mean saturation in (0, 1) or \"residual\""
+            ))),
+        })
+        .collect()
+}
+
+fn de_positive_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = toml::Value::deserialize(d)?;
+    match as_number(&v) {
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(D::Error::custom(format!(
+            "fit_min_n = {v}: expected a positive number (a sphere count)"
+        ))),
+    }
+}
+
+fn de_fraction<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = toml::Value::deserialize(d)?;
+    match as_number(&v) {
+        Some(x) if x > 0.0 && x < 1.0 => Ok(x),
+        _ => Err(D::Error::custom(format!(
+            "bias_threshold = {v}: expected a saturation difference strictly between 0 and 1"
+        ))),
+    }
+}
+
+fn de_list<'de, D: Deserializer<'de>>(
+    d: D,
+    key: &str,
+    ok: fn(f64) -> bool,
+    what: &str,
+) -> Result<Vec<f64>, D::Error> {
+    let v = toml::Value::deserialize(d)?;
+    let items = match &v {
+        toml::Value::Array(a) => a.clone(),
+        other => vec![other.clone()],
+    };
+    items
+        .iter()
+        .map(|x| match as_number(x) {
+            Some(f) if ok(f) => Ok(f),
+            _ => Err(D::Error::custom(format!("{key}: value {x}: expected {what}"))),
+        })
+        .collect()
+}
+
+fn de_positive_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    de_list(d, "layers_at", |f| f.is_finite() && f > 0.0, "a positive p̄c")
+}
+
+fn de_fraction_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    de_list(d, "subsampling_at", |f| f > 0.0 && f < 1.0, "a mean saturation in (0, 1)")
+}
+
+fn de_bootstrap<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    let v = toml::Value::deserialize(d)?;
+    match v.as_integer() {
+        Some(b) if (10..=100_000).contains(&b) => Ok(b as usize),
+        _ => Err(D::Error::custom(format!(
+            "bootstrap = {v}: expected an integer in 10..=100000"
+        ))),
+    }
 }
