@@ -265,4 +265,4 @@ fn spec_hash_covers_the_simulation_only() {
 }
 
 /// Spec hash of `studies/quickstart.toml` (pinned by `spec_hash_covers_the_simulation_only`).
-const QUICKSTART_SPEC_HASH: &str = "0000000000000000";
+const QUICKSTART_SPEC_HASH: &str = "a50859d0beed0f8a";

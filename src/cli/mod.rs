@@ -110,8 +110,24 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                 return EXIT_INPUT;
             }
         }
+        // `#[error(transparent)]` wrappers hide their inner error from the chain.
+        if let Some(r) = c.downcast_ref::<porestudy::runner::RunnerError>() {
+            use porestudy::runner::RunnerError;
+            match r {
+                RunnerError::Study(_) | RunnerError::Shard(_) => return EXIT_INPUT,
+                RunnerError::Store(
+                    StoreError::SpecChanged { .. }
+                    | StoreError::Manifest { .. }
+                    | StoreError::MissingFolder { .. },
+                ) => return EXIT_INPUT,
+                _ => {}
+            }
+        }
         #[cfg(feature = "analysis")]
         if let Some(r) = c.downcast_ref::<porestudy::report::ReportError>() {
+            if let porestudy::report::ReportError::Store(StoreError::Manifest { .. }) = r {
+                return EXIT_INPUT;
+            }
             if matches!(
                 r,
                 porestudy::report::ReportError::SpecMismatch { .. }

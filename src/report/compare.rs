@@ -343,7 +343,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     .filter(|a| protocol_matches(&a.family, r) && a.target == t.label())
                     .collect();
                 if fits.is_empty() {
-                    out.push(row(r, label, "not measured: no σ(s_w) of this protocol at this target".into(), None));
+                    out.push(row(r, label.clone(), "not measured: no σ(s_w) of this protocol at this target".into(), None));
                 }
                 for a in fits {
                     let sizes = a.sizes.iter().map(|n| fmt_n(*n)).collect::<Vec<_>>().join(", ");
@@ -359,7 +359,8 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     ));
                     // The thesis assumes σ ∝ N^(−1/2); the free exponent on the same points.
                     let agree = if a.b_lo.is_finite() {
-                        if a.b_lo <= -0.5 && -0.5 <= a.b_hi {
+                        // (A hair of slack: an exact law gives b = −0.5 up to rounding.)
+                        if a.b_lo <= -0.5 + 1e-12 && -0.5 - 1e-12 <= a.b_hi {
                             "; −0.5 inside the 95 % CI"
                         } else {
                             "; −0.5 outside the 95 % CI"
@@ -397,7 +398,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                 let label = format!("{what}, N = {}, {proto}", fmt_n(n));
                 let cs = configs_at(s, r, n);
                 if cs.is_empty() {
-                    out.push(row(r, label, format!("not measured at N = {} ({})", fmt_n(n), sizes_for(s, r)), None));
+                    out.push(row(r, label.clone(), format!("not measured at N = {} ({})", fmt_n(n), sizes_for(s, r)), None));
                 }
                 for c in cs {
                     let Some(m) = mean_of(s, c.config_id) else { continue };
@@ -467,7 +468,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     })
                     .collect();
                 if pts.is_empty() {
-                    out.push(row(r, label, format!("not measured: needs N = {} and N = {} ({})", fmt_n(n), fmt_n(n_ref), sizes_for(s, r)), None));
+                    out.push(row(r, label.clone(), format!("not measured: needs N = {} and N = {} ({})", fmt_n(n), fmt_n(n_ref), sizes_for(s, r)), None));
                 }
                 for b in pts {
                     let label = format!("{label} (p̄c = {:.2})", b.pc_norm_at);
@@ -496,7 +497,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     .filter(|(fam, tgt, _)| protocol_matches(fam, r) && *tgt == t.label())
                     .collect();
                 if reps.is_empty() {
-                    out.push(row(r, label, "not measured: no bias of this protocol at this target".into(), None));
+                    out.push(row(r, label.clone(), "not measured: no bias of this protocol at this target".into(), None));
                 }
                 for (fam, _, n) in reps {
                     let sizes = s.configs.iter().filter(|c| &c.family == fam).count();
@@ -533,7 +534,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     })
                     .collect();
                 if fits.is_empty() {
-                    out.push(row(r, label, "not measured: no subdomain statistics at this s_w".into(), None));
+                    out.push(row(r, label.clone(), "not measured: no subdomain statistics at this s_w".into(), None));
                 }
                 for (id, _, _, a, lo, hi) in fits {
                     out.push(row(r, format!("{label} (c{id:03})"), interval(*a, *lo, *hi), Some(*a)));

@@ -1,16 +1,14 @@
 //! One run as a pure chain packing → network → events → observables, and the writing of its
 //! tables (the `runs` part last: it marks the run as done).
 
-use crate::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping};
-use crate::network::{self, NetworkOptions, PoreClass, PoreNetwork, WallPlacement, WallThroat};
+use crate::drainage::{self, DrainageSpec, Schedule};
+use crate::network::{self, NetworkOptions, PoreClass, PoreNetwork};
 use crate::observe::{self, layers::LayerOptions, subdomains::Shape, subdomains::Subdomain};
 use crate::packing::{self, info, Packing};
 use crate::store::tables::Columns;
 use crate::store::{Dataset, VERSION};
 use crate::study::expand::kebab;
-use crate::study::schema::{
-    CascadeSpec, ScheduleSpec, SideSpec, SubdomainShape, TrappingSpec, WallThroatSpec, WallsSpec,
-};
+use crate::study::schema::{ScheduleSpec, SubdomainShape, WallThroatSpec, WallsSpec};
 use crate::study::{Config, PackingSource, RunSpec, Study};
 use std::sync::Arc;
 use std::time::Instant;
@@ -43,14 +41,8 @@ pub fn packing_of(run: &RunSpec) -> Result<Packing, String> {
 /// Network options of a configuration.
 pub fn network_options(c: &Config) -> NetworkOptions {
     NetworkOptions {
-        wall_throat: match c.wall_throat {
-            WallThroatSpec::Inscribed => WallThroat::Inscribed,
-            WallThroatSpec::Msp => WallThroat::Msp,
-        },
-        walls: match c.walls {
-            WallsSpec::FileBox => WallPlacement::FileBox,
-            WallsSpec::SphereBounds => WallPlacement::SphereBounds,
-        },
+        wall_throat: c.wall_throat,
+        walls: c.walls,
         gamma: c.gamma,
         ..Default::default()
     }
@@ -59,19 +51,9 @@ pub fn network_options(c: &Config) -> NetworkOptions {
 /// Drainage spec of a configuration (D̄ = number-mean diameter of the packing).
 pub fn drainage_spec(c: &Config, schedule: &ScheduleSpec, d_mean: f64) -> DrainageSpec {
     DrainageSpec {
-        trapping: match c.trapping {
-            TrappingSpec::With => Trapping::With,
-            TrappingSpec::Without => Trapping::Without,
-        },
-        cascade: match c.cascade {
-            CascadeSpec::PerStep => Cascade::PerStep,
-            CascadeSpec::Continuous => Cascade::Continuous,
-        },
-        side: match c.side {
-            SideSpec::Open => Side::Open,
-            SideSpec::Closed => Side::Closed,
-            SideSpec::ClosedThroats => Side::ClosedThroats,
-        },
+        trapping: c.trapping,
+        cascade: c.cascade,
+        side: c.side,
         schedule: match schedule {
             ScheduleSpec::Uniform { pc_norm_max, steps } => Schedule::Normalised {
                 max: *pc_norm_max,

@@ -420,10 +420,7 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
             .as_ref()
             .map(|v| v.0.clone())
             .unwrap_or_else(|| vec![PorositySpec::Densest]);
-        let on_unreachable = match p.on_unreachable.unwrap_or_default() {
-            OnUnreachableSpec::Fail => OnUnreachable::Fail,
-            OnUnreachableSpec::Densest => OnUnreachable::Densest,
-        };
+        let on_unreachable: OnUnreachable = p.on_unreachable.unwrap_or_default();
         for (psd, plabel) in &psds {
             for (size, nlabel) in &sizes {
                 for &aspect in &aspects {

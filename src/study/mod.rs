@@ -44,8 +44,9 @@ pub struct Study {
     pub base_dir: PathBuf,
     /// Normalised text of the whole study (comments and layout removed), shown in reports.
     pub canonical: String,
-    /// Normalised text of the simulation specification: `canonical` without the keys that do
-    /// not change what a run writes (see [`SPEC_EXCLUDED`]) — what the spec hash covers.
+    /// Compact canonical text of the simulation specification: the study without the keys
+    /// that do not change what a run writes (see [`SPEC_EXCLUDED`], [`simulation_spec`]) —
+    /// what the spec hash covers.
     pub sim_spec: String,
     /// FNV-1a 64 hash of `sim_spec`, hex (16 digits).
     pub spec_hash: String,
@@ -137,15 +138,82 @@ impl Study {
 }
 
 /// The normalised simulation specification of a parsed study: the TOML value without the
-/// [`SPEC_EXCLUDED`] keys, serialised by `toml` (tables sorted by key).
+/// [`SPEC_EXCLUDED`] keys in the compact form of [`canonical_value`] (one line; what the spec
+/// hash covers). Written by porestudy itself, not by a serialiser, so that a dependency update
+/// cannot change the hashes of existing datasets.
 pub fn simulation_spec(value: &toml::Value) -> String {
-    let mut v = value.clone();
-    if let toml::Value::Table(t) = &mut v {
-        for k in SPEC_EXCLUDED {
-            t.remove(k);
+    let mut out = String::new();
+    match value {
+        toml::Value::Table(t) => {
+            let mut t = t.clone();
+            for k in SPEC_EXCLUDED {
+                t.remove(k);
+            }
+            canonical_value(&toml::Value::Table(t), &mut out);
+        }
+        other => canonical_value(other, &mut out),
+    }
+    out
+}
+
+/// Compact canonical text of a TOML value: tables `{key=value,…}` with keys sorted by bytes,
+/// arrays `[a,b]`, strings double-quoted with `\`, `"` and control characters escaped
+/// (`\u{…}`), integers in decimal, floats in Rust's shortest round-trip form (`0.4`, `25.0`,
+/// `1e-5`), booleans `true`/`false`, date-times as written by RFC 3339.
+pub fn canonical_value(v: &toml::Value, out: &mut String) {
+    use std::fmt::Write as _;
+    match v {
+        toml::Value::String(s) => {
+            out.push('"');
+            for c in s.chars() {
+                match c {
+                    '"' => out.push_str("\\\""),
+                    '\\' => out.push_str("\\\\"),
+                    c if c.is_control() => {
+                        let _ = write!(out, "\\u{{{:x}}}", c as u32);
+                    }
+                    c => out.push(c),
+                }
+            }
+            out.push('"');
+        }
+        toml::Value::Integer(i) => {
+            let _ = write!(out, "{i}");
+        }
+        toml::Value::Float(f) => {
+            let _ = write!(out, "{f:?}");
+        }
+        toml::Value::Boolean(b) => {
+            let _ = write!(out, "{b}");
+        }
+        toml::Value::Datetime(d) => {
+            let _ = write!(out, "{d}");
+        }
+        toml::Value::Array(a) => {
+            out.push('[');
+            for (i, x) in a.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                canonical_value(x, out);
+            }
+            out.push(']');
+        }
+        toml::Value::Table(t) => {
+            let mut keys: Vec<&String> = t.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (i, k) in keys.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                canonical_value(&toml::Value::String((*k).clone()), out);
+                out.push('=');
+                canonical_value(&t[k.as_str()], out);
+            }
+            out.push('}');
         }
     }
-    toml::to_string(&v).unwrap_or_default()
 }
 
 /// FNV-1a 64-bit hash (stable across platforms and versions; used for ids and seeds).
