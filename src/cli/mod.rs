@@ -1,4 +1,5 @@
 //! clap subcommands.
+mod bridge_cmd;
 mod packing_cmd;
 mod run_cmd;
 mod sim_cmd;
@@ -42,6 +43,8 @@ enum Cmd {
     Analyze(run_cmd::AnalyzeArgs),
     /// Write (and optionally submit) a Slurm job-array script running the study in shards.
     Slurm(run_cmd::SlurmArgs),
+    /// One pendular liquid bridge between two spheres (Young–Laplace, thesis ch. 7), SI units.
+    Bridge(bridge_cmd::BridgeArgs),
 }
 
 pub fn run() -> Result<()> {
@@ -58,5 +61,6 @@ pub fn run() -> Result<()> {
         Cmd::Study { cmd: None, run } => run_cmd::study_cmd(&run),
         Cmd::Analyze(a) => run_cmd::analyze_cmd(&a),
         Cmd::Slurm(a) => run_cmd::slurm(&a),
+        Cmd::Bridge(a) => bridge_cmd::run(&a),
     }
 }

@@ -1,0 +1,390 @@
+//! Cached bridge tables built by this crate's own solver (no external table files), for the
+//! many-pairs update inside a DEM loop (research/pendular.md §6.2).
+//!
+//! Coordinates (lengths in the smaller radius R_s, γ = 1; r = R_big/R_s ∈ [1, r_max]):
+//! - imposed pressure: (ln r, asinh u, τ) with u = pc·R_s/γ ∈ [0, u_max];
+//! - constant volume: (ln r, ln V*, τ) with V* = V/R_s³ ∈ [V_min, V_max];
+//! - τ = √(1 − D/D_rupt) ∈ [0, 1] (τ = 1 contact, τ = 0 rupture). D_rupt is its own 2-D table,
+//!   so rupture is the explicit test D > D_rupt and no cell straddles it (unlike YADE's
+//!   "blend to zero", §3.1). Both branches end in a fold, where every quantity varies like
+//!   √(D_rupt − D): smooth in τ, singular in D.
+//!
+//! Interpolation: 4-point Lagrange (cubic) along each axis (64 nodes per 3-D lookup) of
+//! ln F, ln V (pc table) or u·√V* (volume table), ln δ1, ln δ2; ln D_rupt on 16 nodes. Accuracy
+//! against the direct solve is measured by tests/pendular_table.rs and recorded in
+//! ARCHITECTURE.md.
+
+use super::pc_mode;
+use super::volume_mode::Branch;
+use rayon::prelude::*;
+use thiserror::Error;
+
+/// Grid of the tables.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableSpec {
+    /// Contact angle (rad).
+    pub theta: f64,
+    /// Largest radius ratio R_big/R_small.
+    pub r_max: f64,
+    /// Nodes in ln r.
+    pub n_r: usize,
+    /// Largest u = pc·R_s/γ of the pc table.
+    pub u_max: f64,
+    /// Nodes in asinh u over [0, asinh u_max].
+    pub n_u: usize,
+    /// Volume range V/R_s³ of the volume table.
+    pub v_min: f64,
+    pub v_max: f64,
+    /// Nodes in ln V*.
+    pub n_v: usize,
+    /// Nodes in τ.
+    pub n_tau: usize,
+}
+
+impl Default for TableSpec {
+    fn default() -> Self {
+        TableSpec {
+            theta: 0.0,
+            r_max: 3.0,
+            n_r: 9,
+            u_max: 2000.0,
+            n_u: 72,
+            v_min: 1e-6,
+            v_max: 0.3,
+            n_v: 56,
+            n_tau: 25,
+        }
+    }
+}
+
+#[derive(Debug, Error)]
+pub enum TableError {
+    #[error("invalid table spec: {0}")]
+    Spec(&'static str),
+    #[error("no {mode} bridge at table node r = {r}, x = {x}, τ = {tau}")]
+    Node {
+        mode: &'static str,
+        r: f64,
+        x: f64,
+        tau: f64,
+    },
+}
+
+/// Why a lookup returned no bridge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Miss {
+    /// The gap is beyond the rupture distance: no bridge.
+    Ruptured,
+    /// The query lies outside the table (radius ratio, pc or volume): use the direct solver.
+    OutOfRange,
+}
+
+/// One bridge from the tables, SI units (see [`super::Bridge`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableBridge {
+    pub force: f64,
+    pub volume: f64,
+    pub pc: f64,
+    pub delta1: f64,
+    pub delta2: f64,
+    pub rupture_distance: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Axis {
+    lo: f64,
+    step: f64,
+    n: usize,
+}
+
+impl Axis {
+    fn new(lo: f64, hi: f64, n: usize) -> Axis {
+        Axis {
+            lo,
+            step: (hi - lo) / (n - 1) as f64,
+            n,
+        }
+    }
+    fn at(&self, i: usize) -> f64 {
+        self.lo + self.step * i as f64
+    }
+    /// First of the 4 nodes and the cubic Lagrange weights at x (None outside the axis).
+    #[inline]
+    fn weights(&self, x: f64) -> Option<(usize, [f64; 4])> {
+        let t = (x - self.lo) / self.step;
+        let top = (self.n - 1) as f64;
+        if !(t >= -1e-12 && t <= top + 1e-12) {
+            return None;
+        }
+        let i0 = (t.floor() as isize - 1).clamp(0, self.n as isize - 4) as usize;
+        let z = t - i0 as f64; // nodes at 0, 1, 2, 3
+        let (a, b, c, d) = (z, z - 1.0, z - 2.0, z - 3.0);
+        Some((
+            i0,
+            [
+                -b * c * d / 6.0,
+                a * c * d / 2.0,
+                -a * b * d / 2.0,
+                a * b * c / 6.0,
+            ],
+        ))
+    }
+}
+
+const NV: usize = 4;
+
+/// Values on a 3-D grid (r, x, τ), τ fastest.
+#[derive(Debug, Clone)]
+struct Grid3 {
+    ax: [Axis; 3],
+    v: Vec<[f64; NV]>,
+}
+
+impl Grid3 {
+    #[inline]
+    fn interp(&self, w: &[(usize, [f64; 4]); 3]) -> [f64; NV] {
+        let (n1, n2) = (self.ax[1].n, self.ax[2].n);
+        let mut out = [0.0; NV];
+        for (a, wa) in w[0].1.iter().enumerate() {
+            for (b, wb) in w[1].1.iter().enumerate() {
+                let wab = wa * wb;
+                let base = ((w[0].0 + a) * n1 + w[1].0 + b) * n2 + w[2].0;
+                for (c, wc) in w[2].1.iter().enumerate() {
+                    let wt = wab * wc;
+                    let node = &self.v[base + c];
+                    for k in 0..NV {
+                        out[k] += wt * node[k];
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// ln D_rupt on the 2-D grid (r, x).
+#[derive(Debug, Clone)]
+struct Grid2 {
+    n1: usize,
+    v: Vec<f64>,
+}
+
+impl Grid2 {
+    #[inline]
+    fn interp(&self, w0: &(usize, [f64; 4]), w1: &(usize, [f64; 4])) -> f64 {
+        let mut out = 0.0;
+        for (a, wa) in w0.1.iter().enumerate() {
+            for (b, wb) in w1.1.iter().enumerate() {
+                out += wa * wb * self.v[(w0.0 + a) * self.n1 + w1.0 + b];
+            }
+        }
+        out
+    }
+}
+
+/// Imposed-pressure and constant-volume tables for one contact angle.
+#[derive(Debug, Clone)]
+pub struct BridgeTables {
+    pub spec: TableSpec,
+    pc: Grid3,
+    pc_rupt: Grid2,
+    vol: Grid3,
+    vol_rupt: Grid2,
+}
+
+fn tau_gap(tau: f64, d_rupt: f64) -> f64 {
+    (1.0 - tau * tau) * d_rupt
+}
+
+impl BridgeTables {
+    /// Build both tables with the direct solver (parallel over (r, x) nodes; each node is
+    /// independent, so the result does not depend on the thread count).
+    pub fn build(spec: TableSpec) -> Result<BridgeTables, TableError> {
+        if !(spec.r_max >= 1.0 && spec.n_r >= 4 && spec.n_u >= 4 && spec.n_v >= 4) {
+            return Err(TableError::Spec("r_max ≥ 1 and at least 4 nodes per axis"));
+        }
+        if !(spec.n_tau >= 4 && spec.u_max > 0.0 && spec.v_min > 0.0 && spec.v_max > spec.v_min)
+        {
+            return Err(TableError::Spec("n_tau ≥ 4, u_max > 0, 0 < v_min < v_max"));
+        }
+        // r_max = 1 still needs a non-degenerate axis: extend it slightly.
+        let lr_hi = spec.r_max.ln().max(1e-3);
+        let ar = Axis::new(0.0, lr_hi, spec.n_r);
+        let au = Axis::new(0.0, spec.u_max.asinh(), spec.n_u);
+        let av = Axis::new(spec.v_min.ln(), spec.v_max.ln(), spec.n_v);
+        let at = Axis::new(0.0, 1.0, spec.n_tau);
+        let th = spec.theta;
+
+        let nodes = |n: usize| -> Vec<(usize, usize)> {
+            (0..spec.n_r)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .collect()
+        };
+        type Col = (f64, Vec<[f64; NV]>);
+        let pc_cols: Vec<Result<Col, TableError>> = nodes(spec.n_u)
+            .par_iter()
+            .map(|&(i, j)| {
+                let (r, u) = (ar.at(i).exp(), au.at(j).sinh());
+                let err = |tau| TableError::Node {
+                    mode: "pc",
+                    r,
+                    x: u,
+                    tau,
+                };
+                let rupt = pc_mode::rupture(r, th, u).ok_or(err(0.0))?;
+                let mut col = Vec::with_capacity(spec.n_tau);
+                for k in 0..spec.n_tau {
+                    let tau = at.at(k);
+                    let m = if k == 0 {
+                        rupt
+                    } else {
+                        pc_mode::solve_with(r, th, u, tau_gap(tau, rupt.gap), &rupt)
+                            .ok_or(err(tau))?
+                    };
+                    col.push([m.force.ln(), m.volume.ln(), m.delta1.ln(), m.delta2.ln()]);
+                }
+                Ok((rupt.gap.ln(), col))
+            })
+            .collect();
+        let vol_cols: Vec<Result<Col, TableError>> = nodes(spec.n_v)
+            .par_iter()
+            .map(|&(i, j)| {
+                let (r, v) = (ar.at(i).exp(), av.at(j).exp());
+                let err = |tau| TableError::Node {
+                    mode: "volume",
+                    r,
+                    x: v,
+                    tau,
+                };
+                let br = Branch::trace(r, th, v).ok_or(err(1.0))?;
+                let d_rupt = br.rupture().m.gap;
+                let mut col = Vec::with_capacity(spec.n_tau);
+                for k in 0..spec.n_tau {
+                    let tau = at.at(k);
+                    let p = if k == 0 {
+                        *br.rupture()
+                    } else {
+                        br.at(tau_gap(tau, d_rupt)).ok_or(err(tau))?
+                    };
+                    let m = p.m;
+                    col.push([m.force.ln(), p.u * v.sqrt(), m.delta1.ln(), m.delta2.ln()]);
+                }
+                Ok((d_rupt.ln(), col))
+            })
+            .collect();
+        let assemble = |cols: Vec<Result<Col, TableError>>,
+                        ax1: Axis|
+         -> Result<(Grid3, Grid2), TableError> {
+            let mut v = Vec::new();
+            let mut rv = Vec::new();
+            for c in cols {
+                let (d, col) = c?;
+                rv.push(d);
+                v.extend(col);
+            }
+            Ok((Grid3 { ax: [ar, ax1, at], v }, Grid2 { n1: ax1.n, v: rv }))
+        };
+        let (pc, pc_rupt) = assemble(pc_cols, au)?;
+        let (vol, vol_rupt) = assemble(vol_cols, av)?;
+        Ok(BridgeTables {
+            spec,
+            pc,
+            pc_rupt,
+            vol,
+            vol_rupt,
+        })
+    }
+
+    /// Sort the radii: (R_small, ratio, swapped).
+    #[inline]
+    fn norm(r1: f64, r2: f64) -> (f64, f64, bool) {
+        if r1 <= r2 {
+            (r1, r2 / r1, false)
+        } else {
+            (r2, r1 / r2, true)
+        }
+    }
+
+    #[inline]
+    fn lookup(
+        &self,
+        g: &Grid3,
+        gr: &Grid2,
+        lr: f64,
+        x: f64,
+        gap: f64,
+    ) -> Result<([f64; NV], f64), Miss> {
+        let w0 = g.ax[0].weights(lr).ok_or(Miss::OutOfRange)?;
+        let w1 = g.ax[1].weights(x).ok_or(Miss::OutOfRange)?;
+        let d_rupt = gr.interp(&w0, &w1).exp();
+        if gap > d_rupt {
+            return Err(Miss::Ruptured);
+        }
+        let tau = (1.0 - gap.max(0.0) / d_rupt).sqrt();
+        let w2 = g.ax[2].weights(tau).ok_or(Miss::OutOfRange)?;
+        Ok((g.interp(&[w0, w1, w2]), d_rupt))
+    }
+
+    /// Imposed-pressure bridge (eq. 7.5) from the table; overlap clamped to contact.
+    #[inline]
+    pub fn pc(&self, r1: f64, r2: f64, gap: f64, pc: f64, gamma: f64) -> Result<TableBridge, Miss> {
+        let (rs, ratio, sw) = Self::norm(r1, r2);
+        let u = pc * rs / gamma;
+        let (v, d) = self.lookup(&self.pc, &self.pc_rupt, ratio.ln(), u.asinh(), gap / rs)?;
+        let (d1, d2) = (v[2].exp(), v[3].exp());
+        let (delta1, delta2) = if sw { (d2, d1) } else { (d1, d2) };
+        Ok(TableBridge {
+            force: v[0].exp() * gamma * rs,
+            volume: v[1].exp() * rs * rs * rs,
+            pc,
+            delta1,
+            delta2,
+            rupture_distance: d * rs,
+        })
+    }
+
+    /// Constant-volume bridge (eq. 7.6) from the table; overlap clamped to contact.
+    #[inline]
+    pub fn volume(
+        &self,
+        r1: f64,
+        r2: f64,
+        gap: f64,
+        volume: f64,
+        gamma: f64,
+    ) -> Result<TableBridge, Miss> {
+        let (rs, ratio, sw) = Self::norm(r1, r2);
+        let vs = volume / (rs * rs * rs);
+        let (v, d) = self.lookup(&self.vol, &self.vol_rupt, ratio.ln(), vs.ln(), gap / rs)?;
+        let (d1, d2) = (v[2].exp(), v[3].exp());
+        let (delta1, delta2) = if sw { (d2, d1) } else { (d1, d2) };
+        Ok(TableBridge {
+            force: v[0].exp() * gamma * rs,
+            volume,
+            pc: v[1] / vs.sqrt() * gamma / rs,
+            delta1,
+            delta2,
+            rupture_distance: d * rs,
+        })
+    }
+
+    /// Constant-volume rupture distance D_rupt(V) (m) from the table.
+    pub fn rupture_volume(&self, r1: f64, r2: f64, volume: f64) -> Result<f64, Miss> {
+        let (rs, ratio, _) = Self::norm(r1, r2);
+        let w0 = self.vol.ax[0].weights(ratio.ln()).ok_or(Miss::OutOfRange)?;
+        let w1 = self.vol.ax[1]
+            .weights((volume / (rs * rs * rs)).ln())
+            .ok_or(Miss::OutOfRange)?;
+        Ok(self.vol_rupt.interp(&w0, &w1).exp() * rs)
+    }
+
+    /// Fixed-pressure rupture distance D_rupt(pc) (m) from the table.
+    pub fn rupture_pc(&self, r1: f64, r2: f64, pc: f64, gamma: f64) -> Result<f64, Miss> {
+        let (rs, ratio, _) = Self::norm(r1, r2);
+        let w0 = self.pc.ax[0].weights(ratio.ln()).ok_or(Miss::OutOfRange)?;
+        let w1 = self.pc.ax[1]
+            .weights((pc * rs / gamma).asinh())
+            .ok_or(Miss::OutOfRange)?;
+        Ok(self.pc_rupt.interp(&w0, &w1).exp() * rs)
+    }
+}
