@@ -135,12 +135,15 @@ pub fn solve_volume(pair: &Pair, volume: f64) -> Result<Bridge, BridgeError> {
     let br = volume_mode::Branch::trace(pair.r2 / r, pair.theta, volume / (r * r * r))
         .ok_or(BridgeError::NoSolution("constant-volume branch not found"))?;
     let rupt = br.rupture().m.gap;
-    let p = br
-        .at(pair.gap / r)
-        .ok_or(BridgeError::BeyondRupture {
+    if pair.gap / r > rupt {
+        return Err(BridgeError::BeyondRupture {
             gap: pair.gap,
             rupture: rupt * r,
-        })?;
+        });
+    }
+    let p = br
+        .at(pair.gap / r)
+        .ok_or(BridgeError::NoSolution("constant-volume branch not bracketed"))?;
     Ok(to_si(pair, &p.m, p.u, rupt))
 }
 

@@ -36,7 +36,45 @@ pub fn rupture(r2: f64, theta: f64, u: f64) -> Option<Meridian> {
         |x| shoot(r2, theta, u, x.exp()).map(|m| (m.gap, m)),
         a.ln(),
         b.ln(),
-        60,
+        45,
+    )?;
+    Some(m)
+}
+
+/// A large-δ1 bound of the stable branch: the first scan angle above the maximum where
+/// D < `below` (δ1, D).
+pub fn upper_bracket(r2: f64, theta: f64, u: f64, rupt: &Meridian, below: f64) -> Option<(f64, f64)> {
+    for i in 0..SCAN_N {
+        let d = scan_angle(i);
+        if d <= rupt.delta1 {
+            continue;
+        }
+        match shoot(r2, theta, u, d) {
+            Some(m) if m.gap < below => return Some((d, m.gap)),
+            Some(_) => {}
+            None => return None,
+        }
+    }
+    None
+}
+
+/// The stable-branch bridge at `gap` between the bracket `lo` (δ1, D > gap) and `hi`
+/// (δ1, D < gap) on the large-δ1 side of the maximum.
+pub fn solve_between(
+    r2: f64,
+    theta: f64,
+    u: f64,
+    gap: f64,
+    lo: (f64, f64),
+    hi: (f64, f64),
+) -> Option<Meridian> {
+    let (_, m) = illinois(
+        |d| shoot(r2, theta, u, d).map(|m| (m.gap - gap, m)),
+        lo.0,
+        lo.1 - gap,
+        hi.0,
+        hi.1 - gap,
+        1e-15,
     )?;
     Some(m)
 }
@@ -49,33 +87,8 @@ pub fn solve_with(r2: f64, theta: f64, u: f64, gap: f64, rupt: &Meridian) -> Opt
     if gap == rupt.gap {
         return Some(*rupt);
     }
-    // Bracket on the large-δ1 side: first scan angle above the maximum with D < gap.
-    let lo = rupt.delta1;
-    let mut hi = None;
-    for i in 0..SCAN_N {
-        let d = scan_angle(i);
-        if d <= lo {
-            continue;
-        }
-        match shoot(r2, theta, u, d) {
-            Some(m) if m.gap < gap => {
-                hi = Some((d, m.gap));
-                break;
-            }
-            Some(_) => {}
-            None => break,
-        }
-    }
-    let (hi, dhi) = hi?;
-    let (_, m) = illinois(
-        |d| shoot(r2, theta, u, d).map(|m| (m.gap - gap, m)),
-        lo,
-        rupt.gap - gap,
-        hi,
-        dhi - gap,
-        1e-15,
-    )?;
-    Some(m)
+    let hi = upper_bracket(r2, theta, u, rupt, gap)?;
+    solve_between(r2, theta, u, gap, (rupt.delta1, rupt.gap), hi)
 }
 
 /// Imposed-pressure bridge at gap `gap` ≥ 0: `(bridge, rupture bridge)`.

@@ -8,11 +8,14 @@
 //! start (cos δ1, sin δ1) with ψ = δ1 + θ − π/2; landing at the first upward zero of
 //! g(s) = y − r2·cos(θ + ψ); then δ2 = π/2 − θ − ψ and the centre of sphere 2 is
 //! x + r2·cos δ2.
+//!
+//! The tangent is integrated as the unit vector (cos ψ, sin ψ) rather than ψ itself, so the
+//! right-hand side needs no trigonometry: d(cos ψ)/ds = −sin ψ·ψ', d(sin ψ)/ds = cos ψ·ψ'.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Tolerance of the adaptive integrator (mixed absolute/relative, per step).
-pub const SHOOT_TOL: f64 = 1e-11;
+pub const SHOOT_TOL: f64 = 1e-10;
 
 /// One Young–Laplace bridge in the dimensionless units of this module.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,13 +36,13 @@ pub struct Meridian {
     pub neck: Option<f64>,
 }
 
-const N: usize = 5; // x, y, ψ, π∫y² dx, 2π∫y ds
+const N: usize = 6; // x, y, cos ψ, sin ψ, π∫y² dx, 2π∫y ds
 
 #[inline]
 fn rhs(u: f64, s: &[f64; N]) -> [f64; N] {
-    let (c, sn) = (s[2].cos(), s[2].sin());
-    let y = s[1];
-    [c, sn, u + c / y, PI * y * y * c, 2.0 * PI * y]
+    let (c, sn, y) = (s[2], s[3], s[1]);
+    let k = u + c / y; // dψ/ds
+    [c, sn, -sn * k, c * k, PI * y * y * c, 2.0 * PI * y]
 }
 
 // Dormand–Prince 5(4) coefficients (Dormand & Prince 1980).
@@ -70,8 +73,9 @@ const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
-/// One DP5 step of size h from `s` (with its derivative `k1`); returns (new state, error norm).
-fn dp_step(u: f64, s: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], f64) {
+/// One DP5 step of size h from `s` (with its derivative `k1`); returns (new state, its
+/// derivative (first-same-as-last), error norm).
+fn dp_step(u: f64, s: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], [f64; N], f64) {
     let mut t = [0.0; N];
     for i in 0..N {
         t[i] = s[i] + h * A21 * k1[i];
@@ -105,12 +109,13 @@ fn dp_step(u: f64, s: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], f64) {
         let sc = SHOOT_TOL * (1.0 + s[i].abs().max(out[i].abs()));
         err = err.max((e / sc).abs());
     }
-    (out, err)
+    (out, k7, err)
 }
 
+/// g = y − r2·cos(θ + ψ), with cos(θ + ψ) = cos θ cos ψ − sin θ sin ψ.
 #[inline]
-fn landing_g(r2: f64, theta: f64, s: &[f64; N]) -> f64 {
-    s[1] - r2 * (theta + s[2]).cos()
+fn landing_g(r2: f64, ct: f64, st: f64, s: &[f64; N]) -> f64 {
+    s[1] - r2 * (ct * s[2] - st * s[3])
 }
 
 /// Shoot from filling angle `delta1` on sphere 1 at dimensionless pressure `u`. `None` if the
@@ -120,8 +125,10 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
         return None;
     }
     let (sd, cd) = (delta1.sin(), delta1.cos());
-    let mut s = [cd, sd, delta1 + theta - FRAC_PI_2, 0.0, 0.0];
-    let mut g = landing_g(r2, theta, &s);
+    let (ct, st) = (theta.cos(), theta.sin());
+    let psi0 = delta1 + theta - FRAC_PI_2;
+    let mut s = [cd, sd, psi0.cos(), psi0.sin(), 0.0, 0.0];
+    let mut g = landing_g(r2, ct, st, &s);
     // Bridge length scale: never longer than a few radii of the larger sphere.
     let s_max = 20.0 * (1.0 + r2);
     let mut h = 0.05 * sd.min(1.0).max(1e-6);
@@ -129,6 +136,8 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
     let mut neck: Option<f64> = None;
     let mut k1 = rhs(u, &s);
     let mut steps = 0usize;
+    // Net turning of the tangent (rad), to stop meridians that curl up.
+    let mut turned = 0.0_f64;
     // F/(2πγ) from the first integral at contact line 1 (research note §1).
     let f_half = sd * (delta1 + theta).sin() + 0.5 * u * sd * sd;
     loop {
@@ -136,8 +145,8 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
         if steps > 20_000 || arc > s_max {
             return None;
         }
-        let (new, err) = dp_step(u, &s, &k1, h);
-        if !(err <= 1.0) || !new[1].is_finite() {
+        let (new, k_new, err) = dp_step(u, &s, &k1, h);
+        if err.is_nan() || err > 1.0 || !new[1].is_finite() {
             h *= if err.is_finite() {
                 (0.9 * err.powf(-0.2)).clamp(0.1, 0.5)
             } else {
@@ -148,13 +157,14 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
             }
             continue;
         }
-        if new[1] <= 0.0 || new[2].abs() > 1.5 * PI {
+        turned += (s[2] * new[3] - s[3] * new[2]).atan2(s[2] * new[2] + s[3] * new[3]);
+        if new[1] <= 0.0 || turned.abs() > 1.5 * PI {
             return None;
         }
-        let g_new = landing_g(r2, theta, &new);
-        if s[2] < 0.0 && new[2] >= 0.0 && neck.is_none() {
+        let g_new = landing_g(r2, ct, st, &new);
+        if s[3] < 0.0 && new[3] >= 0.0 && new[2] > 0.0 && neck.is_none() {
             // Neck: ψ = 0, so F/(2πγ) = y + (u/2)y²; the root nearest the interpolated y.
-            let w = -s[2] / (new[2] - s[2]);
+            let w = -s[3] / (new[3] - s[3]);
             let y_lin = s[1] + w * (new[1] - s[1]);
             neck = Some(neck_root(u, f_half, y_lin));
         }
@@ -162,16 +172,16 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
             // Landing inside this step: Illinois regula falsi on the step length.
             let (mut a, mut ga) = (0.0_f64, g);
             let (mut b, mut gb) = (h, g_new);
-            let mut best = new;
             let mut side = 0i32;
-            for _ in 0..60 {
+            let mut it = 0;
+            let best = loop {
                 let c = (a * gb - b * ga) / (gb - ga);
                 let c = if c > a && c < b { c } else { 0.5 * (a + b) };
-                let (st, _) = dp_step(u, &s, &k1, c);
-                let gc = landing_g(r2, theta, &st);
-                best = st;
-                if gc.abs() < 1e-15 || (b - a) < 1e-16 * (1.0 + arc) {
-                    break;
+                let (stt, _, _) = dp_step(u, &s, &k1, c);
+                let gc = landing_g(r2, ct, st, &stt);
+                it += 1;
+                if gc.abs() < 1e-15 || (b - a) < 1e-16 * (1.0 + arc) || it == 60 {
+                    break stt;
                 }
                 if (gc < 0.0) == (ga < 0.0) {
                     a = c;
@@ -188,13 +198,13 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
                     }
                     side = 1;
                 }
-            }
-            return Some(finish(r2, theta, u, delta1, f_half, &best, neck));
+            };
+            return Some(finish(r2, theta, delta1, f_half, &best, neck));
         }
         arc += h;
         s = new;
         g = g_new;
-        k1 = rhs(u, &s);
+        k1 = k_new;
         h *= (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 4.0);
         h = h.min(0.1);
     }
@@ -217,24 +227,22 @@ fn neck_root(u: f64, f_half: f64, y_guess: f64) -> f64 {
 fn finish(
     r2: f64,
     theta: f64,
-    u: f64,
     delta1: f64,
     f_half: f64,
     end: &[f64; N],
     neck: Option<f64>,
 ) -> Meridian {
-    let delta2 = FRAC_PI_2 - theta - end[2];
+    let delta2 = FRAC_PI_2 - theta - end[3].atan2(end[2]);
     let c2 = end[0] + r2 * delta2.cos();
     let cap = |r: f64, d: f64| PI * r * r * r * (1.0 - d.cos()).powi(2) * (2.0 + d.cos()) / 3.0;
-    let _ = u;
     Meridian {
         delta1,
         delta2,
         gap: c2 - 1.0 - r2,
         // eq. 7.2: π∫y²dx minus the two spherical caps inside the bridge.
-        volume: end[3] - cap(1.0, delta1) - cap(r2, delta2),
+        volume: end[4] - cap(1.0, delta1) - cap(r2, delta2),
         force: 2.0 * PI * f_half,
-        area: end[4],
+        area: end[5],
         neck,
     }
 }

@@ -46,12 +46,12 @@ impl Default for TableSpec {
         TableSpec {
             theta: 0.0,
             r_max: 3.0,
-            n_r: 9,
+            n_r: 7,
             u_max: 2000.0,
             n_u: 72,
             v_min: 1e-6,
             v_max: 0.3,
-            n_v: 56,
+            n_v: 40,
             n_tau: 25,
         }
     }
@@ -152,8 +152,8 @@ impl Grid3 {
                 for (c, wc) in w[2].1.iter().enumerate() {
                     let wt = wab * wc;
                     let node = &self.v[base + c];
-                    for k in 0..NV {
-                        out[k] += wt * node[k];
+                    for (o, x) in out.iter_mut().zip(node) {
+                        *o += wt * x;
                     }
                 }
             }
@@ -232,15 +232,20 @@ impl BridgeTables {
                     tau,
                 };
                 let rupt = pc_mode::rupture(r, th, u).ok_or(err(0.0))?;
+                // Sweep from rupture (τ = 0) to contact (τ = 1): each node's root lies between
+                // the previous node and a bound beyond contact (D < 0).
+                let hi = pc_mode::upper_bracket(r, th, u, &rupt, 0.0).ok_or(err(1.0))?;
+                let mut lo = (rupt.delta1, rupt.gap);
                 let mut col = Vec::with_capacity(spec.n_tau);
                 for k in 0..spec.n_tau {
                     let tau = at.at(k);
                     let m = if k == 0 {
                         rupt
                     } else {
-                        pc_mode::solve_with(r, th, u, tau_gap(tau, rupt.gap), &rupt)
+                        pc_mode::solve_between(r, th, u, tau_gap(tau, rupt.gap), lo, hi)
                             .ok_or(err(tau))?
                     };
+                    lo = (m.delta1, m.gap);
                     col.push([m.force.ln(), m.volume.ln(), m.delta1.ln(), m.delta2.ln()]);
                 }
                 Ok((rupt.gap.ln(), col))
