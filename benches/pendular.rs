@@ -1,30 +1,47 @@
 //! Bridge update of a 40,000-sphere step (issue 15 Deliver 6): 120,000 bridges (≈ 3 per sphere
-//! when drained), each with its gap from the sphere centres, force, volume or pc, rupture test
-//! and the force added to both spheres along the centre line. From the cached tables
-//! (src/pendular/table.rs) in both modes, versus the direct Young–Laplace solve per pair.
+//! when drained). Per pair: the gap from the sphere centres, force, rupture test, and the force
+//! added to both spheres along the centre line, from the cached tables (src/pendular/table.rs)
+//! in both modes:
+//! - "DEM step": per-bridge `ForceCurve`s (table contracted over ratio and V or pc once);
+//! - "full lookup": force, volume (pc table) or pc (volume table), filling angles and rupture
+//!   distance by the 3-D cubic lookup, every pair;
+//! - curve (re)build per pair (at creation, or when the reservoir pc changes);
+//! versus the direct Young–Laplace solve per pair (a sample).
 //!
-//! Pairs: radii uniform in [0.5, 1.5]·R̄ (ratio ≤ 3), R̄ = 0.35 mm, γ = 0.0728 N/m; reservoir
-//! p̄c = pc·D̄/γ = 10 (thesis §4.2 range); constant-volume bridges carry the volume of a contact
-//! bridge formed at that pc; gaps uniform in [−0.05, 1.1]·D_rupt (some ruptured, some overlaps).
+//! Pairs: radii uniform in [0.5, 1.5]·R̄ (ratio ≤ 3), R̄ = 0.35 mm, γ = 0.0728 N/m, random
+//! partners; reservoir p̄c = pc·D̄/γ = 10 (thesis §4.2 range); constant-volume bridges carry the
+//! volume of the contact bridge at that pc; gaps uniform in [−0.05, 1.1]·D_rupt (some ruptured,
+//! some overlapping). The gap is computed from random centres as |c_j − c_i| − ℓ_k, with ℓ_k
+//! fixed so that it equals the chosen gap (the distance computation is part of the cost).
 //!
-//! Run: `cargo bench --no-default-features --bench pendular` (one thread).
+//! Run: `cargo bench --no-default-features --bench pendular` (lookups on one thread; the table
+//! build uses all rayon threads).
 
-use porestudy::pendular::table::{BridgeTables, TableSpec};
+use porestudy::pendular::table::{BridgeTables, ForceCurve, TableSpec};
 use porestudy::pendular::{solve_pc, solve_volume, Pair};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
 use std::time::Instant;
 
 const GAMMA: f64 = 0.0728;
 const R_MEAN: f64 = 3.5e-4;
 const N_SPHERES: usize = 40_000;
 const N_PAIRS: usize = 120_000;
+const REPEAT: usize = 15;
 
 struct Pairs {
     pos: Vec<[f64; 3]>,
     rad: Vec<f64>,
-    ij: Vec<(u32, u32)>,
+    ij: Vec<(usize, usize)>,
     vol: Vec<f64>,
+    /// ℓ_k: |c_j − c_i| − target gap.
+    offset: Vec<f64>,
+    gap: Vec<f64>,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt()
 }
 
 fn setup(t: &BridgeTables, pc: f64) -> Pairs {
@@ -32,125 +49,137 @@ fn setup(t: &BridgeTables, pc: f64) -> Pairs {
     let rad: Vec<f64> = (0..N_SPHERES)
         .map(|_| R_MEAN * (0.5 + rng.random::<f64>()))
         .collect();
-    let mut pos = vec![[0.0; 3]; N_SPHERES];
-    let mut ij = Vec::with_capacity(N_PAIRS);
-    let mut vol = Vec::with_capacity(N_PAIRS);
-    // Each pair gets its own sphere 2 position relative to sphere 1 along a random direction:
-    // place sphere j at a chosen gap from sphere i (positions are rewritten per pair, so the
-    // gaps below are those seen by the bench loop for this pair's last writer; we store them).
+    let pos: Vec<[f64; 3]> = (0..N_SPHERES)
+        .map(|_| [rng.random(), rng.random(), rng.random()])
+        .collect();
+    let mut p = Pairs {
+        pos,
+        rad,
+        ij: Vec::new(),
+        vol: Vec::new(),
+        offset: Vec::new(),
+        gap: Vec::new(),
+    };
     for k in 0..N_PAIRS {
         let i = (k / 3) % N_SPHERES;
         let j = (i + 1 + rng.random_range(0..N_SPHERES - 1)) % N_SPHERES;
-        ij.push((i as u32, j as u32));
-        let (ri, rj) = (rad[i], rad[j]);
-        let rs = ri.min(rj);
-        // Volume of a contact bridge at this pc (from the pc table, V ∝ R_small³).
+        let (ri, rj) = (p.rad[i], p.rad[j]);
         let v = t.pc(ri, rj, 0.0, pc, GAMMA).expect("in table").volume;
-        vol.push(v);
-        let _ = rs;
+        let d_r = t.rupture_volume(ri, rj, v).expect("in table");
+        let gap = (-0.05 + 1.15 * rng.random::<f64>()) * d_r;
+        p.ij.push((i, j));
+        p.vol.push(v);
+        p.offset.push(dist(p.pos[i], p.pos[j]) - gap);
+        p.gap.push(gap);
     }
-    // Positions: random in a box; the gaps then come from `gaps` below instead.
-    for p in pos.iter_mut() {
-        *p = [rng.random(), rng.random(), rng.random()];
-    }
-    Pairs { pos, rad, ij, vol }
+    p
 }
 
-/// Centre distances that give each pair a chosen gap (stored per pair, since a sphere is in
-/// several pairs): gap uniform in [−0.05, 1.1]·D_rupt(V).
-fn target_distances(t: &BridgeTables, p: &Pairs, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    p.ij.iter()
-        .zip(&p.vol)
-        .map(|(&(i, j), &v)| {
-            let (ri, rj) = (p.rad[i as usize], p.rad[j as usize]);
-            let d = t.rupture_volume(ri, rj, v).expect("in table");
-            ri + rj + (-0.05 + 1.15 * rng.random::<f64>()) * d
-        })
-        .collect()
+fn best_of(mut f: impl FnMut() -> f64) -> (f64, f64) {
+    let mut best = f64::INFINITY;
+    let mut out = 0.0;
+    for _ in 0..REPEAT {
+        let t = Instant::now();
+        out = f();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    (best, out)
 }
 
 fn main() {
     let t0 = Instant::now();
     let t = BridgeTables::build(TableSpec::default()).expect("tables");
-    let build_s = t0.elapsed().as_secs_f64();
     println!(
-        "table build (θ = 0, r ≤ 3, {} threads): {build_s:.2} s",
-        rayon::current_num_threads()
+        "table build (θ = 0, r ≤ 3, default grid, {} threads): {:.2} s",
+        rayon::current_num_threads(),
+        t0.elapsed().as_secs_f64()
     );
-    let d_mean = 2.0 * R_MEAN;
-    let pc = 10.0 * GAMMA / d_mean; // p̄c = 10
+    let pc = 10.0 * GAMMA / (2.0 * R_MEAN); // p̄c = 10
     let p = setup(&t, pc);
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let dist = target_distances(&t, &p, &mut rng);
-    // Direction of each pair's centre line: from the random positions (unit vector).
-    let dirs: Vec<[f64; 3]> = p
-        .ij
-        .iter()
-        .map(|&(i, j)| {
-            let (a, b) = (p.pos[i as usize], p.pos[j as usize]);
-            let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            [d[0] / n, d[1] / n, d[2] / n]
-        })
-        .collect();
-
     let mut force = vec![[0.0f64; 3]; N_SPHERES];
-    let mut run = |mode: &str| -> (f64, usize, f64, f64) {
-        let mut best = f64::INFINITY;
-        let (mut alive, mut vsum, mut fsum) = (0, 0.0, 0.0);
-        for _ in 0..15 {
+
+    // Per-bridge curves (creation cost measured separately).
+    for mode in ["volume", "pc"] {
+        let mut curves: Vec<ForceCurve> = Vec::new();
+        let (s_build, _) = best_of(|| {
+            curves = (0..N_PAIRS)
+                .map(|k| {
+                    let (i, j) = p.ij[k];
+                    if mode == "volume" {
+                        t.volume_curve(p.rad[i], p.rad[j], p.vol[k], GAMMA)
+                    } else {
+                        t.pc_curve(p.rad[i], p.rad[j], pc, GAMMA)
+                    }
+                    .expect("in table")
+                })
+                .collect();
+            curves.len() as f64
+        });
+        let (s_step, alive) = best_of(|| {
             for f in force.iter_mut() {
                 *f = [0.0; 3];
             }
-            let start = Instant::now();
-            alive = 0;
-            vsum = 0.0;
-            fsum = 0.0;
-            for k in 0..N_PAIRS {
-                let (i, j) = (p.ij[k].0 as usize, p.ij[k].1 as usize);
-                let (ri, rj) = (p.rad[i], p.rad[j]);
-                let gap = dist[k] - ri - rj;
-                let b = if mode == "volume" {
-                    t.volume(ri, rj, gap, p.vol[k], GAMMA)
-                } else {
-                    t.pc(ri, rj, gap, pc, GAMMA)
-                };
-                if let Ok(b) = b {
+            let mut alive = 0usize;
+            for (k, c) in curves.iter().enumerate() {
+                let (i, j) = p.ij[k];
+                let (a, b) = (p.pos[i], p.pos[j]);
+                let d = dist(a, b);
+                let gap = d - p.offset[k];
+                if let Some(f) = c.force(gap) {
                     alive += 1;
-                    vsum += b.volume;
-                    fsum += b.force;
-                    let n = dirs[k];
-                    for c in 0..3 {
-                        force[i][c] += b.force * n[c];
-                        force[j][c] -= b.force * n[c];
+                    let s = f / d;
+                    for x in 0..3 {
+                        let fx = s * (b[x] - a[x]);
+                        force[i][x] += fx;
+                        force[j][x] -= fx;
                     }
                 }
             }
-            best = best.min(start.elapsed().as_secs_f64());
-        }
-        (best, alive, vsum, fsum)
-    };
-    for mode in ["volume", "pc"] {
-        let (s, alive, vsum, fsum) = run(mode);
+            black_box(&force);
+            alive as f64
+        });
         println!(
-            "tables, {mode:>6} mode: {N_PAIRS} pairs in {:.2} ms ({:.0} ns/pair), {alive} alive, \
-             ΣV = {vsum:.4e} m³, mean F = {:.4e} N",
-            s * 1e3,
-            s * 1e9 / N_PAIRS as f64,
-            fsum / alive as f64
+            "DEM step, {mode:>6} mode, curves: {N_PAIRS} pairs in {:.2} ms ({:.0} ns/pair), {alive} \
+             alive; curve build {:.2} ms ({:.0} ns/pair)",
+            s_step * 1e3,
+            s_step * 1e9 / N_PAIRS as f64,
+            s_build * 1e3,
+            s_build * 1e9 / N_PAIRS as f64
         );
     }
-    // Direct solve per pair (a sample).
     for mode in ["volume", "pc"] {
-        let n = 40;
+        let (s, sum) = best_of(|| {
+            let mut acc = 0.0;
+            for k in 0..N_PAIRS {
+                let (i, j) = p.ij[k];
+                let gap = dist(p.pos[i], p.pos[j]) - p.offset[k];
+                let b = if mode == "volume" {
+                    t.volume(p.rad[i], p.rad[j], gap, p.vol[k], GAMMA)
+                } else {
+                    t.pc(p.rad[i], p.rad[j], gap, pc, GAMMA)
+                };
+                if let Ok(b) = b {
+                    acc += b.force + b.volume + b.pc + b.delta1 + b.delta2 + b.rupture_distance;
+                }
+            }
+            black_box(acc)
+        });
+        println!(
+            "full lookup, {mode:>6} mode: {N_PAIRS} pairs in {:.2} ms ({:.0} ns/pair) [{sum:.3e}]",
+            s * 1e3,
+            s * 1e9 / N_PAIRS as f64
+        );
+    }
+    for mode in ["volume", "pc"] {
+        let n = 30;
         let start = Instant::now();
         let mut ok = 0;
         for k in 0..n {
-            let (i, j) = (p.ij[k].0 as usize, p.ij[k].1 as usize);
+            let (i, j) = p.ij[k];
             let pair = Pair {
                 r1: p.rad[i],
                 r2: p.rad[j],
-                gap: dist[k] - p.rad[i] - p.rad[j],
+                gap: p.gap[k],
                 theta: 0.0,
                 gamma: GAMMA,
             };
@@ -163,7 +192,7 @@ fn main() {
         }
         let s = start.elapsed().as_secs_f64() / n as f64;
         println!(
-            "direct, {mode:>6} mode: {:.0} µs/pair ({ok}/{n} alive) → {:.1} s for {N_PAIRS} pairs",
+            "direct, {mode:>6} mode: {:.0} µs/pair ({ok}/{n} alive) → {:.0} s for {N_PAIRS} pairs",
             s * 1e6,
             s * N_PAIRS as f64
         );

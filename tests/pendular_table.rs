@@ -138,3 +138,31 @@ fn tables_do_not_depend_on_the_thread_count() {
         assert_eq!(a.volume(1.0, r2, g, 4e-3, 1.0), b.volume(1.0, r2, g, 4e-3, 1.0));
     }
 }
+
+/// A per-bridge `ForceCurve` is the same interpolation contracted in advance: it must give the
+/// full lookup's force (to rounding) and the same rupture decision.
+#[test]
+fn force_curves_equal_the_full_lookup() {
+    let t = tables();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..300 {
+        let p = random_pair(&mut rng);
+        let rs = p.r1.min(p.r2);
+        let v = 10f64.powf(-5.0 + 4.0 * rng.random::<f64>()) * rs * rs * rs;
+        let pc = 10f64.powf(3.0 * rng.random::<f64>()) * p.gamma / rs;
+        let cv = t.volume_curve(p.r1, p.r2, v, p.gamma).unwrap();
+        let cp = t.pc_curve(p.r1, p.r2, pc, p.gamma).unwrap();
+        let g = (rng.random::<f64>() * 1.2 - 0.05) * cv.rupture_distance;
+        match (cv.force(g), t.volume(p.r1, p.r2, g, v, p.gamma)) {
+            (Some(a), Ok(b)) => assert!(rel(a, b.force) < 1e-12, "{a} vs {}", b.force),
+            (None, Err(Miss::Ruptured)) => {}
+            (a, b) => panic!("volume curve {a:?} vs lookup {b:?} at gap {g}"),
+        }
+        let g = (rng.random::<f64>() * 1.2 - 0.05) * cp.rupture_distance;
+        match (cp.force(g), t.pc(p.r1, p.r2, g, pc, p.gamma)) {
+            (Some(a), Ok(b)) => assert!(rel(a, b.force) < 1e-12, "{a} vs {}", b.force),
+            (None, Err(Miss::Ruptured)) => {}
+            (a, b) => panic!("pc curve {a:?} vs lookup {b:?} at gap {g}"),
+        }
+    }
+}

@@ -4,7 +4,8 @@
 //! Coordinates (lengths in the smaller radius R_s, γ = 1; r = R_big/R_s ∈ [1, r_max]):
 //! - imposed pressure: (ln r, asinh u, τ) with u = pc·R_s/γ ∈ [0, u_max];
 //! - constant volume: (ln r, ln V*, τ) with V* = V/R_s³ ∈ [V_min, V_max];
-//! - τ = √(1 − D/D_rupt) ∈ [0, 1] (τ = 1 contact, τ = 0 rupture). D_rupt is its own 2-D table,
+//! - τ = √(1 − D/D_rupt) ∈ [0, 1] (τ = 1 contact, τ = 0 rupture), tabulated at nodes
+//!   τ = sin(πσ/2), σ uniform (see `node_tau`). D_rupt is its own 2-D table,
 //!   so rupture is the explicit test D > D_rupt and no cell straddles it (unlike YADE's
 //!   "blend to zero", §3.1). Both branches end in a fold, where every quantity varies like
 //!   √(D_rupt − D): smooth in τ, singular in D.
@@ -52,7 +53,7 @@ impl Default for TableSpec {
             v_min: 1e-6,
             v_max: 0.3,
             n_v: 40,
-            n_tau: 25,
+            n_tau: 33,
         }
     }
 }
@@ -90,7 +91,7 @@ pub struct TableBridge {
     pub rupture_distance: f64,
 }
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Axis {
     lo: f64,
     step: f64,
@@ -132,6 +133,35 @@ impl Axis {
 }
 
 const NV: usize = 4;
+
+/// Largest number of σ nodes (the size of a [`ForceCurve`]).
+pub const MAX_TAU: usize = 48;
+
+/// The force of one bridge as a function of its gap at fixed (R1, R2, V) or (R1, R2, pc): the
+/// table contracted over the radius-ratio and volume/pressure axes once (at bridge creation,
+/// or when the reservoir pc changes), so that a DEM step costs one square root, one arcsine,
+/// a 4-point cubic and one exponential per bridge. Identical (to rounding) to the full lookup.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceCurve {
+    /// Rupture distance (m).
+    pub rupture_distance: f64,
+    f_scale: f64,
+    sigma: Axis,
+    ln_f: [f64; MAX_TAU],
+}
+
+impl ForceCurve {
+    /// Capillary force (N) at `gap` (m; overlap = contact), `None` beyond rupture.
+    #[inline]
+    pub fn force(&self, gap: f64) -> Option<f64> {
+        if gap > self.rupture_distance {
+            return None;
+        }
+        let (i0, w) = self.sigma.weights(tau_coord(gap, self.rupture_distance))?;
+        let f = &self.ln_f[i0..i0 + 4];
+        Some((w[0] * f[0] + w[1] * f[1] + w[2] * f[2] + w[3] * f[3]).exp() * self.f_scale)
+    }
+}
 
 /// Values on a 3-D grid (r, x, τ), τ fastest.
 #[derive(Debug, Clone)]
@@ -196,12 +226,30 @@ fn tau_gap(tau: f64, d_rupt: f64) -> f64 {
     (1.0 - tau * tau) * d_rupt
 }
 
+/// τ of table node coordinate σ ∈ [0, 1]: τ = sin(πσ/2), which clusters nodes towards contact
+/// (s = D/D_rupt = cos²(πσ/2)), where constant-volume forces are steep (F halves between
+/// s = 0 and 0.1 at V* = 10⁻⁴, research note §6.3), and is smooth at rupture.
+#[inline]
+fn node_tau(sigma: f64) -> f64 {
+    (sigma * std::f64::consts::FRAC_PI_2).sin()
+}
+
+/// The table coordinate σ of a gap (clamped to contact), inverse of [`node_tau`].
+#[inline]
+fn tau_coord(gap: f64, d_rupt: f64) -> f64 {
+    let tau = (1.0 - gap.max(0.0) / d_rupt).sqrt();
+    tau.min(1.0).asin() * std::f64::consts::FRAC_2_PI
+}
+
 impl BridgeTables {
     /// Build both tables with the direct solver (parallel over (r, x) nodes; each node is
     /// independent, so the result does not depend on the thread count).
     pub fn build(spec: TableSpec) -> Result<BridgeTables, TableError> {
         if !(spec.r_max >= 1.0 && spec.n_r >= 4 && spec.n_u >= 4 && spec.n_v >= 4) {
             return Err(TableError::Spec("r_max ≥ 1 and at least 4 nodes per axis"));
+        }
+        if spec.n_tau > MAX_TAU {
+            return Err(TableError::Spec("n_tau ≤ MAX_TAU"));
         }
         if !(spec.n_tau >= 4 && spec.u_max > 0.0 && spec.v_min > 0.0 && spec.v_max > spec.v_min)
         {
@@ -238,7 +286,7 @@ impl BridgeTables {
                 let mut lo = (rupt.delta1, rupt.gap);
                 let mut col = Vec::with_capacity(spec.n_tau);
                 for k in 0..spec.n_tau {
-                    let tau = at.at(k);
+                    let tau = node_tau(at.at(k));
                     let m = if k == 0 {
                         rupt
                     } else {
@@ -265,7 +313,7 @@ impl BridgeTables {
                 let d_rupt = br.rupture().m.gap;
                 let mut col = Vec::with_capacity(spec.n_tau);
                 for k in 0..spec.n_tau {
-                    let tau = at.at(k);
+                    let tau = node_tau(at.at(k));
                     let p = if k == 0 {
                         *br.rupture()
                     } else {
@@ -325,8 +373,9 @@ impl BridgeTables {
         if gap > d_rupt {
             return Err(Miss::Ruptured);
         }
-        let tau = (1.0 - gap.max(0.0) / d_rupt).sqrt();
-        let w2 = g.ax[2].weights(tau).ok_or(Miss::OutOfRange)?;
+        let w2 = g.ax[2]
+            .weights(tau_coord(gap, d_rupt))
+            .ok_or(Miss::OutOfRange)?;
         Ok((g.interp(&[w0, w1, w2]), d_rupt))
     }
 
@@ -371,6 +420,55 @@ impl BridgeTables {
             delta2,
             rupture_distance: d * rs,
         })
+    }
+
+    fn curve(
+        g: &Grid3,
+        gr: &Grid2,
+        lr: f64,
+        x: f64,
+        rs: f64,
+        gamma: f64,
+    ) -> Result<ForceCurve, Miss> {
+        let w0 = g.ax[0].weights(lr).ok_or(Miss::OutOfRange)?;
+        let w1 = g.ax[1].weights(x).ok_or(Miss::OutOfRange)?;
+        let (n1, n2) = (g.ax[1].n, g.ax[2].n);
+        let mut ln_f = [0.0; MAX_TAU];
+        for (a, wa) in w0.1.iter().enumerate() {
+            for (b, wb) in w1.1.iter().enumerate() {
+                let wab = wa * wb;
+                let base = ((w0.0 + a) * n1 + w1.0 + b) * n2;
+                for (k, f) in ln_f.iter_mut().take(n2).enumerate() {
+                    *f += wab * g.v[base + k][0];
+                }
+            }
+        }
+        Ok(ForceCurve {
+            rupture_distance: gr.interp(&w0, &w1).exp() * rs,
+            f_scale: gamma * rs,
+            sigma: g.ax[2],
+            ln_f,
+        })
+    }
+
+    /// [`ForceCurve`] of a constant-volume bridge (eq. 7.6).
+    pub fn volume_curve(
+        &self,
+        r1: f64,
+        r2: f64,
+        volume: f64,
+        gamma: f64,
+    ) -> Result<ForceCurve, Miss> {
+        let (rs, ratio, _) = Self::norm(r1, r2);
+        let x = (volume / (rs * rs * rs)).ln();
+        Self::curve(&self.vol, &self.vol_rupt, ratio.ln(), x, rs, gamma)
+    }
+
+    /// [`ForceCurve`] of an imposed-pressure bridge (eq. 7.5).
+    pub fn pc_curve(&self, r1: f64, r2: f64, pc: f64, gamma: f64) -> Result<ForceCurve, Miss> {
+        let (rs, ratio, _) = Self::norm(r1, r2);
+        let x = (pc * rs / gamma).asinh();
+        Self::curve(&self.pc, &self.pc_rupt, ratio.ln(), x, rs, gamma)
     }
 
     /// Constant-volume rupture distance D_rupt(V) (m) from the table.
