@@ -1,7 +1,9 @@
 //! Bridge solver against the independent Python shooting oracle (tests/fixtures/pendular, a copy
-//! of ../shared/fixtures/pendular; R1 = 1, γ = 1, lengths in R1). Tolerances: the oracle's README
-//! (1e-6 relative; forces within the last 10 % before rupture 1e-5), tighter than issue 15's
-//! 1e-4 / 1e-3. Rows at k = 10.2 (D = 1.02·D_rupt) must give no bridge.
+//! of ../shared/fixtures/pendular; R1 = 1, γ = 1, lengths in R1). Tolerances: 1e-6 relative
+//! (the oracle's README; issue 15 asks 1e-4), and 1e-4 in the last 10 % before rupture (issue:
+//! 1e-3). The only such rows are k = 10, the rupture point itself, where the state varies like
+//! √(D_rupt − D): a 1e-10 difference in the two solvers' D_rupt moves it by ~1e-5. Rows at
+//! k = 10.2 (D = 1.02·D_rupt) must give no bridge.
 
 use porestudy::pendular::{rupture_pc, rupture_volume, solve_pc, solve_volume, BridgeError, Pair};
 use std::collections::HashMap;
@@ -72,7 +74,7 @@ impl Worst {
 }
 
 const TOL: f64 = 1e-6;
-const TOL_NEAR_RUPTURE: f64 = 1e-5;
+const TOL_NEAR_RUPTURE: f64 = 1e-4;
 
 #[test]
 fn pc_mode_matches_oracle() {

@@ -5,6 +5,7 @@
 //! symmetry is a property of the solver, checked by tests).
 
 use super::shoot::Meridian;
+use super::pc_mode::RUPTURE_SLACK;
 use super::{pc_mode, volume_mode};
 use thiserror::Error;
 
@@ -110,7 +111,7 @@ pub fn solve_pc(pair: &Pair, pc: f64) -> Result<Bridge, BridgeError> {
     let gap = pair.gap.max(0.0) / pair.r1;
     let rupt = pc_mode::rupture(r2, pair.theta, u)
         .ok_or(BridgeError::NoSolution("no meridian family at this pc"))?;
-    if gap > rupt.gap {
+    if gap > rupt.gap * (1.0 + RUPTURE_SLACK) {
         return Err(BridgeError::BeyondRupture {
             gap: pair.gap,
             rupture: rupt.gap * pair.r1,
@@ -135,7 +136,7 @@ pub fn solve_volume(pair: &Pair, volume: f64) -> Result<Bridge, BridgeError> {
     let br = volume_mode::Branch::trace(pair.r2 / r, pair.theta, volume / (r * r * r))
         .ok_or(BridgeError::NoSolution("constant-volume branch not found"))?;
     let rupt = br.rupture().m.gap;
-    if pair.gap / r > rupt {
+    if pair.gap / r > rupt * (1.0 + RUPTURE_SLACK) {
         return Err(BridgeError::BeyondRupture {
             gap: pair.gap,
             rupture: rupt * r,

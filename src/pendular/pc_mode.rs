@@ -6,6 +6,10 @@
 use super::roots::{golden_max, illinois};
 use super::shoot::{shoot, Meridian};
 
+/// Relative slack on the rupture test: the computed D_rupt is accurate to ~1e-10, so a gap
+/// within this fraction above it is the rupture bridge itself, not "no bridge".
+pub const RUPTURE_SLACK: f64 = 1e-9;
+
 /// Filling-angle scan for the family (log-spaced, degrees): wide enough for u up to ~10⁴
 /// (maximum near 0.2°) and down to convex bridges.
 const SCAN_LO_DEG: f64 = 0.01;
@@ -81,10 +85,10 @@ pub fn solve_between(
 
 /// The stable-branch bridge at gap `gap` ≥ 0 given the rupture bridge of the family.
 pub fn solve_with(r2: f64, theta: f64, u: f64, gap: f64, rupt: &Meridian) -> Option<Meridian> {
-    if gap > rupt.gap {
+    if gap > rupt.gap * (1.0 + RUPTURE_SLACK) {
         return None;
     }
-    if gap == rupt.gap {
+    if gap >= rupt.gap {
         return Some(*rupt);
     }
     let hi = upper_bracket(r2, theta, u, rupt, gap)?;

@@ -7,7 +7,7 @@
 //! (e.g. V = 0.05, R2 = R1: u rises from 5.116 to 5.133 before falling), so the branch is
 //! followed as a curve, not as a graph over either variable.
 
-use super::pc_mode;
+use super::pc_mode::{self, RUPTURE_SLACK};
 use super::roots::{golden_max, illinois};
 use super::shoot::{shoot, Meridian};
 
@@ -294,8 +294,12 @@ impl Branch {
     pub fn at(&self, gap: f64) -> Option<Point> {
         let gap = gap.max(0.0);
         let pts = &self.points;
-        if gap > self.rupture().m.gap {
+        let d_rupt = self.rupture().m.gap;
+        if gap > d_rupt * (1.0 + RUPTURE_SLACK) {
             return None;
+        }
+        if gap >= d_rupt {
+            return Some(*self.rupture());
         }
         let i = pts.partition_point(|p| p.m.gap < gap);
         if i < pts.len() && pts[i].m.gap == gap {
