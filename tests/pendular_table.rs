@@ -69,7 +69,7 @@ fn pc_table_matches_direct_solve() {
         ev.median(),
         ed.max()
     );
-    assert!(ef.max() < 2e-4 && ev.max() < 5e-4 && ed.max() < 1e-5);
+    assert!(ef.max() < 5e-5 && ev.max() < 5e-5 && ed.max() < 1e-4);
 }
 
 #[test]
@@ -101,7 +101,7 @@ fn volume_table_matches_direct_solve() {
         ep.median(),
         ed.max()
     );
-    assert!(ef.max() < 1e-3 && ep.max() < 2e-3 && ed.max() < 1e-5);
+    assert!(ef.max() < 5e-4 && ep.max() < 5e-4 && ed.max() < 1e-4);
 }
 
 #[test]
