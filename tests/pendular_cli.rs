@@ -29,10 +29,22 @@ const GAMMA: f64 = 0.0728;
 
 #[test]
 fn given_pc_prints_the_library_solution_in_si_units() {
-    let out = run(&["--r1", "1e-4", "--r2", "2e-4", "--gap", "5e-6", "--pc", "2000"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&[
+        "--r1", "1e-4", "--r2", "2e-4", "--gap", "5e-6", "--pc", "2000",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let kv = lines(&out);
-    let pair = Pair { r1: R1, r2: R2, gap: GAP, theta: 0.0, gamma: GAMMA };
+    let pair = Pair {
+        r1: R1,
+        r2: R2,
+        gap: GAP,
+        theta: 0.0,
+        gamma: GAMMA,
+    };
     let b = solve_pc(&pair, 2000.0).unwrap();
     let num = |k: &str| -> f64 { kv[k].parse().unwrap_or_else(|_| panic!("{k} = {}", kv[k])) };
     assert_eq!(kv["mode"], "pc");
@@ -54,18 +66,40 @@ fn given_volume_with_theta_and_csv() {
         "--r1", "1e-4", "--r2", "2e-4", "--gap", "5e-6", "--volume", "1e-14", "--theta", "20",
         "--gamma", "0.05", "--csv",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows.len(), 2, "{text}");
     let head: Vec<&str> = rows[0].split(',').collect();
     let row: Vec<&str> = rows[1].split(',').collect();
     assert_eq!(head.len(), row.len());
-    for k in ["force", "volume", "pc", "neck_radius", "delta1", "delta2", "rupture_distance"] {
+    for k in [
+        "force",
+        "volume",
+        "pc",
+        "neck_radius",
+        "delta1",
+        "delta2",
+        "rupture_distance",
+    ] {
         assert!(head.contains(&k), "missing {k} in {head:?}");
     }
-    let col = |k: &str| -> f64 { row[head.iter().position(|h| *h == k).unwrap()].parse().unwrap() };
-    let pair = Pair { r1: R1, r2: R2, gap: GAP, theta: 20f64.to_radians(), gamma: 0.05 };
+    let col = |k: &str| -> f64 {
+        row[head.iter().position(|h| *h == k).unwrap()]
+            .parse()
+            .unwrap()
+    };
+    let pair = Pair {
+        r1: R1,
+        r2: R2,
+        gap: GAP,
+        theta: 20f64.to_radians(),
+        gamma: 0.05,
+    };
     let b = solve_volume(&pair, 1e-14).unwrap();
     assert_eq!(col("force"), b.force);
     assert_eq!(col("pc"), b.pc);
@@ -74,11 +108,15 @@ fn given_volume_with_theta_and_csv() {
 
 #[test]
 fn beyond_rupture_exits_non_zero_with_the_reason() {
-    let out = run(&["--r1", "1e-4", "--r2", "1e-4", "--gap", "5e-5", "--pc", "2000"]);
+    let out = run(&[
+        "--r1", "1e-4", "--r2", "1e-4", "--gap", "5e-5", "--pc", "2000",
+    ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("beyond the rupture distance"), "{err}");
-    let out = run(&["--r1", "1e-4", "--r2", "1e-4", "--gap", "5e-5", "--volume", "1e-15"]);
+    let out = run(&[
+        "--r1", "1e-4", "--r2", "1e-4", "--gap", "5e-5", "--volume", "1e-15",
+    ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("beyond the rupture distance"));
 }
@@ -89,7 +127,9 @@ fn bad_input_is_rejected_with_the_field() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("invalid r1 = 0"));
     // Both --pc and --volume: clap refuses.
-    let out = run(&["--r1", "1", "--r2", "1", "--gap", "0", "--pc", "1", "--volume", "1"]);
+    let out = run(&[
+        "--r1", "1", "--r2", "1", "--gap", "0", "--pc", "1", "--volume", "1",
+    ]);
     assert!(!out.status.success());
     let out = run(&["--r1", "1", "--r2", "1", "--gap", "0"]);
     assert!(!out.status.success());

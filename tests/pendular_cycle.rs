@@ -4,7 +4,9 @@
 
 use porestudy::drainage::{self, DrainageSpec, Events, Schedule, Side, Trapping};
 use porestudy::network::{self, NetworkOptions, PoreNetwork};
-use porestudy::packing::{self, GenerateSpec, OnUnreachable, Packing, PorosityTarget, Psd, SampleSize};
+use porestudy::packing::{
+    self, GenerateSpec, OnUnreachable, Packing, PorosityTarget, Psd, SampleSize,
+};
 use porestudy::pendular::cycle::{bridge_steps, BridgeSteps, Creation, PendularSpec};
 use porestudy::pendular::table::{BridgeTables, TableSpec};
 use porestudy::pendular::{solve_pc, Pair};
@@ -38,7 +40,11 @@ fn setup() -> &'static Setup {
             ..TableSpec::default()
         })
         .expect("tables");
-        Setup { packing, net, tables }
+        Setup {
+            packing,
+            net,
+            tables,
+        }
     })
 }
 
@@ -68,14 +74,22 @@ fn with_trapping_total_water_never_increases_and_bridges_persist() {
     let s = setup();
     let ev = drain(s, Trapping::With, Schedule::yade_fixture());
     let b = steps(s, &ev, Creation::Distant);
-    let v_pores = b.volume.iter().zip(&b.sw_pendular).find(|(v, _)| **v > 0.0).map(|(v, sp)| v / sp);
+    let v_pores = b
+        .volume
+        .iter()
+        .zip(&b.sw_pendular)
+        .find(|(v, _)| **v > 0.0)
+        .map(|(v, sp)| v / sp);
     let v_pores = v_pores.expect("some bridges form");
     let mut prev = f64::INFINITY;
     for k in 0..b.step.len() {
         let w = b.sw_total[k] * v_pores;
         assert!(w <= prev * (1.0 + 1e-12), "step {k}: W volume {w} > {prev}");
         prev = w;
-        assert_eq!(b.ruptured[k], 0, "static geometry, constant volume: no rupture");
+        assert_eq!(
+            b.ruptured[k], 0,
+            "static geometry, constant volume: no rupture"
+        );
         if k > 0 {
             assert_eq!(b.n_bridges[k], b.n_bridges[k - 1] + b.formed[k]);
         }
@@ -83,7 +97,10 @@ fn with_trapping_total_water_never_increases_and_bridges_persist() {
     let last = b.step.len() - 1;
     eprintln!(
         "with trap: end s_fun {:.4} s_pen {:.4} N̄_m {:.3} bridges {} mean F {:.3e} N",
-        b.sw_funicular[last], b.sw_pendular[last], b.menisci_per_particle[last], b.n_bridges[last],
+        b.sw_funicular[last],
+        b.sw_pendular[last],
+        b.menisci_per_particle[last],
+        b.n_bridges[last],
         b.mean_force[last]
     );
     assert!(b.n_bridges[last] > 0 && b.sw_pendular[last] > 0.0);
@@ -125,7 +142,11 @@ fn without_trapping_the_pendular_state_depends_only_on_pc() {
             if a < 6 || b < 6 {
                 continue;
             }
-            let all_nw = s.net.edge_pores(e).iter().all(|&p| ec.happened(ec.invaded_at[p as usize], pc));
+            let all_nw = s
+                .net
+                .edge_pores(e)
+                .iter()
+                .all(|&p| ec.happened(ec.invaded_at[p as usize], pc));
             if !all_nw {
                 continue;
             }
@@ -144,7 +165,10 @@ fn without_trapping_the_pendular_state_depends_only_on_pc() {
         }
         assert_eq!(n, bc.n_bridges[kc], "count at pc = {pc}");
         let e = (v - bc.volume[kc]).abs() / v;
-        eprintln!("without trap pc̄ = {:.2}: {n} bridges, table vs direct ΣV {e:.2e}", pc / unit);
+        eprintln!(
+            "without trap pc̄ = {:.2}: {n} bridges, table vs direct ΣV {e:.2e}",
+            pc / unit
+        );
         assert!(e < 1e-4, "ΣV table {} vs direct {v}", bc.volume[kc]);
     }
 }

@@ -112,7 +112,10 @@ fn force_agrees_with_willett_2000_closed_form() {
         }
     }
     eprintln!("worst |F/F_Willett − 1| for D ≤ D_rupt/2: {worst:.4}");
-    assert!(worst > 1e-4, "a closed form cannot match to {worst}: is the test comparing itself?");
+    assert!(
+        worst > 1e-4,
+        "a closed form cannot match to {worst}: is the test comparing itself?"
+    );
 }
 
 #[test]
@@ -153,7 +156,9 @@ fn force_first_integral_is_constant_along_the_meridian() {
         for &th in &[0.0, 0.35] {
             for &u in &[-0.5, 1.0, 16.0] {
                 for &d1 in &[0.05, 0.2, 0.5] {
-                    let Some(m) = shoot(r2, th, u, d1) else { continue };
+                    let Some(m) = shoot(r2, th, u, d1) else {
+                        continue;
+                    };
                     let f2 = force_at_contact2(r2, th, u, &m);
                     worst = worst.max(rel(f2, m.force));
                     if let Some(y) = m.neck {
@@ -190,7 +195,10 @@ fn constant_volume_bridge_outlasts_the_fixed_pressure_one() {
     assert!((b.volume - 0.010).abs() < 0.001, "V = {}", b.volume);
     let d_pc = b.rupture_distance;
     let d_v = rupture_volume(&p, b.volume).unwrap();
-    assert!((d_pc - 0.0656).abs() < 1e-3 && (d_v - 0.219).abs() < 2e-3, "{d_pc} {d_v}");
+    assert!(
+        (d_pc - 0.0656).abs() < 1e-3 && (d_v - 0.219).abs() < 2e-3,
+        "{d_pc} {d_v}"
+    );
     let near = solve_volume(&pair(1.0, 1.0, 0.999 * d_v, 0.0), b.volume).unwrap();
     assert!(near.pc < 0.0, "pc near constant-volume rupture {}", near.pc);
     // Beyond both: no bridge.

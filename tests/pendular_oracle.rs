@@ -15,7 +15,10 @@ struct Table {
 
 impl Table {
     fn read(name: &str) -> Table {
-        let path = format!("{}/tests/fixtures/pendular/{name}", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/tests/fixtures/pendular/{name}",
+            env!("CARGO_MANIFEST_DIR")
+        );
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         let mut lines = text.lines();
         let cols = lines
@@ -58,7 +61,10 @@ fn pair(r: f64, theta_deg: f64, gap: f64) -> Pair {
 struct Worst(HashMap<&'static str, (f64, String)>);
 impl Worst {
     fn add(&mut self, what: &'static str, err: f64, tol: f64, ctx: &str) {
-        assert!(err <= tol, "{what}: relative error {err:.3e} > {tol:e} at {ctx}");
+        assert!(
+            err <= tol,
+            "{what}: relative error {err:.3e} > {tol:e} at {ctx}"
+        );
         let e = self.0.entry(what).or_insert((0.0, String::new()));
         if err > e.0 {
             *e = (err, ctx.to_string());
@@ -103,9 +109,24 @@ fn pc_mode_matches_oracle() {
         let tf = if near { TOL_NEAR_RUPTURE } else { TOL };
         w.add("V", rel(b.volume, t.f(row, "V")), tf, &ctx);
         w.add("F", rel(b.force, t.f(row, "F")), tf, &ctx);
-        w.add("D_rupture", rel(b.rupture_distance, t.f(row, "D_rupture")), TOL, &ctx);
-        w.add("delta1", rel(b.delta1.to_degrees(), t.f(row, "delta1_deg")), tf, &ctx);
-        w.add("delta2", rel(b.delta2.to_degrees(), t.f(row, "delta2_deg")), tf, &ctx);
+        w.add(
+            "D_rupture",
+            rel(b.rupture_distance, t.f(row, "D_rupture")),
+            TOL,
+            &ctx,
+        );
+        w.add(
+            "delta1",
+            rel(b.delta1.to_degrees(), t.f(row, "delta1_deg")),
+            tf,
+            &ctx,
+        );
+        w.add(
+            "delta2",
+            rel(b.delta2.to_degrees(), t.f(row, "delta2_deg")),
+            tf,
+            &ctx,
+        );
         w.add("area", rel(b.area, t.f(row, "area_lg")), tf, &ctx);
         if let Some(y) = t.get(row, "y_neck") {
             let ours = b.neck_radius.unwrap_or_else(|| panic!("{ctx}: no neck"));
@@ -147,9 +168,24 @@ fn volume_mode_matches_oracle() {
         let pc_err = (b.pc - pc_ref).abs() / pc_ref.abs().max(1.0);
         w.add("pc", pc_err, tf, &ctx);
         w.add("F", rel(b.force, t.f(row, "F")), tf, &ctx);
-        w.add("D_rupture", rel(b.rupture_distance, t.f(row, "D_rupture")), TOL, &ctx);
-        w.add("delta1", rel(b.delta1.to_degrees(), t.f(row, "delta1_deg")), tf, &ctx);
-        w.add("delta2", rel(b.delta2.to_degrees(), t.f(row, "delta2_deg")), tf, &ctx);
+        w.add(
+            "D_rupture",
+            rel(b.rupture_distance, t.f(row, "D_rupture")),
+            TOL,
+            &ctx,
+        );
+        w.add(
+            "delta1",
+            rel(b.delta1.to_degrees(), t.f(row, "delta1_deg")),
+            tf,
+            &ctx,
+        );
+        w.add(
+            "delta2",
+            rel(b.delta2.to_degrees(), t.f(row, "delta2_deg")),
+            tf,
+            &ctx,
+        );
         w.add("area", rel(b.area, t.f(row, "area_lg")), tf, &ctx);
         if let Some(y) = t.get(row, "y_neck") {
             let ours = b.neck_radius.unwrap_or_else(|| panic!("{ctx}: no neck"));
@@ -177,7 +213,12 @@ fn rupture_distances_match_oracle() {
             let b = solve_volume(&p, x).unwrap_or_else(|e| panic!("{ctx}: {e}"));
             w.add("pc at contact", rel(b.pc, t.f(row, "D0_pc")), TOL, &ctx);
             let d1 = t.f(row, "D0_delta1_deg");
-            w.add("delta1 at contact", rel(b.delta1.to_degrees(), d1), TOL, &ctx);
+            w.add(
+                "delta1 at contact",
+                rel(b.delta1.to_degrees(), d1),
+                TOL,
+                &ctx,
+            );
         } else {
             let d = rupture_pc(&p, x).unwrap_or_else(|e| panic!("{ctx}: {e}"));
             w.add("D_rupt(pc)", rel(d, t.f(row, "D_rupture")), TOL, &ctx);

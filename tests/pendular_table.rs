@@ -59,7 +59,10 @@ fn pc_table_matches_direct_solve() {
         ef.0.push(rel(tb.force, b.force));
         ev.0.push(rel(tb.volume, b.volume));
         ed.0.push(rel(tb.rupture_distance, d_r));
-        assert_eq!(t.pc(p.r1, p.r2, 1.001 * d_r, pc, p.gamma), Err(Miss::Ruptured));
+        assert_eq!(
+            t.pc(p.r1, p.r2, 1.001 * d_r, pc, p.gamma),
+            Err(Miss::Ruptured)
+        );
     }
     eprintln!(
         "pc table: F max {:.2e} median {:.2e}; V max {:.2e} median {:.2e}; D_rupt max {:.2e}",
@@ -91,7 +94,10 @@ fn volume_table_matches_direct_solve() {
         // pc crosses 0 on large-volume branches: error relative to γ/R_small.
         ep.0.push((tb.pc - b.pc).abs() / (p.gamma / rs) / (1.0f64).max(b.pc.abs() * rs / p.gamma));
         ed.0.push(rel(tb.rupture_distance, d_r));
-        assert_eq!(t.volume(p.r1, p.r2, 1.001 * d_r, v, p.gamma), Err(Miss::Ruptured));
+        assert_eq!(
+            t.volume(p.r1, p.r2, 1.001 * d_r, v, p.gamma),
+            Err(Miss::Ruptured)
+        );
     }
     eprintln!(
         "volume table: F max {:.2e} median {:.2e}; pc max {:.2e} median {:.2e}; D_rupt max {:.2e}",
@@ -135,7 +141,10 @@ fn tables_do_not_depend_on_the_thread_count() {
     let (a, b) = (build(1), build(2));
     for &(r2, g, x) in &[(1.3, 0.01, 7.0), (1.9, 0.05, 33.0)] {
         assert_eq!(a.pc(1.0, r2, g, x, 1.0), b.pc(1.0, r2, g, x, 1.0));
-        assert_eq!(a.volume(1.0, r2, g, 4e-3, 1.0), b.volume(1.0, r2, g, 4e-3, 1.0));
+        assert_eq!(
+            a.volume(1.0, r2, g, 4e-3, 1.0),
+            b.volume(1.0, r2, g, 4e-3, 1.0)
+        );
     }
 }
 

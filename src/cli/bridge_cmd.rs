@@ -52,7 +52,10 @@ fn fields(b: &Bridge) -> Vec<(&'static str, String)> {
 
 pub fn run(a: &BridgeArgs) -> Result<()> {
     if !(a.theta.is_finite() && (0.0..90.0).contains(&a.theta)) {
-        bail!("--theta {}: contact angle must be in [0, 90) degrees", a.theta);
+        bail!(
+            "--theta {}: contact angle must be in [0, 90) degrees",
+            a.theta
+        );
     }
     let pair = Pair {
         r1: a.r1,

@@ -4,8 +4,8 @@
 //! [`super::shoot`]); sphere 1 is the first sphere given (no reordering, so the R1 ↔ R2
 //! symmetry is a property of the solver, checked by tests).
 
-use super::shoot::Meridian;
 use super::pc_mode::RUPTURE_SLACK;
+use super::shoot::Meridian;
 use super::{pc_mode, volume_mode};
 use thiserror::Error;
 
@@ -142,9 +142,9 @@ pub fn solve_volume(pair: &Pair, volume: f64) -> Result<Bridge, BridgeError> {
             rupture: rupt * r,
         });
     }
-    let p = br
-        .at(pair.gap / r)
-        .ok_or(BridgeError::NoSolution("constant-volume branch not bracketed"))?;
+    let p = br.at(pair.gap / r).ok_or(BridgeError::NoSolution(
+        "constant-volume branch not bracketed",
+    ))?;
     Ok(to_si(pair, &p.m, p.u, rupt))
 }
 

@@ -37,21 +37,12 @@ pub enum Creation {
     Distant,
 }
 
-/// Options of the pendular extension.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Options of the pendular extension (default: θ = 0, distant creation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PendularSpec {
     /// Contact angle θ (rad).
     pub theta: f64,
     pub creation: Creation,
-}
-
-impl Default for PendularSpec {
-    fn default() -> Self {
-        PendularSpec {
-            theta: 0.0,
-            creation: Creation::Distant,
-        }
-    }
 }
 
 #[derive(Debug, Error)]
@@ -242,8 +233,8 @@ pub fn bridge_steps(
                 theta: spec.theta,
                 gamma,
             };
-            if let Some((volume, force)) =
-                bridge_at(tables, &pair, pc).map_err(|why| PendularError::Solve { i, j, pc, why })?
+            if let Some((volume, force)) = bridge_at(tables, &pair, pc)
+                .map_err(|why| PendularError::Solve { i, j, pc, why })?
             {
                 live.push(Live {
                     i,

@@ -47,7 +47,13 @@ pub fn rupture(r2: f64, theta: f64, u: f64) -> Option<Meridian> {
 
 /// A large-δ1 bound of the stable branch: the first scan angle above the maximum where
 /// D < `below` (δ1, D).
-pub fn upper_bracket(r2: f64, theta: f64, u: f64, rupt: &Meridian, below: f64) -> Option<(f64, f64)> {
+pub fn upper_bracket(
+    r2: f64,
+    theta: f64,
+    u: f64,
+    rupt: &Meridian,
+    below: f64,
+) -> Option<(f64, f64)> {
     for i in 0..SCAN_N {
         let d = scan_angle(i);
         if d <= rupt.delta1 {

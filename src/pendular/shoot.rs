@@ -104,8 +104,7 @@ fn dp_step(u: f64, s: &[f64; N], k1: &[f64; N], h: f64) -> ([f64; N], [f64; N], 
     let k7 = rhs(u, &out);
     let mut err: f64 = 0.0;
     for i in 0..N {
-        let e = h
-            * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         let sc = SHOOT_TOL * (1.0 + s[i].abs().max(out[i].abs()));
         err = err.max((e / sc).abs());
     }

@@ -251,8 +251,7 @@ impl BridgeTables {
         if spec.n_tau > MAX_TAU {
             return Err(TableError::Spec("n_tau ≤ MAX_TAU"));
         }
-        if !(spec.n_tau >= 4 && spec.u_max > 0.0 && spec.v_min > 0.0 && spec.v_max > spec.v_min)
-        {
+        if !(spec.n_tau >= 4 && spec.u_max > 0.0 && spec.v_min > 0.0 && spec.v_max > spec.v_min) {
             return Err(TableError::Spec("n_tau ≥ 4, u_max > 0, 0 < v_min < v_max"));
         }
         // r_max = 1 still needs a non-degenerate axis: extend it slightly.
@@ -325,18 +324,23 @@ impl BridgeTables {
                 Ok((d_rupt.ln(), col))
             })
             .collect();
-        let assemble = |cols: Vec<Result<Col, TableError>>,
-                        ax1: Axis|
-         -> Result<(Grid3, Grid2), TableError> {
-            let mut v = Vec::new();
-            let mut rv = Vec::new();
-            for c in cols {
-                let (d, col) = c?;
-                rv.push(d);
-                v.extend(col);
-            }
-            Ok((Grid3 { ax: [ar, ax1, at], v }, Grid2 { n1: ax1.n, v: rv }))
-        };
+        let assemble =
+            |cols: Vec<Result<Col, TableError>>, ax1: Axis| -> Result<(Grid3, Grid2), TableError> {
+                let mut v = Vec::new();
+                let mut rv = Vec::new();
+                for c in cols {
+                    let (d, col) = c?;
+                    rv.push(d);
+                    v.extend(col);
+                }
+                Ok((
+                    Grid3 {
+                        ax: [ar, ax1, at],
+                        v,
+                    },
+                    Grid2 { n1: ax1.n, v: rv },
+                ))
+            };
         let (pc, pc_rupt) = assemble(pc_cols, au)?;
         let (vol, vol_rupt) = assemble(vol_cols, av)?;
         Ok(BridgeTables {

@@ -171,7 +171,11 @@ fn correct(
         }
         let p1 = at(m1)?;
         let h1 = p1.m.volume.ln() - lnv;
-        let sl = if m1 != m0 { (h1 - h0) / (m1 - m0) } else { slope };
+        let sl = if m1 != m0 {
+            (h1 - h0) / (m1 - m0)
+        } else {
+            slope
+        };
         if h1.abs() < 1e-12 || (m1 - m0).abs() < 1e-15 {
             return Some((p1, sl));
         }
@@ -222,12 +226,15 @@ impl Branch {
             };
             if p.m.gap < last.m.gap {
                 // D passed its maximum between the point before `last` and `p`.
-                let a = if pts.len() >= 2 { pts[pts.len() - 2] } else { last };
+                let a = if pts.len() >= 2 {
+                    pts[pts.len() - 2]
+                } else {
+                    last
+                };
                 let rupt = Self::refine_max(r2, theta, lnv, &a, &p, slope)?;
                 let c = [p.q[0] - a.q[0], p.q[1] - a.q[1]];
                 let cc = c[0] * c[0] + c[1] * c[1];
-                let lam_last =
-                    ((last.q[0] - a.q[0]) * c[0] + (last.q[1] - a.q[1]) * c[1]) / cc;
+                let lam_last = ((last.q[0] - a.q[0]) * c[0] + (last.q[1] - a.q[1]) * c[1]) / cc;
                 if pts.len() >= 2 && rupt.1 < lam_last {
                     pts.pop();
                 }
@@ -287,7 +294,9 @@ impl Branch {
 
     /// The rupture bridge (first maximum of D along the branch).
     pub fn rupture(&self) -> &Point {
-        self.points.last().expect("a branch has at least its contact point")
+        self.points
+            .last()
+            .expect("a branch has at least its contact point")
     }
 
     /// The bridge of this branch at gap `gap` (clamped to ≥ 0); `None` beyond rupture.
