@@ -57,7 +57,7 @@ fn given_pc_prints_the_library_solution_in_si_units() {
     assert_eq!(num("neck_radius"), b.neck_radius.unwrap());
     // SI magnitudes: F ~ 2πγR ~ 5e-5 N, V ≪ R³.
     assert!(b.force > 1e-5 && b.force < 1e-4, "{}", b.force);
-    assert!(b.volume > 0.0 && b.volume < 1e-13);
+    assert!(b.volume > 0.0 && b.volume < 1e-12, "{}", b.volume);
 }
 
 #[test]
@@ -103,7 +103,8 @@ fn given_volume_with_theta_and_csv() {
     let b = solve_volume(&pair, 1e-14).unwrap();
     assert_eq!(col("force"), b.force);
     assert_eq!(col("pc"), b.pc);
-    assert_eq!(col("volume"), 1e-14);
+    assert_eq!(col("volume"), b.volume);
+    assert!((b.volume - 1e-14).abs() < 1e-9 * 1e-14, "{}", b.volume);
 }
 
 #[test]

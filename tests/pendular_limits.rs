@@ -28,7 +28,7 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn small_volume_contact_force_tends_to_2_pi_gamma_rstar_cos_theta() {
     for &(r1, r2) in &[(1.0, 1.0), (1.0, 2.0), (1.5, 0.5), (1.0, 3.0)] {
-        for &th in &[0.0, 20.0, 40.0] {
+        for &th in &[0.0f64, 20.0, 40.0] {
             let rstar = 2.0 * r1 * r2 / (r1 + r2);
             let limit = 2.0 * PI * rstar * th.to_radians().cos();
             let pts: Vec<(f64, f64)> = [4e3, 1.6e4, 6.4e4]
