@@ -25,7 +25,7 @@ fn setup() -> &'static Setup {
             psd: Psd::glass_beads(),
             size: SampleSize::Count(400),
             aspect: 1.0,
-            porosity: PorosityTarget::Box(0.40),
+            porosity: PorosityTarget::Box(0.42),
             on_unreachable: OnUnreachable::Fail,
         };
         let packing = packing::generate(&spec, 15).expect("packing");

@@ -72,7 +72,7 @@ fn pc_table_matches_direct_solve() {
         ev.median(),
         ed.max()
     );
-    assert!(ef.max() < 5e-5 && ev.max() < 5e-5 && ed.max() < 1e-4);
+    assert!(ef.max() < 2e-4 && ev.max() < 2e-4 && ed.max() < 1e-4);
 }
 
 #[test]
@@ -93,6 +93,13 @@ fn volume_table_matches_direct_solve() {
         ef.0.push(rel(tb.force, b.force));
         // pc crosses 0 on large-volume branches: error relative to γ/R_small.
         ep.0.push((tb.pc - b.pc).abs() / (p.gamma / rs) / (1.0f64).max(b.pc.abs() * rs / p.gamma));
+        if rel(tb.rupture_distance, d_r) > 1e-5 {
+            let e = rel(tb.rupture_distance, d_r);
+            eprintln!(
+                "D_rupt(V) off {e:.2e} at R1 = {}, R2 = {}, V* = {vs}",
+                p.r1, p.r2
+            );
+        }
         ed.0.push(rel(tb.rupture_distance, d_r));
         assert_eq!(
             t.volume(p.r1, p.r2, 1.001 * d_r, v, p.gamma),

@@ -2,8 +2,8 @@
 //! many-pairs update inside a DEM loop (research/pendular.md §6.2).
 //!
 //! Coordinates (lengths in the smaller radius R_s, γ = 1; r = R_big/R_s ∈ [1, r_max]):
-//! - imposed pressure: (ln r, asinh u, τ) with u = pc·R_s/γ ∈ [0, u_max];
-//! - constant volume: (ln r, ln V*, τ) with V* = V/R_s³ ∈ [V_min, V_max];
+//! - imposed pressure: (ρ, asinh u, τ) with ρ = √(ln r), u = pc·R_s/γ ∈ [0, u_max];
+//! - constant volume: (ρ, ln V*, τ) with V* = V/R_s³ ∈ [V_min, V_max];
 //! - τ = √(1 − D/D_rupt) ∈ [0, 1] (τ = 1 contact, τ = 0 rupture), tabulated at nodes
 //!   τ = sin(πσ/2), σ uniform (see `node_tau`). D_rupt is its own 2-D table,
 //!   so rupture is the explicit test D > D_rupt and no cell straddles it (unlike YADE's
@@ -27,7 +27,7 @@ pub struct TableSpec {
     pub theta: f64,
     /// Largest radius ratio R_big/R_small.
     pub r_max: f64,
-    /// Nodes in ln r.
+    /// Nodes in ρ = √(ln r).
     pub n_r: usize,
     /// Largest u = pc·R_s/γ of the pc table.
     pub u_max: f64,
@@ -47,7 +47,7 @@ impl Default for TableSpec {
         TableSpec {
             theta: 0.0,
             r_max: 3.0,
-            n_r: 7,
+            n_r: 9,
             u_max: 2000.0,
             n_u: 72,
             v_min: 1e-6,
@@ -226,6 +226,18 @@ fn tau_gap(tau: f64, d_rupt: f64) -> f64 {
     (1.0 - tau * tau) * d_rupt
 }
 
+/// Radius ratio of ratio-axis coordinate ρ = √(ln r).
+#[inline]
+fn ratio_of(rho: f64) -> f64 {
+    (rho * rho).exp()
+}
+
+/// Ratio-axis coordinate ρ = √(ln r) of r ≥ 1.
+#[inline]
+fn rho_of(ratio: f64) -> f64 {
+    ratio.ln().max(0.0).sqrt()
+}
+
 /// τ of table node coordinate σ ∈ [0, 1]: τ = sin(πσ/2), which clusters nodes towards contact
 /// (s = D/D_rupt = cos²(πσ/2)), where constant-volume forces are steep (F halves between
 /// s = 0 and 0.1 at V* = 10⁻⁴, research note §6.3), and is smooth at rupture.
@@ -254,9 +266,9 @@ impl BridgeTables {
         if !(spec.n_tau >= 4 && spec.u_max > 0.0 && spec.v_min > 0.0 && spec.v_max > spec.v_min) {
             return Err(TableError::Spec("n_tau ≥ 4, u_max > 0, 0 < v_min < v_max"));
         }
-        // r_max = 1 still needs a non-degenerate axis: extend it slightly.
-        let lr_hi = spec.r_max.ln().max(1e-3);
-        let ar = Axis::new(0.0, lr_hi, spec.n_r);
+        // Ratio axis ρ = √(ln r): D_rupt(V) bends sharply just above r = 1 (cubic in ln r is
+        // off by 3e-4 there, in ρ by 3e-5). r_max = 1 still needs a non-degenerate axis.
+        let ar = Axis::new(0.0, spec.r_max.ln().max(1e-6).sqrt(), spec.n_r);
         let au = Axis::new(0.0, spec.u_max.asinh(), spec.n_u);
         let av = Axis::new(spec.v_min.ln(), spec.v_max.ln(), spec.n_v);
         let at = Axis::new(0.0, 1.0, spec.n_tau);
@@ -271,7 +283,7 @@ impl BridgeTables {
         let pc_cols: Vec<Result<Col, TableError>> = nodes(spec.n_u)
             .par_iter()
             .map(|&(i, j)| {
-                let (r, u) = (ar.at(i).exp(), au.at(j).sinh());
+                let (r, u) = (ratio_of(ar.at(i)), au.at(j).sinh());
                 let err = |tau| TableError::Node {
                     mode: "pc",
                     r,
@@ -301,7 +313,7 @@ impl BridgeTables {
         let vol_cols: Vec<Result<Col, TableError>> = nodes(spec.n_v)
             .par_iter()
             .map(|&(i, j)| {
-                let (r, v) = (ar.at(i).exp(), av.at(j).exp());
+                let (r, v) = (ratio_of(ar.at(i)), av.at(j).exp());
                 let err = |tau| TableError::Node {
                     mode: "volume",
                     r,
@@ -388,7 +400,7 @@ impl BridgeTables {
     pub fn pc(&self, r1: f64, r2: f64, gap: f64, pc: f64, gamma: f64) -> Result<TableBridge, Miss> {
         let (rs, ratio, sw) = Self::norm(r1, r2);
         let u = pc * rs / gamma;
-        let (v, d) = self.lookup(&self.pc, &self.pc_rupt, ratio.ln(), u.asinh(), gap / rs)?;
+        let (v, d) = self.lookup(&self.pc, &self.pc_rupt, rho_of(ratio), u.asinh(), gap / rs)?;
         let (d1, d2) = (v[2].exp(), v[3].exp());
         let (delta1, delta2) = if sw { (d2, d1) } else { (d1, d2) };
         Ok(TableBridge {
@@ -413,7 +425,7 @@ impl BridgeTables {
     ) -> Result<TableBridge, Miss> {
         let (rs, ratio, sw) = Self::norm(r1, r2);
         let vs = volume / (rs * rs * rs);
-        let (v, d) = self.lookup(&self.vol, &self.vol_rupt, ratio.ln(), vs.ln(), gap / rs)?;
+        let (v, d) = self.lookup(&self.vol, &self.vol_rupt, rho_of(ratio), vs.ln(), gap / rs)?;
         let (d1, d2) = (v[2].exp(), v[3].exp());
         let (delta1, delta2) = if sw { (d2, d1) } else { (d1, d2) };
         Ok(TableBridge {
@@ -465,20 +477,22 @@ impl BridgeTables {
     ) -> Result<ForceCurve, Miss> {
         let (rs, ratio, _) = Self::norm(r1, r2);
         let x = (volume / (rs * rs * rs)).ln();
-        Self::curve(&self.vol, &self.vol_rupt, ratio.ln(), x, rs, gamma)
+        Self::curve(&self.vol, &self.vol_rupt, rho_of(ratio), x, rs, gamma)
     }
 
     /// [`ForceCurve`] of an imposed-pressure bridge (eq. 7.5).
     pub fn pc_curve(&self, r1: f64, r2: f64, pc: f64, gamma: f64) -> Result<ForceCurve, Miss> {
         let (rs, ratio, _) = Self::norm(r1, r2);
         let x = (pc * rs / gamma).asinh();
-        Self::curve(&self.pc, &self.pc_rupt, ratio.ln(), x, rs, gamma)
+        Self::curve(&self.pc, &self.pc_rupt, rho_of(ratio), x, rs, gamma)
     }
 
     /// Constant-volume rupture distance D_rupt(V) (m) from the table.
     pub fn rupture_volume(&self, r1: f64, r2: f64, volume: f64) -> Result<f64, Miss> {
         let (rs, ratio, _) = Self::norm(r1, r2);
-        let w0 = self.vol.ax[0].weights(ratio.ln()).ok_or(Miss::OutOfRange)?;
+        let w0 = self.vol.ax[0]
+            .weights(rho_of(ratio))
+            .ok_or(Miss::OutOfRange)?;
         let w1 = self.vol.ax[1]
             .weights((volume / (rs * rs * rs)).ln())
             .ok_or(Miss::OutOfRange)?;
@@ -488,7 +502,9 @@ impl BridgeTables {
     /// Fixed-pressure rupture distance D_rupt(pc) (m) from the table.
     pub fn rupture_pc(&self, r1: f64, r2: f64, pc: f64, gamma: f64) -> Result<f64, Miss> {
         let (rs, ratio, _) = Self::norm(r1, r2);
-        let w0 = self.pc.ax[0].weights(ratio.ln()).ok_or(Miss::OutOfRange)?;
+        let w0 = self.pc.ax[0]
+            .weights(rho_of(ratio))
+            .ok_or(Miss::OutOfRange)?;
         let w1 = self.pc.ax[1]
             .weights((pc * rs / gamma).asinh())
             .ok_or(Miss::OutOfRange)?;
