@@ -6,7 +6,10 @@
 //! - "full lookup": force, volume (pc table) or pc (volume table), filling angles and rupture
 //!   distance by the 3-D cubic lookup, every pair;
 //! - curve (re)build per pair (at creation, or when the reservoir pc changes);
-//! versus the direct Young–Laplace solve per pair (a sample).
+//!
+//! versus the direct Young–Laplace solve per pair (a sample). Times are the best wall time of
+//! `REPEAT` runs and, because the bench machine is shared, also the mean thread CPU time
+//! (utime + stime of /proc/thread-self/stat, 10 ms ticks, over all repeats).
 //!
 //! Pairs: radii uniform in [0.5, 1.5]·R̄ (ratio ≤ 3), R̄ = 0.35 mm, γ = 0.0728 N/m, random
 //! partners; reservoir p̄c = pc·D̄/γ = 10 (thesis §4.2 range); constant-volume bridges carry the
@@ -28,7 +31,7 @@ const GAMMA: f64 = 0.0728;
 const R_MEAN: f64 = 3.5e-4;
 const N_SPHERES: usize = 40_000;
 const N_PAIRS: usize = 120_000;
-const REPEAT: usize = 15;
+const REPEAT: usize = 10;
 
 struct Pairs {
     pos: Vec<[f64; 3]>,
@@ -75,24 +78,51 @@ fn setup(t: &BridgeTables, pc: f64) -> Pairs {
     p
 }
 
-fn best_of(mut f: impl FnMut() -> f64) -> (f64, f64) {
+/// CPU time of this thread (s), from /proc/thread-self/stat (Linux; NaN elsewhere).
+fn thread_cpu() -> f64 {
+    cpu("/proc/thread-self/stat")
+}
+
+/// CPU time (utime + stime, s) from a /proc stat file.
+fn cpu(path: &str) -> f64 {
+    let Ok(stat) = std::fs::read_to_string(path) else {
+        return f64::NAN;
+    };
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|x| x.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    (tick(11) + tick(12)) / 100.0
+}
+
+/// (best wall time, mean thread CPU time, last result).
+fn best_of(mut f: impl FnMut() -> f64) -> (f64, f64, f64) {
     let mut best = f64::INFINITY;
     let mut out = 0.0;
+    let c0 = thread_cpu();
     for _ in 0..REPEAT {
         let t = Instant::now();
         out = f();
         best = best.min(t.elapsed().as_secs_f64());
     }
-    (best, out)
+    (best, (thread_cpu() - c0) / REPEAT as f64, out)
 }
 
 fn main() {
     let t0 = Instant::now();
+    let c0 = cpu("/proc/self/stat");
     let t = BridgeTables::build(TableSpec::default()).expect("tables");
     println!(
-        "table build (θ = 0, r ≤ 3, default grid, {} threads): {:.2} s",
+        "table build (θ = 0, r ≤ 3, default grid, {} threads): {:.1} s wall ({:.1} s CPU, all \
+         threads)",
         rayon::current_num_threads(),
-        t0.elapsed().as_secs_f64()
+        t0.elapsed().as_secs_f64(),
+        cpu("/proc/self/stat") - c0
     );
     let pc = 10.0 * GAMMA / (2.0 * R_MEAN); // p̄c = 10
     let p = setup(&t, pc);
@@ -101,7 +131,7 @@ fn main() {
     // Per-bridge curves (creation cost measured separately).
     for mode in ["volume", "pc"] {
         let mut curves: Vec<ForceCurve> = Vec::new();
-        let (s_build, _) = best_of(|| {
+        let (s_build, c_build, _) = best_of(|| {
             curves = (0..N_PAIRS)
                 .map(|k| {
                     let (i, j) = p.ij[k];
@@ -115,7 +145,7 @@ fn main() {
                 .collect();
             curves.len() as f64
         });
-        let (s_step, alive) = best_of(|| {
+        let (s_step, c_step, alive) = best_of(|| {
             for f in force.iter_mut() {
                 *f = [0.0; 3];
             }
@@ -139,16 +169,17 @@ fn main() {
             alive as f64
         });
         println!(
-            "DEM step, {mode:>6} mode, curves: {N_PAIRS} pairs in {:.2} ms ({:.0} ns/pair), {alive} \
-             alive; curve build {:.2} ms ({:.0} ns/pair)",
+            "DEM step, {mode:>6} mode, curves: {N_PAIRS} pairs in {:.2} ms wall / {:.1} ms CPU \
+             ({:.0} ns/pair CPU), {alive} alive; curve build {:.1} ms wall / {:.1} ms CPU",
             s_step * 1e3,
-            s_step * 1e9 / N_PAIRS as f64,
+            c_step * 1e3,
+            c_step * 1e9 / N_PAIRS as f64,
             s_build * 1e3,
-            s_build * 1e9 / N_PAIRS as f64
+            c_build * 1e3
         );
     }
     for mode in ["volume", "pc"] {
-        let (s, sum) = best_of(|| {
+        let (s, c, sum) = best_of(|| {
             let mut acc = 0.0;
             for k in 0..N_PAIRS {
                 let (i, j) = p.ij[k];
@@ -165,13 +196,16 @@ fn main() {
             black_box(acc)
         });
         println!(
-            "full lookup, {mode:>6} mode: {N_PAIRS} pairs in {:.2} ms ({:.0} ns/pair) [{sum:.3e}]",
+            "full lookup, {mode:>6} mode: {N_PAIRS} pairs in {:.2} ms wall / {:.1} ms CPU \
+             ({:.0} ns/pair CPU) [{sum:.3e}]",
             s * 1e3,
-            s * 1e9 / N_PAIRS as f64
+            c * 1e3,
+            c * 1e9 / N_PAIRS as f64
         );
     }
     for mode in ["volume", "pc"] {
         let n = 30;
+        let c0 = thread_cpu();
         let start = Instant::now();
         let mut ok = 0;
         for k in 0..n {
@@ -191,10 +225,13 @@ fn main() {
             ok += r.is_ok() as usize;
         }
         let s = start.elapsed().as_secs_f64() / n as f64;
+        let c = (thread_cpu() - c0) / n as f64;
         println!(
-            "direct, {mode:>6} mode: {:.0} µs/pair ({ok}/{n} alive) → {:.0} s for {N_PAIRS} pairs",
+            "direct, {mode:>6} mode: {:.0} µs/pair wall, {:.0} µs CPU ({ok}/{n} alive) → {:.0} s \
+             CPU for {N_PAIRS} pairs",
             s * 1e6,
-            s * N_PAIRS as f64
+            c * 1e6,
+            c * N_PAIRS as f64
         );
     }
 }

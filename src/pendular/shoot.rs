@@ -130,7 +130,7 @@ pub fn shoot(r2: f64, theta: f64, u: f64, delta1: f64) -> Option<Meridian> {
     let mut g = landing_g(r2, ct, st, &s);
     // Bridge length scale: never longer than a few radii of the larger sphere.
     let s_max = 20.0 * (1.0 + r2);
-    let mut h = 0.05 * sd.min(1.0).max(1e-6);
+    let mut h = 0.05 * sd.clamp(1e-6, 1.0);
     let mut arc = 0.0;
     let mut neck: Option<f64> = None;
     let mut k1 = rhs(u, &s);
