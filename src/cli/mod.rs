@@ -1,4 +1,5 @@
 //! clap subcommands.
+mod forces_cmd;
 mod packing_cmd;
 mod run_cmd;
 mod sim_cmd;
@@ -28,6 +29,8 @@ enum Cmd {
     Network(sim_cmd::NetworkArgs),
     /// Quasi-static primary drainage of one packing: the per-step curve as CSV.
     Drain(sim_cmd::DrainArgs),
+    /// Fluid forces on every sphere and wall at one p̄c of a drainage (CSV, optional VTK).
+    Forces(forces_cmd::ForcesArgs),
     /// Run a study (default: the embedded quickstart) into a Parquet dataset; resumes.
     Run(run_cmd::RunArgs),
     /// `study check FILE` validates; `study FILE` runs and analyses.
@@ -51,6 +54,7 @@ pub fn run() -> Result<()> {
         Cmd::Run(a) => run_cmd::run(&a),
         Cmd::Network(a) => sim_cmd::network_cmd(&a),
         Cmd::Drain(a) => sim_cmd::drain_cmd(&a),
+        Cmd::Forces(a) => forces_cmd::forces_cmd(&a),
         Cmd::Study {
             cmd: Some(run_cmd::StudyCmd::Check { file }),
             ..

@@ -32,12 +32,13 @@ pub mod cell;
 pub mod csv;
 pub mod facet;
 pub mod msp;
+pub mod orient;
 mod summary;
 mod validate;
-mod vec3;
+pub(crate) mod vec3;
 pub mod walls;
 
-pub use build::{build, build_from_triangulation, classify, wall_box};
+pub use build::{build, build_from_triangulation, classify, wall_box, FACET_VERTICES};
 pub use msp::MspSolver;
 pub use summary::NetworkSummary;
 pub use validate::{validate, violations};

@@ -1,0 +1,96 @@
+//! Fluid forces on the grains (issue 12) on the real networks of 10k- and 64k-sphere packings
+//! (the YADE N4000 fixture tiled periodically and cropped, as benches/drainage.rs; with-trap,
+//! open side, the 201-step YADE schedule p̄c = 25·k/200): building the force vectors, one full
+//! evaluation, and all 201 steps (incremental, with the per-step sums; and, for comparison,
+//! 201 full evaluations). Network and drainage excluded.
+//!
+//! Run: `cargo bench --no-default-features --bench forces` (wall clock, median of repeats;
+//! set RAYON_NUM_THREADS to fix the thread count).
+
+use porestudy::drainage::{solve, DrainageSpec, Side, Trapping};
+use porestudy::mechanics::{pore_pressures, step_summaries, ForceOptions, ForceVectors};
+use porestudy::network::{self, NetworkOptions};
+use std::hint::black_box;
+use std::time::Instant;
+
+mod common;
+use common::tiled;
+
+/// Median wall-clock ms of `f` over repeats (≥ `min_reps`, until ≥ 1 s total).
+fn median_ms(mut f: impl FnMut(), min_reps: usize) -> f64 {
+    let mut t = Vec::new();
+    let start = Instant::now();
+    while t.len() < min_reps || (start.elapsed().as_secs_f64() < 1.0 && t.len() < 1000) {
+        let t0 = Instant::now();
+        f();
+        t.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn main() {
+    let base = common::fixture();
+    println!(
+        "threads: {}; times are wall-clock medians (ms)",
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:>7} {:>7} {:>9} {:>9} {:>10} {:>12} {:>12}",
+        "spheres", "pores", "build", "full", "full+p", "201 incr", "201 full"
+    );
+    for target in [10_000usize, 64_000] {
+        let p = tiled(&base, target);
+        let net = network::build(&p, &NetworkOptions::default()).expect("network");
+        let d = p.mean_diameter();
+        let ev = solve(&net, &DrainageSpec::yade(Trapping::With, Side::Open, d)).expect("drain");
+        let opts = ForceOptions::default();
+        let fv = ForceVectors::new(&net, &p.centers, &p.radii, opts).expect("fv");
+        let k = 80;
+        let pr = pore_pressures(&net, &ev, k, 0.0).expect("pressures");
+        let t_build = median_ms(
+            || {
+                black_box(ForceVectors::new(&net, &p.centers, &p.radii, opts).expect("fv"));
+            },
+            3,
+        );
+        let t_full = median_ms(
+            || {
+                black_box(fv.evaluate(&pr).expect("eval"));
+            },
+            5,
+        );
+        let t_full_p = median_ms(
+            || {
+                let pr = pore_pressures(&net, &ev, k, 0.0).expect("pressures");
+                black_box(fv.evaluate(&pr).expect("eval"));
+            },
+            5,
+        );
+        let t_incr = median_ms(
+            || {
+                black_box(step_summaries(&fv, &net, &ev, 0.0).expect("steps"));
+            },
+            3,
+        );
+        let t_all_full = median_ms(
+            || {
+                for s in 0..ev.schedule.len() {
+                    let pr = pore_pressures(&net, &ev, s, 0.0).expect("pressures");
+                    black_box(fv.evaluate(&pr).expect("eval"));
+                }
+            },
+            1,
+        );
+        println!(
+            "{:>7} {:>7} {:>9.2} {:>9.3} {:>10.3} {:>12.2} {:>12.1}",
+            p.len(),
+            net.n_pores(),
+            t_build,
+            t_full,
+            t_full_p,
+            t_incr,
+            t_all_full
+        );
+    }
+}
