@@ -354,11 +354,14 @@ fn incremental_steps_equal_full_evaluations() {
     assert!(ev.trapped_at.iter().any(|x| x.is_finite()), "the curve traps");
     let fv = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default()).unwrap();
     let p_n = 120.0; // a non-zero NW pressure exercises the p_n·U term
+    let r2max = p.radii.iter().fold(0.0f64, |m, r| m.max(r * r));
     let mut worst = 0.0f64;
     let mut n = 0;
     for_each_step(&fv, &net, &ev, p_n, |k, f| {
-        let full = totals(&fv.evaluate(&pore_pressures(&net, &ev, k, p_n).unwrap()).unwrap());
-        let scale = max_sphere_force(&full).max(1e-30);
+        let pr = pore_pressures(&net, &ev, k, p_n).unwrap();
+        let full = totals(&fv.evaluate(&pr).unwrap());
+        // rounding is relative to the terms p·u ~ |p|·r², not to the (small) net forces
+        let scale = pr.iter().fold(0.0f64, |m, x| m.max(x.abs())) * r2max;
         for v in 0..f.len() {
             worst = worst.max(norm(sub(f[v], full[v])) / scale);
         }
@@ -506,5 +509,71 @@ fn forces_match_yade_2023_at_five_pressures() {
             "p̄c {x}: YADE pressures: worst sphere {wa:.2e} (body {ba}), walls {wall:.2e}; \
              our states: {n_diff} cells differ, {n_cmp} spheres compared, worst {wb:.2e} (body {bb})"
         );
+    }
+}
+
+/// The VTK file parsed back: counts, connectivity, exact round trip of centres and forces.
+#[test]
+fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
+    let p = packing();
+    let net = yade_net(&p);
+    let ev = yade_events(&net);
+    let fv = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default()).unwrap();
+    let k = 80;
+    let f = fv.evaluate(&pore_pressures(&net, &ev, k, 0.0).unwrap()).unwrap();
+    let mut buf = Vec::new();
+    mechanics::vtk::write_phase_vtk(&mut buf, &net, &p.centers, &p.radii, &ev, k, 0.0, Some(&f))
+        .unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("# vtk DataFile"));
+    let find = |key: &str| lines.iter().position(|l| l.starts_with(key)).unwrap();
+    let ip = find("POINTS ");
+    let npts: usize = lines[ip].split_whitespace().nth(1).unwrap().parse().unwrap();
+    let pts: Vec<[f64; 3]> = lines[ip + 1..ip + 1 + npts]
+        .iter()
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    for (k, c) in p.centers.iter().enumerate() {
+        assert_eq!(pts[k], *c);
+    }
+    let ic = find("CELLS ");
+    let ncells: usize = lines[ic].split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert_eq!(ncells, net.n_pores() + p.len());
+    let mut n_wall_pts = 0;
+    for (c, l) in lines[ic + 1..ic + 1 + net.n_pores()].iter().enumerate() {
+        let v: Vec<usize> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v[0], 4);
+        for (i, &q) in v[1..].iter().enumerate() {
+            assert!(q < npts);
+            let id = net.pore_vertices[c][i];
+            if id >= WALLS {
+                assert_eq!(q, (id - WALLS) as usize);
+            } else {
+                // a wall point lies on its wall plane
+                let w = id as usize;
+                let plane = if w % 2 == 0 { net.bbox.min[w / 2] } else { net.bbox.max[w / 2] };
+                assert_eq!(pts[q][w / 2], plane);
+                n_wall_pts += 1;
+            }
+        }
+    }
+    assert_eq!(npts, p.len() + n_wall_pts);
+    let it = find("CELL_TYPES ");
+    assert!(lines[it + 1..it + 1 + net.n_pores()].iter().all(|l| *l == "10"));
+    assert!(lines[it + 1 + net.n_pores()..it + 1 + ncells].iter().all(|l| *l == "1"));
+    let is = find("SCALARS state");
+    let pc = ev.schedule.pc[k];
+    for c in 0..net.n_pores() {
+        let s: u8 = lines[is + 2 + c].parse().unwrap();
+        assert_eq!(s, ev.state(c, pc) as u8);
+    }
+    let iv = find("VECTORS F ");
+    for k in 0..p.len() {
+        let v: Vec<f64> = lines[iv + 1 + k].split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!([v[0], v[1], v[2]], f.total(k + WALLS as usize));
     }
 }

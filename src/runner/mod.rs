@@ -5,6 +5,7 @@
 //! one network per network configuration. Groups run in parallel; every output depends only on
 //! the run's spec, never on the order, the shard or the thread count.
 
+mod force_tables;
 pub mod pipeline;
 mod progress;
 pub mod slurm;

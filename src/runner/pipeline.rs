@@ -379,6 +379,15 @@ fn execute(
         crate::store::write_atomic(&dir.join(format!("{rid}_pc{pcn}.vtk")), &buf)
             .map_err(|e| e.to_string())?;
     }
+    if !obs.forces_at.is_empty() {
+        parts.extend(super::force_tables::force_tables(
+            rid,
+            p,
+            net,
+            &events,
+            &obs.forces_at,
+        )?);
+    }
     let inf = info::describe(p, 2.0);
     timings.observe = t.elapsed().as_secs_f64();
     for (table, batch) in &parts {

@@ -522,6 +522,11 @@ pub struct ObserveSection {
     /// Steps (indices into the schedule) at which layers/subdomains are recorded; default all.
     #[serde(default)]
     pub at_steps: Option<Vec<usize>>,
+    /// p̄c values (schedule values) at which the fluid force on every grain and wall is written
+    /// (`grain_forces` table); when non-empty the per-step force sums (`force_sums`) are
+    /// written too (thesis §3.3).
+    #[serde(default)]
+    pub forces_at: Vec<f64>,
 }
 
 impl Default for ObserveSection {
@@ -532,6 +537,7 @@ impl Default for ObserveSection {
             vtk_at: Vec::new(),
             pores: false,
             at_steps: None,
+            forces_at: Vec::new(),
         }
     }
 }

@@ -1,0 +1,109 @@
+//! The fluid-force tables of a run (issue 12; thesis §3.3), written when `[observe] forces_at`
+//! lists p̄c values:
+//! * `grain_forces`: per body (6 walls, then the spheres) at each requested p̄c: position,
+//!   radius, F = F^c + F^t*, F^c (pressure part) and F^t* (interfacial part), N;
+//! * `force_sums`: per schedule step (incremental, [`crate::mechanics::step_summaries`]): net
+//!   vertical force on the bottom (y_min) and top (y_max) walls, Σ F_y and Σ |F| over the
+//!   spheres, N.
+//!
+//! Forces use p_n = 0 (YADE's driver) and the default fluid area (`FluidArea::Network`).
+
+use crate::drainage::Events;
+use crate::geometry::WALLS;
+use crate::mechanics::{pore_pressures, step_summaries, ForceOptions, ForceVectors};
+use crate::network::PoreNetwork;
+use crate::packing::Packing;
+use crate::store::tables::Columns;
+use arrow_array::RecordBatch;
+
+/// Schedule step of each requested p̄c (must be a schedule value to 1e-9 relative).
+pub(crate) fn force_steps(events: &Events, forces_at: &[f64]) -> Result<Vec<usize>, String> {
+    let s = &events.schedule.pc_norm;
+    forces_at
+        .iter()
+        .map(|&x| {
+            let k = (0..s.len())
+                .min_by(|&i, &j| (s[i] - x).abs().total_cmp(&(s[j] - x).abs()))
+                .ok_or("empty schedule")?;
+            if (s[k] - x).abs() <= 1e-9 * x.abs().max(1.0) {
+                Ok(k)
+            } else {
+                Err(format!(
+                    "[observe] forces_at: p̄c {x} is not a value of the schedule (nearest {})",
+                    s[k]
+                ))
+            }
+        })
+        .collect()
+}
+
+/// The `grain_forces` and `force_sums` batches of a run.
+pub(crate) fn force_tables(
+    rid: &str,
+    p: &Packing,
+    net: &PoreNetwork,
+    events: &Events,
+    forces_at: &[f64],
+) -> Result<Vec<(&'static str, RecordBatch)>, String> {
+    let steps = force_steps(events, forces_at)?;
+    let fv = ForceVectors::new(net, &p.centers, &p.radii, ForceOptions::default())
+        .map_err(|e| format!("forces: {e}"))?;
+    let nb = fv.n_bodies();
+    let b = &net.bbox;
+    let mid = [0, 1, 2].map(|i| 0.5 * (b.min[i] + b.max[i]));
+    let mut cols: [Vec<f64>; 13] = Default::default();
+    let (mut step_c, mut body, mut kind) = (Vec::new(), Vec::new(), Vec::new());
+    let mut pcn = Vec::new();
+    for &k in &steps {
+        let pr = pore_pressures(net, events, k, 0.0).map_err(|e| format!("forces: {e}"))?;
+        let f = fv.evaluate(&pr).map_err(|e| format!("forces: {e}"))?;
+        for v in 0..nb {
+            let (pos, r) = if v < WALLS as usize {
+                let mut c = mid;
+                c[v / 2] = if v % 2 == 0 { b.min[v / 2] } else { b.max[v / 2] };
+                (c, 0.0)
+            } else {
+                (p.centers[v - WALLS as usize], p.radii[v - WALLS as usize])
+            };
+            let (t, fc, ft) = (f.total(v), f.pressure[v], f.interfacial[v]);
+            let row = [
+                pos[0], pos[1], pos[2], r, t[0], t[1], t[2], fc[0], fc[1], fc[2], ft[0], ft[1],
+                ft[2],
+            ];
+            for (c, x) in cols.iter_mut().zip(row) {
+                c.push(x);
+            }
+            step_c.push(k as u32);
+            pcn.push(events.schedule.pc_norm[k]);
+            body.push(v as u32);
+            kind.push(if v < WALLS as usize { "wall" } else { "sphere" }.to_string());
+        }
+    }
+    let names = [
+        "x", "y", "z", "r", "fx", "fy", "fz", "fcx", "fcy", "fcz", "ftx", "fty", "ftz",
+    ];
+    let mut g = Columns::new()
+        .str_const("run_id", rid, body.len())
+        .u32("step", step_c)
+        .f64("pc_norm", pcn)
+        .u32("body_id", body)
+        .str("kind", kind);
+    for (name, c) in names.into_iter().zip(cols) {
+        g = g.f64(name, c);
+    }
+    let grain = g.finish().map_err(|e| format!("grain_forces table: {e}"))?;
+    let sums = step_summaries(&fv, net, events, 0.0).map_err(|e| format!("forces: {e}"))?;
+    let n = sums.len();
+    let sums = Columns::new()
+        .str_const("run_id", rid, n)
+        .u32("step", sums.iter().map(|s| s.step as u32).collect())
+        .f64("pc", sums.iter().map(|s| s.pc).collect())
+        .f64("pc_norm", events.schedule.pc_norm.clone())
+        .f64("f_bottom_y", sums.iter().map(|s| s.wall[2][1]).collect())
+        .f64("f_top_y", sums.iter().map(|s| s.wall[3][1]).collect())
+        .f64("spheres_fy", sums.iter().map(|s| s.spheres_sum[1]).collect())
+        .f64("spheres_abs_sum", sums.iter().map(|s| s.spheres_abs_sum).collect())
+        .finish()
+        .map_err(|e| format!("force_sums table: {e}"))?;
+    Ok(vec![("grain_forces", grain), ("force_sums", sums)])
+}
