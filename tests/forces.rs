@@ -20,8 +20,10 @@ const GAMMA: f64 = 0.0728;
 const DUMPS: [(&str, usize); 5] = [("5", 40), ("8.5", 68), ("10", 80), ("12", 96), ("25", 200)];
 
 fn packing() -> Packing {
-    porestudy::packing::io::read(std::path::Path::new(&format!("{FIX}yade/packing_N1000.txt")))
-        .unwrap()
+    porestudy::packing::io::read(std::path::Path::new(&format!(
+        "{FIX}yade/packing_N1000.txt"
+    )))
+    .unwrap()
 }
 
 fn yade_net(p: &Packing) -> PoreNetwork {
@@ -117,12 +119,19 @@ fn cell_map(net: &PoreNetwork, cells: &[[u32; 4]]) -> Vec<usize> {
     assert_eq!(ours.len(), cells.len(), "same number of cells");
     cells
         .iter()
-        .map(|v| *ours.get(&sorted4(*v)).expect("YADE cell not in our network"))
+        .map(|v| {
+            *ours
+                .get(&sorted4(*v))
+                .expect("YADE cell not in our network")
+        })
         .collect()
 }
 
 fn max_sphere_force(f: &[[f64; 3]]) -> f64 {
-    f[WALLS as usize..].iter().map(|x| norm(*x)).fold(0.0, f64::max)
+    f[WALLS as usize..]
+        .iter()
+        .map(|x| norm(*x))
+        .fold(0.0, f64::max)
 }
 
 fn totals(f: &BodyForces) -> Vec<[f64; 3]> {
@@ -134,8 +143,13 @@ fn uniform_pressure_gives_zero_on_spheres_and_p_area_on_walls() {
     let p = packing();
     let net = yade_net(&p);
     for mode in [FluidArea::Network, FluidArea::Yade] {
-        let fv = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions { fluid_area: mode })
-            .unwrap();
+        let fv = ForceVectors::new(
+            &net,
+            &p.centers,
+            &p.radii,
+            ForceOptions { fluid_area: mode },
+        )
+        .unwrap();
         let p0 = -1000.0;
         let f = fv.evaluate(&vec![p0; net.n_pores()]).unwrap();
         let mut worst = 0.0f64;
@@ -236,7 +250,11 @@ fn single_interface_pulls_toward_the_water_with_dp_times_area() {
         let fv = ForceVectors::new(&net, &c, &r, ForceOptions::default()).unwrap();
         // W pore (p_w) is the one whose apex is sphere 4 (below), NW pore (p_n = 0) above
         let (p_n, p_w) = (0.0, -250.0);
-        let w_pore = net.pore_vertices.iter().position(|v| v.contains(&(4 + WALLS))).unwrap();
+        let w_pore = net
+            .pore_vertices
+            .iter()
+            .position(|v| v.contains(&(4 + WALLS)))
+            .unwrap();
         let mut pr = vec![p_n; 2];
         pr[w_pore] = p_w;
         let f = fv.evaluate(&pr).unwrap();
@@ -244,9 +262,19 @@ fn single_interface_pulls_toward_the_water_with_dp_times_area() {
         let q = |k: usize| c[k];
         let nraw = {
             let (a, b) = (sub(q(1), q(0)), sub(q(2), q(0)));
-            [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
         };
-        let s = if nraw.iter().zip(sub(q(4), q(0))).map(|(a, b)| a * b).sum::<f64>() > 0.0 {
+        let s = if nraw
+            .iter()
+            .zip(sub(q(4), q(0)))
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            > 0.0
+        {
             1.0
         } else {
             -1.0
@@ -264,7 +292,10 @@ fn single_interface_pulls_toward_the_water_with_dp_times_area() {
         }
         let dp = p_n - p_w;
         for k in 0..3 {
-            assert!((sum[k] - dp * area * n_w[k]).abs() <= 1e-12 * dp * area, "swap {swap}");
+            assert!(
+                (sum[k] - dp * area * n_w[k]).abs() <= 1e-12 * dp * area,
+                "swap {swap}"
+            );
             let af = net.throat_void_area[0];
             assert!((sum_t[k] - dp * af * n_w[k]).abs() <= 1e-12 * dp * area);
         }
@@ -299,8 +330,14 @@ fn mirror_packing_mirrors_the_forces() {
     let fb = ForceVectors::new(&nb, &m.centers, &m.radii, opts).unwrap();
     let mut worst = 0.0f64;
     for (_, k) in DUMPS {
-        let a = totals(&fa.evaluate(&pore_pressures(&na, &ea, k, 0.0).unwrap()).unwrap());
-        let b = totals(&fb.evaluate(&pore_pressures(&nb, &eb, k, 0.0).unwrap()).unwrap());
+        let a = totals(
+            &fa.evaluate(&pore_pressures(&na, &ea, k, 0.0).unwrap())
+                .unwrap(),
+        );
+        let b = totals(
+            &fb.evaluate(&pore_pressures(&nb, &eb, k, 0.0).unwrap())
+                .unwrap(),
+        );
         let scale = max_sphere_force(&a);
         for v in 0..a.len() {
             // walls 0 ↔ 1 swap under x → −x
@@ -329,9 +366,11 @@ fn thread_count_does_not_change_a_bit() {
             .build()
             .unwrap()
             .install(|| {
-                let fv = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default())
+                let fv =
+                    ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default()).unwrap();
+                let full = fv
+                    .evaluate(&pore_pressures(&net, &ev, 80, 0.0).unwrap())
                     .unwrap();
-                let full = fv.evaluate(&pore_pressures(&net, &ev, 80, 0.0).unwrap()).unwrap();
                 let mut bits = Vec::new();
                 for_each_step(&fv, &net, &ev, 0.0, |_, f| {
                     bits.extend(f.iter().flatten().map(|x| x.to_bits()));
@@ -351,7 +390,10 @@ fn incremental_steps_equal_full_evaluations() {
     let p = packing();
     let net = yade_net(&p);
     let ev = yade_events(&net);
-    assert!(ev.trapped_at.iter().any(|x| x.is_finite()), "the curve traps");
+    assert!(
+        ev.trapped_at.iter().any(|x| x.is_finite()),
+        "the curve traps"
+    );
     let fv = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default()).unwrap();
     let p_n = 120.0; // a non-zero NW pressure exercises the p_n·U term
     let r2max = p.radii.iter().fold(0.0f64, |m, r| m.max(r * r));
@@ -423,6 +465,8 @@ fn force_vectors_match_yades_per_cell() {
         .map(|r| [0, 1, 2, 3].map(|k| r[i_v0 + 4 * k].parse().unwrap()))
         .collect();
     let map = cell_map(&net, &verts);
+    let fv_net = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default()).unwrap();
+    let (mut worst_closure_net, mut n_open) = (0.0f64, 0);
     // worst deviation per number of wall vertices, relative to the cell's largest |u|
     let mut worst = [(0.0f64, 0usize); 4];
     let mut scale_all = 0.0f64;
@@ -444,11 +488,42 @@ fn force_vectors_match_yades_per_cell() {
         if rel > worst[nw].0 {
             worst[nw] = (rel, cell);
         }
-        if [3968, 2416].contains(&cell) {
-            eprintln!("YADE defect cell {cell}: |Δu|/max|u| = {rel:.3e}");
+        // closure Σ_k u(c, v_k): YADE's (columns sum_x..z) against ours in both modes
+        let sum_y: [f64; 3] = [0, 1, 2].map(|i| row[col(&h, "sum_x") + i].parse().unwrap());
+        let mut sum_o = [0.0; 3];
+        let mut sum_n = [0.0; 3];
+        for k in 0..4 {
+            let (a, b) = (fv.u(c, k), fv_net.u(c, k));
+            for i in 0..3 {
+                sum_o[i] += a[i];
+                sum_n[i] += b[i];
+            }
+        }
+        worst_closure_net = worst_closure_net.max(norm(sum_n));
+        if norm(sum_y) > 1e-12 {
+            // YADE's non-closing cells: the S0 term of its fluid area, reproduced in Yade mode
+            eprintln!(
+                "cell {cell}: YADE closure {:.4e}, ours (Yade area) {:.4e}, ours (Network) {:.1e}, |Δu|/max|u| {rel:.1e}",
+                norm(sum_y),
+                norm(sum_o),
+                norm(sum_n)
+            );
+            assert!(norm(sub(sum_o, sum_y)) <= 1e-3 * norm(sum_y), "cell {cell}");
+            n_open += 1;
         }
     }
-    eprintln!("per-cell u: worst relative deviation by wall count {worst:?}");
+    eprintln!("per-cell u: worst relative deviation (value, YADE cell) by wall count {worst:?}");
+    eprintln!("Network-mode closure: worst |Σ_k u| = {worst_closure_net:.1e} N/Pa");
+    // interior cells: same formulas, rounding only; wall cells: plane walls vs huge spheres
+    assert!(worst[0].0 <= 1e-11, "interior cells {:?}", worst[0]);
+    for w in 1..4 {
+        assert!(worst[w].0 <= 2e-5, "cells with {w} walls {:?}", worst[w]);
+    }
+    assert_eq!(n_open, 4, "YADE lists four non-closing cells");
+    assert!(
+        worst_closure_net <= 1e-12 * scale_all,
+        "{worst_closure_net:e}"
+    );
 }
 
 /// Forces at the five YADE dumps: (a) YADE's cell pressures on our force vectors, (b) our own
@@ -487,11 +562,18 @@ fn forces_match_yade_2023_at_five_pressures() {
         let n_diff = same.iter().filter(|s| !**s).count();
         let fb = totals(&fv.evaluate(&ours).unwrap());
         let (mut wa, mut wb, mut ba, mut bb) = (0.0f64, 0.0f64, 0, 0);
-        let mut n_cmp = 0;
+        let (mut wi, mut n_cmp) = (0.0f64, 0);
         for v in WALLS as usize..yf.len() {
             let da = norm(sub(fa[v], yf[v])) / scale;
             if da > wa {
                 (wa, ba) = (da, v);
+            }
+            let interior = fv
+                .incidences(v)
+                .iter()
+                .all(|&e| net.pore_walls[e as usize / 4] == 0);
+            if interior {
+                wi = wi.max(da);
             }
             if fv.incidences(v).iter().all(|&e| same[e as usize / 4]) {
                 n_cmp += 1;
@@ -506,9 +588,18 @@ fn forces_match_yade_2023_at_five_pressures() {
             wall = wall.max(norm(sub(fa[w], yf[w])) / norm(yf[w]));
         }
         eprintln!(
-            "p̄c {x}: YADE pressures: worst sphere {wa:.2e} (body {ba}), walls {wall:.2e}; \
-             our states: {n_diff} cells differ, {n_cmp} spheres compared, worst {wb:.2e} (body {bb})"
+            "p̄c {x}: YADE pressures: worst sphere {wa:.2e} (body {ba}), spheres off the walls \
+             {wi:.2e}, walls {wall:.2e}; our states: {n_diff} cells differ, {n_cmp} spheres \
+             compared, worst {wb:.2e} (body {bb})"
         );
+        // spheres: 1e-6·max|F| (the worst touch a wall: wall-cell geometry differs ~1e-5);
+        // spheres whose cells have no wall vertex: rounding only; walls: 1e-3 relative
+        assert!(wa <= 1e-6 && wb <= 1e-6, "p̄c {x}: {wa:e} / {wb:e}");
+        assert!(wi <= 1e-10, "p̄c {x}: interior spheres {wi:e}");
+        assert!(wall <= 1e-3, "p̄c {x}: walls {wall:e}");
+        // our drainage reproduces YADE's pore states exactly at these pressures
+        assert_eq!(n_diff, 0, "p̄c {x}");
+        assert_eq!(n_cmp, 1000);
     }
 }
 
@@ -520,7 +611,9 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
     let ev = yade_events(&net);
     let fv = ForceVectors::new(&net, &p.centers, &p.radii, ForceOptions::default()).unwrap();
     let k = 80;
-    let f = fv.evaluate(&pore_pressures(&net, &ev, k, 0.0).unwrap()).unwrap();
+    let f = fv
+        .evaluate(&pore_pressures(&net, &ev, k, 0.0).unwrap())
+        .unwrap();
     let mut buf = Vec::new();
     mechanics::vtk::write_phase_vtk(&mut buf, &net, &p.centers, &p.radii, &ev, k, 0.0, Some(&f))
         .unwrap();
@@ -529,7 +622,12 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
     assert!(lines[0].starts_with("# vtk DataFile"));
     let find = |key: &str| lines.iter().position(|l| l.starts_with(key)).unwrap();
     let ip = find("POINTS ");
-    let npts: usize = lines[ip].split_whitespace().nth(1).unwrap().parse().unwrap();
+    let npts: usize = lines[ip]
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
     let pts: Vec<[f64; 3]> = lines[ip + 1..ip + 1 + npts]
         .iter()
         .map(|l| {
@@ -541,7 +639,12 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
         assert_eq!(pts[k], *c);
     }
     let ic = find("CELLS ");
-    let ncells: usize = lines[ic].split_whitespace().nth(1).unwrap().parse().unwrap();
+    let ncells: usize = lines[ic]
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert_eq!(ncells, net.n_pores() + p.len());
     let mut n_wall_pts = 0;
     for (c, l) in lines[ic + 1..ic + 1 + net.n_pores()].iter().enumerate() {
@@ -555,7 +658,11 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
             } else {
                 // a wall point lies on its wall plane
                 let w = id as usize;
-                let plane = if w % 2 == 0 { net.bbox.min[w / 2] } else { net.bbox.max[w / 2] };
+                let plane = if w % 2 == 0 {
+                    net.bbox.min[w / 2]
+                } else {
+                    net.bbox.max[w / 2]
+                };
                 assert_eq!(pts[q][w / 2], plane);
                 n_wall_pts += 1;
             }
@@ -563,8 +670,12 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
     }
     assert_eq!(npts, p.len() + n_wall_pts);
     let it = find("CELL_TYPES ");
-    assert!(lines[it + 1..it + 1 + net.n_pores()].iter().all(|l| *l == "10"));
-    assert!(lines[it + 1 + net.n_pores()..it + 1 + ncells].iter().all(|l| *l == "1"));
+    assert!(lines[it + 1..it + 1 + net.n_pores()]
+        .iter()
+        .all(|l| *l == "10"));
+    assert!(lines[it + 1 + net.n_pores()..it + 1 + ncells]
+        .iter()
+        .all(|l| *l == "1"));
     let is = find("SCALARS state");
     let pc = ev.schedule.pc[k];
     for c in 0..net.n_pores() {
@@ -573,7 +684,10 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
     }
     let iv = find("VECTORS F ");
     for k in 0..p.len() {
-        let v: Vec<f64> = lines[iv + 1 + k].split_whitespace().map(|x| x.parse().unwrap()).collect();
+        let v: Vec<f64> = lines[iv + 1 + k]
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
         assert_eq!([v[0], v[1], v[2]], f.total(k + WALLS as usize));
     }
 }

@@ -5,29 +5,64 @@ use porestudy::runner::{self, ProgressMode, RunOptions};
 use porestudy::study::Study;
 use std::path::Path;
 
-fn read_table(dir: &Path) -> RecordBatch {
+/// The batches of the single part file in `dir`.
+fn read_table(dir: &Path) -> Vec<RecordBatch> {
     let mut batches = Vec::new();
+    let mut files = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let path = e.unwrap().path();
         if path.extension().is_some_and(|x| x == "parquet") {
             let f = std::fs::File::open(&path).unwrap();
-            let r = ParquetRecordBatchReaderBuilder::try_new(f).unwrap().build().unwrap();
+            let r = ParquetRecordBatchReaderBuilder::try_new(f)
+                .unwrap()
+                .build()
+                .unwrap();
             batches.extend(r.map(|b| b.unwrap()));
+            files += 1;
         }
     }
-    assert_eq!(batches.len(), 1, "{}", dir.display());
-    batches.pop().unwrap()
+    assert_eq!(files, 1, "{}", dir.display());
+    batches
 }
 
-fn f64s(b: &RecordBatch, name: &str) -> Vec<f64> {
-    let a = b.column_by_name(name).unwrap();
-    let a = a.as_any().downcast_ref::<Float64Array>().unwrap();
-    (0..a.len()).map(|i| a.value(i)).collect()
+fn rows(b: &[RecordBatch]) -> usize {
+    b.iter().map(|x| x.num_rows()).sum()
+}
+
+fn f64s(b: &[RecordBatch], name: &str) -> Vec<f64> {
+    b.iter()
+        .flat_map(|x| {
+            let a = x.column_by_name(name).unwrap();
+            let a = a.as_any().downcast_ref::<Float64Array>().unwrap().clone();
+            (0..a.len()).map(move |i| a.value(i))
+        })
+        .collect()
+}
+
+fn u32s(b: &[RecordBatch], name: &str) -> Vec<u32> {
+    b.iter()
+        .flat_map(|x| {
+            let a = x.column_by_name(name).unwrap();
+            let a = a.as_any().downcast_ref::<UInt32Array>().unwrap().clone();
+            (0..a.len()).map(move |i| a.value(i))
+        })
+        .collect()
+}
+
+fn strs(b: &[RecordBatch], name: &str) -> Vec<String> {
+    b.iter()
+        .flat_map(|x| {
+            let a = x.column_by_name(name).unwrap();
+            let a = a.as_any().downcast_ref::<StringArray>().unwrap().clone();
+            (0..a.len()).map(move |i| a.value(i).to_string())
+        })
+        .collect()
 }
 
 #[test]
 fn study_writes_grain_forces_and_step_sums() {
-    let text = "name = \"forces\"\n[packing]\nfiles = [\"tests/fixtures/yade/packing_N1000.txt\"]\n\
+    let text =
+        "name = \"forces\"\n[packing]\nfiles = [\"tests/fixtures/yade/packing_N1000.txt\"]\n\
                 [observe]\nlayers = 0\nforces_at = [8.5, 25]\n";
     let s = Study::parse(text, "forces.toml", Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
     let out = tempfile::tempdir().unwrap();
@@ -43,14 +78,11 @@ fn study_writes_grain_forces_and_step_sums() {
     let g = read_table(&out.path().join("forces/grain_forces"));
     let sums = read_table(&out.path().join("forces/force_sums"));
     let nb = 6 + 1000;
-    assert_eq!(g.num_rows(), 2 * nb);
-    assert_eq!(sums.num_rows(), 201);
-    let step = g.column_by_name("step").unwrap();
-    let step = step.as_any().downcast_ref::<UInt32Array>().unwrap();
-    let kind = g.column_by_name("kind").unwrap();
-    let kind = kind.as_any().downcast_ref::<StringArray>().unwrap();
-    assert_eq!((step.value(0), step.value(nb)), (68, 200));
-    assert_eq!((kind.value(5), kind.value(6)), ("wall", "sphere"));
+    assert_eq!(rows(&g), 2 * nb);
+    assert_eq!(rows(&sums), 201);
+    let (step, kind) = (u32s(&g, "step"), strs(&g, "kind"));
+    assert_eq!((step[0], step[nb]), (68, 200));
+    assert_eq!((kind[5].as_str(), kind[6].as_str()), ("wall", "sphere"));
     let (fy, fcy, fty) = (f64s(&g, "fy"), f64s(&g, "fcy"), f64s(&g, "fty"));
     let (bottom, top, sph) = (
         f64s(&sums, "f_bottom_y"),

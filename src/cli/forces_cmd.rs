@@ -133,13 +133,15 @@ pub fn forces_cmd(a: &ForcesArgs) -> Result<()> {
     let f = fv.evaluate(&pr)?;
     let b = &net.bbox;
     let mid = [0, 1, 2].map(|i| 0.5 * (b.min[i] + b.max[i]));
-    let mut out = String::from(
-        "id,kind,x,y,z,r,fx,fy,fz,fcx,fcy,fcz,ftx,fty,ftz\n",
-    );
+    let mut out = String::from("id,kind,x,y,z,r,fx,fy,fz,fcx,fcy,fcz,ftx,fty,ftz\n");
     for v in 0..f.n_bodies() {
         let (kind, pos, r) = if v < WALLS as usize {
             let mut c = mid;
-            c[v / 2] = if v % 2 == 0 { b.min[v / 2] } else { b.max[v / 2] };
+            c[v / 2] = if v % 2 == 0 {
+                b.min[v / 2]
+            } else {
+                b.max[v / 2]
+            };
             ("wall", c, 0.0)
         } else {
             let k = v - WALLS as usize;

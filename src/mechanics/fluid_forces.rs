@@ -23,13 +23,17 @@
 //!
 //! # Differences from YADE 2023.02a (`computeFacetPoreForcesWithCache`, `fluidForce`)
 //! * **Orientation**: by the exact orientation of the cell ([`crate::network::orient`]), not
-//!   by power centres. YADE's rule gives both sides of a facet the same sign when the power
-//!   centres are nearly coplanar with it (fixture cells 3968/2416, facet {884, 448, 969}: the
-//!   facet does not cancel, ±1.585e-9 N/Pa); there we differ from YADE by design.
+//!   by power centres: YADE's rule can flip a facet of an obtuse or sliver cell whose power
+//!   centre lies outside it (research note §7.8). On the N1000 fixture no facet is flipped:
+//!   every cell's u equals YADE's (tests/forces.rs).
 //! * **Fluid area**: default [`FluidArea::Network`] = a − Σσ (the network's void area), so that
-//!   a W/NW facet transmits exactly (p_n − p_w)·a. [`FluidArea::Yade`] uses YADE's
-//!   |a − Σσ + S0| (the overlap correction counts the segment of a sphere crossing the
-//!   opposite edge, which the sector term still counts as solid).
+//!   a W/NW facet transmits exactly (p_n − p_w)·a and every pore's vectors close
+//!   (Σ_v u(c, v) = 0). [`FluidArea::Yade`] uses YADE's |a − Σσ + S0|: the overlap correction
+//!   S0 (the segment of a sphere crossing the opposite edge) enters the fluid area while the
+//!   sector term still counts it as solid, so a facet with S0 > 0 transmits Δp·(a + S0) and its
+//!   two pores do not close (±S0·n). This — not an orientation flip — is the non-closure of the
+//!   fixture cells 3968/2416 (facet {884, 448, 969}, S0 = 1.585e-9 m²) and 3087/1226: our Yade
+//!   mode reproduces it, the Network mode has closure 0.
 //! * YADE leaves A_f = 0 when the two power centres coincide; we do not.
 //! * Wall facets use the plane-limit geometry of `network` (YADE's huge wall spheres):
 //!   footprints tile each wall exactly; wall-cell quantities differ from YADE by ~1e-4.
@@ -39,9 +43,9 @@
 
 use super::ForceError;
 use crate::geometry::WALLS;
-use crate::network::FACET_VERTICES;
 use crate::network::orient::{inward, throat_normals};
 use crate::network::walls::Walls;
+use crate::network::FACET_VERTICES;
 use crate::network::{PoreNetwork, NO_THROAT};
 use rayon::prelude::*;
 
@@ -75,6 +79,8 @@ pub struct ForceVectors {
     /// index, in ascending order.
     pub inc_offsets: Vec<u32>,
     pub inc: Vec<u32>,
+    /// The pores' vertex ids (a copy of `pore_vertices`).
+    pub vertices: Vec<[u32; 4]>,
 }
 
 /// Forces per body (vertex id order: walls 0–5, then the spheres), N.
@@ -127,7 +133,11 @@ impl ForceVectors {
             ("pore_walls", network.pore_walls.len()),
         ] {
             if len != n {
-                return Err(ForceError::Column { name, len, expected: n });
+                return Err(ForceError::Column {
+                    name,
+                    len,
+                    expected: n,
+                });
             }
         }
         for (name, len) in [
@@ -138,11 +148,20 @@ impl ForceVectors {
             ("throat_solid_length", network.throat_solid_length.len()),
         ] {
             if len != nt {
-                return Err(ForceError::Column { name, len, expected: nt });
+                return Err(ForceError::Column {
+                    name,
+                    len,
+                    expected: nt,
+                });
             }
         }
         let nv = network.n_spheres + WALLS as usize;
-        if let Some(v) = network.pore_vertices.iter().flatten().find(|&&v| v as usize >= nv) {
+        if let Some(v) = network
+            .pore_vertices
+            .iter()
+            .flatten()
+            .find(|&&v| v as usize >= nv)
+        {
             return Err(ForceError::Invalid(format!("vertex id {v} out of range")));
         }
         let tn = throat_normals(network, centers, radii);
@@ -218,6 +237,7 @@ impl ForceVectors {
             ut,
             inc_offsets,
             inc,
+            vertices: network.pore_vertices.clone(),
         })
     }
 
@@ -239,9 +259,12 @@ impl ForceVectors {
         [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
     }
 
-    /// Full evaluation F_v = Σ_c p_c·u(c, v) for every body (eq. 3.19): a gather per body over
-    /// its incidences in ascending pore order, parallel over bodies, so the result does not
-    /// depend on the thread count.
+    /// Full evaluation F_v = Σ_c p_c·u(c, v) for every body (eq. 3.19): one pass over the
+    /// pores in ascending order scattering into their four bodies, so every body sums its
+    /// terms in ascending pore order (the same order as a gather over [`Self::incidences`])
+    /// and the result does not depend on the thread count. Serial: the u columns are read
+    /// sequentially and the force columns stay in cache, which beats a parallel gather whose
+    /// per-body incidences jump through the pore columns (benches/forces.rs).
     pub fn evaluate(&self, pressures: &[f64]) -> Result<BodyForces, ForceError> {
         if pressures.len() != self.n_pores() {
             return Err(ForceError::Column {
@@ -253,19 +276,14 @@ impl ForceVectors {
         let nb = self.n_bodies();
         let mut pressure = vec![[0.0; 3]; nb];
         let mut interfacial = vec![[0.0; 3]; nb];
-        pressure
-            .par_iter_mut()
-            .zip(interfacial.par_iter_mut())
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(v, (fc, ft))| {
-                for &e in self.incidences(v) {
-                    let (c, i) = (e as usize / 4, e as usize % 4);
-                    let p = pressures[c];
-                    axpy(fc, p, self.uc[c][i]);
-                    axpy(ft, p, self.ut[c][i]);
-                }
-            });
+        for (c, &p) in pressures.iter().enumerate() {
+            let cell = &self.vertices[c];
+            for i in 0..4 {
+                let v = cell[i] as usize;
+                axpy(&mut pressure[v], p, self.uc[c][i]);
+                axpy(&mut interfacial[v], p, self.ut[c][i]);
+            }
+        }
         Ok(BodyForces {
             pressure,
             interfacial,

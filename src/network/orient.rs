@@ -9,9 +9,8 @@
 //! vertex j, vertices `FACET_VERTICES[j]` in that order) the vector N = (b − a) × (c − a)
 //! therefore points into the cell for j = 1, 3 and out of it for j = 0, 2 ([`FACET_SIGN`]).
 //! This is the "side of the opposite vertex" rule, decided exactly instead of by the sign of a
-//! rounded dot product. YADE orients by the power centres (S·(c_nb − c_cell) ≤ 0): when the two
-//! power centres are nearly coplanar with the facet both sides can get the same sign, and the
-//! facet then fails to cancel (research note §7.8; fixture cells 3968/2416).
+//! rounded dot product. YADE orients by the power centres (S·(c_nb − c_cell) ≤ 0), which can
+//! flip the normal of a facet of an obtuse or sliver cell (research note §7.8).
 //!
 //! The plane limit of N (the wall-sphere centre C = X − R_f·n_w, R_f → ∞, n_w inward):
 //! * 0 walls: N = ½(b − a) × (c − a), the triangle.

@@ -60,7 +60,11 @@ pub(crate) fn force_tables(
         for v in 0..nb {
             let (pos, r) = if v < WALLS as usize {
                 let mut c = mid;
-                c[v / 2] = if v % 2 == 0 { b.min[v / 2] } else { b.max[v / 2] };
+                c[v / 2] = if v % 2 == 0 {
+                    b.min[v / 2]
+                } else {
+                    b.max[v / 2]
+                };
                 (c, 0.0)
             } else {
                 (p.centers[v - WALLS as usize], p.radii[v - WALLS as usize])
@@ -101,8 +105,14 @@ pub(crate) fn force_tables(
         .f64("pc_norm", events.schedule.pc_norm.clone())
         .f64("f_bottom_y", sums.iter().map(|s| s.wall[2][1]).collect())
         .f64("f_top_y", sums.iter().map(|s| s.wall[3][1]).collect())
-        .f64("spheres_fy", sums.iter().map(|s| s.spheres_sum[1]).collect())
-        .f64("spheres_abs_sum", sums.iter().map(|s| s.spheres_abs_sum).collect())
+        .f64(
+            "spheres_fy",
+            sums.iter().map(|s| s.spheres_sum[1]).collect(),
+        )
+        .f64(
+            "spheres_abs_sum",
+            sums.iter().map(|s| s.spheres_abs_sum).collect(),
+        )
         .finish()
         .map_err(|e| format!("force_sums table: {e}"))?;
     Ok(vec![("grain_forces", grain), ("force_sums", sums)])
