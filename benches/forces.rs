@@ -16,27 +16,48 @@ use std::time::Instant;
 mod common;
 use common::tiled;
 
-/// Median wall-clock ms of `f` over repeats (≥ `min_reps`, until ≥ 1 s total).
-fn median_ms(mut f: impl FnMut(), min_reps: usize) -> f64 {
+/// Process CPU time (user + system, all threads) in ms from /proc/self/stat (10 ms ticks):
+/// on a shared, overloaded machine this measures our work rather than the wait for a core.
+fn cpu_ms() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (u, k): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
+    Some((u + k) * 10.0)
+}
+
+/// (median wall-clock ms, mean CPU ms) of `f` over repeats (≥ `min_reps`, and until ≥ 1 s
+/// wall and ≥ 500 ms CPU, at most 2000 calls).
+fn median_ms(mut f: impl FnMut(), min_reps: usize) -> (f64, f64) {
     let mut t = Vec::new();
     let start = Instant::now();
-    while t.len() < min_reps || (start.elapsed().as_secs_f64() < 1.0 && t.len() < 1000) {
+    let c0 = cpu_ms();
+    loop {
+        let cpu = cpu_ms()
+            .zip(c0)
+            .map(|(a, b)| a - b)
+            .unwrap_or(f64::INFINITY);
+        let enough = t.len() >= min_reps && start.elapsed().as_secs_f64() >= 1.0 && cpu >= 500.0;
+        if enough || t.len() >= 2000 {
+            break;
+        }
         let t0 = Instant::now();
         f();
         t.push(t0.elapsed().as_secs_f64() * 1e3);
     }
+    let cpu = cpu_ms().zip(c0).map(|(a, b)| (a - b) / t.len() as f64);
     t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    (t[t.len() / 2], cpu.unwrap_or(f64::NAN))
 }
 
 fn main() {
     let base = common::fixture();
     println!(
-        "threads: {}; times are wall-clock medians (ms)",
+        "threads: {}; each cell: wall-clock median ms / mean process CPU ms per call",
         rayon::current_num_threads()
     );
     println!(
-        "{:>7} {:>7} {:>9} {:>9} {:>10} {:>12} {:>12}",
+        "{:>7} {:>7} {:>13} {:>13} {:>13} {:>15} {:>17}",
         "spheres", "pores", "build", "full", "full+p", "201 incr", "201 full"
     );
     for target in [10_000usize, 64_000] {
@@ -82,15 +103,16 @@ fn main() {
             },
             1,
         );
+        let c = |x: (f64, f64)| format!("{:.2}/{:.2}", x.0, x.1);
         println!(
-            "{:>7} {:>7} {:>9.2} {:>9.3} {:>10.3} {:>12.2} {:>12.1}",
+            "{:>7} {:>7} {:>13} {:>13} {:>13} {:>15} {:>17}",
             p.len(),
             net.n_pores(),
-            t_build,
-            t_full,
-            t_full_p,
-            t_incr,
-            t_all_full
+            c(t_build),
+            c(t_full),
+            c(t_full_p),
+            c(t_incr),
+            c(t_all_full)
         );
     }
 }

@@ -2,6 +2,8 @@
 //! agreement with YADE 2023.02a's `fluidForce` on the frozen N1000 fixture packing
 //! (tests/fixtures/yade-mech/README.md).
 
+#![allow(clippy::needless_range_loop)] // index loops over xyz components read clearer here
+
 use porestudy::drainage::{self, DrainageSpec, Events, Side, Trapping};
 use porestudy::geometry::WALLS;
 use porestudy::mechanics::{
@@ -593,9 +595,11 @@ fn forces_match_yade_2023_at_five_pressures() {
              compared, worst {wb:.2e} (body {bb})"
         );
         // spheres: 1e-6·max|F| (the worst touch a wall: wall-cell geometry differs ~1e-5);
-        // spheres whose cells have no wall vertex: rounding only; walls: 1e-3 relative
+        // spheres whose cells have no wall vertex: the dump's 10 printed digits of the cell
+        // pressures (≤ 5e-10 relative) times the cancellation of terms p·u much larger than
+        // the net force give ≤ 4.2e-10 (p̄c 10); walls: 1e-3 relative
         assert!(wa <= 1e-6 && wb <= 1e-6, "p̄c {x}: {wa:e} / {wb:e}");
-        assert!(wi <= 1e-10, "p̄c {x}: interior spheres {wi:e}");
+        assert!(wi <= 2e-9, "p̄c {x}: interior spheres {wi:e}");
         assert!(wall <= 1e-3, "p̄c {x}: walls {wall:e}");
         // our drainage reproduces YADE's pore states exactly at these pressures
         assert_eq!(n_diff, 0, "p̄c {x}");

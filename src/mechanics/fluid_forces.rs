@@ -277,11 +277,9 @@ impl ForceVectors {
         let mut pressure = vec![[0.0; 3]; nb];
         let mut interfacial = vec![[0.0; 3]; nb];
         for (c, &p) in pressures.iter().enumerate() {
-            let cell = &self.vertices[c];
-            for i in 0..4 {
-                let v = cell[i] as usize;
-                axpy(&mut pressure[v], p, self.uc[c][i]);
-                axpy(&mut interfacial[v], p, self.ut[c][i]);
+            for (i, &v) in self.vertices[c].iter().enumerate() {
+                axpy(&mut pressure[v as usize], p, self.uc[c][i]);
+                axpy(&mut interfacial[v as usize], p, self.ut[c][i]);
             }
         }
         Ok(BodyForces {

@@ -126,9 +126,8 @@ pub fn for_each_step(
                 scatter(&mut t, p, -events.trapped_at[p]);
             }
         }
-        for v in 0..nb {
-            let (a, b, c) = (u_all[v], g[v], t[v]);
-            out[v] = [
+        for (o, ((a, b), c)) in out.iter_mut().zip(u_all.iter().zip(&g).zip(&t)) {
+            *o = [
                 p_n * a[0] - pc * b[0] + c[0],
                 p_n * a[1] - pc * b[1] + c[1],
                 p_n * a[2] - pc * b[2] + c[2],

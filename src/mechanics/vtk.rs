@@ -13,6 +13,12 @@
 //!   on extra points).
 //!
 //! Numbers are written with `{:e}` (shortest round-trip), so a reader gets the exact doubles.
+//!
+//! Checked with an independent reader (meshio 5.3.5, one-off, 2026-12-16): the N1000 file of
+//! `porestudy forces --pc-norm 10 --vtk` reads as 5484 `tetra` + 1000 `vertex` cells, 2248
+//! points, cell data kind/state/class/pressure and point data radius/F/F_c/F_t; the sphere
+//! points and `F` equal the CSV's centres and forces exactly. tests/forces.rs parses the
+//! structure itself.
 
 use super::{pore_pressures, BodyForces, ForceError};
 use crate::drainage::{Events, PoreState};

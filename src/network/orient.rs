@@ -99,7 +99,7 @@ pub fn overlap_correction(v: &[Vertex; 3], walls: &Walls) -> f64 {
                 let e = sub(q2, q1);
                 let ee = dot(e, e);
                 let t = dot(sub(p, q1), e);
-                if !(t >= 0.0 && t <= ee) || ee == 0.0 {
+                if ee == 0.0 || !(0.0..=ee).contains(&t) {
                     continue;
                 }
                 let x = cross(sub(p, q1), e);
