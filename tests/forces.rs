@@ -662,7 +662,7 @@ fn vtk_has_tetrahedral_pores_spheres_and_force_vectors() {
             } else {
                 // a wall point lies on its wall plane
                 let w = id as usize;
-                let plane = if w % 2 == 0 {
+                let plane = if w.is_multiple_of(2) {
                     net.bbox.min[w / 2]
                 } else {
                     net.bbox.max[w / 2]

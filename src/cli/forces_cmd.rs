@@ -137,7 +137,7 @@ pub fn forces_cmd(a: &ForcesArgs) -> Result<()> {
     for v in 0..f.n_bodies() {
         let (kind, pos, r) = if v < WALLS as usize {
             let mut c = mid;
-            c[v / 2] = if v % 2 == 0 {
+            c[v / 2] = if v.is_multiple_of(2) {
                 b.min[v / 2]
             } else {
                 b.max[v / 2]

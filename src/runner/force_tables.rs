@@ -60,7 +60,7 @@ pub(crate) fn force_tables(
         for v in 0..nb {
             let (pos, r) = if v < WALLS as usize {
                 let mut c = mid;
-                c[v / 2] = if v % 2 == 0 {
+                c[v / 2] = if v.is_multiple_of(2) {
                     b.min[v / 2]
                 } else {
                     b.max[v / 2]
