@@ -220,6 +220,15 @@ pub fn compute(
             pores_table(rid, net, &events, obs.layers)?,
         ));
     }
+    if !obs.forces_at.is_empty() {
+        parts.extend(super::force_tables::force_tables(
+            rid,
+            p,
+            net,
+            &events,
+            &obs.forces_at,
+        )?);
+    }
     let mut files = Vec::new();
     for pcn in &obs.vtk_at {
         let mut buf = Vec::new();

@@ -388,8 +388,53 @@ table!(
     }
 );
 
+table!(
+    /// Fluid force on every body (6 walls, then the spheres) at each `[observe] forces_at`
+    /// p̄c (issue 12; thesis §3.3, eqs. 3.11–3.19): F = F^c + F^t* in N, p_n = 0.
+    grain_forces, "grain_forces", {
+        RUN_ID: Utf8 = "run_id",
+        STEP: U32 = "step",
+        PC_NORM: F64 = "pc_norm",
+        BODY_ID: U32 = "body_id",
+        /// "wall" or "sphere".
+        KIND: Utf8 = "kind",
+        X: F64 = "x",
+        Y: F64 = "y",
+        Z: F64 = "z",
+        /// Sphere radius (0 for walls, whose position is the face centre).
+        R: F64 = "r",
+        FX: F64 = "fx",
+        FY: F64 = "fy",
+        FZ: F64 = "fz",
+        /// Pressure part F^c (eq. 3.12).
+        FCX: F64 = "fcx",
+        FCY: F64 = "fcy",
+        FCZ: F64 = "fcz",
+        /// Interfacial part F^t* (eqs. 3.16–3.18).
+        FTX: F64 = "ftx",
+        FTY: F64 = "fty",
+        FTZ: F64 = "ftz",
+    }
+);
+
+table!(
+    /// Per-step sums of the fluid forces (written with `grain_forces`): net vertical force on
+    /// the bottom (y_min) and top (y_max) walls, Σ F_y and Σ |F| over the spheres (N).
+    force_sums, "force_sums", {
+        RUN_ID: Utf8 = "run_id",
+        STEP: U32 = "step",
+        PC: F64 = "pc",
+        PC_NORM: F64 = "pc_norm",
+        F_BOTTOM_Y: F64 = "f_bottom_y",
+        F_TOP_Y: F64 = "f_top_y",
+        SPHERES_FY: F64 = "spheres_fy",
+        SPHERES_ABS_SUM: F64 = "spheres_abs_sum",
+    }
+);
+
+
 /// Every table the runner writes.
-pub const ALL: [&TableDef; 7] = [
+pub const ALL: [&TableDef; 9] = [
     &runs::TABLE,
     &curves::TABLE,
     &layers::TABLE,
@@ -397,6 +442,8 @@ pub const ALL: [&TableDef; 7] = [
     &clusters::TABLE,
     &pores::TABLE,
     &timings::TABLE,
+    &grain_forces::TABLE,
+    &force_sums::TABLE,
 ];
 
 /// The definition of a table by folder name.
