@@ -12,7 +12,8 @@ name = "crash"
 seeds = 100
 [packing]
 n = 60
-porosity = 0.55
+porosity = 0.45
+on_unreachable = "densest"
 [drainage]
 side = ["open", "closed"]
 schedule = { pc_norm_max = 25, steps = 50 }

@@ -11,6 +11,11 @@
 //! * **Void volumes**: a pore's void volume (tetrahedron minus the sphere sectors, thesis §3.2)
 //!   turns negative when strongly overlapping spheres count the same solid twice; that is an
 //!   error, never a volume used in a saturation. The smallest void volume is recorded.
+//!   Measured: it also happens without large overlaps in flat cells of loose generated
+//!   packings (the sector of a sphere whose centre is closer than r to the opposite face
+//!   reaches outside the cell): 6 of 200 runs at N = 60, porosity 0.55, and 1 of 4 at
+//!   N = 1000, porosity 0.5, fail; none of 60 quickstart runs nor 32 rev-size runs (seeds 0–1,
+//!   N ≤ 40,000; all `densest`) does. An exact sector–cell intersection is not implemented.
 
 pub use crate::packing::io::MAX_WALL_PENETRATION;
 use crate::packing::{Aabb, Packing};

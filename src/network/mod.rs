@@ -63,7 +63,7 @@ pub enum NetworkError {
         limit: f64,
     },
     /// A pore whose sphere sectors exceed its tetrahedron ([`hygiene`]).
-    #[error("pore {pore} has a negative void volume {volume:e} m³ (vertices {vertices:?}; ids ≥ 6 are spheres 0.. + 6): its spheres overlap too much")]
+    #[error("pore {pore} has a negative void volume {volume:e} m³ (vertices {vertices:?}; ids ≥ 6 are spheres 0.. + 6): the sphere sectors exceed the tetrahedron (strongly overlapping spheres, or a flat cell of a loose packing)")]
     NegativeVoidVolume {
         pore: usize,
         volume: f64,
