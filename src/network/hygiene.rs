@@ -50,11 +50,11 @@ pub fn wall_crossings(
     let mut worst: Option<(usize, usize, f64)> = None;
     for (k, (c, &r)) in centers.iter().zip(radii).enumerate() {
         let mut crossed = false;
-        for ax in 0..3 {
+        for (ax, &x) in c.iter().enumerate() {
             // wall 2·ax at min, 2·ax + 1 at max
             for (wall, pen) in [
-                (2 * ax, walls.min[ax] - (c[ax] - r)),
-                (2 * ax + 1, (c[ax] + r) - walls.max[ax]),
+                (2 * ax, walls.min[ax] - (x - r)),
+                (2 * ax + 1, (x + r) - walls.max[ax]),
             ] {
                 let frac = pen / r;
                 if frac > CROSSING_EPS {
