@@ -1,0 +1,673 @@
+//! Explicit DEM solver with YADE's engine order (dem.md §§4–8): contact law on every candidate
+//! pair → force sums per body → time step (GlobalStiffnessTimeStepper) → wall control
+//! (TriaxialStressController) → leap-frog with non-viscous damping (NewtonIntegrator).
+//!
+//! Determinism: per-pair work runs in parallel into the pair array; every body sums its pairs
+//! in the fixed pair order of a CSR adjacency; reductions (time step, unbalanced force) are
+//! minima or sequential sums. Results are bit-identical for any rayon thread count.
+
+use super::contact_law::{
+    cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_overlap,
+    sphere_sphere_relvel, wall_sphere_geom, wall_sphere_overlap, wall_sphere_relvel, Kin,
+};
+use super::detect::{adjacency, candidate_keys, merge, Pair};
+use super::state::{Contact, DemState, Material, Spheres, Wall, WallControl, N_WALLS};
+use super::{DemError, V3};
+use rayon::prelude::*;
+
+/// Parameters of the explicit solver. Defaults are the thesis script's (dem.md §13.1) except
+/// `max_vel` (YADE default 1; the script sets 10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExplicitParams {
+    /// Non-viscous local damping λ (NewtonIntegrator.damping; dem.md §5).
+    pub damping: f64,
+    /// GlobalStiffnessTimeStepper.timestepSafetyCoefficient (dem.md §6).
+    pub timestep_safety: f64,
+    /// Iterations between time-step updates (timeStepUpdateInterval).
+    pub dt_interval: u64,
+    /// Upper bound of the time step (maxDt).
+    pub max_dt: f64,
+    /// Use this time step instead of the stiffness-based one.
+    pub fixed_dt: Option<f64>,
+    /// TriaxialStressController.stressDamping (dem.md §8.3).
+    pub stress_damping: f64,
+    /// TriaxialStressController.max_vel (m/s; dem.md §8.3).
+    pub max_vel: f64,
+    /// Iterations between wall-stiffness updates (stiffnessUpdateInterval; every iteration
+    /// below 100 as in YADE).
+    pub stiffness_interval: u64,
+    /// Verlet skin as a fraction of the smallest radius.
+    pub skin_factor: f64,
+    /// Blow-up threshold on the overlap δ / min(r1, r2).
+    pub max_overlap: f64,
+}
+
+impl Default for ExplicitParams {
+    fn default() -> Self {
+        ExplicitParams {
+            damping: 0.4,
+            timestep_safety: 0.8,
+            dt_interval: 100,
+            max_dt: f64::INFINITY,
+            fixed_dt: None,
+            stress_damping: 0.25,
+            max_vel: 1.0,
+            stiffness_interval: 10,
+            skin_factor: 0.1,
+            max_overlap: 0.2,
+        }
+    }
+}
+
+/// YADE's Mathr::Sign: sign(0) = 0 (dem.md §5).
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// The explicit solver; it owns the state while running ([`Explicit::snapshot`] returns it with
+/// its contacts).
+pub struct Explicit {
+    st: DemState,
+    pub params: ExplicitParams,
+    pairs: Vec<Pair>,
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    ref_pos: Vec<V3>,
+    ref_wall: [f64; N_WALLS],
+    skin: f64,
+    force: Vec<V3>,
+    torque: Vec<V3>,
+    wall_force: [V3; N_WALLS],
+    wall_stiff: [f64; N_WALLS],
+    prev_trans: [f64; N_WALLS],
+    dt: f64,
+    prev_dt: f64,
+    iter: u64,
+    time: f64,
+    rebuilds: u64,
+}
+
+impl Explicit {
+    /// Takes a state (its contacts keep their stiffness and shear history) and prepares the
+    /// candidate list, forces of the current configuration and the first time step.
+    pub fn new(mut state: DemState, params: ExplicitParams) -> Result<Self, DemError> {
+        state.validate()?;
+        check_params(&params)?;
+        let contacts = std::mem::take(&mut state.contacts);
+        let n = state.spheres.len();
+        let rmin = state.spheres.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let skin = if n > 0 { params.skin_factor * rmin } else { 0.0 };
+        let mut s = Explicit {
+            st: state,
+            params,
+            pairs: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
+            ref_pos: Vec::new(),
+            ref_wall: [0.0; N_WALLS],
+            skin,
+            force: vec![V3::zeros(); n],
+            torque: vec![V3::zeros(); n],
+            wall_force: [V3::zeros(); N_WALLS],
+            wall_stiff: [0.0; N_WALLS],
+            prev_trans: [0.0; N_WALLS],
+            dt: 0.0,
+            prev_dt: f64::INFINITY,
+            iter: 0,
+            time: 0.0,
+            rebuilds: 0,
+        };
+        s.rebuild_from(contacts.into_iter());
+        s.sum_forces();
+        s.dt = match params.fixed_dt {
+            Some(dt) => dt,
+            None => s.stiffness_dt().unwrap_or_else(|| s.pwave_dt()),
+        };
+        s.prev_dt = s.dt;
+        s.update_wall_stiffness();
+        Ok(s)
+    }
+
+    /// Current state (walls, spheres, materials); `contacts` is empty — use [`Self::snapshot`].
+    pub fn state(&self) -> &DemState {
+        &self.st
+    }
+    /// Mutable spheres (e.g. to block DOFs or set velocities); positions changed by more than
+    /// the skin need [`Self::rebuild`].
+    pub fn spheres_mut(&mut self) -> &mut Spheres {
+        &mut self.st.spheres
+    }
+    /// The state with its real contacts (sorted by (id1, id2)).
+    pub fn snapshot(&self) -> DemState {
+        let mut st = self.st.clone();
+        st.contacts = self.contacts().copied().collect();
+        st
+    }
+    /// Real contacts in (id1, id2) order.
+    pub fn contacts(&self) -> impl Iterator<Item = &Contact> {
+        self.pairs.iter().filter(|p| p.real).map(|p| &p.c)
+    }
+    pub fn n_contacts(&self) -> usize {
+        self.pairs.iter().filter(|p| p.real).count()
+    }
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    pub fn iter(&self) -> u64 {
+        self.iter
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Number of Verlet-list rebuilds so far.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+    /// Total force on sphere k (contacts + permanent) of the last step.
+    pub fn sphere_force(&self, k: usize) -> V3 {
+        self.force[k]
+    }
+    /// Total force on wall w (contacts + permanent) of the last step.
+    pub fn wall_force(&self, w: usize) -> V3 {
+        self.wall_force[w]
+    }
+    /// Wall stress n_w·F_w / A_w (tension > 0; TriaxialStressController.stress, dem.md §8.1).
+    pub fn wall_stress(&self, w: usize) -> f64 {
+        self.st.walls[w].inward_normal().dot(&self.wall_force[w]) / self.st.wall_area(w)
+    }
+    pub fn set_wall_control(&mut self, w: usize, control: WallControl) {
+        self.st.walls[w].control = control;
+        if !matches!(control, WallControl::Stress(_)) {
+            self.prev_trans[w] = 0.0;
+        }
+    }
+    /// Replaces the permanent force of sphere k (YADE setPermF, dem.md §9).
+    pub fn set_perm_force(&mut self, k: usize, f: V3) {
+        self.st.spheres.perm_force[k] = f;
+    }
+    /// Replaces the permanent force of wall w.
+    pub fn set_wall_perm_force(&mut self, w: usize, f: V3) {
+        self.st.walls[w].perm_force = f;
+    }
+    /// YADE setContactFriction (dem.md §3): material and every existing contact.
+    pub fn set_friction(&mut self, friction_deg: f64) {
+        self.st.sphere_mat.friction_deg = friction_deg;
+        let ts = friction_deg.to_radians().tan();
+        let tw = friction_deg
+            .min(self.st.wall_mat.friction_deg)
+            .to_radians()
+            .tan();
+        for p in self.pairs.iter_mut().filter(|p| p.real) {
+            p.c.tan_phi = if (p.c.id1 as usize) < N_WALLS { tw } else { ts };
+        }
+    }
+
+    /// Rebuilds the Verlet list (keeps every real contact).
+    pub fn rebuild(&mut self) {
+        let real: Vec<Contact> = self.contacts().copied().collect();
+        self.rebuild_from(real.into_iter());
+    }
+
+    fn rebuild_from(&mut self, real: impl Iterator<Item = Contact>) {
+        let keys = candidate_keys(&self.st.walls, &self.st.spheres, self.skin);
+        self.pairs = merge(&keys, real);
+        let (s, l) = adjacency(&self.pairs, self.st.spheres.len() + N_WALLS);
+        self.adj_start = s;
+        self.adj = l;
+        self.ref_pos = self.st.spheres.pos.clone();
+        for w in 0..N_WALLS {
+            self.ref_wall[w] = self.st.walls[w].pos;
+        }
+        self.rebuilds += 1;
+    }
+
+    fn needs_rebuild(&self) -> bool {
+        let ds = self
+            .st
+            .spheres
+            .pos
+            .iter()
+            .zip(&self.ref_pos)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        let dw = (0..N_WALLS)
+            .map(|w| (self.st.walls[w].pos - self.ref_wall[w]).abs())
+            .fold(0.0, f64::max);
+        2.0 * ds + dw > self.skin
+    }
+
+    /// Runs `n` iterations.
+    pub fn run(&mut self, n: u64) -> Result<(), DemError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Runs chunks of `chunk` iterations until the unbalanced force is below `unb_tol` (YADE's
+    /// "O.run(1000) until unbalancedForce() < 0.01", dem.md §7) or `max_iter` is reached.
+    /// Returns the iterations run.
+    pub fn relax(&mut self, unb_tol: f64, chunk: u64, max_iter: u64) -> Result<u64, DemError> {
+        let mut done = 0;
+        while done < max_iter {
+            let n = chunk.min(max_iter - done);
+            self.run(n)?;
+            done += n;
+            if self.unbalanced_force() < unb_tol {
+                break;
+            }
+        }
+        Ok(done)
+    }
+
+    /// One DEM iteration in YADE's engine order.
+    pub fn step(&mut self) -> Result<(), DemError> {
+        if self.needs_rebuild() {
+            self.rebuild();
+        }
+        self.contact_law();
+        self.sum_forces();
+        if self.params.fixed_dt.is_none()
+            && (self.iter % self.params.dt_interval.max(1) == 0 || self.iter < 2)
+        {
+            // dt = min(dt_b, maxDt, 1.05·dt_prev); kept when no body has a loaded contact.
+            if let Some(dt) = self.stiffness_dt() {
+                self.dt = dt.min(self.params.max_dt).min(1.05 * self.prev_dt);
+                self.prev_dt = self.dt;
+            }
+        }
+        if self.iter % self.params.stiffness_interval.max(1) == 0 || self.iter < 100 {
+            self.update_wall_stiffness();
+        }
+        self.control_walls();
+        self.newton();
+        self.iter += 1;
+        self.time += self.dt;
+        self.check_blowup()
+    }
+
+    /// Contact law on every candidate pair (parallel, each pair independent).
+    fn contact_law(&mut self) {
+        let dt = self.dt;
+        let st = &self.st;
+        self.pairs
+            .par_iter_mut()
+            .for_each(|p| pair_law(p, &st.walls, &st.spheres, &st.sphere_mat, &st.wall_mat, dt));
+    }
+
+    /// Force and torque per body, summed in pair order (deterministic).
+    fn sum_forces(&mut self) {
+        let pairs = &self.pairs;
+        let (start, adj) = (&self.adj_start, &self.adj);
+        let sp = &self.st.spheres;
+        self.force
+            .par_iter_mut()
+            .zip(self.torque.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, (f, t))| {
+                let b = k + N_WALLS;
+                let mut fs = V3::zeros();
+                let mut ts = V3::zeros();
+                let r = sp.radius[k];
+                for &i in &adj[start[b] as usize..start[b + 1] as usize] {
+                    let p = &pairs[i as usize];
+                    if !p.real {
+                        continue;
+                    }
+                    // f1 = −(Fn + Fs) on body 1, −f1 on body 2; T = (r − δ/2)·n × f1 on both
+                    // (dem.md §4 item 6).
+                    let f1 = -(p.c.fn_ + p.c.fs);
+                    if p.c.id2 as usize == b {
+                        fs -= f1;
+                    } else {
+                        fs += f1;
+                    }
+                    ts += p.c.normal.cross(&f1) * (r - 0.5 * p.c.delta);
+                }
+                *f = fs + sp.perm_force[k];
+                *t = ts;
+            });
+        for w in 0..N_WALLS {
+            let mut f = V3::zeros();
+            for &i in &adj[start[w] as usize..start[w + 1] as usize] {
+                let p = &pairs[i as usize];
+                if p.real {
+                    f -= p.c.fn_ + p.c.fs;
+                }
+            }
+            self.wall_force[w] = f + self.st.walls[w].perm_force;
+        }
+    }
+
+    /// GlobalStiffnessTimeStepper (dem.md §6): per sphere over contacts with Fn ≠ 0,
+    /// K_t,i = Σ (kn − ks)·n_i² + ks, K_r,i = Σ ks·(n_j² + n_k²)·r², then
+    /// dt = 1.41044·safety·sqrt(min(m / max_i K_t,i, min_i I / K_r,i)) over spheres.
+    /// `None` when no sphere has a loaded contact.
+    fn stiffness_dt(&self) -> Option<f64> {
+        let pairs = &self.pairs;
+        let (start, adj) = (&self.adj_start, &self.adj);
+        let sp = &self.st.spheres;
+        let safety = self.params.timestep_safety;
+        let best = (0..sp.len())
+            .into_par_iter()
+            .map(|k| {
+                let b = k + N_WALLS;
+                let r = sp.radius[k];
+                let mut kt = V3::zeros();
+                let mut kr = V3::zeros();
+                let mut any = false;
+                for &i in &adj[start[b] as usize..start[b + 1] as usize] {
+                    let p = &pairs[i as usize];
+                    if !p.real || p.c.fn_.norm_squared() == 0.0 {
+                        continue;
+                    }
+                    any = true;
+                    let n2 = p.c.normal.component_mul(&p.c.normal);
+                    kt += n2 * (p.c.kn - p.c.ks) + V3::repeat(p.c.ks);
+                    kr += V3::new(n2.y + n2.z, n2.x + n2.z, n2.x + n2.y) * (p.c.ks * r * r);
+                }
+                if !any {
+                    return f64::INFINITY;
+                }
+                let mut t2 = sp.mass[k] / kt.max();
+                for i in 0..3 {
+                    if kr[i] != 0.0 {
+                        t2 = t2.min(sp.inertia[k] / kr[i]);
+                    }
+                }
+                1.41044 * safety * t2.sqrt()
+            })
+            .reduce(|| f64::INFINITY, f64::min);
+        best.is_finite().then_some(best)
+    }
+
+    /// 0.8 × the P-wave time step min r/sqrt(E/ρ) (YADE defaultDt), used before any contact.
+    fn pwave_dt(&self) -> f64 {
+        let c = (self.st.sphere_mat.young / self.st.sphere_mat.density.max(1e-300)).sqrt();
+        let rmin = self
+            .st
+            .spheres
+            .radius
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        if rmin.is_finite() {
+            0.8 * rmin / c
+        } else {
+            1.0
+        }
+    }
+
+    /// Wall stiffness K_w = Σ kn over the wall's contacts with Fn ≠ 0 (dem.md §8.2).
+    fn update_wall_stiffness(&mut self) {
+        for w in 0..N_WALLS {
+            let mut k = 0.0;
+            for &i in &self.adj[self.adj_start[w] as usize..self.adj_start[w + 1] as usize] {
+                let p = &self.pairs[i as usize];
+                if p.real && p.c.fn_.norm_squared() != 0.0 {
+                    k += p.c.kn;
+                }
+            }
+            self.wall_stiff[w] = k;
+        }
+    }
+
+    /// Wall velocities (TriaxialStressController, dem.md §8.3): the stress servo
+    /// s = n·(F − R), R = σ_goal·A·n; s ← sign(s)·min(|s|/K_w, vmax·dt);
+    /// prevTrans ← (1 − stressDamping)·s + 0.8·prevTrans; v = prevTrans/dt along n,
+    /// vmax = 3·L_axis/(Lx + Ly + Lz)·max_vel.
+    fn control_walls(&mut self) {
+        let size = self.st.box_size();
+        let dt = self.dt;
+        for w in 0..N_WALLS {
+            let wall = self.st.walls[w];
+            let vel = match wall.control {
+                WallControl::Fixed => 0.0,
+                WallControl::Velocity(v) => v,
+                WallControl::Stress(goal) => {
+                    let n = wall.inward_normal();
+                    let r = n * (goal * self.st.wall_area(w));
+                    let vmax = 3.0 * size[wall.axis] / (size.x + size.y + size.z)
+                        * self.params.max_vel;
+                    let mut s = n.dot(&(self.wall_force[w] - r));
+                    if s != 0.0 {
+                        s = if self.wall_stiff[w] != 0.0 {
+                            sign(s) * (s.abs() / self.wall_stiff[w]).min(vmax * dt)
+                        } else {
+                            sign(s) * vmax * dt
+                        };
+                    }
+                    self.prev_trans[w] =
+                        (1.0 - self.params.stress_damping) * s + 0.8 * self.prev_trans[w];
+                    self.prev_trans[w] * n[wall.axis] / dt
+                }
+            };
+            self.st.walls[w].vel = vel;
+        }
+    }
+
+    /// Leap-frog with non-viscous damping (dem.md §5, thesis eqs. 3.23–3.24):
+    /// a_i ← a_i·(1 − λ·sign(a_i·(v_i + a_i·dt/2))), v ← v + a·dt, x ← x + v·dt; same for
+    /// rotations with ε = T/I. Walls move by v·dt.
+    fn newton(&mut self) {
+        let dt = self.dt;
+        let lam = self.params.damping;
+        let (force, torque) = (&self.force, &self.torque);
+        let sp = &mut self.st.spheres;
+        let (mass, inertia, blocked) = (&sp.mass, &sp.inertia, &sp.blocked);
+        sp.pos
+            .par_iter_mut()
+            .zip(sp.vel.par_iter_mut())
+            .zip(sp.angvel.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, ((x, v), w))| {
+                let bl = blocked[k];
+                let mut a = force[k] / mass[k];
+                let mut e = torque[k] / inertia[k];
+                for i in 0..3 {
+                    if bl & (1 << i) != 0 {
+                        a[i] = 0.0;
+                    }
+                    a[i] *= 1.0 - lam * sign(a[i] * (v[i] + 0.5 * dt * a[i]));
+                    if bl & (1 << (3 + i)) != 0 {
+                        e[i] = 0.0;
+                    }
+                    e[i] *= 1.0 - lam * sign(e[i] * (w[i] + 0.5 * dt * e[i]));
+                }
+                *v += a * dt;
+                *x += *v * dt;
+                *w += e * dt;
+            });
+        for wall in &mut self.st.walls {
+            wall.pos += wall.vel * dt;
+        }
+    }
+
+    fn check_blowup(&self) -> Result<(), DemError> {
+        let sp = &self.st.spheres;
+        let hint = "the time step is too large for the contact stiffness, or the load is \
+                    beyond what the contacts carry (stiffer `young` or smaller forces)";
+        for k in 0..sp.len() {
+            let step = sp.vel[k].norm() * self.dt;
+            if !(step <= 0.5 * sp.radius[k]) || !sp.pos[k].iter().all(|x| x.is_finite()) {
+                return Err(DemError::BlowUp {
+                    iter: self.iter,
+                    what: format!(
+                        "sphere {k} (body {}) moved {step:.3e} m in one step (radius {:.3e})",
+                        k + N_WALLS,
+                        sp.radius[k]
+                    ),
+                    parameter: "timestep_safety",
+                    value: self.params.timestep_safety,
+                    hint,
+                });
+            }
+        }
+        for p in self.pairs.iter().filter(|p| p.real) {
+            let r1 = if (p.c.id1 as usize) < N_WALLS {
+                f64::INFINITY
+            } else {
+                sp.radius[p.c.id1 as usize - N_WALLS]
+            };
+            let r = r1.min(sp.radius[p.c.id2 as usize - N_WALLS]);
+            if p.c.delta > self.params.max_overlap * r {
+                return Err(DemError::BlowUp {
+                    iter: self.iter,
+                    what: format!(
+                        "overlap of bodies {} and {} is {:.3} of the smaller radius (limit \
+                         max_overlap = {})",
+                        p.c.id1,
+                        p.c.id2,
+                        p.c.delta / r,
+                        self.params.max_overlap
+                    ),
+                    parameter: "timestep_safety",
+                    value: self.params.timestep_safety,
+                    hint,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// YADE's unbalanced force (dem.md §7): mean |F| over spheres / mean |Fn + Fs| over real
+    /// contacts (wall contacts included). 0 without contacts.
+    pub fn unbalanced_force(&self) -> f64 {
+        let n = self.force.len();
+        let mut num = 0.0;
+        for f in &self.force {
+            num += f.norm();
+        }
+        let mut den = 0.0;
+        let mut m = 0usize;
+        for p in self.pairs.iter().filter(|p| p.real) {
+            den += (p.c.fn_ + p.c.fs).norm();
+            m += 1;
+        }
+        if n == 0 || m == 0 || den == 0.0 {
+            return 0.0;
+        }
+        (num / n as f64) / (den / m as f64)
+    }
+
+    /// Kinetic energy Σ ½m|v|² + ½I|ω|² at the half-step velocities.
+    pub fn kinetic_energy(&self) -> f64 {
+        let sp = &self.st.spheres;
+        let mut e = 0.0;
+        for k in 0..sp.len() {
+            e += 0.5 * sp.mass[k] * sp.vel[k].norm_squared()
+                + 0.5 * sp.inertia[k] * sp.angvel[k].norm_squared();
+        }
+        e
+    }
+
+    /// Elastic energy of the contacts Σ ½kn·δ² + ½|Fs|²/ks at the last force evaluation.
+    pub fn elastic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for c in self.contacts() {
+            e += 0.5 * c.kn * c.delta.max(0.0).powi(2);
+            if c.ks > 0.0 {
+                e += 0.5 * c.fs.norm_squared() / c.ks;
+            }
+        }
+        e
+    }
+}
+
+fn check_params(p: &ExplicitParams) -> Result<(), DemError> {
+    let bad = |field: &str, value: f64, reason: &str| DemError::Invalid {
+        field: format!("explicit.{field}"),
+        value: value.to_string(),
+        reason: reason.into(),
+    };
+    if !(0.0..1.0).contains(&p.damping) {
+        return Err(bad("damping", p.damping, "must be in [0, 1)"));
+    }
+    if !(p.timestep_safety > 0.0 && p.timestep_safety <= 1.0) {
+        return Err(bad("timestep_safety", p.timestep_safety, "must be in (0, 1]"));
+    }
+    if let Some(dt) = p.fixed_dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(bad("fixed_dt", dt, "must be finite and > 0"));
+        }
+    }
+    if !(p.max_dt > 0.0) {
+        return Err(bad("max_dt", p.max_dt, "must be > 0"));
+    }
+    if !(p.max_vel.is_finite() && p.max_vel > 0.0) {
+        return Err(bad("max_vel", p.max_vel, "must be finite and > 0"));
+    }
+    if !(0.0..=1.0).contains(&p.stress_damping) {
+        return Err(bad("stress_damping", p.stress_damping, "must be in [0, 1]"));
+    }
+    if !(p.skin_factor.is_finite() && p.skin_factor > 0.0) {
+        return Err(bad("skin_factor", p.skin_factor, "must be finite and > 0"));
+    }
+    if !(p.max_overlap > 0.0) {
+        return Err(bad("max_overlap", p.max_overlap, "must be > 0"));
+    }
+    Ok(())
+}
+
+/// Geometry + creation/erasure + Cundall–Strack law of one candidate pair (dem.md §2–§4).
+fn pair_law(p: &mut Pair, walls: &[Wall; N_WALLS], sp: &Spheres, smat: &Material, wmat: &Material, dt: f64) {
+    let (i1, i2) = (p.c.id1 as usize, p.c.id2 as usize);
+    let k2 = i2 - N_WALLS;
+    let (x2, r2) = (&sp.pos[k2], sp.radius[k2]);
+    let kin2 = Kin {
+        pos: *x2,
+        vel: sp.vel[k2],
+        angvel: sp.angvel[k2],
+    };
+    let (g, vrel, wsum, is_new);
+    if i1 < N_WALLS {
+        let wall = &walls[i1];
+        if !p.real {
+            if wall_sphere_overlap(wall, x2, r2) < 0.0 {
+                return;
+            }
+            // Ip2 with refR1 = refR2 = r (dem.md §3).
+            let (kn, ks, t) = ip2_stiffness(wmat, r2, smat, r2);
+            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+        }
+        is_new = !p.real;
+        g = wall_sphere_geom(wall, x2, r2);
+        vrel = wall_sphere_relvel(&g, wall, &kin2);
+        wsum = kin2.angvel;
+    } else {
+        let k1 = i1 - N_WALLS;
+        let (x1, r1) = (&sp.pos[k1], sp.radius[k1]);
+        if !p.real {
+            if sphere_sphere_overlap(x1, r1, x2, r2) < 0.0 {
+                return;
+            }
+            let (kn, ks, t) = ip2_stiffness(smat, r1, smat, r2);
+            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+        }
+        is_new = !p.real;
+        let kin1 = Kin {
+            pos: *x1,
+            vel: sp.vel[k1],
+            angvel: sp.angvel[k1],
+        };
+        g = sphere_sphere_geom(x1, r1, x2, r2);
+        vrel = sphere_sphere_relvel(&g, r1, &kin1, r2, &kin2);
+        wsum = kin1.angvel + kin2.angvel;
+    }
+    if g.delta < 0.0 {
+        // Law2 erases the interaction when apart (dem.md §2.3): history lost.
+        p.real = false;
+        p.c.fn_ = V3::zeros();
+        p.c.fs = V3::zeros();
+        p.c.delta = g.delta;
+        return;
+    }
+    p.real = true;
+    cundall_strack(&mut p.c, &g, &vrel, &wsum, dt, is_new);
+}
