@@ -3,6 +3,7 @@
 //! round trip.
 
 use porestudy::mechanics::dem::contact_law::ip2_stiffness;
+use porestudy::mechanics::dem::quasi_static::QuasiStatic;
 use porestudy::mechanics::dem::{
     io, DemState, Explicit, ExplicitParams, Material, WallControl, V3,
 };
@@ -129,6 +130,16 @@ fn simple_cubic_oedometer_modulus() {
     assert!(rel(e_oed, want) < 1e-5, "E_oed {e_oed} vs {want}");
     // The n → ∞ limit kn/d = E/2 is approached as n/(n + 1).
     assert!(rel(e_oed, e * n as f64 / (2.0 * (n as f64 + 1.0))) < 3e-3);
+    // Quasi-static solver on the same contact state: exact up to the zero-mode shift.
+    let snap = s.snapshot();
+    let qs = QuasiStatic::new(&snap, Some(3)).unwrap();
+    let ds = -1e3; // Δσ (tension > 0): more compression; top n_w = −e_y: df_wall = Δσ·A
+    let area = snap.wall_area(3);
+    let inc = qs.solve(&vec![V3::zeros(); snap.spheres.len()], ds * area);
+    let h = snap.walls[3].pos - snap.walls[2].pos;
+    let e_qs = -ds * h / (-inc.du_wall);
+    let want = e * h / (4.0 * r * (n as f64 + 1.0));
+    assert!(rel(e_qs, want) < 1e-8, "E_qs {e_qs} vs {want}");
 }
 
 /// One sphere (rotations blocked) pressed on a frictional wall by N with a tangential force T:
@@ -165,16 +176,16 @@ fn coulomb_sliding_on_a_wall() {
     let t = 1.2 * mu * nforce;
     let mut s = build(t, 0.0);
     let mass = s.state().spheres.mass[0];
-    let steps = 2000;
-    s.run(steps).unwrap();
+    s.run(1000).unwrap();
+    let (v1, t1) = (s.state().spheres.vel[0].x, s.time());
+    s.run(1000).unwrap();
     let c = *s.contacts().next().unwrap();
     assert!(rel(c.fs.norm(), mu * c.fn_.norm()) < 1e-12);
     assert!(rel(c.fn_.norm(), nforce) < 1e-9);
-    let v = s.state().spheres.vel[0].x;
+    let (v2, t2) = (s.state().spheres.vel[0].x, s.time());
     let a = (t - mu * nforce) / mass;
-    // The first step is elastic (Fs starts at −ks·Δu), then the cap holds.
-    let vwant = a * s.time();
-    assert!(rel(v, vwant) < 1e-3, "v {v} vs {vwant}");
+    let a_meas = (v2 - v1) / (t2 - t1);
+    assert!(rel(a_meas, a) < 1e-9, "a {a_meas} vs {a}");
 }
 
 /// Undamped frictionless leap-frog conserves the energy: ½m|v̄|² + Σ ½kn·δ² with v̄ the mean of
@@ -185,11 +196,11 @@ fn energy_conserved_undamped() {
     let r = 0.5;
     let ov = 2e-3; // overlap of every contact at rest position
     let d = 2.0 * r - ov;
-    let side = 2.0 * d + 2.0 * (r - ov) - d + 0.0; // walls overlap the outer spheres by ov
+    let side = d + 2.0 * (r - ov); // walls overlap the outer spheres by ov
     let lo = r - ov;
     let mut st = DemState::new_box(
         [0.0; 3],
-        [side + 0.0, side, side],
+        [side; 3],
         mat(0.0),
         mat(0.0),
     );

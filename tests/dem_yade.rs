@@ -2,6 +2,7 @@
 //! (tests/fixtures/yade-mech, copied from ../shared/fixtures/yade-mech; README there).
 
 use porestudy::mechanics::dem::contact_law::{sphere_sphere_geom, wall_sphere_geom};
+use porestudy::mechanics::dem::quasi_static::QuasiStatic;
 use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
 use porestudy::mechanics::dem::{
     io, DemState, Explicit, ExplicitParams, Material, WallControl, N_WALLS, V3,
@@ -191,4 +192,22 @@ fn first_moment_identity_at_equilibrium() {
     // since, so the algebraic check is to the one-step motion (≪ 1e-9 here).
     assert!((lhs - rhs - resid).norm() / scale < 1e-9);
     assert!(gap < 1e-6, "first-moment identity off by {gap:e} (unb {unb:e})");
+}
+
+/// Quasi-static elastic solve on YADE's frozen contact network: the oedometric modulus within
+/// 5 % of YADE's (dem.md §14.4 measured −0.24 % against the converged explicit response).
+#[test]
+fn quasi_static_modulus_matches_yade() {
+    let st = load();
+    let qs = QuasiStatic::new(&st, Some(3)).unwrap();
+    let ds = GOAL_TOP * 0.01; // 1 % more compression (tension > 0)
+    let area = st.wall_area(3);
+    // Top wall: n_w = −e_y, so df_wall = −Δσ·A·n_w[y] = Δσ·A.
+    let inc = qs.solve(&vec![V3::zeros(); st.spheres.len()], ds * area);
+    let h = st.walls[3].pos - st.walls[2].pos;
+    let e = -ds * h / (-inc.du_wall);
+    let yade = 0.5 * (25495205.38277594 + 25711247.90404573);
+    let err = (e - yade).abs() / yade;
+    eprintln!("quasi-static E_oed = {e:.6e} Pa, YADE mean {yade:.6e}, rel {err:.4}; nnz {}", qs.nnz);
+    assert!(err < 0.05, "E_qs {e} vs YADE {yade}");
 }

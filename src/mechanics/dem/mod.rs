@@ -9,6 +9,8 @@
 //!   stiffness, unbalanced force, wall servo (TriaxialStressController semantics); rayon and
 //!   bit-identical for any thread count.
 //! * [`stress`]: Love–Weber stress with contact-point branches and the first-moment identity.
+//! * [`quasi_static`]: elastic load increment on the frozen contact network (faer sparse
+//!   Cholesky); the active set for slip and opening is planned.
 //! * [`io`]: a YADE state (packing text + contacts CSV) and porestudy's own state format.
 //!
 //! Body ids follow YADE: 0–5 are the walls x_min, x_max, y_min, y_max, z_min, z_max; sphere k
@@ -19,6 +21,7 @@ pub mod contact_law;
 pub mod detect;
 pub mod explicit;
 pub mod io;
+pub mod quasi_static;
 pub mod state;
 pub mod stress;
 
