@@ -1,4 +1,5 @@
 //! clap subcommands.
+mod dem_cmd;
 mod packing_cmd;
 mod run_cmd;
 mod sim_cmd;
@@ -19,6 +20,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// DEM states: import a YADE state, oedometric modulus (explicit and quasi-static).
+    Dem {
+        #[command(subcommand)]
+        cmd: dem_cmd::DemCmd,
+    },
     /// Generate or describe sphere packings.
     Packing {
         #[command(subcommand)]
@@ -47,6 +53,7 @@ enum Cmd {
 pub fn run() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
+        Cmd::Dem { cmd } => dem_cmd::run(cmd),
         Cmd::Packing { cmd } => packing_cmd::run(cmd),
         Cmd::Run(a) => run_cmd::run(&a),
         Cmd::Network(a) => sim_cmd::network_cmd(&a),
