@@ -194,7 +194,7 @@ fn coulomb_sliding_on_a_wall() {
 #[test]
 fn energy_conserved_undamped() {
     let r = 0.5;
-    let ov = 2e-3; // overlap of every contact at rest position
+    let ov = 5e-4; // overlap of every contact at the start
     let d = 2.0 * r - ov;
     let side = d + 2.0 * (r - ov); // walls overlap the outer spheres by ov
     let lo = r - ov;
@@ -223,7 +223,7 @@ fn energy_conserved_undamped() {
                     r,
                     2600.0,
                 );
-                st.spheres.vel[q] = vel[q] * 1e-2;
+                st.spheres.vel[q] = vel[q] * 0.1;
                 q += 1;
             }
         }
@@ -248,6 +248,7 @@ fn energy_conserved_undamped() {
     };
     let mut e0 = None;
     let mut worst: f64 = 0.0;
+    let mut ke_max: f64 = 0.0;
     let n_contacts = {
         s.step().unwrap();
         s.n_contacts()
@@ -259,11 +260,15 @@ fn energy_conserved_undamped() {
         let e = energy(&s, &vprev);
         let e0 = *e0.get_or_insert(e);
         worst = worst.max((e - e0).abs() / e0);
+        ke_max = ke_max.max(s.kinetic_energy());
     }
     assert_eq!(s.n_contacts(), 36, "contacts persisted");
     assert!(worst < 1e-6, "energy drift {worst:e}");
-    // The kinetic part is a real fraction of the total (the test is not vacuous).
-    assert!(s.kinetic_energy() > 1e-3 * s.elastic_energy());
+    // The kinetic part is a real fraction of the total, and the drift is small against it too
+    // (the test is not vacuous).
+    let e_tot = s.kinetic_energy() + s.elastic_energy();
+    assert!(ke_max > 1e-3 * e_tot, "KE {ke_max} vs total {e_tot}");
+    assert!(worst * e_tot < 1e-4 * ke_max, "drift {} vs KE {ke_max}", worst * e_tot);
 }
 
 /// Own state format: write, read back, bit-identical; bad input names the field.

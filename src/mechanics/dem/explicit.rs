@@ -495,7 +495,7 @@ impl Explicit {
                     beyond what the contacts carry (stiffer `young` or smaller forces)";
         for k in 0..sp.len() {
             let step = sp.vel[k].norm() * self.dt;
-            if !(step <= 0.5 * sp.radius[k]) || !sp.pos[k].iter().all(|x| x.is_finite()) {
+            if step.is_nan() || step > 0.5 * sp.radius[k] || !sp.pos[k].iter().all(|x| x.is_finite()) {
                 return Err(DemError::BlowUp {
                     iter: self.iter,
                     what: format!(
@@ -597,7 +597,7 @@ fn check_params(p: &ExplicitParams) -> Result<(), DemError> {
             return Err(bad("fixed_dt", dt, "must be finite and > 0"));
         }
     }
-    if !(p.max_dt > 0.0) {
+    if p.max_dt.is_nan() || p.max_dt <= 0.0 {
         return Err(bad("max_dt", p.max_dt, "must be > 0"));
     }
     if !(p.max_vel.is_finite() && p.max_vel > 0.0) {
@@ -609,7 +609,7 @@ fn check_params(p: &ExplicitParams) -> Result<(), DemError> {
     if !(p.skin_factor.is_finite() && p.skin_factor > 0.0) {
         return Err(bad("skin_factor", p.skin_factor, "must be finite and > 0"));
     }
-    if !(p.max_overlap > 0.0) {
+    if p.max_overlap.is_nan() || p.max_overlap <= 0.0 {
         return Err(bad("max_overlap", p.max_overlap, "must be > 0"));
     }
     Ok(())
