@@ -204,7 +204,7 @@ fn gmat(
     let a2 = sp.radius[k2] - 0.5 * c.delta;
     let sk = skew(&c.normal);
     let mut col = 0;
-    let mut put = |g: &mut G, dofs: &mut [usize; 13], col: &mut usize, m: &Matrix3<f64>, d0: usize| {
+    let put = |g: &mut G, dofs: &mut [usize; 13], col: &mut usize, m: &Matrix3<f64>, d0: usize| {
         for j in 0..3 {
             for i in 0..3 {
                 g[(i, *col + j)] = m[(i, j)];
