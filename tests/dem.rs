@@ -164,8 +164,8 @@ fn coulomb_sliding_on_a_wall() {
         };
         Explicit::new(st, p).unwrap()
     };
-    // Stick: T = 0.9 μN.
-    let t = 0.9 * mu * nforce;
+    // Stick: T = 0.45 μN (the dynamic overshoot, < 2T, stays below the limit: no slip).
+    let t = 0.45 * mu * nforce;
     let mut s = build(t, 0.4);
     s.relax(1e-12, 1000, 200_000).unwrap();
     let c = *s.contacts().next().unwrap();
@@ -276,8 +276,9 @@ fn energy_conserved_undamped() {
 fn state_round_trip_and_errors() {
     let mut st = DemState::new_box([0.0; 3], [3.0; 3], mat(30.0), mat(0.0));
     st.spheres.push(V3::new(1.0, 1.0, 1.0), 0.5, 2600.0);
-    st.spheres.push(V3::new(1.0 + 1.0 - 1e-3, 1.0, 1.0), 0.5, 2600.0);
-    st.spheres.perm_force[0] = V3::new(1e3, -2e2, 1.0 / 3.0);
+    st.spheres.push(V3::new(1.0 + 1.0 - 1.3e-4, 1.0, 1.0), 0.5, 2600.0);
+    st.spheres.perm_force[0] = V3::new(1e4, -2e2, 1.0 / 3.0);
+    st.spheres.perm_force[1] = V3::new(-1e4, 0.0, 0.0);
     st.walls[3].control = WallControl::Stress(-1e5);
     let mut s = Explicit::new(st, ExplicitParams::default()).unwrap();
     s.run(50).unwrap();
