@@ -154,7 +154,7 @@ fn coulomb_sliding_on_a_wall() {
     let kn = 15e7 * r; // kn_wall = E·r
     let ks = 0.4 * kn;
     let build = |t: f64, damping: f64| {
-        let mut st = DemState::new_box([-5.0, 0.0, -5.0], [5.0, 5.0, 5.0], mat(phi), mat(phi));
+        let mut st = DemState::new_box([-1e3, 0.0, -5.0], [1e3, 5.0, 5.0], mat(phi), mat(phi));
         st.spheres.push(V3::new(0.0, r - nforce / kn, 0.0), r, 2600.0);
         st.spheres.perm_force[0] = V3::new(t, -nforce, 0.0);
         st.spheres.blocked[0] = 0b111000;
@@ -180,7 +180,12 @@ fn coulomb_sliding_on_a_wall() {
     let (v1, t1) = (s.state().spheres.vel[0].x, s.time());
     s.run(1000).unwrap();
     let c = *s.contacts().next().unwrap();
-    assert!(rel(c.fs.norm(), mu * c.fn_.norm()) < 1e-12);
+    assert!(
+        rel(c.fs.norm(), mu * c.fn_.norm()) < 1e-12,
+        "Fs {:?} Fn {:?}",
+        c.fs,
+        c.fn_
+    );
     assert!(rel(c.fn_.norm(), nforce) < 1e-9);
     let (v2, t2) = (s.state().spheres.vel[0].x, s.time());
     let a = (t - mu * nforce) / mass;
