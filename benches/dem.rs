@@ -48,11 +48,7 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
     for i in 0..t[0] {
         for j in 0..t[1] {
             for k in 0..t[2] {
-                let off = V3::new(
-                    i as f64 * size.x,
-                    j as f64 * size.y,
-                    k as f64 * size.z,
-                );
+                let off = V3::new(i as f64 * size.x, j as f64 * size.y, k as f64 * size.z);
                 for q in 0..base.spheres.len() {
                     all.push((base.spheres.pos[q] + off, base.spheres.radius[q]));
                 }
@@ -62,11 +58,18 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
     // Keep the n smallest x + r, in tile order (no spatial sorting, like YADE's body order).
     let mut ext: Vec<f64> = all.iter().map(|a| a.0.x + a.1).collect();
     ext.sort_by(f64::total_cmp);
-    let xmax = ext.get(n.saturating_sub(1)).copied().unwrap_or(lo.x + size.x);
+    let xmax = ext
+        .get(n.saturating_sub(1))
+        .copied()
+        .unwrap_or(lo.x + size.x);
     all.retain(|a| a.0.x + a.1 <= xmax);
     all.truncate(n);
     let (sm, wm) = mats();
-    let hi = V3::new(xmax, lo.y + t[1] as f64 * size.y, lo.z + t[2] as f64 * size.z);
+    let hi = V3::new(
+        xmax,
+        lo.y + t[1] as f64 * size.y,
+        lo.z + t[2] as f64 * size.z,
+    );
     let mut st = DemState::new_box([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z], sm, wm);
     for (p, r) in all {
         st.spheres.push(p, r, sm.density);
@@ -96,7 +99,10 @@ fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> (f64, usiz
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let iters = if quick { 100 } else { 1000 };
-    let cases = [("1k YADE state", yade_1k(), 0u64), ("10k tiled", tiled(10_000, [3, 2, 2]), 2000)];
+    let cases = [
+        ("1k YADE state", yade_1k(), 0u64),
+        ("10k tiled", tiled(10_000, [3, 2, 2]), 2000),
+    ];
     println!("| state | N | contacts | threads | ms/iter | ns per sphere·iter |");
     println!("|---|---|---|---|---|---|");
     for (name, st, relax) in &cases {

@@ -28,7 +28,8 @@ fn two_spheres_overlap_is_force_over_kn() {
     let (r1, r2, f) = (0.5, 0.8, 2.0e4);
     let mut st = DemState::new_box([-10.0; 3], [10.0; 3], mat(30.0), mat(0.0));
     st.spheres.push(V3::new(0.0, 0.0, 0.0), r1, 2600.0);
-    st.spheres.push(V3::new(r1 + r2 - 1e-9, 0.0, 0.0), r2, 2600.0);
+    st.spheres
+        .push(V3::new(r1 + r2 - 1e-9, 0.0, 0.0), r2, 2600.0);
     st.spheres.perm_force[0] = V3::new(f, 0.0, 0.0);
     st.spheres.perm_force[1] = V3::new(-f, 0.0, 0.0);
     let mut s = Explicit::new(st, ExplicitParams::default()).unwrap();
@@ -38,7 +39,12 @@ fn two_spheres_overlap_is_force_over_kn() {
     let kn = 2.0 * 15e7 * r1 * r2 / (r1 + r2);
     assert!(rel(c[0].kn, kn) < 1e-15, "kn {} vs {kn}", c[0].kn);
     assert!(rel(c[0].ks, 0.4 * kn) < 1e-15);
-    assert!(rel(c[0].delta, f / kn) < 1e-9, "δ {} vs F/kn {}", c[0].delta, f / kn);
+    assert!(
+        rel(c[0].delta, f / kn) < 1e-9,
+        "δ {} vs F/kn {}",
+        c[0].delta,
+        f / kn
+    );
     assert!(s.unbalanced_force() < 1e-12);
 }
 
@@ -81,12 +87,25 @@ fn column_in_series() {
     // sphere pairs.
     let order = [0usize, 4, 1, 2, 3];
     for (ci, &ki) in c.iter().zip(&order) {
-        assert!(rel(ci.kn, want_k[ki]) < 1e-14, "kn {} vs {}", ci.kn, want_k[ki]);
-        assert!(rel(ci.delta, f / want_k[ki]) < 1e-6, "δ {} vs {}", ci.delta, f / want_k[ki]);
+        assert!(
+            rel(ci.kn, want_k[ki]) < 1e-14,
+            "kn {} vs {}",
+            ci.kn,
+            want_k[ki]
+        );
+        assert!(
+            rel(ci.delta, f / want_k[ki]) < 1e-6,
+            "δ {} vs {}",
+            ci.delta,
+            f / want_k[ki]
+        );
     }
     let h = s.state().walls[3].pos - s.state().walls[2].pos;
     let h_want = 2.0 * radii.iter().sum::<f64>() - f * compliance;
-    assert!((h - h_want).abs() < 1e-6 * f * compliance, "h {h} vs {h_want}");
+    assert!(
+        (h - h_want).abs() < 1e-6 * f * compliance,
+        "h {h} vs {h_want}"
+    );
     assert!(rel(s.wall_stress(3), sigma) < 1e-6);
 }
 
@@ -155,7 +174,8 @@ fn coulomb_sliding_on_a_wall() {
     let ks = 0.4 * kn;
     let build = |t: f64, damping: f64| {
         let mut st = DemState::new_box([-1e3, 0.0, -5.0], [1e3, 5.0, 5.0], mat(phi), mat(phi));
-        st.spheres.push(V3::new(0.0, r - nforce / kn, 0.0), r, 2600.0);
+        st.spheres
+            .push(V3::new(0.0, r - nforce / kn, 0.0), r, 2600.0);
         st.spheres.perm_force[0] = V3::new(t, -nforce, 0.0);
         st.spheres.blocked[0] = 0b111000;
         let p = ExplicitParams {
@@ -203,12 +223,7 @@ fn energy_conserved_undamped() {
     let d = 2.0 * r - ov;
     let side = d + 2.0 * (r - ov); // walls overlap the outer spheres by ov
     let lo = r - ov;
-    let mut st = DemState::new_box(
-        [0.0; 3],
-        [side; 3],
-        mat(0.0),
-        mat(0.0),
-    );
+    let mut st = DemState::new_box([0.0; 3], [side; 3], mat(0.0), mat(0.0));
     let vel = [
         V3::new(0.1, -0.2, 0.05),
         V3::new(-0.15, 0.1, 0.2),
@@ -258,7 +273,11 @@ fn energy_conserved_undamped() {
         s.step().unwrap();
         s.n_contacts()
     };
-    assert_eq!(n_contacts, 12 + 24, "8 spheres: 12 pair and 24 wall contacts");
+    assert_eq!(
+        n_contacts,
+        12 + 24,
+        "8 spheres: 12 pair and 24 wall contacts"
+    );
     for _ in 0..10_000 {
         let vprev = s.state().spheres.vel.clone();
         s.step().unwrap();
@@ -273,7 +292,11 @@ fn energy_conserved_undamped() {
     // (the test is not vacuous).
     let e_tot = s.kinetic_energy() + s.elastic_energy();
     assert!(ke_max > 1e-3 * e_tot, "KE {ke_max} vs total {e_tot}");
-    assert!(worst * e_tot < 1e-4 * ke_max, "drift {} vs KE {ke_max}", worst * e_tot);
+    assert!(
+        worst * e_tot < 1e-4 * ke_max,
+        "drift {} vs KE {ke_max}",
+        worst * e_tot
+    );
 }
 
 /// Own state format: write, read back, bit-identical; bad input names the field.
@@ -281,7 +304,8 @@ fn energy_conserved_undamped() {
 fn state_round_trip_and_errors() {
     let mut st = DemState::new_box([0.0; 3], [3.0; 3], mat(30.0), mat(0.0));
     st.spheres.push(V3::new(1.0, 1.0, 1.0), 0.5, 2600.0);
-    st.spheres.push(V3::new(1.0 + 1.0 - 1.3e-4, 1.0, 1.0), 0.5, 2600.0);
+    st.spheres
+        .push(V3::new(1.0 + 1.0 - 1.3e-4, 1.0, 1.0), 0.5, 2600.0);
     st.spheres.perm_force[0] = V3::new(1e4, -2e2, 1.0 / 3.0);
     st.spheres.perm_force[1] = V3::new(-1e4, 0.0, 0.0);
     st.walls[3].control = WallControl::Stress(-1e5);
@@ -315,5 +339,8 @@ fn blow_up_names_the_parameter() {
     };
     let mut s = Explicit::new(st, p).unwrap();
     let err = s.run(10_000).unwrap_err().to_string();
-    assert!(err.contains("blow-up") && err.contains("timestep_safety"), "{err}");
+    assert!(
+        err.contains("blow-up") && err.contains("timestep_safety"),
+        "{err}"
+    );
 }

@@ -62,7 +62,10 @@ fn loaded_state_matches_yade() {
     assert_eq!(st.spheres.len(), 1000);
     assert_eq!(st.contacts.len(), 2250);
     assert_eq!(
-        st.contacts.iter().filter(|c| (c.id1 as usize) < N_WALLS).count(),
+        st.contacts
+            .iter()
+            .filter(|c| (c.id1 as usize) < N_WALLS)
+            .count(),
         336
     );
     let mut worst_d: f64 = 0.0;
@@ -90,10 +93,19 @@ fn loaded_state_matches_yade() {
     // The header box has 12 significant digits; meta.json box_volume is full precision.
     assert!((v - 1000.0046717746684).abs() < 1e-8 * v, "V {v}");
     let cs = contact_moment(st.contacts.iter(), &st.spheres) / v;
-    let want_diag = [-100046.80678084976, -100035.77699524445, -100047.78055965484];
+    let want_diag = [
+        -100046.80678084976,
+        -100035.77699524445,
+        -100047.78055965484,
+    ];
     for i in 0..3 {
         let e = (cs[(i, i)] - want_diag[i]).abs() / want_diag[i].abs();
-        assert!(e < 1e-7, "σ_{i}{i} = {} vs YADE {}", cs[(i, i)], want_diag[i]);
+        assert!(
+            e < 1e-7,
+            "σ_{i}{i} = {} vs YADE {}",
+            cs[(i, i)],
+            want_diag[i]
+        );
     }
     // Off-diagonals (xy, xz, yz), symmetrised: to 1e-6 of the diagonal (measured ≈ 0.04 Pa
     // on 1484 Pa; the fixture does not say how YADE's `cs_*` was symmetrised).
@@ -196,7 +208,10 @@ fn first_moment_identity_at_equilibrium() {
     // Forces of the snapshot are those of the last law evaluation; positions moved one step
     // since, so the algebraic check is to the one-step motion (≪ 1e-9 here).
     assert!((lhs - rhs - resid).norm() / scale < 1e-9);
-    assert!(gap < 1e-6, "first-moment identity off by {gap:e} (unb {unb:e})");
+    assert!(
+        gap < 1e-6,
+        "first-moment identity off by {gap:e} (unb {unb:e})"
+    );
 }
 
 /// Quasi-static elastic solve on YADE's frozen contact network: the oedometric modulus within
@@ -213,6 +228,9 @@ fn quasi_static_modulus_matches_yade() {
     let e = -ds * h / (-inc.du_wall);
     let yade = 0.5 * (25495205.38277594 + 25711247.90404573);
     let err = (e - yade).abs() / yade;
-    eprintln!("quasi-static E_oed = {e:.6e} Pa, YADE mean {yade:.6e}, rel {err:.4}; nnz {}", qs.nnz);
+    eprintln!(
+        "quasi-static E_oed = {e:.6e} Pa, YADE mean {yade:.6e}, rel {err:.4}; nnz {}",
+        qs.nnz
+    );
     assert!(err < 0.05, "E_qs {e} vs YADE {yade}");
 }

@@ -120,14 +120,20 @@ fn modulus(a: &ModulusArgs) -> Result<()> {
     let snap0 = s.snapshot();
     let ds = goal * (a.factor - 1.0);
     let t2 = Instant::now();
-    let inc = qs.solve(&vec![V3::zeros(); snap0.spheres.len()], ds * snap0.wall_area(3));
+    let inc = qs.solve(
+        &vec![V3::zeros(); snap0.spheres.len()],
+        ds * snap0.wall_area(3),
+    );
     let t_solve = t2.elapsed().as_secs_f64();
     let e_qs = -ds * h0 / (-inc.du_wall);
     println!("goal_top_pa,{goal:e}");
     println!("e_oed_explicit_pa,{e_expl:e}");
     println!("e_oed_quasi_static_pa,{e_qs:e}");
     println!("unbalanced,{:e}", s.unbalanced_force());
-    println!("explicit_ms_per_iter,{:.4}", t_expl * 1e3 / a.iterations as f64);
+    println!(
+        "explicit_ms_per_iter,{:.4}",
+        t_expl * 1e3 / a.iterations as f64
+    );
     println!("qs_factor_s,{t_factor:.4}");
     println!("qs_solve_s,{t_solve:.5}");
     Ok(())

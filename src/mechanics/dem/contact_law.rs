@@ -187,13 +187,27 @@ mod tests {
             arm2: 1.0,
         };
         // Large slip along x: |Fs| capped at tanφ·kn·δ = 500 N, opposing the slip.
-        cundall_strack(&mut c, &g, &V3::new(1.0, 0.0, 0.0), &V3::zeros(), 1e-2, false);
+        cundall_strack(
+            &mut c,
+            &g,
+            &V3::new(1.0, 0.0, 0.0),
+            &V3::zeros(),
+            1e-2,
+            false,
+        );
         assert!((c.fn_.y - 1e3).abs() < 1e-9);
         assert!((c.fs.x + 500.0).abs() < 1e-9 && c.fs.y == 0.0);
         // Small slip: elastic increment −ks·v·dt.
         let mut c2 = c;
         c2.fs = V3::zeros();
-        cundall_strack(&mut c2, &g, &V3::new(0.0, 0.0, 1e-2), &V3::zeros(), 1e-2, false);
+        cundall_strack(
+            &mut c2,
+            &g,
+            &V3::new(0.0, 0.0, 1e-2),
+            &V3::zeros(),
+            1e-2,
+            false,
+        );
         assert!((c2.fs.z + 4e5 * 1e-4).abs() < 1e-9);
     }
 }

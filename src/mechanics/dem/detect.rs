@@ -64,7 +64,8 @@ pub fn candidate_keys(walls: &[Wall; N_WALLS], s: &Spheres, skin: f64) -> Vec<(u
     for i in 0..s.len() {
         near.clear();
         grid.for_near(&centers[i], |j| {
-            if j > i && -sphere_sphere_overlap(&s.pos[i], s.radius[i], &s.pos[j], s.radius[j]) < skin
+            if j > i
+                && -sphere_sphere_overlap(&s.pos[i], s.radius[i], &s.pos[j], s.radius[j]) < skin
             {
                 near.push(j);
             }

@@ -7,8 +7,8 @@
 //! minima or sequential sums. Results are bit-identical for any rayon thread count.
 
 use super::contact_law::{
-    cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_overlap,
-    sphere_sphere_relvel, wall_sphere_geom, wall_sphere_overlap, wall_sphere_relvel, Kin,
+    cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_overlap, sphere_sphere_relvel,
+    wall_sphere_geom, wall_sphere_overlap, wall_sphere_relvel, Kin,
 };
 use super::detect::{adjacency, candidate_keys, merge, Pair};
 use super::state::{Contact, DemState, Material, Spheres, Wall, WallControl, N_WALLS};
@@ -101,8 +101,17 @@ impl Explicit {
         check_params(&params)?;
         let contacts = std::mem::take(&mut state.contacts);
         let n = state.spheres.len();
-        let rmin = state.spheres.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-        let skin = if n > 0 { params.skin_factor * rmin } else { 0.0 };
+        let rmin = state
+            .spheres
+            .radius
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let skin = if n > 0 {
+            params.skin_factor * rmin
+        } else {
+            0.0
+        };
         let mut s = Explicit {
             st: state,
             params,
@@ -433,8 +442,8 @@ impl Explicit {
                 WallControl::Stress(goal) => {
                     let n = wall.inward_normal();
                     let r = n * (goal * self.st.wall_area(w));
-                    let vmax = 3.0 * size[wall.axis] / (size.x + size.y + size.z)
-                        * self.params.max_vel;
+                    let vmax =
+                        3.0 * size[wall.axis] / (size.x + size.y + size.z) * self.params.max_vel;
                     let mut s = n.dot(&(self.wall_force[w] - r));
                     if s != 0.0 {
                         s = if self.wall_stiff[w] != 0.0 {
@@ -495,7 +504,10 @@ impl Explicit {
                     beyond what the contacts carry (stiffer `young` or smaller forces)";
         for k in 0..sp.len() {
             let step = sp.vel[k].norm() * self.dt;
-            if step.is_nan() || step > 0.5 * sp.radius[k] || !sp.pos[k].iter().all(|x| x.is_finite()) {
+            if step.is_nan()
+                || step > 0.5 * sp.radius[k]
+                || !sp.pos[k].iter().all(|x| x.is_finite())
+            {
                 return Err(DemError::BlowUp {
                     iter: self.iter,
                     what: format!(
@@ -590,7 +602,11 @@ fn check_params(p: &ExplicitParams) -> Result<(), DemError> {
         return Err(bad("damping", p.damping, "must be in [0, 1)"));
     }
     if !(p.timestep_safety > 0.0 && p.timestep_safety <= 1.0) {
-        return Err(bad("timestep_safety", p.timestep_safety, "must be in (0, 1]"));
+        return Err(bad(
+            "timestep_safety",
+            p.timestep_safety,
+            "must be in (0, 1]",
+        ));
     }
     if let Some(dt) = p.fixed_dt {
         if !(dt.is_finite() && dt > 0.0) {
@@ -616,7 +632,14 @@ fn check_params(p: &ExplicitParams) -> Result<(), DemError> {
 }
 
 /// Geometry + creation/erasure + Cundall–Strack law of one candidate pair (dem.md §2–§4).
-fn pair_law(p: &mut Pair, walls: &[Wall; N_WALLS], sp: &Spheres, smat: &Material, wmat: &Material, dt: f64) {
+fn pair_law(
+    p: &mut Pair,
+    walls: &[Wall; N_WALLS],
+    sp: &Spheres,
+    smat: &Material,
+    wmat: &Material,
+    dt: f64,
+) {
     let (i1, i2) = (p.c.id1 as usize, p.c.id2 as usize);
     let k2 = i2 - N_WALLS;
     let (x2, r2) = (&sp.pos[k2], sp.radius[k2]);

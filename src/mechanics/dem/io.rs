@@ -63,16 +63,16 @@ pub fn parse_yade(
 ) -> Result<DemState, DemError> {
     sphere_mat.validate("sphere_mat")?;
     wall_mat.validate("wall_mat")?;
-    let p = parse_packing(packing_text, packing_name, Format::Text).map_err(|e| {
-        DemError::Parse {
+    let p =
+        parse_packing(packing_text, packing_name, Format::Text).map_err(|e| DemError::Parse {
             file: packing_name.into(),
             line: 0,
             reason: e.to_string(),
-        }
-    })?;
+        })?;
     let mut st = DemState::new_box(p.bbox.min, p.bbox.max, sphere_mat, wall_mat);
     for (c, &r) in p.centers.iter().zip(&p.radii) {
-        st.spheres.push(V3::new(c[0], c[1], c[2]), r, sphere_mat.density);
+        st.spheres
+            .push(V3::new(c[0], c[1], c[2]), r, sphere_mat.density);
     }
     let nb = st.spheres.len() + N_WALLS;
     let perr = |line: usize, reason: String| DemError::Parse {
@@ -80,7 +80,8 @@ pub fn parse_yade(
         line,
         reason,
     };
-    const HEADER: &str = "id1,id2,fn_x,fn_y,fn_z,fs_x,fs_y,fs_z,cp_x,cp_y,cp_z,penetration_depth,kn,ks";
+    const HEADER: &str =
+        "id1,id2,fn_x,fn_y,fn_z,fs_x,fs_y,fs_z,cp_x,cp_y,cp_z,penetration_depth,kn,ks";
     let mut lines = contacts_text.lines().enumerate();
     match lines.next() {
         Some((_, h)) if h.trim() == HEADER => {}
@@ -108,7 +109,10 @@ pub fn parse_yade(
         }
         let f: Vec<&str> = l.split(',').collect();
         if f.len() != 14 {
-            return Err(perr(i + 1, format!("expected 14 fields, found {}", f.len())));
+            return Err(perr(
+                i + 1,
+                format!("expected 14 fields, found {}", f.len()),
+            ));
         }
         let mut id = [0u32; 2];
         for k in 0..2 {
@@ -147,12 +151,19 @@ pub fn parse_yade(
         if a == b || (b as usize) < N_WALLS {
             return Err(perr(
                 i + 1,
-                format!("pair ({}, {}) is not a wall–sphere or sphere–sphere pair", id[0], id[1]),
+                format!(
+                    "pair ({}, {}) is not a wall–sphere or sphere–sphere pair",
+                    id[0], id[1]
+                ),
             ));
         }
         let k2 = b as usize - N_WALLS;
         let g = if (a as usize) < N_WALLS {
-            wall_sphere_geom(&st.walls[a as usize], &st.spheres.pos[k2], st.spheres.radius[k2])
+            wall_sphere_geom(
+                &st.walls[a as usize],
+                &st.spheres.pos[k2],
+                st.spheres.radius[k2],
+            )
         } else {
             let k1 = a as usize - N_WALLS;
             sphere_sphere_geom(
@@ -164,7 +175,10 @@ pub fn parse_yade(
         };
         let (kn, ks) = (v[10], v[11]);
         if !(kn > 0.0 && ks >= 0.0) {
-            return Err(perr(i + 1, format!("kn = {kn}, ks = {ks}: need kn > 0, ks ≥ 0")));
+            return Err(perr(
+                i + 1,
+                format!("kn = {kn}, ks = {ks}: need kn > 0, ks ≥ 0"),
+            ));
         }
         st.contacts.push(Contact {
             id1: a,
@@ -182,7 +196,10 @@ pub fn parse_yade(
     st.contacts.sort_by_key(|c| (c.id1, c.id2));
     for w in st.contacts.windows(2) {
         if (w[0].id1, w[0].id2) == (w[1].id1, w[1].id2) {
-            return Err(perr(0, format!("duplicate contact ({}, {})", w[0].id1, w[0].id2)));
+            return Err(perr(
+                0,
+                format!("duplicate contact ({}, {})", w[0].id1, w[0].id2),
+            ));
         }
     }
     st.validate()?;
@@ -332,14 +349,20 @@ pub fn parse(text: &str, file: &str) -> Result<DemState, DemError> {
     };
     let t = l.next("the header `porestudy-dem-state 1`")?;
     if t != ["porestudy-dem-state", "1"] {
-        return Err(l.err(format!("expected header `porestudy-dem-state 1`, found `{}`", t.join(" "))));
+        return Err(l.err(format!(
+            "expected header `porestudy-dem-state 1`, found `{}`",
+            t.join(" ")
+        )));
     }
     let mut mats = Vec::new();
     for name in ["sphere", "wall"] {
         let t = l.next(&format!("`material {name} …`"))?;
         l.expect(&t, 6, "material line")?;
         if t[0] != "material" || t[1] != name {
-            return Err(l.err(format!("expected `material {name} …`, found `{}`", t.join(" "))));
+            return Err(l.err(format!(
+                "expected `material {name} …`, found `{}`",
+                t.join(" ")
+            )));
         }
         mats.push(Material {
             young: l.f64(&t, 2, "young")?,

@@ -52,9 +52,7 @@ pub enum DemError {
         value: String,
         reason: String,
     },
-    #[error(
-        "DEM blow-up at iteration {iter}: {what}; lower `{parameter}` (now {value}) — {hint}"
-    )]
+    #[error("DEM blow-up at iteration {iter}: {what}; lower `{parameter}` (now {value}) — {hint}")]
     BlowUp {
         iter: u64,
         what: String,

@@ -86,19 +86,24 @@ impl QuasiStatic {
         for i in 0..n {
             for j in 0..3 {
                 trip.push(Triplet::new(6 * i + j, 6 * i + j, SHIFT * kbar));
-                trip.push(Triplet::new(6 * i + 3 + j, 6 * i + 3 + j, SHIFT * kbar * rbar));
+                trip.push(Triplet::new(
+                    6 * i + 3 + j,
+                    6 * i + 3 + j,
+                    SHIFT * kbar * rbar,
+                ));
             }
         }
         if wall.is_some() {
             trip.push(Triplet::new(6 * n, 6 * n, SHIFT * kbar));
         }
-        let k = SparseColMat::<usize, f64>::try_new_from_triplets(ndof, ndof, &trip).map_err(
-            |e| DemError::Invalid {
-                field: "quasi_static.K".into(),
-                value: format!("{ndof} DOF"),
-                reason: format!("sparse assembly failed: {e:?}"),
-            },
-        )?;
+        let k =
+            SparseColMat::<usize, f64>::try_new_from_triplets(ndof, ndof, &trip).map_err(|e| {
+                DemError::Invalid {
+                    field: "quasi_static.K".into(),
+                    value: format!("{ndof} DOF"),
+                    reason: format!("sparse assembly failed: {e:?}"),
+                }
+            })?;
         let nnz = k.compute_nnz();
         let llt = k.sp_cholesky(Side::Lower).map_err(|e| DemError::Invalid {
             field: "quasi_static.K".into(),

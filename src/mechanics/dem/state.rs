@@ -299,7 +299,9 @@ impl DemState {
                     });
                 }
             }
-            let fin = [c.kn, c.ks, c.tan_phi, c.delta].iter().all(|v| v.is_finite())
+            let fin = [c.kn, c.ks, c.tan_phi, c.delta]
+                .iter()
+                .all(|v| v.is_finite())
                 && c.normal.iter().all(|v| v.is_finite())
                 && c.fs.iter().all(|v| v.is_finite());
             if !fin || c.kn <= 0.0 || c.ks < 0.0 || c.tan_phi < 0.0 {
@@ -318,7 +320,10 @@ impl DemState {
     pub fn set_friction(&mut self, friction_deg: f64) {
         self.sphere_mat.friction_deg = friction_deg;
         let ts = friction_deg.to_radians().tan();
-        let tw = friction_deg.min(self.wall_mat.friction_deg).to_radians().tan();
+        let tw = friction_deg
+            .min(self.wall_mat.friction_deg)
+            .to_radians()
+            .tan();
         for c in &mut self.contacts {
             c.tan_phi = if (c.id1 as usize) < N_WALLS { tw } else { ts };
         }

@@ -7,7 +7,10 @@ use nalgebra::Matrix3;
 /// Σ_p S_p with S_p = Σ_{c∈p} f_{c→p} ⊗ (x_c − x_p) over spheres (dem.md §11.3; σ_ij = f_i·l_j,
 /// tension > 0). Divided by a volume this is the Love–Weber stress with contact-point
 /// branches (the fixtures' `cs_*`; thesis eq. 6.5 summed over particles).
-pub fn contact_moment<'a>(contacts: impl Iterator<Item = &'a Contact>, sp: &Spheres) -> Matrix3<f64> {
+pub fn contact_moment<'a>(
+    contacts: impl Iterator<Item = &'a Contact>,
+    sp: &Spheres,
+) -> Matrix3<f64> {
     let mut s = Matrix3::zeros();
     for c in contacts {
         let f2 = c.fn_ + c.fs;
