@@ -61,9 +61,9 @@ pub fn candidate_keys(walls: &[Wall; N_WALLS], s: &Spheres, skin: f64) -> Vec<(u
     }
     let grid = Grid::new(&centers, lo, hi, (2.0 * rmax + skin).max(1e-300));
     let mut near = Vec::new();
-    for i in 0..s.len() {
+    for (i, ci) in centers.iter().enumerate() {
         near.clear();
-        grid.for_near(&centers[i], |j| {
+        grid.for_near(ci, |j| {
             if j > i
                 && -sphere_sphere_overlap(&s.pos[i], s.radius[i], &s.pos[j], s.radius[j]) < skin
             {

@@ -283,7 +283,7 @@ impl Explicit {
         self.contact_law();
         self.sum_forces();
         if self.params.fixed_dt.is_none()
-            && (self.iter % self.params.dt_interval.max(1) == 0 || self.iter < 2)
+            && (self.iter.is_multiple_of(self.params.dt_interval.max(1)) || self.iter < 2)
         {
             // dt = min(dt_b, maxDt, 1.05·dt_prev); kept when no body has a loaded contact.
             if let Some(dt) = self.stiffness_dt() {
@@ -291,7 +291,11 @@ impl Explicit {
                 self.prev_dt = self.dt;
             }
         }
-        if self.iter % self.params.stiffness_interval.max(1) == 0 || self.iter < 100 {
+        if self
+            .iter
+            .is_multiple_of(self.params.stiffness_interval.max(1))
+            || self.iter < 100
+        {
             self.update_wall_stiffness();
         }
         self.control_walls();

@@ -82,7 +82,11 @@ impl Wall {
     pub fn new(id: usize, pos: f64) -> Self {
         Wall {
             axis: id / 2,
-            side: if id % 2 == 0 { Side::Min } else { Side::Max },
+            side: if id.is_multiple_of(2) {
+                Side::Min
+            } else {
+                Side::Max
+            },
             pos,
             vel: 0.0,
             control: WallControl::Fixed,
@@ -188,7 +192,14 @@ impl DemState {
     pub fn new_box(lo: [f64; 3], hi: [f64; 3], sphere_mat: Material, wall_mat: Material) -> Self {
         let walls = std::array::from_fn(|id| {
             let axis = id / 2;
-            Wall::new(id, if id % 2 == 0 { lo[axis] } else { hi[axis] })
+            Wall::new(
+                id,
+                if id.is_multiple_of(2) {
+                    lo[axis]
+                } else {
+                    hi[axis]
+                },
+            )
         });
         DemState {
             walls,
