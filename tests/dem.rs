@@ -260,8 +260,8 @@ fn energy_conserved_undamped() {
     let energy = |s: &Explicit, vprev: &[V3]| {
         let sp = &s.state().spheres;
         let mut ke = 0.0;
-        for k in 0..sp.len() {
-            let v = (vprev[k] + sp.vel[k]) * 0.5;
+        for (k, vp) in vprev.iter().enumerate() {
+            let v = (vp + sp.vel[k]) * 0.5;
             ke += 0.5 * sp.mass[k] * v.norm_squared();
         }
         ke + s.elastic_energy()
