@@ -186,8 +186,8 @@ fn first_moment_identity_at_equilibrium() {
     }
     fmean /= m;
     let h = height(&s);
-    for k in 0..count.len() {
-        if count[k] >= 4 {
+    for (k, &nc) in count.iter().enumerate() {
+        if nc >= 4 {
             let y = s.state().spheres.pos[k].y;
             s.set_perm_force(k, V3::new(0.0, -1e-2 * fmean * y / h, 0.0));
         }
