@@ -53,7 +53,7 @@ fn height(s: &Explicit) -> f64 {
 }
 
 /// The loaded state reproduces YADE's geometry and stress: every overlap recomputed from the
-/// positions equals YADE's penetration depth (to the 13 digits of the files), the normals are
+/// positions equals YADE's penetration depth (to 1e-6 m; measured 1.15e-7), the normals are
 /// parallel to YADE's normal forces, the contact-point Love–Weber stress over the box volume is
 /// meta.json `contact_stress_boxvol_init`, and the first time step is YADE's dt.
 #[test]
@@ -84,8 +84,9 @@ fn loaded_state_matches_yade() {
         // Fn = kn·δ·n (dem.md §4 item 2).
         assert!(((c.kn * c.delta) - c.fn_.norm()).abs() <= 1e-9 * c.fn_.norm() + 1e-9);
     }
-    // YADE dumped positions one Newton step after its last geometry update: the overlaps
-    // differ by that step's motion (≈ 1e-7 m against δ up to 7e-3 m).
+    // Measured: overlaps differ by ≤ 1.15e-7 m (δ up to 7e-3 m), normals by ≤ 1.1e-5; likely
+    // YADE's penetration depth is from its last geometry update and the positions from after
+    // the following Newton step (not checked).
     eprintln!("worst overlap difference {worst_d:e} m, normal difference {worst_n:e}");
     assert!(worst_d < 1e-6, "overlap differs from YADE by {worst_d:e}");
     assert!(worst_n < 1e-4, "normal differs from YADE by {worst_n:e}");
