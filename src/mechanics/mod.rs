@@ -43,3 +43,5 @@ pub enum ForceError {
     #[error("{0}")]
     Invalid(String),
 }
+
+pub mod dem;
