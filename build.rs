@@ -42,7 +42,11 @@ fn main() {
             None => "unknown".to_string(),
             Some(commit) => {
                 // Rerun when HEAD moves (commit, checkout) or the index changes (add, commit).
-                let mut watch = vec!["HEAD".to_string(), "index".to_string(), "packed-refs".into()];
+                let mut watch = vec![
+                    "HEAD".to_string(),
+                    "index".to_string(),
+                    "packed-refs".into(),
+                ];
                 if let Some(r) = git(&dir, &["rev-parse", "--symbolic-full-name", "HEAD"]) {
                     if r.starts_with("refs/") {
                         watch.push(r);

@@ -17,13 +17,14 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-const GOOD: &str = "name = \"t\"\nseeds = 1\n[packing]\nn = 60\nporosity = 0.4\n";
+const GOOD: &str =
+    "name = \"t\"\nseeds = 1\n[packing]\nn = 100\nporosity = 0.45\non_unreachable = \"densest\"\n";
 
 #[test]
 fn study_check_rejects_bad_studies_with_input_exit_code() {
     let d = tempfile::tempdir().unwrap();
     let cases = [
-        (GOOD.replace("0.4", "0.1"), "packing.porosity = 0.1"),
+        (GOOD.replace("0.45", "0.1"), "packing.porosity = 0.1"),
         (format!("{GOOD}aspect = 50\n"), "packing.aspect = 50"),
         (
             format!("{GOOD}[figures]\nformat = \"png\"\n"),
@@ -73,7 +74,8 @@ fn exit_codes_distinguish_usage_input_and_runtime() {
     // Runtime: an unreachable porosity target fails the run, not the input checks.
     std::fs::write(
         &f,
-        GOOD.replace("porosity = 0.4", "porosity = 0.26\non_unreachable = \"fail\""),
+        GOOD.replace("on_unreachable = \"densest\"", "on_unreachable = \"fail\"")
+            .replace("0.45", "0.3"),
     )
     .unwrap();
     let o = porestudy(d.path(), &["run", "good.toml", "--progress", "quiet"]);
@@ -82,7 +84,10 @@ fn exit_codes_distinguish_usage_input_and_runtime() {
     // The help documents the codes.
     let o = porestudy(d.path(), &["--help"]);
     let h = String::from_utf8_lossy(&o.stdout);
-    assert!(h.contains("Exit codes") && h.contains("3 input error"), "{h}");
+    assert!(
+        h.contains("Exit codes") && h.contains("3 input error"),
+        "{h}"
+    );
 }
 
 #[test]
@@ -97,7 +102,10 @@ fn output_in_missing_folder_is_reported_once_by_its_path() {
     let o = porestudy(d.path(), &["drain", "p.txt", "-o", "nowhere/c.csv"]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{e}");
-    assert!(e.contains("nowhere/c.csv") && e.contains("does not exist"), "{e}");
+    assert!(
+        e.contains("nowhere/c.csv") && e.contains("does not exist"),
+        "{e}"
+    );
     assert!(!e.contains(".tmp"), "{e}");
     assert_eq!(e.matches("does not exist").count(), 1, "{e}");
     let o = porestudy(
@@ -148,7 +156,10 @@ fn changed_spec_is_refused_by_run_and_analyze_and_force_moves_aside() {
     assert_eq!(o.status.code(), Some(3), "{e}");
     assert!(e.contains("--force") && e.contains("nothing"), "{e}");
     assert!(d.path().join("data/t/runs").is_dir());
-    let o = porestudy(d.path(), &["run", "s.toml", "--progress", "quiet", "--force"]);
+    let o = porestudy(
+        d.path(),
+        &["run", "s.toml", "--progress", "quiet", "--force"],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let aside: Vec<_> = std::fs::read_dir(d.path().join("data"))
         .unwrap()

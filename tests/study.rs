@@ -183,7 +183,11 @@ fn run_time_checks_fail_at_load_with_file_key_and_value() {
         // [figures] does nothing: rejected, naming the option
         (
             &format!("{GOOD}[figures]\nformat = \"png\"\n"),
-            &["s.toml:10", "figures.format = \"png\"", "remove the [figures] section"],
+            &[
+                "s.toml:10",
+                "figures.format = \"png\"",
+                "remove the [figures] section",
+            ],
         ),
         // a bad [analysis] target
         (

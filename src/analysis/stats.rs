@@ -64,7 +64,11 @@ pub fn welch_ci95(s1: f64, n1: usize, s2: f64, n2: usize) -> f64 {
 pub fn fit_power_law(n: &[f64], sigma: &[f64]) -> (f64, f64, f64, f64) {
     let nan = (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
     let k = n.len();
-    if k < 2 || sigma.len() != k || sigma.iter().any(|s| !(*s > 0.0)) || n.iter().any(|x| !(*x > 0.0)) {
+    if k < 2
+        || sigma.len() != k
+        || sigma.iter().any(|s| !(*s > 0.0))
+        || n.iter().any(|x| !(*x > 0.0))
+    {
         return nan;
     }
     let x: Vec<f64> = n.iter().map(|v| v.ln()).collect();

@@ -9,7 +9,6 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-
 #[derive(Args, Clone)]
 pub struct NetArgs {
     /// Packing file (YADE-style text or CSV).
@@ -103,7 +102,6 @@ pub fn network_cmd(a: &NetworkArgs) -> Result<()> {
     }
     Ok(())
 }
-
 
 #[derive(Args)]
 pub struct DrainArgs {

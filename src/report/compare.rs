@@ -129,7 +129,10 @@ impl Target {
 
 fn de_target<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Target>, D::Error> {
     let v = toml::Value::deserialize(d)?;
-    match (v.as_float().or(v.as_integer().map(|i| i as f64)), v.as_str()) {
+    match (
+        v.as_float().or(v.as_integer().map(|i| i as f64)),
+        v.as_str(),
+    ) {
         (Some(f), _) if f > 0.0 && f < 1.0 => Ok(Some(Target::Sw(f))),
         (_, Some("residual")) => Ok(Some(Target::Residual)),
         _ => Err(D::Error::custom(format!(
@@ -208,8 +211,8 @@ pub fn for_study(study: &crate::study::Study) -> Result<References, String> {
         .join("references")
         .join(format!("{}.toml", study.name()));
     if local.is_file() {
-        let text = std::fs::read_to_string(&local)
-            .map_err(|e| format!("{}: {e}", local.display()))?;
+        let text =
+            std::fs::read_to_string(&local).map_err(|e| format!("{}: {e}", local.display()))?;
         return parse(&text, &local.display().to_string());
     }
     match BUILTIN.iter().find(|(n, _)| *n == study.name()) {
@@ -343,17 +346,35 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     .filter(|a| protocol_matches(&a.family, r) && a.target == t.label())
                     .collect();
                 if fits.is_empty() {
-                    out.push(row(r, label.clone(), "not measured: no σ(s_w) of this protocol at this target".into(), None));
+                    out.push(row(
+                        r,
+                        label.clone(),
+                        "not measured: no σ(s_w) of this protocol at this target".into(),
+                        None,
+                    ));
                 }
                 for a in fits {
-                    let sizes = a.sizes.iter().map(|n| fmt_n(*n)).collect::<Vec<_>>().join(", ");
+                    let sizes = a
+                        .sizes
+                        .iter()
+                        .map(|n| fmt_n(*n))
+                        .collect::<Vec<_>>()
+                        .join(", ");
                     if a.sizes.len() < 2 {
-                        out.push(row(r, label.clone(), format!("not measurable: one size with ≥ 2 seeds (N = {sizes})"), None));
+                        out.push(row(
+                            r,
+                            label.clone(),
+                            format!("not measurable: one size with ≥ 2 seeds (N = {sizes})"),
+                            None,
+                        ));
                         continue;
                     }
                     out.push(row(
                         r,
-                        format!("{label} (fit over N = {sizes}; ≥ {} seeds each)", a.min_seeds),
+                        format!(
+                            "{label} (fit over N = {sizes}; ≥ {} seeds each)",
+                            a.min_seeds
+                        ),
                         interval(a.alpha, a.lo, a.hi),
                         Some(a.alpha),
                     ));
@@ -398,10 +419,17 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                 let label = format!("{what}, N = {}, {proto}", fmt_n(n));
                 let cs = configs_at(s, r, n);
                 if cs.is_empty() {
-                    out.push(row(r, label.clone(), format!("not measured at N = {} ({})", fmt_n(n), sizes_for(s, r)), None));
+                    out.push(row(
+                        r,
+                        label.clone(),
+                        format!("not measured at N = {} ({})", fmt_n(n), sizes_for(s, r)),
+                        None,
+                    ));
                 }
                 for c in cs {
-                    let Some(m) = mean_of(s, c.config_id) else { continue };
+                    let Some(m) = mean_of(s, c.config_id) else {
+                        continue;
+                    };
                     let seeds = c.sw.len();
                     let label = format!("{label} (c{:03}, {seeds} seeds)", c.config_id);
                     match r.quantity {
@@ -430,19 +458,36 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                                 rw.difference = Some(a - r.value);
                                 out.push(rw);
                             }
-                            None => out.push(row(r, label, "not measurable: the mean curve does not cross the thresholds".into(), None)),
+                            None => out.push(row(
+                                r,
+                                label,
+                                "not measurable: the mean curve does not cross the thresholds"
+                                    .into(),
+                                None,
+                            )),
                         },
                         _ => {
                             let t = r.target.unwrap_or(Target::Residual).label();
-                            match s.sigma.iter().find(|p| p.config_id == c.config_id && p.target == t) {
+                            match s
+                                .sigma
+                                .iter()
+                                .find(|p| p.config_id == c.config_id && p.target == t)
+                            {
                                 Some(p) if p.n_seeds >= 2 => out.push(row(
                                     r,
                                     format!("{label} at p̄c = {:.2}", p.pc_norm_at),
                                     format!("{:.3}", p.sigma),
                                     Some(p.sigma),
                                 )),
-                                Some(_) => out.push(row(r, label, "not measurable: 1 seed".into(), None)),
-                                None => out.push(row(r, label, "not measured: the mean curve does not reach the target".into(), None)),
+                                Some(_) => {
+                                    out.push(row(r, label, "not measurable: 1 seed".into(), None))
+                                }
+                                None => out.push(row(
+                                    r,
+                                    label,
+                                    "not measured: the mean curve does not reach the target".into(),
+                                    None,
+                                )),
                             }
                         }
                     }
@@ -468,14 +513,34 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     })
                     .collect();
                 if pts.is_empty() {
-                    out.push(row(r, label.clone(), format!("not measured: needs N = {} and N = {} ({})", fmt_n(n), fmt_n(n_ref), sizes_for(s, r)), None));
+                    out.push(row(
+                        r,
+                        label.clone(),
+                        format!(
+                            "not measured: needs N = {} and N = {} ({})",
+                            fmt_n(n),
+                            fmt_n(n_ref),
+                            sizes_for(s, r)
+                        ),
+                        None,
+                    ));
                 }
                 for b in pts {
                     let label = format!("{label} (p̄c = {:.2})", b.pc_norm_at);
                     if b.ci95.is_nan() {
-                        out.push(row(r, label, format!("{:.3} (1 seed: no interval)", b.bias.abs()), Some(b.bias.abs())));
+                        out.push(row(
+                            r,
+                            label,
+                            format!("{:.3} (1 seed: no interval)", b.bias.abs()),
+                            Some(b.bias.abs()),
+                        ));
                     } else {
-                        out.push(row(r, label, format!("{:.3} ± {:.3} (95 %, Welch t)", b.bias.abs(), b.ci95), Some(b.bias.abs())));
+                        out.push(row(
+                            r,
+                            label,
+                            format!("{:.3} ± {:.3} (95 %, Welch t)", b.bias.abs(), b.ci95),
+                            Some(b.bias.abs()),
+                        ));
                     }
                 }
             }
@@ -497,7 +562,12 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     .filter(|(fam, tgt, _)| protocol_matches(fam, r) && *tgt == t.label())
                     .collect();
                 if reps.is_empty() {
-                    out.push(row(r, label.clone(), "not measured: no bias of this protocol at this target".into(), None));
+                    out.push(row(
+                        r,
+                        label.clone(),
+                        "not measured: no bias of this protocol at this target".into(),
+                        None,
+                    ));
                 }
                 for (fam, _, n) in reps {
                     let sizes = s.configs.iter().filter(|c| &c.family == fam).count();
@@ -530,14 +600,25 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     .filter(|(id, a, w, ..)| {
                         *w == what
                             && (a - at).abs() < 1e-9
-                            && s.config(*id).is_some_and(|c| protocol_matches(&c.family, r))
+                            && s.config(*id)
+                                .is_some_and(|c| protocol_matches(&c.family, r))
                     })
                     .collect();
                 if fits.is_empty() {
-                    out.push(row(r, label.clone(), "not measured: no subdomain statistics at this s_w".into(), None));
+                    out.push(row(
+                        r,
+                        label.clone(),
+                        "not measured: no subdomain statistics at this s_w".into(),
+                        None,
+                    ));
                 }
                 for (id, _, _, a, lo, hi) in fits {
-                    out.push(row(r, format!("{label} (c{id:03})"), interval(*a, *lo, *hi), Some(*a)));
+                    out.push(row(
+                        r,
+                        format!("{label} (c{id:03})"),
+                        interval(*a, *lo, *hi),
+                        Some(*a),
+                    ));
                 }
             }
         }

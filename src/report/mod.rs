@@ -125,7 +125,11 @@ fn residual(m: &MeanCurve) -> Option<f64> {
 pub fn drop_span(m: &MeanCurve) -> Option<(f64, f64)> {
     let r = residual(m)?;
     let a = stats::crossing(&m.pc_norm, &m.sw_mean, DROP_START)?;
-    let b = stats::crossing(&m.pc_norm, &m.sw_mean, (r + DROP_END_ABOVE_RESIDUAL).min(0.9))?;
+    let b = stats::crossing(
+        &m.pc_norm,
+        &m.sw_mean,
+        (r + DROP_END_ABOVE_RESIDUAL).min(0.9),
+    )?;
     Some((a, b))
 }
 
@@ -369,7 +373,11 @@ pub fn markdown(
          simulation in total.\n",
         study.name(),
         prov.dataset_spec_hash,
-        if data_revs.is_empty() { "–".to_string() } else { data_revs },
+        if data_revs.is_empty() {
+            "–".to_string()
+        } else {
+            data_revs
+        },
         crate::store::VERSION,
         prov.analysis_revision,
         prov.date,

@@ -249,8 +249,13 @@ pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
                 text,
                 "observe",
                 "subdomains",
-                format!("{{ grid = {:?}, sizes_dmean = [{} sizes] }}", sd.grid, sd.sizes_dmean.len()),
-                "the grid needs at least one centre per axis and sizes_dmean at least one size".into(),
+                format!(
+                    "{{ grid = {:?}, sizes_dmean = [{} sizes] }}",
+                    sd.grid,
+                    sd.sizes_dmean.len()
+                ),
+                "the grid needs at least one centre per axis and sizes_dmean at least one size"
+                    .into(),
             ));
         }
     }

@@ -301,7 +301,6 @@ impl<'de> Deserialize<'de> for PorositySpec {
     }
 }
 
-
 /// `[network]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -335,8 +334,6 @@ fn default_walls() -> OneOrMany<WallsSpec> {
 fn default_gamma() -> Positive {
     Positive(0.0728)
 }
-
-
 
 /// `[drainage]`.
 #[derive(Debug, Clone, Deserialize)]
@@ -375,9 +372,6 @@ fn default_side() -> OneOrMany<SideSpec> {
 fn default_cascade() -> OneOrMany<CascadeSpec> {
     OneOrMany::one(CascadeSpec::PerStep)
 }
-
-
-
 
 /// pc schedule: `{ pc_norm_max = 25, steps = 200 }` (p̄c = max(k·max/steps, 1e-5), k = 0..steps,
 /// the YADE fixtures' schedule), `{ pc_norm = [...] }` or `{ pc = [...] }` (Pa).
@@ -569,15 +563,14 @@ fn as_number(v: &toml::Value) -> Option<f64> {
 
 fn de_targets<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Option<f64>>, D::Error> {
     let v = toml::Value::deserialize(d)?;
-    let items = match &v {
-        toml::Value::Array(a) if !a.is_empty() => a.clone(),
-        toml::Value::Array(_) => {
-            return Err(D::Error::custom(
+    let items =
+        match &v {
+            toml::Value::Array(a) if !a.is_empty() => a.clone(),
+            toml::Value::Array(_) => return Err(D::Error::custom(
                 "sigma_targets = []: empty list; give saturations in (0, 1) and/or \"residual\"",
-            ))
-        }
-        other => vec![other.clone()],
-    };
+            )),
+            other => vec![other.clone()],
+        };
     items
         .iter()
         .map(|x| match (as_number(x), x.as_str()) {
@@ -625,17 +618,29 @@ fn de_list<'de, D: Deserializer<'de>>(
         .iter()
         .map(|x| match as_number(x) {
             Some(f) if ok(f) => Ok(f),
-            _ => Err(D::Error::custom(format!("{key}: value {x}: expected {what}"))),
+            _ => Err(D::Error::custom(format!(
+                "{key}: value {x}: expected {what}"
+            ))),
         })
         .collect()
 }
 
 fn de_positive_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    de_list(d, "layers_at", |f| f.is_finite() && f > 0.0, "a positive p̄c")
+    de_list(
+        d,
+        "layers_at",
+        |f| f.is_finite() && f > 0.0,
+        "a positive p̄c",
+    )
 }
 
 fn de_fraction_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    de_list(d, "subsampling_at", |f| f > 0.0 && f < 1.0, "a mean saturation in (0, 1)")
+    de_list(
+        d,
+        "subsampling_at",
+        |f| f > 0.0 && f < 1.0,
+        "a mean saturation in (0, 1)",
+    )
 }
 
 fn de_bootstrap<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
