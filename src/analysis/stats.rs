@@ -32,7 +32,7 @@ pub fn ci95_half(std: f64, n: usize) -> f64 {
 
 /// Two-sided 95 % quantile of Student's t with `df` degrees of freedom (NaN for df < 1).
 pub fn t975(df: f64) -> f64 {
-    if !(df >= 1.0) {
+    if df.is_nan() || df < 1.0 {
         return f64::NAN;
     }
     StudentsT::new(0.0, 1.0, df)
@@ -66,8 +66,8 @@ pub fn fit_power_law(n: &[f64], sigma: &[f64]) -> (f64, f64, f64, f64) {
     let k = n.len();
     if k < 2
         || sigma.len() != k
-        || sigma.iter().any(|s| !(*s > 0.0))
-        || n.iter().any(|x| !(*x > 0.0))
+        || sigma.iter().any(|s| s.is_nan() || *s <= 0.0)
+        || n.iter().any(|x| x.is_nan() || *x <= 0.0)
     {
         return nan;
     }
