@@ -1,7 +1,7 @@
 //! clap subcommands.
 mod bridge_cmd;
-mod forces_cmd;
 mod dem_cmd;
+mod forces_cmd;
 mod packing_cmd;
 mod run_cmd;
 mod sim_cmd;

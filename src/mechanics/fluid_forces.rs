@@ -52,9 +52,7 @@ use rayon::prelude::*;
 type V3 = [f64; 3];
 
 /// Which fluid area A_f the interfacial term uses (module docs; CLI `--fluid-area`).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum FluidArea {
     /// a − Σσ: the network's `throat_void_area`; a W/NW facet transmits Δp·a exactly.

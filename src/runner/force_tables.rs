@@ -118,7 +118,10 @@ pub(crate) fn force_tables(
             .set(t::PC_NORM, events.schedule.pc_norm.clone())
             .set(t::F_BOTTOM_Y, sums.iter().map(|s| s.wall[2][1]).collect())
             .set(t::F_TOP_Y, sums.iter().map(|s| s.wall[3][1]).collect())
-            .set(t::SPHERES_FY, sums.iter().map(|s| s.spheres_sum[1]).collect())
+            .set(
+                t::SPHERES_FY,
+                sums.iter().map(|s| s.spheres_sum[1]).collect(),
+            )
             .set(
                 t::SPHERES_ABS_SUM,
                 sums.iter().map(|s| s.spheres_abs_sum).collect(),

@@ -432,7 +432,6 @@ table!(
     }
 );
 
-
 /// Every table the runner writes.
 pub const ALL: [&TableDef; 9] = [
     &runs::TABLE,
