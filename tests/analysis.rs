@@ -141,8 +141,17 @@ fn bias_and_representative_size() {
                 && (b[1].bias - 0.01).abs() < 1e-9
                 && b[2].bias.abs() < 1e-12
         );
-        // ci95 = 1.96·√(σ²/n + σ_ref²/n) with the exact sample σ of the synthetic offsets
-        let se = ((1.5f64.powi(2) / 4000.0 + 1.5f64.powi(2) / 16000.0) / seeds as f64).sqrt();
+        // ci95 = t₀.₉₇₅(Welch df)·√(σ²/n + σ_ref²/n) with the exact sample σ of the offsets
+        let (s1, s2) = (1.5 / 4000f64.sqrt(), 1.5 / 16000f64.sqrt());
+        let want = porestudy::analysis::stats::welch_ci95(s1, seeds, s2, seeds);
+        let se = ((s1 * s1 + s2 * s2) / seeds as f64).sqrt();
+        assert!(want > 1.96 * se, "Welch t interval wider than the normal one");
+        assert!(
+            (b[1].ci95 - want).abs() < 1e-9,
+            "{} vs {}",
+            b[1].ci95,
+            want
+        );
         assert!(
             (b[1].ci95 - 1.96 * se).abs() < 1e-9,
             "{} vs {}",
