@@ -145,13 +145,11 @@ fn bias_and_representative_size() {
         let (s1, s2) = (1.5 / 4000f64.sqrt(), 1.5 / 16000f64.sqrt());
         let want = porestudy::analysis::stats::welch_ci95(s1, seeds, s2, seeds);
         let se = ((s1 * s1 + s2 * s2) / seeds as f64).sqrt();
-        assert!(want > 1.96 * se, "Welch t interval wider than the normal one");
         assert!(
-            (b[1].ci95 - want).abs() < 1e-9,
-            "{} vs {}",
-            b[1].ci95,
-            want
+            want > 1.96 * se,
+            "Welch t interval wider than the normal one"
         );
+        assert!((b[1].ci95 - want).abs() < 1e-9, "{} vs {}", b[1].ci95, want);
         assert!(
             (b[1].ci95 - 1.96 * se).abs() < 1e-9,
             "{} vs {}",
