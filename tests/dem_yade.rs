@@ -1,5 +1,5 @@
 //! The DEM against YADE 2023.02a on the thesis script's consolidated 1000-sphere state
-//! (tests/fixtures/yade-mech, copied from ../shared/fixtures/yade-mech; README there).
+//! (tests/fixtures/yade-mech, a copy of the YADE 2023.02a mechanics fixtures; README there).
 
 use porestudy::mechanics::dem::contact_law::{sphere_sphere_geom, wall_sphere_geom};
 use porestudy::mechanics::dem::quasi_static::QuasiStatic;

@@ -1,5 +1,5 @@
 //! Bridge solver against the independent Python shooting oracle (tests/fixtures/pendular, a copy
-//! of ../shared/fixtures/pendular; R1 = 1, γ = 1, lengths in R1). Tolerances: 1e-6 relative
+//! of the shared pendular oracle; R1 = 1, γ = 1, lengths in R1). Tolerances: 1e-6 relative
 //! (the oracle's README; issue 15 asks 1e-4), and 1e-4 in the last 10 % before rupture (issue:
 //! 1e-3). The only such rows are k = 10, the rupture point itself, where the state varies like
 //! √(D_rupt − D): a 1e-10 difference in the two solvers' D_rupt moves it by ~1e-5. Rows at

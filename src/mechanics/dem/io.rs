@@ -1,5 +1,5 @@
 //! DEM state I/O: a YADE state (packing text + contacts CSV, as in
-//! ../shared/fixtures/yade-mech) and porestudy's own text state format.
+//! tests/fixtures/yade-mech) and porestudy's own text state format.
 //!
 //! Own format (`porestudy-dem-state 1`, whitespace-separated, floats in shortest round-trip
 //! form so a written state reads back bit for bit):

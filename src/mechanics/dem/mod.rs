@@ -1,5 +1,5 @@
 //! Discrete element method for spheres between six axis-aligned rigid walls, with YADE's
-//! conventions (thesis §3.3.3, eqs. 3.20–3.30; ../shared/research/dem.md §§2–8, §11).
+//! conventions (thesis §3.3.3, eqs. 3.20–3.30; the project research note dem.md §§2–8, §11).
 //!
 //! * [`contact_law`]: Ip2_FrictMat_FrictMat_FrictPhys stiffnesses, sphere–sphere and
 //!   wall–sphere geometry (ScGeom), Law2_ScGeom_FrictPhys_CundallStrack.
