@@ -150,12 +150,6 @@ fn bias_and_representative_size() {
             "Welch t interval wider than the normal one"
         );
         assert!((b[1].ci95 - want).abs() < 1e-9, "{} vs {}", b[1].ci95, want);
-        assert!(
-            (b[1].ci95 - 1.96 * se).abs() < 1e-9,
-            "{} vs {}",
-            b[1].ci95,
-            1.96 * se
-        );
         s.representative_n
             .iter()
             .find(|r| r.1 == "residual")
