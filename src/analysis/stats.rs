@@ -35,6 +35,14 @@ pub fn t975(df: f64) -> f64 {
     if df.is_nan() || df < 1.0 {
         return f64::NAN;
     }
+    if df >= 1e4 {
+        // statrs' inverse CDF loses accuracy at very large ν (1.2e-4 low at ν = 1e6); use the
+        // Cornish–Fisher expansion of t around the normal quantile z (Abramowitz & Stegun
+        // 26.7.5), error O(ν⁻³) < 1e-12 here.
+        const Z: f64 = 1.959963984540054;
+        let (z3, z5) = (Z * Z * Z, Z * Z * Z * Z * Z);
+        return Z + (z3 + Z) / (4.0 * df) + (5.0 * z5 + 16.0 * z3 + 3.0 * Z) / (96.0 * df * df);
+    }
     StudentsT::new(0.0, 1.0, df)
         .map(|d| d.inverse_cdf(0.975))
         .unwrap_or(f64::NAN)
