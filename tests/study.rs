@@ -212,6 +212,18 @@ fn run_time_checks_fail_at_load_with_file_key_and_value() {
             &format!("{GOOD}[observe]\nat_steps = [0, 500]\n"),
             &["s.toml:10", "observe.at_steps", "500", "0..=200"],
         ),
+        // forces_at must name schedule values (default schedule: steps of 0.125)
+        (
+            &format!("{GOOD}[observe]\nforces_at = [8.5, 8.3]\n"),
+            &["s.toml:10", "observe.forces_at = 8.3", "nearest 8.25"],
+        ),
+        (
+            &format!(
+                "{}[observe]\nforces_at = [8.5]\n",
+                GOOD.replace("[drainage]", "[drainage]\nschedule = { pc = [100, 200] }")
+            ),
+            &["observe.forces_at", "absolute pc schedule"],
+        ),
         // aspect is not used with box_mm
         (
             &GOOD.replace("n = [100, 200]", "box_mm = [5, 6, 5]\naspect = 2"),
@@ -234,6 +246,9 @@ fn run_time_checks_fail_at_load_with_file_key_and_value() {
     assert_eq!(a.sigma_targets, vec![Some(0.3), None]);
     assert_eq!(a.bias_threshold, 0.01);
     assert_eq!(a.bootstrap, 1000);
+    // forces_at on schedule values is accepted (8.5 = step 68 of 25/200).
+    let s = parse(&format!("{GOOD}[observe]\nforces_at = [8.5, 25]\n")).unwrap();
+    assert_eq!(s.file.observe.forces_at, vec![8.5, 25.0]);
 }
 
 /// The spec hash covers what changes a run's output and nothing else.

@@ -18,21 +18,14 @@ use arrow_array::RecordBatch;
 
 /// Schedule step of each requested p̄c (must be a schedule value to 1e-9 relative).
 pub(crate) fn force_steps(events: &Events, forces_at: &[f64]) -> Result<Vec<usize>, String> {
-    let s = &events.schedule.pc_norm;
     forces_at
         .iter()
         .map(|&x| {
-            let k = (0..s.len())
-                .min_by(|&i, &j| (s[i] - x).abs().total_cmp(&(s[j] - x).abs()))
-                .ok_or("empty schedule")?;
-            if (s[k] - x).abs() <= 1e-9 * x.abs().max(1.0) {
-                Ok(k)
-            } else {
-                Err(format!(
-                    "[observe] forces_at: p̄c {x} is not a value of the schedule (nearest {})",
-                    s[k]
-                ))
-            }
+            crate::study::schema::schedule_step_of(&events.schedule.pc_norm, x).map_err(|near| {
+                format!(
+                    "[observe] forces_at: p̄c {x} is not a value of the schedule (nearest {near})"
+                )
+            })
         })
         .collect()
 }

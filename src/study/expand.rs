@@ -270,6 +270,33 @@ pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
             "VTK output pressures are positive p̄c values".into(),
         ));
     }
+    if !o.forces_at.is_empty() {
+        // forces_at names schedule steps by their p̄c (runner::force_tables): check them now,
+        // not after the runs have started.
+        let sched = &study.file.drainage.schedule;
+        let Some(values) = sched.pc_norm() else {
+            return Err(invalid(
+                study,
+                text,
+                "observe",
+                "forces_at",
+                format!("{:?}", o.forces_at),
+                "forces_at needs a p̄c schedule ({ pc_norm_max, steps } or { pc_norm = [...] }); with an absolute pc schedule the p̄c of a step depends on each packing".into(),
+            ));
+        };
+        for &x in &o.forces_at {
+            if let Err(near) = super::schema::schedule_step_of(&values, x) {
+                return Err(invalid(
+                    study,
+                    text,
+                    "observe",
+                    "forces_at",
+                    format!("{x}"),
+                    format!("not a p̄c value of the schedule (nearest {near})"),
+                ));
+            }
+        }
+    }
     Ok(())
 }
 

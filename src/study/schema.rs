@@ -463,6 +463,19 @@ impl ScheduleSpec {
     }
 }
 
+/// The schedule step whose p̄c equals `x` to 1e-9 relative (how `[observe] forces_at` names
+/// steps); `Err(nearest value)` when none does, `Err(NaN)` for an empty schedule.
+pub fn schedule_step_of(pc_norm: &[f64], x: f64) -> Result<usize, f64> {
+    let k = (0..pc_norm.len())
+        .min_by(|&i, &j| (pc_norm[i] - x).abs().total_cmp(&(pc_norm[j] - x).abs()))
+        .ok_or(f64::NAN)?;
+    if (pc_norm[k] - x).abs() <= 1e-9 * x.abs().max(1.0) {
+        Ok(k)
+    } else {
+        Err(pc_norm[k])
+    }
+}
+
 /// `[observe]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
