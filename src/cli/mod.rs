@@ -2,6 +2,7 @@
 mod bridge_cmd;
 mod dem_cmd;
 mod forces_cmd;
+mod oedometer_cmd;
 mod packing_cmd;
 mod run_cmd;
 mod sim_cmd;
@@ -64,6 +65,9 @@ enum Cmd {
     Slurm(run_cmd::SlurmArgs),
     /// One pendular liquid bridge between two spheres (Young–Laplace, thesis ch. 7), SI units.
     Bridge(bridge_cmd::BridgeArgs),
+    /// Drainage of a consolidated DEM state under oedometer conditions (thesis §4.2, ch. 6):
+    /// ε11, Love–Weber σ^c, χ^M and χ^m per step (CSV).
+    Oedometer(oedometer_cmd::OedometerArgs),
 }
 
 pub fn run() -> Result<()> {
@@ -83,6 +87,7 @@ pub fn run() -> Result<()> {
         Cmd::Analyze(a) => run_cmd::analyze_cmd(&a),
         Cmd::Slurm(a) => run_cmd::slurm(&a),
         Cmd::Bridge(a) => bridge_cmd::run(&a),
+        Cmd::Oedometer(a) => oedometer_cmd::run(&a),
     }
 }
 

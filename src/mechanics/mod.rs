@@ -9,9 +9,13 @@
 //!   split into F^c and F^t*, with every difference from YADE documented;
 //! * [`force_steps`]: forces at every step of a curve, updated incrementally;
 //! * [`vtk`]: legacy-VTK export of pores as tetrahedra, spheres and force vectors.
+//!
+//! Oedometer drainage (issue 14): [`oedometer`] couples the drainage, the fluid forces and
+//! the DEM ([`dem`]) step by step and records ε11, σ^c, χ^M and χ^m.
 
 pub mod fluid_forces;
 pub mod force_steps;
+pub mod oedometer;
 pub mod pressure;
 pub mod vtk;
 

@@ -1,0 +1,147 @@
+//! `porestudy oedometer STATE`: drainage of a consolidated DEM state under oedometer conditions
+//! with the fluid forces applied after every step (thesis §4.2, ch. 6): ε11, σ^c, χ^M, χ^m per
+//! step as CSV (mechanics::oedometer).
+use anyhow::{Context, Result};
+use clap::Args;
+use porestudy::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping};
+use porestudy::mechanics::dem::io;
+use porestudy::mechanics::oedometer::{self, MechSolver, OedometerOptions};
+use porestudy::mechanics::{FluidArea, ForceOptions};
+use porestudy::network::{self, NetworkOptions, WallPlacement, WallThroat};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct OedometerArgs {
+    /// DEM state (porestudy-dem-state format; `porestudy dem import` converts a YADE state).
+    pub state: PathBuf,
+    #[arg(long, value_enum, default_value_t = Trapping::With)]
+    pub trapping: Trapping,
+    #[arg(long, value_enum, default_value_t = Side::Open)]
+    pub side: Side,
+    /// Fluid boundaries: at the spheres' extents (YADE boundaryUseMaxMin, the thesis script's
+    /// default) or at the walls.
+    #[arg(long, value_enum, default_value_t = WallPlacement::SphereBounds)]
+    pub walls: WallPlacement,
+    /// Surface tension γ (N/m; the thesis script uses 10 in its metre-sized box).
+    #[arg(long, default_value_t = 0.0728)]
+    pub gamma: f64,
+    /// Schedule: p̄c_k = max(k·max/steps, 1e-5) with D̄ the number-mean diameter (eq. 4.1) …
+    #[arg(long, default_value_t = 25.0)]
+    pub pc_max: f64,
+    #[arg(long, default_value_t = 200)]
+    pub steps: usize,
+    /// … or the thesis script's 150 steps pg = 1e-5 + 0.1·k, pc = pg·γ/((r_max + r_min)/2).
+    #[arg(long)]
+    pub script_schedule: bool,
+    /// Equilibrium solver of each step.
+    #[arg(long, value_enum, default_value_t = MechSolver::QuasiStatic)]
+    pub solver: MechSolver,
+    /// Explicit solver: unbalanced-force tolerance of each step (YADE's 0.01).
+    #[arg(long, default_value_t = 0.01)]
+    pub unb_tol: f64,
+    /// Output CSV (default: stdout).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+pub fn run(a: &OedometerArgs) -> Result<()> {
+    anyhow::ensure!(
+        a.gamma.is_finite() && a.gamma > 0.0,
+        "--gamma {} must be a positive surface tension (N/m)",
+        a.gamma
+    );
+    anyhow::ensure!(
+        a.unb_tol.is_finite() && a.unb_tol > 0.0,
+        "--unb-tol {} must be positive",
+        a.unb_tol
+    );
+    let t0 = Instant::now();
+    let st = io::read(&a.state)?;
+    let p = oedometer::packing_of(&st);
+    let net = network::build(
+        &p,
+        &NetworkOptions {
+            wall_throat: WallThroat::Inscribed,
+            walls: a.walls,
+            gamma: a.gamma,
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("building the network of {}", a.state.display()))?;
+    let schedule = if a.script_schedule {
+        Schedule::Pascal(oedometer::script_schedule(&p.radii, a.gamma, 150))
+    } else {
+        Schedule::Normalised {
+            max: a.pc_max,
+            steps: a.steps,
+        }
+    };
+    let spec = DrainageSpec {
+        trapping: a.trapping,
+        cascade: Cascade::PerStep,
+        side: a.side,
+        schedule,
+        gamma: a.gamma,
+        d_mean: p.mean_diameter(),
+        pore_body_pressure: None,
+    };
+    let ev = drainage::solve(&net, &spec)?;
+    let curve = porestudy::observe::curve::curve(&net, &ev)?;
+    let opts = OedometerOptions {
+        solver: a.solver,
+        forces: ForceOptions {
+            fluid_area: FluidArea::Network,
+        },
+        unb_tol: a.unb_tol,
+        ..Default::default()
+    };
+    let r = oedometer::run(&st, &net, &ev, &opts)?;
+    let mut out = String::from(
+        "step,pc,pc_norm,sw,eps11,sigma_c_xx,sigma_c_yy,sigma_c_zz,sigma_c_xy,sigma_c_xz,sigma_c_yz,top_stress,chi_macro,chi_micro,chi_micro_identity,unbalanced,iterations,solver\n",
+    );
+    for (m, sw) in r.steps.iter().zip(&curve.sw) {
+        let s = &m.sigma_c;
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            m.step,
+            m.pc,
+            m.pc_norm,
+            sw,
+            m.eps11,
+            s[(0, 0)],
+            s[(1, 1)],
+            s[(2, 2)],
+            0.5 * (s[(0, 1)] + s[(1, 0)]),
+            0.5 * (s[(0, 2)] + s[(2, 0)]),
+            0.5 * (s[(1, 2)] + s[(2, 1)]),
+            m.top_stress,
+            m.chi_macro,
+            m.chi_micro,
+            m.chi_micro_identity,
+            m.unbalanced,
+            m.iterations,
+            r.solver.name()
+        )?;
+    }
+    match &a.output {
+        Some(o) => porestudy::store::write_atomic(o, out.as_bytes())?,
+        None => std::io::stdout().write_all(out.as_bytes())?,
+    }
+    eprintln!(
+        "oedometer ({}): {} spheres, {} pores, {} steps; E_oed = {:.4e} Pa (top stress change {} %), σ0 = {:.4e} Pa, h0 = {:.6e} m; {:.2} s",
+        r.solver.name(),
+        st.spheres.len(),
+        net.n_pores(),
+        r.steps.len(),
+        r.e_oed,
+        100.0 * opts.modulus_increment,
+        r.sigma0,
+        r.h0,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,423 @@
+//! Oedometer drainage (issue 14; thesis §4.1.2, §4.2, ch. 6): a consolidated DEM state is
+//! drained on its frozen pore network; after each pressure step the fluid forces of the
+//! pores (thesis eqs. 3.11–3.19, [`super::force_steps`]) are applied to the grains and walls
+//! and the skeleton is brought to mechanical equilibrium under oedometer conditions (lateral
+//! walls and bottom fixed, top wall at constant total stress: its contact plus fluid force is
+//! kept at the goal, as YADE's TriaxialStressController with stressMask = 2, dem.md §8.5).
+//!
+//! **One-way coupling on the frozen network** (as the thesis, §4.1.2): the network, its entry
+//! pressures and the force vectors are built once on the reference state and never updated
+//! while the grains move (strains ~1e-6; YADE does the same, fixtures/yade-mech README §3.4).
+//!
+//! Solvers ([`MechSolver`]):
+//! * `QuasiStatic` (default): the linear elastic response of the reference contact network
+//!   (dem.md §15.3, [`super::dem::quasi_static`]). The load of step k is the whole fluid force
+//!   field F(k) (the reference state carries none), so each step is one solve against the
+//!   factor built once; no error accumulates between steps. Slip, opening and new contacts are
+//!   not followed (the active set is planned): valid in the small-strain dense regime the
+//!   thesis assumes; on loose packings (YADE gains contacts during drainage) it is not.
+//! * `Explicit`: YADE parity — the fluid forces become permanent forces and the explicit
+//!   solver runs 1000-iteration rounds until the unbalanced force is below the tolerance
+//!   (YADE's "O.run(1000) until unbalancedForce() < 0.01", dem.md §7, §9).
+//!
+//! Records per step (y is vertical, "11" = yy as in the thesis's ε11):
+//! * ε11 = −Δh/h0 (compression positive; h the wall gap, YADE's `eps_yy` of the fixtures);
+//! * σ^c: Love–Weber stress with contact-point branches over the reference box volume
+//!   (thesis eqs. 6.5–6.6 summed over particles; wall contacts count through their sphere's
+//!   branch; tension positive) and its change Δσ^c from the reference;
+//! * χ^M = (E·ε11 − Δσ^net_11)/pc (thesis eq. 6.4), with Δσ^net_11 = 0: the top wall's total
+//!   stress is held by the servo and p_n = 0 (the NW reservoir is at the reference pressure);
+//! * χ^m = −Δσ^c_11/pc (thesis eq. 6.7 with compression-positive σ^c);
+//! * χ^m from the first-moment identity (dem.md §11.3): at static equilibrium
+//!   Σ_p S_p = Σ_wall contacts f ⊗ x_c + Σ_p F_p ⊗ x_p, so Δσ^c follows from the fluid forces
+//!   and the wall reactions alone — the check of issue 14 (equal to 1e-6 in quasi-static mode).
+
+use super::dem::quasi_static::QuasiStatic;
+use super::dem::stress::contact_moment;
+use super::dem::{DemError, DemState, Explicit, ExplicitParams, WallControl, N_WALLS, V3};
+use super::{for_each_step, ForceError, ForceOptions, ForceVectors};
+use crate::drainage::Events;
+use crate::network::PoreNetwork;
+use nalgebra::Matrix3;
+
+/// Index of the servo-controlled top wall (y_max).
+pub const TOP: usize = 3;
+/// Vertical axis.
+const Y: usize = 1;
+
+/// Mechanical equilibrium solver of each step.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, clap::ValueEnum, serde::Serialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum MechSolver {
+    /// Linear elastic response of the frozen contact network (sparse Cholesky).
+    #[default]
+    QuasiStatic,
+    /// YADE-parity explicit DEM, 1000-iteration rounds to the unbalanced-force tolerance.
+    Explicit,
+}
+
+impl MechSolver {
+    pub fn name(self) -> &'static str {
+        match self {
+            MechSolver::QuasiStatic => "quasi-static",
+            MechSolver::Explicit => "explicit",
+        }
+    }
+}
+
+/// Options of a coupled run.
+#[derive(Debug, Clone)]
+pub struct OedometerOptions {
+    pub solver: MechSolver,
+    /// Fluid-force options (fluid area of the interfacial term).
+    pub forces: ForceOptions,
+    /// NW pressure p_n (Pa); the W reservoir is at p_n − pc.
+    pub p_n: f64,
+    /// Relative change of the top stress used to measure the oedometric modulus E of χ^M.
+    pub modulus_increment: f64,
+    /// Explicit solver: parameters, unbalanced-force tolerance, iterations per round, cap per
+    /// step and settling iterations before the reference is taken.
+    pub explicit: ExplicitParams,
+    pub unb_tol: f64,
+    pub chunk: u64,
+    pub max_iter: u64,
+    pub settle: u64,
+}
+
+impl Default for OedometerOptions {
+    fn default() -> Self {
+        Self {
+            solver: MechSolver::QuasiStatic,
+            forces: ForceOptions::default(),
+            p_n: 0.0,
+            modulus_increment: 0.01,
+            explicit: ExplicitParams {
+                max_vel: 10.0,
+                ..Default::default()
+            },
+            unb_tol: 0.01,
+            chunk: 1000,
+            max_iter: 100_000,
+            settle: 1000,
+        }
+    }
+}
+
+/// One row of the mechanical curve (after the step's equilibrium).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MechStep {
+    pub step: usize,
+    /// Imposed capillary pressure (Pa) and p̄c = pc·D̄/γ (D̄ number-mean diameter).
+    pub pc: f64,
+    pub pc_norm: f64,
+    /// ε11 = −Δh/h0, compression positive.
+    pub eps11: f64,
+    /// Love–Weber contact stress over the reference box volume (tension positive), Pa.
+    pub sigma_c: Matrix3<f64>,
+    /// Stress on the top wall n·F/A (tension positive; contact + fluid), Pa.
+    pub top_stress: f64,
+    /// χ^M (eq. 6.4), χ^m (eq. 6.7) and χ^m from the first-moment identity.
+    pub chi_macro: f64,
+    pub chi_micro: f64,
+    pub chi_micro_identity: f64,
+    /// Unbalanced force after the step (explicit; 0 for an exact quasi-static solve).
+    pub unbalanced: f64,
+    /// Iterations (explicit) or solves (quasi-static) of the step.
+    pub iterations: u64,
+    /// Total fluid force on the spheres (N).
+    pub fluid_sum: V3,
+}
+
+/// A coupled run: the reference and one row per schedule step.
+#[derive(Debug, Clone)]
+pub struct OedometerRun {
+    pub solver: MechSolver,
+    /// Oedometric modulus measured on the reference state (Pa), as `modulus_increment`
+    /// describes: E = Δσ_11/Δε_11 for a small increase of the top compression.
+    pub e_oed: f64,
+    /// Reference top stress (Pa, tension positive), height and box volume.
+    pub sigma0: f64,
+    pub h0: f64,
+    pub volume: f64,
+    /// Reference Love–Weber stress (Pa, tension positive).
+    pub sigma_c0: Matrix3<f64>,
+    pub steps: Vec<MechStep>,
+}
+
+/// Errors of a coupled run.
+#[derive(Debug, thiserror::Error)]
+pub enum OedometerError {
+    #[error(transparent)]
+    Dem(#[from] DemError),
+    #[error(transparent)]
+    Forces(#[from] ForceError),
+    #[error("the DEM state has {state} spheres but the network has {network}")]
+    Mismatch { state: usize, network: usize },
+    #[error("invalid oedometer option {field} = {value}: {reason}")]
+    Invalid {
+        field: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+}
+
+/// Δσ^c · V from the first-moment identity (dem.md §11.3): wall-contact force changes at the
+/// contact points plus the fluid forces at the sphere centres (reference geometry).
+fn identity_moment(
+    wall_dforce: impl Iterator<Item = (V3, V3)>,
+    fluid: &[[f64; 3]],
+    pos: &[V3],
+) -> Matrix3<f64> {
+    let mut m = Matrix3::zeros();
+    for (df, x) in wall_dforce {
+        m += df * x.transpose();
+    }
+    for (f, x) in fluid[N_WALLS..].iter().zip(pos) {
+        m += V3::new(f[0], f[1], f[2]) * x.transpose();
+    }
+    m
+}
+
+/// Runs the oedometer drainage of `state` on `network` with the drainage `events`
+/// (module docs). The fluid forces of the whole schedule are computed first (incrementally).
+pub fn run(
+    state: &DemState,
+    network: &PoreNetwork,
+    events: &Events,
+    opts: &OedometerOptions,
+) -> Result<OedometerRun, OedometerError> {
+    let n = state.spheres.len();
+    if network.n_spheres != n {
+        return Err(OedometerError::Mismatch {
+            state: n,
+            network: network.n_spheres,
+        });
+    }
+    let inc = opts.modulus_increment;
+    if !(inc.is_finite() && inc > 0.0 && inc < 0.5) {
+        return Err(OedometerError::Invalid {
+            field: "modulus_increment",
+            value: format!("{inc}"),
+            reason: "a small positive fraction of the top stress (e.g. 0.01)",
+        });
+    }
+    let centers: Vec<[f64; 3]> = state.spheres.pos.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let fv = ForceVectors::new(network, &centers, &state.spheres.radius, opts.forces)?;
+    // Fluid forces of every step (bodies in vertex order: walls 0–5, then sphere k = 6 + k).
+    let mut fluid: Vec<Vec<[f64; 3]>> = Vec::with_capacity(events.schedule.pc.len());
+    for_each_step(&fv, network, events, opts.p_n, |_, f| fluid.push(f.to_vec()))?;
+    match opts.solver {
+        MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc),
+        MechSolver::Explicit => explicit(state, events, &fluid, opts),
+    }
+}
+
+fn chi(pc: f64, e_oed: f64, eps: f64, dsig_c: f64, dsig_id: f64) -> (f64, f64, f64) {
+    // eq. 6.4 (Δσ^net_11 = 0, module docs) and eq. 6.7 (compression positive)
+    (e_oed * eps / pc, -dsig_c / pc, -dsig_id / pc)
+}
+
+fn quasi_static(
+    state: &DemState,
+    events: &Events,
+    fluid: &[Vec<[f64; 3]>],
+    modulus_increment: f64,
+) -> Result<OedometerRun, OedometerError> {
+    let n = state.spheres.len();
+    let qs = QuasiStatic::new(state, Some(TOP))?;
+    let h0 = state.box_size()[Y];
+    let volume = state.box_volume();
+    let area = state.wall_area(TOP);
+    let sig0 = top_stress_of(state);
+    let sigma_c0 = contact_moment(state.contacts.iter(), &state.spheres) / volume;
+    // E from a small increase of the top compression: the load on the wall DOF (along +y) is
+    // Δσ·A for a goal change Δσ (tension positive; dem.md §8.3).
+    let dsig = sig0 * modulus_increment;
+    let probe = qs.solve(&vec![V3::zeros(); n], dsig * area);
+    let e_oed = -dsig / (-probe.du_wall / h0);
+    let mut steps = Vec::with_capacity(fluid.len());
+    for (k, f) in fluid.iter().enumerate() {
+        let df: Vec<V3> = f[N_WALLS..]
+            .iter()
+            .map(|v| V3::new(v[0], v[1], v[2]))
+            .collect();
+        let sol = qs.solve(&df, f[TOP][Y]);
+        let eps = -sol.du_wall / h0;
+        // Δσ^c from the contact force changes on the reference geometry.
+        let mut dm = Matrix3::zeros();
+        let mut wall_df = Vec::new();
+        for (c, d) in state.contacts.iter().zip(&sol.dforce) {
+            let k2 = c.id2 as usize - N_WALLS;
+            dm += d * (c.point - state.spheres.pos[k2]).transpose();
+            if (c.id1 as usize) >= N_WALLS {
+                let k1 = c.id1 as usize - N_WALLS;
+                dm -= d * (c.point - state.spheres.pos[k1]).transpose();
+            } else {
+                // force on the sphere from the wall contact
+                wall_df.push((*d, c.point));
+            }
+        }
+        let dsig_c = dm / volume;
+        let dsig_id = identity_moment(wall_df.into_iter(), f, &state.spheres.pos) / volume;
+        let pc = events.schedule.pc[k];
+        let (chi_macro, chi_micro, chi_micro_identity) =
+            chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
+        steps.push(MechStep {
+            step: k,
+            pc,
+            pc_norm: events.schedule.pc_norm[k],
+            eps11: eps,
+            sigma_c: sigma_c0 + dsig_c,
+            top_stress: sig0,
+            chi_macro,
+            chi_micro,
+            chi_micro_identity,
+            unbalanced: 0.0,
+            iterations: 1,
+            fluid_sum: sum_spheres(f),
+        });
+    }
+    Ok(OedometerRun {
+        solver: MechSolver::QuasiStatic,
+        e_oed,
+        sigma0: sig0,
+        h0,
+        volume,
+        sigma_c0,
+        steps,
+    })
+}
+
+/// Top-wall stress of a state from its contacts (inward normal · contact force / area).
+fn top_stress_of(state: &DemState) -> f64 {
+    let n_in = state.walls[TOP].inward_normal();
+    let mut f = V3::zeros();
+    for c in state.contacts.iter().filter(|c| c.id1 as usize == TOP) {
+        f -= c.fn_ + c.fs; // the contact applies f to the sphere and −f to the wall
+    }
+    n_in.dot(&f) / state.wall_area(TOP)
+}
+
+fn sum_spheres(f: &[[f64; 3]]) -> V3 {
+    f[N_WALLS..]
+        .iter()
+        .fold(V3::zeros(), |a, v| a + V3::new(v[0], v[1], v[2]))
+}
+
+fn explicit(
+    state: &DemState,
+    events: &Events,
+    fluid: &[Vec<[f64; 3]>],
+    o: &OedometerOptions,
+) -> Result<OedometerRun, OedometerError> {
+    let n = state.spheres.len();
+    let mut s = Explicit::new(state.clone(), o.explicit)?;
+    let goal = s.wall_stress(TOP);
+    for w in 0..N_WALLS {
+        s.set_wall_control(w, WallControl::Fixed);
+    }
+    s.set_wall_control(TOP, WallControl::Stress(goal));
+    s.run(o.settle)?;
+    let reference = s.snapshot();
+    let h0 = reference.box_size()[Y];
+    let volume = reference.box_volume();
+    let sigma_c0 = contact_moment(reference.contacts.iter(), &reference.spheres) / volume;
+    let sig0 = s.wall_stress(TOP);
+    // E on a copy: top goal × (1 + increment), the same number of iterations as one round.
+    let e_oed = {
+        let mut m = Explicit::new(reference.clone(), o.explicit)?;
+        for w in 0..N_WALLS {
+            m.set_wall_control(w, WallControl::Fixed);
+        }
+        m.set_wall_control(TOP, WallControl::Stress(goal * (1.0 + o.modulus_increment)));
+        m.relax(o.unb_tol, o.chunk, o.max_iter)?;
+        let h1 = m.state().box_size()[Y];
+        -(m.wall_stress(TOP) - sig0) / (h0 / h1).ln()
+    };
+    let mut steps = Vec::with_capacity(fluid.len());
+    for (k, f) in fluid.iter().enumerate() {
+        for (j, v) in f[N_WALLS..].iter().enumerate().take(n) {
+            s.set_perm_force(j, V3::new(v[0], v[1], v[2]));
+        }
+        for (w, v) in f[..N_WALLS].iter().enumerate() {
+            s.set_wall_perm_force(w, V3::new(v[0], v[1], v[2]));
+        }
+        let iters = s.relax(o.unb_tol, o.chunk, o.max_iter)?;
+        let snap = s.snapshot();
+        let h = snap.box_size()[Y];
+        let eps = -(h - h0) / h0;
+        let sigma_c = contact_moment(snap.contacts.iter(), &snap.spheres) / volume;
+        let dsig_c = sigma_c - sigma_c0;
+        // identity (dem.md §11.3) as a difference from the reference (no permanent forces
+        // there): Δ Σ_wall contacts f_{w→s} ⊗ x_c + Σ_p F_p ⊗ x_p.
+        let mut m = Matrix3::zeros();
+        for c in snap.contacts.iter().filter(|c| (c.id1 as usize) < N_WALLS) {
+            m += (c.fn_ + c.fs) * c.point.transpose();
+        }
+        for c in reference
+            .contacts
+            .iter()
+            .filter(|c| (c.id1 as usize) < N_WALLS)
+        {
+            m -= (c.fn_ + c.fs) * c.point.transpose();
+        }
+        for (v, x) in f[N_WALLS..].iter().zip(&snap.spheres.pos) {
+            m += V3::new(v[0], v[1], v[2]) * x.transpose();
+        }
+        let dsig_id = m / volume;
+        let pc = events.schedule.pc[k];
+        let (chi_macro, chi_micro, chi_micro_identity) =
+            chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
+        steps.push(MechStep {
+            step: k,
+            pc,
+            pc_norm: events.schedule.pc_norm[k],
+            eps11: eps,
+            sigma_c,
+            top_stress: s.wall_stress(TOP),
+            chi_macro,
+            chi_micro,
+            chi_micro_identity,
+            unbalanced: s.unbalanced_force(),
+            iterations: iters,
+            fluid_sum: sum_spheres(f),
+        });
+    }
+    Ok(OedometerRun {
+        solver: MechSolver::Explicit,
+        e_oed,
+        sigma0: sig0,
+        h0,
+        volume,
+        sigma_c0,
+        steps,
+    })
+}
+
+/// The packing of a DEM state: its spheres inside the box of its six walls.
+pub fn packing_of(state: &DemState) -> crate::packing::Packing {
+    let w = &state.walls;
+    crate::packing::Packing {
+        bbox: crate::packing::Aabb {
+            min: [w[0].pos, w[2].pos, w[4].pos],
+            max: [w[1].pos, w[3].pos, w[5].pos],
+        },
+        centers: state.spheres.pos.iter().map(|p| [p.x, p.y, p.z]).collect(),
+        radii: state.spheres.radius.clone(),
+    }
+}
+
+/// The thesis script's schedule (YADE example drainage-2PFV-Yuan_and_Chareyre_2017.py; the
+/// fixtures' oedometer run): pg_k = 1e-5 + 0.1·k for k < `steps`, pc = pg·γ/d_script with the
+/// script's `meanDiameter` d_script = (r_max + r_min)/2 (a mean of two radii, 0.709× the
+/// number-mean diameter of its packing).
+pub fn script_schedule(radii: &[f64], gamma: f64, steps: usize) -> Vec<f64> {
+    let rmax = radii.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let rmin = radii.iter().cloned().fold(f64::INFINITY, f64::min);
+    let d = 0.5 * (rmax + rmin);
+    (0..steps)
+        .map(|k| (1e-5 + 0.1 * k as f64) * gamma / d)
+        .collect()
+}
