@@ -10,19 +10,25 @@
 //!   bit-identical for any thread count.
 //! * [`stress`]: Love–Weber stress with contact-point branches and the first-moment identity.
 //! * [`quasi_static`]: elastic load increment on the frozen contact network (faer sparse
-//!   Cholesky); the active set for slip and opening is planned.
+//!   Cholesky).
+//! * [`stiffness`]: fixed-pattern sparse stiffness over contacts and candidate pairs, reusable
+//!   symbolic Cholesky, Morton and nested-dissection orderings.
+//! * [`active_set`]: quasi-static load increments with contact opening, Coulomb slip, new
+//!   contacts, loaded-rattler detection and an explicit fallback (dem.md §15.3).
 //! * [`io`]: a YADE state (packing text + contacts CSV) and porestudy's own state format.
 //!
 //! Body ids follow YADE: 0–5 are the walls x_min, x_max, y_min, y_max, z_min, z_max; sphere k
 //! is body 6 + k. In a contact body 1 is the wall for wall–sphere pairs and the normal points
 //! from body 1 to body 2. Stresses are tension-positive (YADE), overlaps overlap-positive.
 
+pub mod active_set;
 pub mod contact_law;
 pub mod detect;
 pub mod explicit;
 pub mod io;
 pub mod quasi_static;
 pub mod state;
+pub mod stiffness;
 pub mod stress;
 
 pub use explicit::{Explicit, ExplicitParams};

@@ -1,0 +1,1076 @@
+//! Quasi-static load increments with an active set for contact opening, Coulomb slip and new
+//! contacts (dem.md §15.3 steps 1–5), on top of the fixed-pattern stiffness of [`stiffness`].
+//!
+//! **Model of one increment.** Every link (real contact or candidate pair within the skin) is
+//! linearised in its *fixed* frame at the start of the step (normal n, torque arms a_i), with
+//! Δ = G·Δq the relative displacement of its contact point (see [`stiffness`]):
+//! * normal force (scalar, on body 2 along n): Fn = Fn0 − kn·n·Δ, Fn0 = kn·δ0 (δ0 < 0 for a
+//!   candidate: the gap); Fn ≤ 0 → the link is *open* (contact lost or not made, dem.md §2.3);
+//! * shear: trial Fs = Fs0 − ks·PΔ (P = I − nnᵀ; thesis eq. 3.27, incremental, fixed frame);
+//!   for a contact made during the step, Fs0 = 0 and only the displacement after closure counts,
+//!   assuming a straight (proportional) path in Δq: Fs = −ks·PΔ·(1 − λ) with λ = Fn0/(Fn0 − Fn)
+//!   the fraction of the path at which Fn crossed 0;
+//! * Coulomb (thesis eq. 3.30): |Fs| > tan φ·Fn → *slip*, radial return Fs ← tan φ·Fn·Fs/|Fs|.
+//!
+//! **Iteration** (modified Newton). R = ΔF_ext + Σ_l G_lᵀ·(F2_l(Δq) − F2_l(0)) is the force
+//! residual; δq solves K_s·δq = R with the tangent K_s of the current status: open links drop
+//! out, stick links have D = kn·nnᵀ + ks·P, slip links D = kn·nnᵀ + ks·(P − ttᵀ) with t the
+//! slip direction when the status was set (ks removed along the slip direction; the coupling
+//! tan φ·kn·t·nᵀ is not symmetric and is left out, so slip converges linearly, not
+//! quadratically). Stop when the status is unchanged and |R| < tol·|ΔF_ext| (torques divided
+//! by the mean radius). Linear solves are PCG on K_s preconditioned by the stored Cholesky
+//! factor (exact when the status and geometry are those of the factor: one or two
+//! applications); when PCG needs more than `pcg_max` iterations, K_s is refactorised
+//! numerically on the same symbolic structure (the pattern holds every candidate pair).
+//!
+//! **Fallback** (dem.md §15.3 step 5 (ii)). When more than `max_change_fraction` of the
+//! contacts change status (open, slip or new), a sphere with a load increment has no active
+//! link (loaded rattler), a sphere moves more than skin/2 in the step, or the loop does not
+//! converge, the step is handed to the explicit solver, started from the quasi-static state
+//! (or from the step's start when the quasi-static displacements are not usable), and run to
+//! the unbalanced force `fallback_unb`; the report says so ([`SolverUsed::ExplicitFallback`]).
+
+use super::contact_law::{ip2_stiffness, sphere_sphere_geom, wall_sphere_geom};
+use super::detect::{candidate_keys, merge};
+use super::explicit::{Explicit, ExplicitParams};
+use super::state::{Contact, DemState, WallControl, N_WALLS};
+use super::stiffness::{
+    link_g, morton_order, nested_dissection, DofMap, Factor, FactorOrdering, Link, Pattern,
+    SHIFT,
+};
+use super::{DemError, V3};
+use faer::Par;
+use nalgebra::Matrix3;
+
+/// Parameters of the active-set solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActiveSetParams {
+    /// Convergence: |R| < tol·|ΔF_ext| (dem.md §15.3 step 4).
+    pub tol: f64,
+    /// Maximum outer (status) iterations.
+    pub max_iter: usize,
+    /// Fallback when more than this fraction of the real contacts change status.
+    pub max_change_fraction: f64,
+    /// Candidate pairs: surface gap below `skin_factor`·r_min (dem.md §15.1: 1 %).
+    pub skin_factor: f64,
+    /// Renumber spheres along a Morton curve before assembly (dem.md §15.1).
+    pub renumber: bool,
+    /// Fill-reducing ordering of the factor.
+    pub ordering: FactorOrdering,
+    /// Trust region: an iteration moves no sphere by more than this fraction of the skin
+    /// (the modified Newton step of a slipping or barely constrained sphere can be huge).
+    pub max_step_fraction: f64,
+    /// PCG iterations per linear solve before refactorising.
+    pub pcg_max: usize,
+    /// Relative PCG tolerance of an inner linear solve.
+    pub pcg_tol: f64,
+    /// Hand failed steps to the explicit solver (otherwise return the failure as an error).
+    pub fallback: bool,
+    /// Explicit fallback: parameters, unbalanced-force target, chunk and iteration cap.
+    pub explicit: ExplicitParams,
+    pub fallback_unb: f64,
+    pub fallback_chunk: u64,
+    pub fallback_max_iter: u64,
+}
+
+impl Default for ActiveSetParams {
+    fn default() -> Self {
+        ActiveSetParams {
+            tol: 1e-8,
+            max_iter: 50,
+            max_change_fraction: 0.05,
+            skin_factor: 0.01,
+            renumber: true,
+            ordering: FactorOrdering::Amd,
+            max_step_fraction: 0.25,
+            pcg_max: 30,
+            pcg_tol: 1e-10,
+            fallback: true,
+            explicit: ExplicitParams {
+                max_vel: 10.0,
+                ..ExplicitParams::default()
+            },
+            fallback_unb: 1e-4,
+            fallback_chunk: 1000,
+            fallback_max_iter: 200_000,
+        }
+    }
+}
+
+/// A load increment: force changes on the sphere centres (e.g. fluid forces, dem.md §9), the
+/// change Δσ of the stress wall's goal (Pa, tension > 0 as in [`WallControl::Stress`]) and of
+/// its permanent force along its axis (N).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Load {
+    pub sphere_force: Vec<V3>,
+    pub wall_goal: f64,
+    pub wall_force: f64,
+}
+
+impl Load {
+    pub fn zeros(n_spheres: usize) -> Self {
+        Load {
+            sphere_force: vec![V3::zeros(); n_spheres],
+            wall_goal: 0.0,
+            wall_force: 0.0,
+        }
+    }
+}
+
+/// Why a step was handed to the explicit solver.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FallbackReason {
+    TooManyChanges { changed: usize, contacts: usize },
+    LoadedRattler { sphere: usize },
+    DisplacementBeyondSkin { sphere: usize, displacement: f64, skin: f64 },
+    NotConverged { iterations: usize, residual: f64 },
+}
+
+impl std::fmt::Display for FallbackReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FallbackReason::TooManyChanges { changed, contacts } => {
+                write!(f, "{changed} of {contacts} contacts changed status")
+            }
+            FallbackReason::LoadedRattler { sphere } => {
+                write!(f, "sphere {sphere} is loaded but has no contact")
+            }
+            FallbackReason::DisplacementBeyondSkin {
+                sphere,
+                displacement,
+                skin,
+            } => write!(
+                f,
+                "sphere {sphere} moved {displacement:.3e} m, beyond half the skin {skin:.3e} m"
+            ),
+            FallbackReason::NotConverged {
+                iterations,
+                residual,
+            } => write!(
+                f,
+                "no convergence in {iterations} iterations (relative residual {residual:.3e})"
+            ),
+        }
+    }
+}
+
+/// Which solver produced a step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolverUsed {
+    QuasiStatic,
+    ExplicitFallback {
+        reason: FallbackReason,
+        /// Explicit iterations run and the final unbalanced force (dem.md §7).
+        iterations: u64,
+        unbalanced: f64,
+        /// Started from the quasi-static state (else from the step's start).
+        from_quasi_static: bool,
+    },
+}
+
+/// Outcome of one increment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepReport {
+    pub solver: SolverUsed,
+    /// Outer (status) iterations, PCG iterations, numeric factorisations in this step.
+    pub iterations: usize,
+    pub pcg_iterations: usize,
+    pub factorizations: usize,
+    /// Contacts of the start that opened, contacts that slip at the end, contacts made.
+    pub opened: usize,
+    pub slipping: usize,
+    pub added: usize,
+    /// Real contacts at the end.
+    pub contacts: usize,
+    /// Final |R|/|ΔF_ext| (quasi-static only; NaN after a fallback).
+    pub residual: f64,
+    /// Displacement of the stress wall along its axis (m).
+    pub du_wall: f64,
+    /// Strain increment of the wall axis, ln(h0/h1) (compression > 0; dem.md §10, D1).
+    pub strain: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Status {
+    Open,
+    Stick,
+    Slip,
+}
+
+/// Per-step constitutive data of a link.
+#[derive(Debug, Clone, Copy)]
+struct LinkLaw {
+    kn: f64,
+    /// Shear stiffness (0 for frictionless links, dem.md §4.3).
+    ks: f64,
+    mu: f64,
+    fn0: f64,
+    /// Force on body 2 at the start (0 for candidates).
+    f0: V3,
+    fs0: V3,
+    real: bool,
+    src: Option<Contact>,
+}
+
+/// Evaluation of all links at a Δq.
+struct Eval {
+    status: Vec<Status>,
+    /// Slip direction (unit, along the trial shear force) where slipping.
+    tdir: Vec<V3>,
+    fn_: Vec<f64>,
+    fs: Vec<V3>,
+    resid: Vec<f64>,
+}
+
+/// Quasi-static solver with an active set; keeps the candidate pattern, the symbolic and the
+/// last numeric factor across steps.
+pub struct ActiveSet {
+    pub params: ActiveSetParams,
+    wall: usize,
+    keys: Vec<(u32, u32)>,
+    map: DofMap,
+    pattern: Pattern,
+    factor: Factor,
+    factored: bool,
+    /// The numeric factor is that of the current tangent (then solves are direct).
+    current: bool,
+    ref_pos: Vec<V3>,
+    ref_wall: f64,
+    skin: f64,
+    shift: Vec<f64>,
+    rbar: f64,
+    /// Pattern rebuilds and numeric factorisations so far.
+    pub rebuilds: usize,
+    pub factorizations: usize,
+}
+
+impl ActiveSet {
+    /// Prepares the solver for `state` with `wall` the stress-controlled wall (a DOF); all
+    /// other walls must be fixed.
+    pub fn new(state: &DemState, wall: usize, params: ActiveSetParams) -> Result<Self, DemError> {
+        state.validate()?;
+        check(state, wall)?;
+        if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0)
+        {
+            return Err(DemError::Invalid {
+                field: "active_set.tol / skin_factor / max_change_fraction".into(),
+                value: format!(
+                    "{} / {} / {}",
+                    params.tol, params.skin_factor, params.max_change_fraction
+                ),
+                reason: "must be > 0, > 0, ≥ 0".into(),
+            });
+        }
+        let map = DofMap::new(&state.spheres, Some(wall), None);
+        let pattern = Pattern::new(&[], &map);
+        let factor = Factor::analyse(&pattern, None, Par::Seq)?;
+        let mut s = ActiveSet {
+            params,
+            wall,
+            keys: Vec::new(),
+            map,
+            pattern,
+            factor,
+            factored: false,
+            current: false,
+            ref_pos: Vec::new(),
+            ref_wall: 0.0,
+            skin: 0.0,
+            shift: Vec::new(),
+            rbar: 1.0,
+            rebuilds: 0,
+            factorizations: 0,
+        };
+        s.rebuild(state)?;
+        Ok(s)
+    }
+
+    /// Stored entries of K (lower triangle) and of its Cholesky factor.
+    pub fn nnz(&self) -> (usize, usize) {
+        (self.pattern.nnz(), self.factor.len_l())
+    }
+
+    /// Candidate list, DOF numbering, pattern and symbolic factorisation for `state`.
+    fn rebuild(&mut self, state: &DemState) -> Result<(), DemError> {
+        let sp = &state.spheres;
+        let rmin = sp.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        self.skin = if rmin.is_finite() {
+            self.params.skin_factor * rmin
+        } else {
+            0.0
+        };
+        let cand = candidate_keys(&state.walls, sp, self.skin);
+        self.keys = merge(&cand, state.contacts.iter().copied())
+            .iter()
+            .map(|p| (p.c.id1, p.c.id2))
+            .collect();
+        let order = self.params.renumber.then(|| morton_order(&sp.pos));
+        self.map = DofMap::new(sp, Some(self.wall), order.as_deref());
+        let links: Vec<Link> = self
+            .keys
+            .iter()
+            .map(|&(a, b)| Link {
+                id1: a,
+                id2: b,
+                normal: V3::x(),
+                arm1: 1.0,
+                arm2: 1.0,
+            })
+            .collect();
+        self.pattern = Pattern::new(&links, &self.map);
+        let perm = match self.params.ordering {
+            FactorOrdering::Amd => None,
+            FactorOrdering::NestedDissection => {
+                Some(nested_dissection(&sp.pos, &links, &self.map, 64))
+            }
+        };
+        self.factor = Factor::analyse(&self.pattern, perm.as_deref(), Par::Seq)?;
+        self.factored = false;
+        self.ref_pos = sp.pos.clone();
+        self.ref_wall = state.walls[self.wall].pos;
+        // Shift: SHIFT·k̄ on translations and the wall, SHIFT·k̄·r̄² on rotations (decision D6);
+        // blocked DOFs get k̄ (resp. k̄·r̄²) with a zero right-hand side.
+        let n = sp.len();
+        let kbar = if state.contacts.is_empty() {
+            state.sphere_mat.young * sp.radius.iter().sum::<f64>() / n.max(1) as f64
+        } else {
+            state.contacts.iter().map(|c| c.kn).sum::<f64>() / state.contacts.len() as f64
+        };
+        let r2 = if n > 0 {
+            sp.radius.iter().map(|r| r * r).sum::<f64>() / n as f64
+        } else {
+            1.0
+        };
+        self.rbar = r2.sqrt();
+        self.shift = vec![SHIFT * kbar; self.map.ndof()];
+        for k in 0..n {
+            let d = self.map.dof(k);
+            for j in 0..6 {
+                let scale = if j < 3 { kbar } else { kbar * r2 };
+                self.shift[d + j] = if self.map.is_blocked(k, j) {
+                    scale
+                } else {
+                    SHIFT * scale
+                };
+            }
+        }
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    fn needs_rebuild(&self, state: &DemState) -> bool {
+        if state.spheres.len() != self.ref_pos.len() {
+            return true;
+        }
+        let ds = state
+            .spheres
+            .pos
+            .iter()
+            .zip(&self.ref_pos)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        let dw = (state.walls[self.wall].pos - self.ref_wall).abs();
+        if 2.0 * ds + dw > 0.5 * self.skin {
+            return true;
+        }
+        // Every real contact must be a link of the pattern.
+        let mut i = 0;
+        for c in &state.contacts {
+            while i < self.keys.len() && self.keys[i] < (c.id1, c.id2) {
+                i += 1;
+            }
+            if i == self.keys.len() || self.keys[i] != (c.id1, c.id2) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Links (geometry frozen at the step's start) and their laws, in key order.
+    fn links(&self, state: &DemState) -> (Vec<Link>, Vec<LinkLaw>) {
+        let sp = &state.spheres;
+        let mut links = Vec::with_capacity(self.keys.len());
+        let mut laws = Vec::with_capacity(self.keys.len());
+        let mut ci = state.contacts.iter().peekable();
+        for &(a, b) in &self.keys {
+            let real = match ci.peek() {
+                Some(c) if (c.id1, c.id2) == (a, b) => ci.next().copied(),
+                _ => None,
+            };
+            let k2 = b as usize - N_WALLS;
+            let (x2, r2) = (sp.pos[k2], sp.radius[k2]);
+            let wall = (a as usize) < N_WALLS;
+            let (r1, kn, ks, mu) = if wall {
+                let (kn, ks, mu) = ip2_stiffness(&state.wall_mat, r2, &state.sphere_mat, r2);
+                (r2, kn, ks, mu)
+            } else {
+                let r1 = sp.radius[a as usize - N_WALLS];
+                let (kn, ks, mu) = ip2_stiffness(&state.sphere_mat, r1, &state.sphere_mat, r2);
+                (r1, kn, ks, mu)
+            };
+            let (link, law) = match real {
+                Some(c) => {
+                    let fn0 = c.normal.dot(&c.fn_);
+                    (
+                        Link {
+                            id1: a,
+                            id2: b,
+                            normal: c.normal,
+                            arm1: r1 - 0.5 * c.delta,
+                            arm2: r2 - 0.5 * c.delta,
+                        },
+                        LinkLaw {
+                            kn: c.kn,
+                            ks: if c.tan_phi > 0.0 { c.ks } else { 0.0 },
+                            mu: c.tan_phi,
+                            fn0,
+                            f0: c.fn_ + c.fs,
+                            fs0: c.fs,
+                            real: true,
+                            src: Some(c),
+                        },
+                    )
+                }
+                None => {
+                    let g = if wall {
+                        wall_sphere_geom(&state.walls[a as usize], &x2, r2)
+                    } else {
+                        let k1 = a as usize - N_WALLS;
+                        sphere_sphere_geom(&sp.pos[k1], r1, &x2, r2)
+                    };
+                    (
+                        Link {
+                            id1: a,
+                            id2: b,
+                            normal: g.normal,
+                            arm1: r1 - 0.5 * g.delta.max(0.0),
+                            arm2: r2 - 0.5 * g.delta.max(0.0),
+                        },
+                        LinkLaw {
+                            kn,
+                            ks: if mu > 0.0 { ks } else { 0.0 },
+                            mu,
+                            fn0: kn * g.delta,
+                            f0: V3::zeros(),
+                            fs0: V3::zeros(),
+                            real: false,
+                            src: None,
+                        },
+                    )
+                }
+            };
+            links.push(link);
+            laws.push(law);
+        }
+        (links, laws)
+    }
+
+    /// Tangent D of every link for a status (slip direction t where slipping).
+    fn tangents(links: &[Link], laws: &[LinkLaw], status: &[Status], t: &[V3]) -> Vec<Matrix3<f64>> {
+        links
+            .iter()
+            .zip(laws)
+            .zip(status.iter().zip(t))
+            .map(|((l, w), (s, t))| {
+                let nn = l.normal * l.normal.transpose();
+                let p = Matrix3::identity() - nn;
+                match s {
+                    Status::Open => Matrix3::zeros(),
+                    Status::Stick => nn * w.kn + p * w.ks,
+                    Status::Slip => nn * w.kn + (p - t * t.transpose()) * w.ks,
+                }
+            })
+            .collect()
+    }
+
+    /// y = (Σ GᵀDG + diag(shift))·x, links in order (deterministic).
+    fn apply(&self, links: &[Link], d: &[Matrix3<f64>], x: &[f64], y: &mut [f64]) {
+        for (yi, (xi, s)) in y.iter_mut().zip(x.iter().zip(&self.shift)) {
+            *yi = s * xi;
+        }
+        for (l, dl) in links.iter().zip(d) {
+            if dl.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let (dofs, g, nd) = link_g(l, &self.map);
+            let mut rel = V3::zeros();
+            for a in 0..nd {
+                rel += g.column(a) * x[dofs[a]];
+            }
+            let f = dl * rel;
+            for a in 0..nd {
+                y[dofs[a]] += g.column(a).dot(&f);
+            }
+        }
+    }
+
+    fn refactor(&mut self, links: &[Link], d: &[Matrix3<f64>]) -> Result<(), DemError> {
+        let vals = self.pattern.assemble(links, d, &self.map, &self.shift);
+        self.factor.factor(&self.pattern, &vals)?;
+        self.factored = true;
+        self.current = true;
+        self.factorizations += 1;
+        Ok(())
+    }
+
+    /// Solves K_s·x = r: PCG preconditioned by the stored factor; refactorises K_s when PCG
+    /// does not converge within `pcg_max` iterations. Returns (x, PCG iterations, refactored).
+    fn lin_solve(
+        &mut self,
+        links: &[Link],
+        d: &[Matrix3<f64>],
+        r: &[f64],
+    ) -> Result<(Vec<f64>, usize, bool), DemError> {
+        if !self.factored || self.current {
+            let refactored = !self.factored;
+            if refactored {
+                self.refactor(links, d)?;
+            }
+            let mut x = r.to_vec();
+            self.factor.solve(&mut x);
+            return Ok((x, 0, refactored));
+        }
+        let (x, it, ok) = self.pcg(links, d, r);
+        if ok {
+            return Ok((x, it, false));
+        }
+        self.refactor(links, d)?;
+        let mut x = r.to_vec();
+        self.factor.solve(&mut x);
+        Ok((x, it, true))
+    }
+
+    fn pcg(&self, links: &[Link], d: &[Matrix3<f64>], b: &[f64]) -> (Vec<f64>, usize, bool) {
+        let n = b.len();
+        let bn = dot(b, b).sqrt();
+        let mut x = vec![0.0; n];
+        if bn == 0.0 {
+            return (x, 0, true);
+        }
+        let mut r = b.to_vec();
+        let mut z = r.clone();
+        self.factor.solve(&mut z);
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        let mut q = vec![0.0; n];
+        for it in 1..=self.params.pcg_max {
+            self.apply(links, d, &p, &mut q);
+            let pq = dot(&p, &q);
+            if !(pq > 0.0) {
+                return (x, it, false);
+            }
+            let alpha = rz / pq;
+            for i in 0..n {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * q[i];
+            }
+            if dot(&r, &r).sqrt() <= self.params.pcg_tol * bn {
+                return (x, it, true);
+            }
+            z.copy_from_slice(&r);
+            self.factor.solve(&mut z);
+            let rz1 = dot(&r, &z);
+            let beta = rz1 / rz;
+            rz = rz1;
+            for i in 0..n {
+                p[i] = z[i] + beta * p[i];
+            }
+        }
+        (x, self.params.pcg_max, false)
+    }
+
+    /// Link forces, status and residual R = ΔF_ext + Σ Gᵀ(F2 − F2_0) at Δq (blocked rows 0).
+    fn evaluate(&self, links: &[Link], laws: &[LinkLaw], dq: &[f64], fext: &[f64]) -> Eval {
+        let m = links.len();
+        let mut e = Eval {
+            status: Vec::with_capacity(m),
+            tdir: Vec::with_capacity(m),
+            fn_: Vec::with_capacity(m),
+            fs: Vec::with_capacity(m),
+            resid: fext.to_vec(),
+        };
+        for (l, w) in links.iter().zip(laws) {
+            let (dofs, g, nd) = link_g(l, &self.map);
+            let mut rel = V3::zeros();
+            for a in 0..nd {
+                rel += g.column(a) * dq[dofs[a]];
+            }
+            let n = l.normal;
+            let fnew = w.fn0 - w.kn * n.dot(&rel);
+            let (st, t, fs, f2) = if fnew <= 0.0 {
+                (Status::Open, V3::zeros(), V3::zeros(), V3::zeros())
+            } else {
+                let prel = rel - n * n.dot(&rel);
+                let trial = if w.real {
+                    w.fs0 - prel * w.ks
+                } else {
+                    // Proportional path: shear only after the gap closed (λ = Fn0/(Fn0 − Fn)).
+                    let lam = w.fn0 / (w.fn0 - fnew);
+                    -prel * (w.ks * (1.0 - lam))
+                };
+                let lim = w.mu * fnew;
+                let tn = trial.norm();
+                if w.ks > 0.0 && tn > lim {
+                    let t = trial / tn;
+                    (Status::Slip, t, t * lim, n * fnew + t * lim)
+                } else {
+                    (Status::Stick, V3::zeros(), trial, n * fnew + trial)
+                }
+            };
+            let df = f2 - w.f0;
+            if df != V3::zeros() {
+                for a in 0..nd {
+                    e.resid[dofs[a]] += g.column(a).dot(&df);
+                }
+            }
+            e.status.push(st);
+            e.tdir.push(t);
+            e.fn_.push(fnew.max(0.0));
+            e.fs.push(fs);
+        }
+        for k in 0..self.map.n_spheres() {
+            let d = self.map.dof(k);
+            for j in 0..6 {
+                if self.map.is_blocked(k, j) {
+                    e.resid[d + j] = 0.0;
+                }
+            }
+        }
+        e
+    }
+
+    /// Norm of a generalized force vector: forces, and torques divided by the r.m.s. radius.
+    fn fnorm(&self, v: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for k in 0..self.map.n_spheres() {
+            let d = self.map.dof(k);
+            for j in 0..6 {
+                let x = if j < 3 { v[d + j] } else { v[d + j] / self.rbar };
+                s += x * x;
+            }
+        }
+        let w = v[self.map.wall_dof()];
+        (s + w * w).sqrt()
+    }
+
+    /// Numeric factorisation of the elastic tangent of `state` (every real contact sticking),
+    /// e.g. to time it or before [`Self::wall_influence`]; [`Self::step`] does it on demand.
+    pub fn factorize(&mut self, state: &DemState) -> Result<(), DemError> {
+        if self.needs_rebuild(state) {
+            self.rebuild(state)?;
+        }
+        let (links, laws) = self.links(state);
+        let status: Vec<Status> = laws
+            .iter()
+            .map(|w| if w.real { Status::Stick } else { Status::Open })
+            .collect();
+        let t = vec![V3::zeros(); links.len()];
+        let d = Self::tangents(&links, &laws, &status, &t);
+        self.refactor(&links, &d)
+    }
+
+    /// Adjoint shortcut (dem.md §15.3): w = K⁻¹·e_wall with the stored factor, so that for a
+    /// step with no status change du_wall = wᵀ·ΔF. Returns w in the layout of
+    /// [`Self::load_vector`].
+    pub fn wall_influence(&mut self, state: &DemState) -> Result<Vec<f64>, DemError> {
+        if !self.factored || self.needs_rebuild(state) {
+            self.factorize(state)?;
+        }
+        let mut e = vec![0.0; self.map.ndof()];
+        e[self.map.wall_dof()] = 1.0;
+        self.factor.solve(&mut e);
+        Ok(e)
+    }
+
+    /// The generalized load vector of an increment: sphere forces on translation DOFs, and on
+    /// the wall DOF ΔF_perm[axis] − Δσ·A·n_w[axis] (the servo keeps n·(F − σ·A·n) = 0,
+    /// dem.md §8.3).
+    pub fn load_vector(&self, state: &DemState, load: &Load) -> Vec<f64> {
+        let mut f = vec![0.0; self.map.ndof()];
+        for (k, df) in load.sphere_force.iter().enumerate() {
+            let d = self.map.dof(k);
+            for j in 0..3 {
+                if !self.map.is_blocked(k, j) {
+                    f[d + j] = df[j];
+                }
+            }
+        }
+        let w = &state.walls[self.wall];
+        f[self.map.wall_dof()] =
+            load.wall_force - load.wall_goal * state.wall_area(self.wall) * w.inward_normal()[w.axis];
+        f
+    }
+
+    /// Applies a load increment to `state` and brings it to the new equilibrium: positions,
+    /// the stress wall, permanent forces, the wall goal and the contact list (with forces) are
+    /// updated in place. Velocities are set to zero.
+    pub fn step(&mut self, state: &mut DemState, load: &Load) -> Result<StepReport, DemError> {
+        check(state, self.wall)?;
+        let n = state.spheres.len();
+        if load.sphere_force.len() != n {
+            return Err(DemError::Invalid {
+                field: "load.sphere_force".into(),
+                value: load.sphere_force.len().to_string(),
+                reason: format!("needs one force per sphere ({n})"),
+            });
+        }
+        if !(load.wall_goal.is_finite()
+            && load.wall_force.is_finite()
+            && load.sphere_force.iter().all(|f| f.iter().all(|v| v.is_finite())))
+        {
+            return Err(DemError::Invalid {
+                field: "load".into(),
+                value: format!("wall_goal {} wall_force {}", load.wall_goal, load.wall_force),
+                reason: "forces and goal change must be finite".into(),
+            });
+        }
+        if self.needs_rebuild(state) {
+            self.rebuild(state)?;
+        }
+        let (links, laws) = self.links(state);
+        let m = links.len();
+        let fext = self.load_vector(state, load);
+        let fref = self.fnorm(&fext);
+        let n_real = laws.iter().filter(|w| w.real).count();
+        let mut status: Vec<Status> = laws
+            .iter()
+            .map(|w| if w.real { Status::Stick } else { Status::Open })
+            .collect();
+        let mut tdir = vec![V3::zeros(); m];
+        let mut d = Self::tangents(&links, &laws, &status, &tdir);
+        self.current = false;
+        let mut dq = vec![0.0; self.map.ndof()];
+        let mut r = fext.clone();
+        let (mut iters, mut pcg_it, mut facts) = (0, 0, 0);
+        let mut resid = if fref > 0.0 { 1.0 } else { 0.0 };
+        let mut failure = None;
+        let mut last: Option<Eval> = None;
+        let max_changes = (self.params.max_change_fraction * n_real as f64).floor() as usize;
+        while fref > 0.0 {
+            if iters == self.params.max_iter {
+                failure = Some(FallbackReason::NotConverged {
+                    iterations: iters,
+                    residual: resid,
+                });
+                break;
+            }
+            iters += 1;
+            let (dx, it, refac) = self.lin_solve(&links, &d, &r)?;
+            pcg_it += it;
+            facts += usize::from(refac);
+            // Trust region on sphere displacements.
+            let mut umax: f64 = 0.0;
+            for k in 0..n {
+                let dd = self.map.dof(k);
+                umax = umax.max(V3::new(dx[dd], dx[dd + 1], dx[dd + 2]).norm());
+            }
+            let lim = self.params.max_step_fraction * self.skin;
+            let scale = if umax > lim { lim / umax } else { 1.0 };
+            for (a, b) in dq.iter_mut().zip(&dx) {
+                *a += scale * b;
+            }
+            let e = self.evaluate(&links, &laws, &dq, &fext);
+            resid = self.fnorm(&e.resid) / fref;
+            r.copy_from_slice(&e.resid);
+            if let Some(f) = self.check_step(state, &links, &laws, &e, &dq, load, max_changes) {
+                failure = Some(f);
+                last = Some(e);
+                break;
+            }
+            let changed = e.status != status;
+            if changed {
+                self.current = false;
+                status.clone_from(&e.status);
+                tdir.clone_from(&e.tdir);
+                d = Self::tangents(&links, &laws, &status, &tdir);
+            }
+            last = Some(e);
+            if !changed && resid < self.params.tol {
+                // Converged: the displacements must stay within half the skin (dem.md §15.1).
+                if let Some(f) = self.beyond_skin(state, &dq, 0.5) {
+                    failure = Some(f);
+                }
+                break;
+            }
+        }
+        let e = match last {
+            Some(e) => e,
+            None => self.evaluate(&links, &laws, &dq, &fext),
+        };
+        let (opened, slipping, added, _) = counts(&laws, &e.status);
+        let h0 = state.box_size()[state.walls[self.wall].axis];
+        match failure {
+            None => {
+                self.update_state(state, &links, &laws, &e, &dq, load);
+                let du_wall = dq[self.map.wall_dof()];
+                let h1 = state.box_size()[state.walls[self.wall].axis];
+                Ok(StepReport {
+                    solver: SolverUsed::QuasiStatic,
+                    iterations: iters,
+                    pcg_iterations: pcg_it,
+                    factorizations: facts,
+                    opened,
+                    slipping,
+                    added,
+                    contacts: state.contacts.len(),
+                    residual: resid,
+                    du_wall,
+                    strain: (h0 / h1).ln(),
+                })
+            }
+            Some(reason) if !self.params.fallback => Err(DemError::Invalid {
+                field: "active_set step".into(),
+                value: reason.to_string(),
+                reason: "the quasi-static increment failed and the explicit fallback is off"
+                    .into(),
+            }),
+            Some(reason) => {
+                let usable = !matches!(
+                    reason,
+                    FallbackReason::LoadedRattler { .. }
+                        | FallbackReason::DisplacementBeyondSkin { .. }
+                );
+                let wall0 = state.walls[self.wall].pos;
+                if usable {
+                    self.update_state(state, &links, &laws, &e, &dq, load);
+                } else {
+                    apply_load(state, self.wall, load);
+                }
+                let (iterations, unbalanced) = self.explicit(state)?;
+                let h1 = state.box_size()[state.walls[self.wall].axis];
+                Ok(StepReport {
+                    solver: SolverUsed::ExplicitFallback {
+                        reason,
+                        iterations,
+                        unbalanced,
+                        from_quasi_static: usable,
+                    },
+                    iterations: iters,
+                    pcg_iterations: pcg_it,
+                    factorizations: facts,
+                    opened,
+                    slipping,
+                    added,
+                    contacts: state.contacts.len(),
+                    residual: f64::NAN,
+                    du_wall: state.walls[self.wall].pos - wall0,
+                    strain: (h0 / h1).ln(),
+                })
+            }
+        }
+    }
+
+    /// Fallback conditions after an evaluation.
+    #[allow(clippy::too_many_arguments)]
+    fn check_step(
+        &self,
+        state: &DemState,
+        links: &[Link],
+        laws: &[LinkLaw],
+        e: &Eval,
+        dq: &[f64],
+        load: &Load,
+        max_changes: usize,
+    ) -> Option<FallbackReason> {
+        let (_, _, _, changed) = counts(laws, &e.status);
+        if changed > max_changes {
+            return Some(FallbackReason::TooManyChanges {
+                changed,
+                contacts: laws.iter().filter(|w| w.real).count(),
+            });
+        }
+        let n = state.spheres.len();
+        let mut active = vec![false; n];
+        for (l, s) in links.iter().zip(&e.status) {
+            if *s != Status::Open {
+                active[l.id2 as usize - N_WALLS] = true;
+                if l.id1 as usize >= N_WALLS {
+                    active[l.id1 as usize - N_WALLS] = true;
+                }
+            }
+        }
+        for (k, f) in load.sphere_force.iter().enumerate() {
+            if !active[k] && *f != V3::zeros() {
+                return Some(FallbackReason::LoadedRattler { sphere: k });
+            }
+        }
+        // During the iterations a sphere may pass the skin/2 guard but not the skin itself.
+        self.beyond_skin(state, dq, 1.0)
+    }
+
+    /// First sphere displaced by more than `frac`·skin since the candidate list was built
+    /// (the Verlet guard, dem.md §15.1).
+    fn beyond_skin(&self, state: &DemState, dq: &[f64], frac: f64) -> Option<FallbackReason> {
+        for k in 0..state.spheres.len() {
+            let dd = self.map.dof(k);
+            let x = state.spheres.pos[k] + V3::new(dq[dd], dq[dd + 1], dq[dd + 2]);
+            let u = (x - self.ref_pos[k]).norm();
+            if u > frac * self.skin {
+                return Some(FallbackReason::DisplacementBeyondSkin {
+                    sphere: k,
+                    displacement: u,
+                    skin: self.skin,
+                });
+            }
+        }
+        None
+    }
+
+    /// Writes the converged increment into the state.
+    fn update_state(
+        &self,
+        state: &mut DemState,
+        links: &[Link],
+        laws: &[LinkLaw],
+        e: &Eval,
+        dq: &[f64],
+        load: &Load,
+    ) {
+        let n = state.spheres.len();
+        for k in 0..n {
+            let d = self.map.dof(k);
+            state.spheres.pos[k] += V3::new(dq[d], dq[d + 1], dq[d + 2]);
+        }
+        state.walls[self.wall].pos += dq[self.map.wall_dof()];
+        apply_load(state, self.wall, load);
+        let sp = &state.spheres;
+        let mut contacts = Vec::with_capacity(state.contacts.len());
+        for (i, (l, w)) in links.iter().zip(laws).enumerate() {
+            if e.status[i] == Status::Open {
+                continue;
+            }
+            let k2 = l.id2 as usize - N_WALLS;
+            let delta = e.fn_[i] / w.kn;
+            // Contact point on the fixed normal (Ig2 conventions, dem.md §2.1–2.2).
+            let point = if (l.id1 as usize) < N_WALLS {
+                sp.pos[k2] - l.normal * (sp.radius[k2] - 0.5 * delta)
+            } else {
+                let k1 = l.id1 as usize - N_WALLS;
+                sp.pos[k1] + l.normal * (sp.radius[k1] - 0.5 * delta)
+            };
+            let (ks, tan_phi) = match w.src {
+                Some(c) => (c.ks, c.tan_phi),
+                None => (
+                    if w.mu > 0.0 {
+                        w.ks
+                    } else {
+                        // Frictionless: keep the Ip2 value for the state (unused by the law).
+                        let (_, ks, _) = if (l.id1 as usize) < N_WALLS {
+                            ip2_stiffness(&state.wall_mat, sp.radius[k2], &state.sphere_mat, sp.radius[k2])
+                        } else {
+                            let r1 = sp.radius[l.id1 as usize - N_WALLS];
+                            ip2_stiffness(&state.sphere_mat, r1, &state.sphere_mat, sp.radius[k2])
+                        };
+                        ks
+                    },
+                    w.mu,
+                ),
+            };
+            contacts.push(Contact {
+                id1: l.id1,
+                id2: l.id2,
+                kn: w.kn,
+                ks,
+                tan_phi,
+                normal: l.normal,
+                delta,
+                point,
+                fn_: l.normal * e.fn_[i],
+                fs: e.fs[i],
+            });
+        }
+        state.contacts = contacts;
+    }
+
+    /// Explicit fallback: relax `state` (loads already applied) to `fallback_unb`.
+    fn explicit(&mut self, state: &mut DemState) -> Result<(u64, f64), DemError> {
+        for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+            *v = V3::zeros();
+        }
+        let p = &self.params;
+        let mut ex = Explicit::new(state.clone(), p.explicit)?;
+        let it = ex.relax(p.fallback_unb, p.fallback_chunk, p.fallback_max_iter)?;
+        let unb = ex.unbalanced_force();
+        *state = ex.snapshot();
+        for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+            *v = V3::zeros();
+        }
+        // Contacts and positions changed beyond the increment: new pattern next step.
+        self.ref_pos.clear();
+        self.factored = false;
+        Ok((it, unb))
+    }
+}
+
+fn apply_load(state: &mut DemState, wall: usize, load: &Load) {
+    for (f, df) in state.spheres.perm_force.iter_mut().zip(&load.sphere_force) {
+        *f += df;
+    }
+    let w = &mut state.walls[wall];
+    w.perm_force[w.axis] += load.wall_force;
+    if let WallControl::Stress(g) = w.control {
+        w.control = WallControl::Stress(g + load.wall_goal);
+    }
+    for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+        *v = V3::zeros();
+    }
+    for w in &mut state.walls {
+        w.vel = 0.0;
+    }
+}
+
+/// (opened, slipping, added, changed): `changed` counts each link once.
+fn counts(laws: &[LinkLaw], status: &[Status]) -> (usize, usize, usize, usize) {
+    let (mut opened, mut slipping, mut added) = (0, 0, 0);
+    let mut both = 0;
+    for (w, s) in laws.iter().zip(status) {
+        match (w.real, s) {
+            (true, Status::Open) => opened += 1,
+            (false, Status::Stick) => added += 1,
+            (false, Status::Slip) => {
+                added += 1;
+                slipping += 1;
+                both += 1;
+            }
+            (true, Status::Slip) => slipping += 1,
+            _ => {}
+        }
+    }
+    (opened, slipping, added, opened + slipping + added - both)
+}
+
+fn check(state: &DemState, wall: usize) -> Result<(), DemError> {
+    if wall >= N_WALLS {
+        return Err(DemError::Invalid {
+            field: "active_set.wall".into(),
+            value: wall.to_string(),
+            reason: format!("must be a wall id 0..{N_WALLS}"),
+        });
+    }
+    for (w, wl) in state.walls.iter().enumerate() {
+        let ok = if w == wall {
+            matches!(wl.control, WallControl::Stress(_))
+        } else {
+            wl.control == WallControl::Fixed
+        };
+        if !ok {
+            return Err(DemError::Invalid {
+                field: format!("wall {w} control"),
+                value: format!("{:?}", wl.control),
+                reason: format!(
+                    "the quasi-static solver needs wall {wall} under stress control and the \
+                     other walls fixed"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        s += x * y;
+    }
+    s
+}
