@@ -9,7 +9,7 @@ use porestudy::mechanics::dem::active_set::{
 use porestudy::mechanics::dem::contact_law::{ip2_stiffness, wall_sphere_geom};
 use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
 use porestudy::mechanics::dem::{
-    io, Contact, DemState, Explicit, ExplicitParams, Material, WallControl, N_WALLS, V3,
+    io, Contact, DemState, Explicit, Material, WallControl, N_WALLS, V3,
 };
 use std::path::Path;
 
@@ -340,6 +340,7 @@ fn too_many_changes_fall_back() {
     let mut st = yade_1k();
     let params = ActiveSetParams {
         max_change_fraction: 0.0,
+        min_changes: 0,
         fallback_unb: 1e-3,
         fallback_max_iter: 20_000,
         ..Default::default()
@@ -375,6 +376,7 @@ fn deterministic_across_threads() {
             let mut s2 = st.clone();
             let params = ActiveSetParams {
                 max_change_fraction: 0.0,
+                min_changes: 0,
                 fallback_max_iter: 2000,
                 ..Default::default()
             };

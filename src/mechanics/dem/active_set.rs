@@ -49,8 +49,11 @@ pub struct ActiveSetParams {
     pub tol: f64,
     /// Maximum outer (status) iterations.
     pub max_iter: usize,
-    /// Fallback when more than this fraction of the real contacts change status.
+    /// Fallback when more than max(`max_change_fraction`·contacts, `min_changes`) real
+    /// contacts change status ("a few %", dem.md §15.3 step 5; the floor keeps small systems
+    /// from falling back on a single slip).
     pub max_change_fraction: f64,
+    pub min_changes: usize,
     /// Candidate pairs: surface gap below `skin_factor`·r_min (dem.md §15.1: 1 %).
     pub skin_factor: f64,
     /// Renumber spheres along a Morton curve before assembly (dem.md §15.1).
@@ -79,6 +82,7 @@ impl Default for ActiveSetParams {
             tol: 1e-8,
             max_iter: 50,
             max_change_fraction: 0.05,
+            min_changes: 8,
             skin_factor: 0.01,
             renumber: true,
             ordering: FactorOrdering::Amd,
@@ -745,7 +749,8 @@ impl ActiveSet {
         let mut resid = if fref > 0.0 { 1.0 } else { 0.0 };
         let mut failure = None;
         let mut last: Option<Eval> = None;
-        let max_changes = (self.params.max_change_fraction * n_real as f64).floor() as usize;
+        let max_changes = ((self.params.max_change_fraction * n_real as f64).floor() as usize)
+            .max(self.params.min_changes);
         while fref > 0.0 {
             if iters == self.params.max_iter {
                 failure = Some(FallbackReason::NotConverged {
@@ -778,6 +783,10 @@ impl ActiveSet {
                 break;
             }
             let changed = e.status != status;
+            if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                let nch = e.status.iter().zip(&status).filter(|(a, b)| a != b).count();
+                eprintln!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
+            }
             if changed {
                 self.current = false;
                 status.clone_from(&e.status);
