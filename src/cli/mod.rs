@@ -1,5 +1,6 @@
 //! clap subcommands.
 mod bridge_cmd;
+mod consolidate_cmd;
 mod dem_cmd;
 mod forces_cmd;
 mod packing_cmd;

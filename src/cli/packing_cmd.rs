@@ -1,4 +1,4 @@
-//! `porestudy packing generate|info`.
+//! `porestudy packing generate|info|consolidate`.
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use porestudy::packing::{
@@ -13,6 +13,11 @@ pub enum PackingCmd {
     Generate(GenerateArgs),
     /// Describe a packing file: n, box, porosity (box and core), PSD by mass, overlaps, coordination.
     Info(InfoArgs),
+    /// Consolidate under a confining stress with the DEM (YADE radius growth at fixed friction
+    /// or REFD, then the final friction with six stress-servoed walls): from a random cloud
+    /// (-n with --aspect or --box-mm) or from packing file IN. Writes the DEM state (-o) and,
+    /// next to it, the packing text.
+    Consolidate(super::consolidate_cmd::ConsolidateArgs),
 }
 
 #[derive(Args)]
@@ -106,6 +111,7 @@ pub fn run(cmd: PackingCmd) -> Result<()> {
             print_info(&p, Some(&spec.psd), a.margin);
             Ok(())
         }
+        PackingCmd::Consolidate(a) => super::consolidate_cmd::run(&a),
         PackingCmd::Info(a) => {
             let p = io::read(&a.file)?;
             let psd = a.psd.as_deref().map(resolve_psd).transpose()?;

@@ -247,6 +247,12 @@ impl Psd {
         (lo, hi)
     }
 
+    /// Diameter at number-distribution quantile `u` ∈ [0, 1] (inverse of the number CDF).
+    pub fn number_quantile(&self, u: f64) -> f64 {
+        let (segs, f) = self.number_fractions();
+        self.quantile(&segs, &f, u)
+    }
+
     /// Number-distribution quantile (u ∈ [0, 1)).
     fn quantile(&self, segs: &[Segment], f: &[f64], u: f64) -> f64 {
         let mut acc = 0.0;

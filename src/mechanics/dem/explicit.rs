@@ -42,6 +42,34 @@ pub struct ExplicitParams {
     pub max_overlap: f64,
 }
 
+/// TriaxialStressController internal compaction (dem.md §8.4): every `interval` iterations the
+/// radii of all spheres are multiplied by
+/// m = 1 + (σ_iso − σ_mean)/σ_iso·(maxMultiplier − 1) (m = maxMultiplier while σ_mean = 0),
+/// σ_iso the mean of the goals, σ_mean the mean wall stress; once |σ_iso| ≤ |σ_mean| the
+/// maxMultiplier becomes finalMaxMultiplier for good. Walls are held at rest meanwhile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InternalCompaction {
+    /// Stress goals per axis (Pa, YADE sign: −1e5 compresses): goal1, goal2, goal3.
+    pub goal: [f64; 3],
+    /// maxMultiplier (YADE default 1.001); switched to `final_max_multiplier` as above.
+    pub max_multiplier: f64,
+    /// finalMaxMultiplier (YADE default 1.00001).
+    pub final_max_multiplier: f64,
+    /// radiusControlInterval (YADE default 10).
+    pub interval: u64,
+}
+
+impl Default for InternalCompaction {
+    fn default() -> Self {
+        InternalCompaction {
+            goal: [-1e5; 3],
+            max_multiplier: 1.001,
+            final_max_multiplier: 1.00001,
+            interval: 10,
+        }
+    }
+}
+
 impl Default for ExplicitParams {
     fn default() -> Self {
         ExplicitParams {
@@ -91,6 +119,9 @@ pub struct Explicit {
     iter: u64,
     time: f64,
     rebuilds: u64,
+    /// Radii at the last Verlet rebuild (radius growth shrinks gaps, dem.md §8.4).
+    ref_radius: Vec<f64>,
+    compaction: Option<InternalCompaction>,
 }
 
 impl Explicit {
@@ -131,6 +162,8 @@ impl Explicit {
             iter: 0,
             time: 0.0,
             rebuilds: 0,
+            ref_radius: Vec::new(),
+            compaction: None,
         };
         s.rebuild_from(contacts.into_iter());
         s.sum_forces();
@@ -217,6 +250,63 @@ impl Explicit {
         }
     }
 
+    /// Switches YADE's internal compaction (radius growth, dem.md §8.4) on or off. While on,
+    /// every wall is held at rest (TriaxialStressController with internalCompaction=True).
+    pub fn set_internal_compaction(&mut self, c: Option<InternalCompaction>) {
+        self.compaction = c;
+        if c.is_some() {
+            self.prev_trans = [0.0; N_WALLS];
+        }
+    }
+    /// The internal-compaction settings (its maxMultiplier as switched so far).
+    pub fn internal_compaction(&self) -> Option<InternalCompaction> {
+        self.compaction
+    }
+    /// TriaxialStressController.meanStress (dem.md §8.1): mean of the six wall stresses
+    /// n_w·F_w/A_w (tension > 0) of the last step.
+    pub fn mean_stress(&self) -> f64 {
+        let mut s = 0.0;
+        for w in 0..N_WALLS {
+            s += self.wall_stress(w);
+        }
+        s / N_WALLS as f64
+    }
+    /// Shop::growParticles (dem.md §8.4): r ← m·r, mass ← m³·mass, inertia ← m⁵·inertia for
+    /// every sphere, and kn, ks ← m·kn, m·ks on every real contact (kn ∝ R, thesis eq. 3.28);
+    /// shear forces are kept.
+    pub fn grow_particles(&mut self, m: f64) {
+        let sp = &mut self.st.spheres;
+        let (m3, m5) = (m * m * m, m * m * m * m * m);
+        for k in 0..sp.len() {
+            sp.radius[k] *= m;
+            sp.mass[k] *= m3;
+            sp.inertia[k] *= m5;
+        }
+        for p in self.pairs.iter_mut().filter(|p| p.real) {
+            p.c.kn *= m;
+            p.c.ks *= m;
+        }
+    }
+
+    /// One radius-control event of the internal compaction (dem.md §8.4).
+    fn compaction_event(&mut self) {
+        let Some(mut c) = self.compaction else {
+            return;
+        };
+        let sigma_iso = (c.goal[0] + c.goal[1] + c.goal[2]) / 3.0;
+        let mean = self.mean_stress();
+        if sigma_iso.abs() <= mean.abs() {
+            c.max_multiplier = c.final_max_multiplier;
+        }
+        let m = if mean == 0.0 {
+            c.max_multiplier
+        } else {
+            1.0 + (sigma_iso - mean) / sigma_iso * (c.max_multiplier - 1.0)
+        };
+        self.compaction = Some(c);
+        self.grow_particles(m);
+    }
+
     /// Rebuilds the Verlet list (keeps every real contact).
     pub fn rebuild(&mut self) {
         let real: Vec<Contact> = self.contacts().copied().collect();
@@ -230,6 +320,7 @@ impl Explicit {
         self.adj_start = s;
         self.adj = l;
         self.ref_pos = self.st.spheres.pos.clone();
+        self.ref_radius = self.st.spheres.radius.clone();
         for w in 0..N_WALLS {
             self.ref_wall[w] = self.st.walls[w].pos;
         }
@@ -248,7 +339,15 @@ impl Explicit {
         let dw = (0..N_WALLS)
             .map(|w| (self.st.walls[w].pos - self.ref_wall[w]).abs())
             .fold(0.0, f64::max);
-        2.0 * ds + dw > self.skin
+        let dr = self
+            .st
+            .spheres
+            .radius
+            .iter()
+            .zip(&self.ref_radius)
+            .map(|(a, b)| a - b)
+            .fold(0.0, f64::max);
+        2.0 * ds + dw + 2.0 * dr > self.skin
     }
 
     /// Runs `n` iterations.
@@ -297,6 +396,11 @@ impl Explicit {
             || self.iter < 100
         {
             self.update_wall_stiffness();
+        }
+        if let Some(c) = self.compaction {
+            if self.iter.is_multiple_of(c.interval.max(1)) {
+                self.compaction_event();
+            }
         }
         self.control_walls();
         self.newton();
@@ -441,6 +545,7 @@ impl Explicit {
         for w in 0..N_WALLS {
             let wall = self.st.walls[w];
             let vel = match wall.control {
+                _ if self.compaction.is_some() => 0.0,
                 WallControl::Fixed => 0.0,
                 WallControl::Velocity(v) => v,
                 WallControl::Stress(goal) => {

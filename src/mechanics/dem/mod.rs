@@ -11,12 +11,16 @@
 //! * [`stress`]: Love–Weber stress with contact-point branches and the first-moment identity.
 //! * [`quasi_static`]: elastic load increment on the frozen contact network (faer sparse
 //!   Cholesky); the active set for slip and opening is planned.
+//! * [`consolidate`]: consolidation protocols — a loose random cloud (YADE makeCloud), radius
+//!   growth to the confining stress at fixed friction or REFD, then the final friction with
+//!   six stress-servoed walls (dem.md §8.4–8.5, thesis §4.2.3).
 //! * [`io`]: a YADE state (packing text + contacts CSV) and porestudy's own state format.
 //!
 //! Body ids follow YADE: 0–5 are the walls x_min, x_max, y_min, y_max, z_min, z_max; sphere k
 //! is body 6 + k. In a contact body 1 is the wall for wall–sphere pairs and the normal points
 //! from body 1 to body 2. Stresses are tension-positive (YADE), overlaps overlap-positive.
 
+pub mod consolidate;
 pub mod contact_law;
 pub mod detect;
 pub mod explicit;
@@ -25,7 +29,7 @@ pub mod quasi_static;
 pub mod state;
 pub mod stress;
 
-pub use explicit::{Explicit, ExplicitParams};
+pub use explicit::{Explicit, ExplicitParams, InternalCompaction};
 pub use state::{Contact, DemState, Material, Side, Spheres, Wall, WallControl, N_WALLS};
 
 /// 3-vector of f64 (nalgebra).
@@ -59,5 +63,16 @@ pub enum DemError {
         parameter: &'static str,
         value: f64,
         hint: &'static str,
+    },
+    #[error(
+        "{stage} did not converge within {iterations} iterations ({detail}); raise `{parameter}` \
+         (now {value}) or relax the tolerances"
+    )]
+    NotConverged {
+        stage: &'static str,
+        iterations: u64,
+        detail: String,
+        parameter: &'static str,
+        value: f64,
     },
 }
