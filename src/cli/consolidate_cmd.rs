@@ -21,7 +21,7 @@ pub struct ConsolidateArgs {
     #[arg(long, conflicts_with_all = ["box_mm", "input"])]
     pub aspect: Option<f64>,
     /// Box edges in mm along x, y, z (e.g. 5,6,5).
-    #[arg(long, value_delimiter = ',', num_args = 3, conflicts_with = "input")]
+    #[arg(long, value_delimiter = ',', conflicts_with = "input")]
     pub box_mm: Option<Vec<f64>>,
     /// Size distribution: a built-in name (glass-beads) or a CSV file `diameter_mm,cumulative_mass`.
     #[arg(long, default_value = "glass-beads")]
@@ -164,7 +164,12 @@ pub fn run(a: &ConsolidateArgs) -> Result<()> {
             };
             let psd = super::packing_cmd::resolve_psd(&a.psd)?;
             let edges = match (&a.box_mm, a.aspect) {
-                (Some(b), _) => [b[0] * 1e-3, b[1] * 1e-3, b[2] * 1e-3],
+                (Some(b), _) => {
+                    if b.len() != 3 || !b.iter().all(|x| x.is_finite() && *x > 0.0) {
+                        bail!("--box-mm needs three positive edges X,Y,Z in mm, got {b:?}");
+                    }
+                    [b[0] * 1e-3, b[1] * 1e-3, b[2] * 1e-3]
+                }
                 (None, asp) => {
                     if !(a.sizing_porosity > 0.0 && a.sizing_porosity < 1.0) {
                         bail!(
