@@ -64,7 +64,11 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
     all.retain(|a| a.0.x + a.1 <= xmax);
     all.truncate(n);
     let (sm, wm) = mats();
-    let hi = V3::new(xmax, lo.y + t[1] as f64 * size.y, lo.z + t[2] as f64 * size.z);
+    let hi = V3::new(
+        xmax,
+        lo.y + t[1] as f64 * size.y,
+        lo.z + t[2] as f64 * size.z,
+    );
     let mut st = DemState::new_box([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z], sm, wm);
     for (p, r) in all {
         st.spheres.push(p, r, sm.density);
@@ -82,7 +86,12 @@ fn relaxed(st: DemState, relax: u64) -> DemState {
     let goal = s.wall_stress(3);
     eprintln!("  relaxed {relax} it., unb {:.2e}", s.unbalanced_force());
     let mut st = s.snapshot();
-    for v in st.spheres.vel.iter_mut().chain(st.spheres.angvel.iter_mut()) {
+    for v in st
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(st.spheres.angvel.iter_mut())
+    {
         *v = V3::zeros();
     }
     st.walls[3].control = WallControl::Stress(goal);

@@ -3,8 +3,8 @@
 //! makeCloud rules and the errors. Small N (≤ 200) so that each test takes seconds in release.
 
 use porestudy::mechanics::dem::consolidate::{
-    self, box_for_count, cloud, make_cloud, CloudSpec, ConsolidateParams, Consolidated,
-    Protocol, Refd,
+    self, box_for_count, cloud, make_cloud, CloudSpec, ConsolidateParams, Consolidated, Protocol,
+    Refd,
 };
 use porestudy::mechanics::dem::{io, DemError, N_WALLS};
 use porestudy::packing::{self, Aabb, Psd};
@@ -75,7 +75,10 @@ fn fixed_friction_reaches_the_confining_stress_in_equilibrium() {
             f += c.force();
         }
     }
-    assert!(f.norm() < 2e-2 * load, "net wall force {f:?} vs load {load}");
+    assert!(
+        f.norm() < 2e-2 * load,
+        "net wall force {f:?} vs load {load}"
+    );
 }
 
 #[test]
@@ -136,7 +139,10 @@ fn state_and_packing_round_trip() {
 fn fixed_friction_is_looser_than_refd() {
     let fixed = run(200, 5, &ConsolidateParams::default());
     let dense = run(200, 5, &refd());
-    assert_eq!(dense.refd_stages, 55, "15° × 0.9^55 = 0.046° < 0.05° (YADE history)");
+    assert_eq!(
+        dense.refd_stages, 55,
+        "15° × 0.9^55 = 0.046° < 0.05° (YADE history)"
+    );
     assert!(dense.friction_compaction_end_deg < 0.05);
     assert!(
         fixed.porosity > dense.porosity + 0.01,

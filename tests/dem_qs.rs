@@ -95,7 +95,11 @@ fn slip_on_a_frictional_wall_and_new_contact() {
     assert_eq!(rep.solver, SolverUsed::QuasiStatic);
     assert_eq!((rep.slipping, rep.opened, rep.added), (0, 0, 0));
     let ux = st.spheres.pos[0].x;
-    assert!(rel(ux, t / (0.4 * kn)) < 1e-9, "u {ux} vs T/ks {}", t / (0.4 * kn));
+    assert!(
+        rel(ux, t / (0.4 * kn)) < 1e-9,
+        "u {ux} vs T/ks {}",
+        t / (0.4 * kn)
+    );
     assert!(rel(st.contacts[0].fs.x, -t) < 1e-9);
     assert!(rep.residual < 1e-8);
     // Slip and contact creation.
@@ -116,7 +120,11 @@ fn slip_on_a_frictional_wall_and_new_contact() {
     assert!(rel(floor.fn_.y, nf) < 1e-9);
     assert!(rel(-side.fn_.x, t - mu * nf) < 1e-9, "side {:?}", side.fn_);
     let want = gap + (t - mu * nf) / kn;
-    assert!(rel(st.spheres.pos[0].x, want) < 1e-9, "u {} vs {want}", st.spheres.pos[0].x);
+    assert!(
+        rel(st.spheres.pos[0].x, want) < 1e-9,
+        "u {} vs {want}",
+        st.spheres.pos[0].x
+    );
     // The Coulomb cap holds on every contact of the result.
     for c in &st.contacts {
         assert!(c.fs.norm() <= c.tan_phi * c.fn_.norm() * (1.0 + 1e-12));
@@ -198,7 +206,12 @@ fn first_moment_identity_quasi_static() {
     eprintln!("Δ moment {:.6e}, relative gap {gap:e}", dl.norm());
     assert!(gap < 1e-6, "first-moment identity off by {gap:e}");
     // The top-wall force balance: Σ contact forces on the top wall = −goal·A (dem.md §16.2).
-    let top: f64 = st.contacts.iter().filter(|c| c.id1 == 3).map(|c| c.fn_.y).sum();
+    let top: f64 = st
+        .contacts
+        .iter()
+        .filter(|c| c.id1 == 3)
+        .map(|c| c.fn_.y)
+        .sum();
     let want = -(GOAL_TOP * 1.001) * st.wall_area(3);
     assert!(rel(top, want) < 1e-9, "top wall force {top} vs {want}");
 }
@@ -210,7 +223,12 @@ fn relaxed() -> DemState {
     let it = s.relax(1e-5, 1000, 100_000).unwrap();
     eprintln!("relaxed in {it} iterations, unb {:e}", s.unbalanced_force());
     let mut st = s.snapshot();
-    for v in st.spheres.vel.iter_mut().chain(st.spheres.angvel.iter_mut()) {
+    for v in st
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(st.spheres.angvel.iter_mut())
+    {
         *v = V3::zeros();
     }
     st
@@ -253,13 +271,23 @@ fn explicit_and_quasi_static_agree() {
         rel(de_qs, de_expl)
     );
     assert_eq!(rep.solver, SolverUsed::QuasiStatic);
-    assert!(rel(de_qs, de_expl) < 0.01, "Δε {de_qs} vs explicit {de_expl}");
+    assert!(
+        rel(de_qs, de_expl) < 0.01,
+        "Δε {de_qs} vs explicit {de_expl}"
+    );
     // Contact-force field: change per contact on contacts present in all three states.
     let key = |c: &Contact| (c.id1, c.id2);
-    let fmax = st0.contacts.iter().map(|c| c.force().norm()).fold(0.0, f64::max);
-    let e_unl: std::collections::HashMap<_, _> = unl.contacts().map(|c| (key(c), c.force())).collect();
-    let e_lod: std::collections::HashMap<_, _> = lod.contacts().map(|c| (key(c), c.force())).collect();
-    let q0: std::collections::HashMap<_, _> = st0.contacts.iter().map(|c| (key(c), c.force())).collect();
+    let fmax = st0
+        .contacts
+        .iter()
+        .map(|c| c.force().norm())
+        .fold(0.0, f64::max);
+    let e_unl: std::collections::HashMap<_, _> =
+        unl.contacts().map(|c| (key(c), c.force())).collect();
+    let e_lod: std::collections::HashMap<_, _> =
+        lod.contacts().map(|c| (key(c), c.force())).collect();
+    let q0: std::collections::HashMap<_, _> =
+        st0.contacts.iter().map(|c| (key(c), c.force())).collect();
     let mut worst: f64 = 0.0;
     let mut dmax: f64 = 0.0;
     let mut n = 0;
@@ -279,7 +307,11 @@ fn explicit_and_quasi_static_agree() {
         worst / fmax
     );
     assert!(n > 2000);
-    assert!(worst < 1e-3 * fmax, "contact forces differ by {:.2e} of max", worst / fmax);
+    assert!(
+        worst < 1e-3 * fmax,
+        "contact forces differ by {:.2e} of max",
+        worst / fmax
+    );
 }
 
 /// A load on a rattler (no contact) cannot be carried quasi-statically: the step is handed to
@@ -294,7 +326,10 @@ fn loaded_rattler_falls_back_to_explicit() {
             count[c.id1 as usize - N_WALLS] += 1;
         }
     }
-    let k = count.iter().position(|&c| c == 0).expect("the YADE state has rattlers");
+    let k = count
+        .iter()
+        .position(|&c| c == 0)
+        .expect("the YADE state has rattlers");
     let params = ActiveSetParams {
         fallback_unb: 1e-3,
         fallback_max_iter: 20_000,
@@ -321,7 +356,10 @@ fn loaded_rattler_falls_back_to_explicit() {
     }
     // The rattler fell onto the skeleton and now has contacts.
     assert!(st.spheres.pos[k].y < y0);
-    assert!(st.contacts.iter().any(|c| c.id2 as usize == k + N_WALLS || c.id1 as usize == k + N_WALLS));
+    assert!(st
+        .contacts
+        .iter()
+        .any(|c| c.id2 as usize == k + N_WALLS || c.id1 as usize == k + N_WALLS));
     assert!(rel(st.spheres.perm_force[k].y, -1.0) < 1e-15);
     // Without the fallback the same step is an error naming the reason.
     let params = ActiveSetParams {
@@ -331,7 +369,10 @@ fn loaded_rattler_falls_back_to_explicit() {
     let mut st = yade_1k();
     let mut qs = ActiveSet::new(&st, 3, params).unwrap();
     let err = qs.step(&mut st, &load).unwrap_err().to_string();
-    assert!(err.contains(&format!("sphere {k} is loaded but has no contact")), "{err}");
+    assert!(
+        err.contains(&format!("sphere {k} is loaded but has no contact")),
+        "{err}"
+    );
 }
 
 /// More status changes than `max_change_fraction` allows also fall back (here 0: any slip).
@@ -366,7 +407,10 @@ fn too_many_changes_fall_back() {
 #[test]
 fn deterministic_across_threads() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut st = yade_1k();
             let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
@@ -383,7 +427,11 @@ fn deterministic_across_threads() {
             let mut qs2 = ActiveSet::new(&s2, 3, params).unwrap();
             load.wall_goal = 0.05 * GOAL_TOP;
             let b = qs2.step(&mut s2, &load).unwrap();
-            format!("{a:?}\n{b:?}\n{}\n{}", io::to_string(&st), io::to_string(&s2))
+            format!(
+                "{a:?}\n{b:?}\n{}\n{}",
+                io::to_string(&st),
+                io::to_string(&s2)
+            )
         })
     };
     assert!(run(1) == run(2), "1 and 2 threads differ");

@@ -172,10 +172,7 @@ pub fn run(a: &ConsolidateArgs) -> Result<()> {
                 }
                 (None, asp) => {
                     if !(a.sizing_porosity > 0.0 && a.sizing_porosity < 1.0) {
-                        bail!(
-                            "--sizing-porosity {} must be in (0, 1)",
-                            a.sizing_porosity
-                        );
+                        bail!("--sizing-porosity {} must be in (0, 1)", a.sizing_porosity);
                     }
                     let asp = asp.unwrap_or(1.0);
                     if !(asp.is_finite() && asp > 0.0) {

@@ -100,13 +100,13 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
     };
     let r = oedometer::run(&st, &net, &ev, &opts)?;
     let mut out = String::from(
-        "step,pc,pc_norm,sw,eps11,sigma_c_xx,sigma_c_yy,sigma_c_zz,sigma_c_xy,sigma_c_xz,sigma_c_yz,top_stress,chi_macro,chi_micro,chi_micro_identity,unbalanced,iterations,solver\n",
+        "step,pc,pc_norm,sw,eps11,sigma_c_xx,sigma_c_yy,sigma_c_zz,sigma_c_xy,sigma_c_xz,sigma_c_yz,top_stress,chi_macro,chi_micro,chi_micro_identity,unbalanced,iterations,seated,unseated,solver\n",
     );
     for (m, sw) in r.steps.iter().zip(&curve.sw) {
         let s = &m.sigma_c;
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             m.step,
             m.pc,
             m.pc_norm,
@@ -124,6 +124,8 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
             m.chi_micro_identity,
             m.unbalanced,
             m.iterations,
+            m.seated,
+            m.unseated,
             r.solver.name()
         )?;
     }

@@ -12,10 +12,12 @@
 //! Solvers ([`MechSolver`]):
 //! * `QuasiStatic` (default): the linear elastic response of the reference contact network
 //!   (dem.md §15.3, [`super::dem::quasi_static`]). The load of step k is the whole fluid force
-//!   field F(k) (the reference state carries none), so each step is one solve against the
-//!   factor built once; no error accumulates between steps. Slip, opening and new contacts are
-//!   not followed (the active set is planned): valid in the small-strain dense regime the
-//!   thesis assumes; on loose packings (YADE gains contacts during drainage) it is not.
+//!   field F(k) (the reference state carries none), so each step is a solve against the
+//!   factor built once; no error accumulates between steps. Loads on rattlers and on spheres
+//!   whose contacts leave a mechanism are seated on three neighbours ([`super::dem::seat`];
+//!   a second solve). Slip and opening are not followed: the response is elastic and
+//!   reversible — valid in the small-strain dense regime the thesis assumes; on the loose
+//!   YADE fixture it misses the swelling after breakthrough (tests/oedometer_yade.rs).
 //! * `Explicit`: YADE parity — the fluid forces become permanent forces and the explicit
 //!   solver runs 1000-iteration rounds until the unbalanced force is below the tolerance
 //!   (YADE's "O.run(1000) until unbalancedForce() < 0.01", dem.md §7, §9).
@@ -32,7 +34,8 @@
 //!   Σ_p S_p = Σ_wall contacts f ⊗ x_c + Σ_p F_p ⊗ x_p, so Δσ^c follows from the fluid forces
 //!   and the wall reactions alone — the check of issue 14 (equal to 1e-6 in quasi-static mode).
 
-use super::dem::quasi_static::QuasiStatic;
+use super::dem::quasi_static::{Increment, QuasiStatic};
+use super::dem::seat::{residuals, Seat, Seats};
 use super::dem::stress::contact_moment;
 use super::dem::{DemError, DemState, Explicit, ExplicitParams, WallControl, N_WALLS, V3};
 use super::{for_each_step, ForceError, ForceOptions, ForceVectors};
@@ -47,7 +50,15 @@ const Y: usize = 1;
 
 /// Mechanical equilibrium solver of each step.
 #[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, clap::ValueEnum, serde::Serialize,
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Deserialize,
+    clap::ValueEnum,
+    serde::Serialize,
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum MechSolver {
@@ -122,10 +133,16 @@ pub struct MechStep {
     pub chi_macro: f64,
     pub chi_micro: f64,
     pub chi_micro_identity: f64,
-    /// Unbalanced force after the step (explicit; 0 for an exact quasi-static solve).
+    /// Explicit: YADE's unbalanced force after the step. Quasi-static: the largest net force
+    /// left on a sphere over the largest fluid force on one (≈ 1e-10 when every load is
+    /// carried; larger when a sphere could not be seated).
     pub unbalanced: f64,
     /// Iterations (explicit) or solves (quasi-static) of the step.
     pub iterations: u64,
+    /// Quasi-static: spheres whose load was seated on three neighbours ([`Seats`]) and spheres
+    /// that could not be seated (their residual stays unbalanced).
+    pub seated: usize,
+    pub unseated: usize,
     /// Total fluid force on the spheres (N).
     pub fluid_sum: V3,
 }
@@ -207,7 +224,9 @@ pub fn run(
     let fv = ForceVectors::new(network, &centers, &state.spheres.radius, opts.forces)?;
     // Fluid forces of every step (bodies in vertex order: walls 0–5, then sphere k = 6 + k).
     let mut fluid: Vec<Vec<[f64; 3]>> = Vec::with_capacity(events.schedule.pc.len());
-    for_each_step(&fv, network, events, opts.p_n, |_, f| fluid.push(f.to_vec()))?;
+    for_each_step(&fv, network, events, opts.p_n, |_, f| {
+        fluid.push(f.to_vec())
+    })?;
     match opts.solver {
         MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc),
         MechSolver::Explicit => explicit(state, events, &fluid, opts),
@@ -237,15 +256,18 @@ fn quasi_static(
     let dsig = sig0 * modulus_increment;
     let probe = qs.solve(&vec![V3::zeros(); n], dsig * area);
     let e_oed = -dsig / (-probe.du_wall / h0);
+    let seats = Seats::new(state, seat_skin(state));
     let mut steps = Vec::with_capacity(fluid.len());
     for (k, f) in fluid.iter().enumerate() {
         let df: Vec<V3> = f[N_WALLS..]
             .iter()
             .map(|v| V3::new(v[0], v[1], v[2]))
             .collect();
-        let sol = qs.solve(&df, f[TOP][Y]);
+        let seated = solve_seated(&qs, state, &seats, &df, f[TOP][Y]);
+        let sol = &seated.sol;
         let eps = -sol.du_wall / h0;
-        // Δσ^c from the contact force changes on the reference geometry.
+        // Δσ^c from the contact force changes on the reference geometry (eqs. 6.5–6.6 summed:
+        // Σ f ⊗ (x_c − x_p)), seat contacts included.
         let mut dm = Matrix3::zeros();
         let mut wall_df = Vec::new();
         for (c, d) in state.contacts.iter().zip(&sol.dforce) {
@@ -257,6 +279,17 @@ fn quasi_static(
             } else {
                 // force on the sphere from the wall contact
                 wall_df.push((*d, c.point));
+            }
+        }
+        for st in &seated.seats {
+            let xp = state.spheres.pos[st.sphere];
+            let f_body = st.lambda * st.normal; // on the seat body; −f_body on the sphere
+            if (st.body as usize) < N_WALLS {
+                dm -= f_body * (st.point - xp).transpose();
+                wall_df.push((-f_body, st.point));
+            } else {
+                let xj = state.spheres.pos[st.body as usize - N_WALLS];
+                dm += f_body * (xp - xj).transpose();
             }
         }
         let dsig_c = dm / volume;
@@ -274,8 +307,10 @@ fn quasi_static(
             chi_macro,
             chi_micro,
             chi_micro_identity,
-            unbalanced: 0.0,
-            iterations: 1,
+            unbalanced: seated.residual,
+            iterations: seated.solves,
+            seated: seated.seats.len() / 3,
+            unseated: seated.unseated,
             fluid_sum: sum_spheres(f),
         });
     }
@@ -288,6 +323,91 @@ fn quasi_static(
         sigma_c0,
         steps,
     })
+}
+
+/// Relative net force below which a sphere counts as carried by the network.
+const SEAT_TOL: f64 = 1e-7;
+/// Solves with new seats at most this many times per step.
+const MAX_SOLVES: u64 = 8;
+
+/// Seat candidates: bodies within a surface gap of three mean radii (the search widens from
+/// one mean radius, [`Seats::seat`]).
+fn seat_skin(state: &DemState) -> f64 {
+    let r = &state.spheres.radius;
+    3.0 * r.iter().sum::<f64>() / r.len().max(1) as f64
+}
+
+/// An elastic solve with the loads the network cannot carry seated ([`Seats`]).
+struct Seated {
+    sol: Increment,
+    seats: Vec<Seat>,
+    residual: f64,
+    unseated: usize,
+    solves: u64,
+}
+
+/// Solves the load `df` (spheres) and `fw` (top wall along y); a sphere whose net force after
+/// the solve exceeds `SEAT_TOL` of the largest load has that residual moved onto three seats
+/// (the seat bodies get +λ n̂, the top wall through its DOF), and the solve is repeated until
+/// no new sphere is found (at most `MAX_SOLVES` solves).
+fn solve_seated(qs: &QuasiStatic, state: &DemState, seats: &Seats, df: &[V3], fw: f64) -> Seated {
+    let n = df.len();
+    let scale = df
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let tol = SEAT_TOL * scale;
+    let mut load = df.to_vec();
+    let mut load_w = fw;
+    let mut flagged = vec![false; n];
+    let mut failed = vec![false; n];
+    let mut all = Vec::new();
+    let mut solves = 0;
+    loop {
+        let sol = qs.solve(&load, load_w);
+        solves += 1;
+        let r = residuals(state, &sol, &load);
+        let mut todo = Vec::new();
+        for (p, rp) in r.iter().enumerate() {
+            if rp.norm() > tol && !failed[p] {
+                flagged[p] = true;
+                todo.push(p);
+            }
+        }
+        if todo.is_empty() || solves >= MAX_SOLVES {
+            let residual = r.iter().map(|v| v.norm()).fold(0.0, f64::max) / scale;
+            let unseated = r.iter().filter(|v| v.norm() > tol).count();
+            return Seated {
+                sol,
+                seats: all,
+                residual,
+                unseated,
+                solves,
+            };
+        }
+        for p in todo {
+            // The whole load of a sphere the network cannot hold goes onto its seats (for a
+            // rattler that is its residual; for a sphere in a mechanism its residual has
+            // torque parts that a force transfer cannot remove).
+            let carry = if load[p].norm() > 0.0 { load[p] } else { r[p] };
+            match seats.seat(state, p, &carry, &flagged) {
+                Some(three) => {
+                    load[p] -= carry;
+                    for st in three {
+                        let f_body = st.lambda * st.normal;
+                        match st.body as usize {
+                            b if b == TOP => load_w += f_body[Y],
+                            b if b < N_WALLS => {} // a fixed wall takes it as a reaction
+                            b => load[b - N_WALLS] += f_body,
+                        }
+                        all.push(st);
+                    }
+                }
+                None => failed[p] = true,
+            }
+        }
+    }
 }
 
 /// Top-wall stress of a state from its contacts (inward normal · contact force / area).
@@ -382,6 +502,8 @@ fn explicit(
             chi_micro_identity,
             unbalanced: s.unbalanced_force(),
             iterations: iters,
+            seated: 0,
+            unseated: 0,
             fluid_sum: sum_spheres(f),
         });
     }

@@ -35,8 +35,7 @@ use super::detect::{candidate_keys, merge};
 use super::explicit::{Explicit, ExplicitParams};
 use super::state::{Contact, DemState, WallControl, N_WALLS};
 use super::stiffness::{
-    link_g, morton_order, nested_dissection, DofMap, Factor, FactorOrdering, Link, Pattern,
-    SHIFT,
+    link_g, morton_order, nested_dissection, DofMap, Factor, FactorOrdering, Link, Pattern, SHIFT,
 };
 use super::{DemError, V3};
 use faer::Par;
@@ -124,10 +123,22 @@ impl Load {
 /// Why a step was handed to the explicit solver.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FallbackReason {
-    TooManyChanges { changed: usize, contacts: usize },
-    LoadedRattler { sphere: usize },
-    DisplacementBeyondSkin { sphere: usize, displacement: f64, skin: f64 },
-    NotConverged { iterations: usize, residual: f64 },
+    TooManyChanges {
+        changed: usize,
+        contacts: usize,
+    },
+    LoadedRattler {
+        sphere: usize,
+    },
+    DisplacementBeyondSkin {
+        sphere: usize,
+        displacement: f64,
+        skin: f64,
+    },
+    NotConverged {
+        iterations: usize,
+        residual: f64,
+    },
 }
 
 impl std::fmt::Display for FallbackReason {
@@ -254,8 +265,7 @@ impl ActiveSet {
     pub fn new(state: &DemState, wall: usize, params: ActiveSetParams) -> Result<Self, DemError> {
         state.validate()?;
         check(state, wall)?;
-        if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0)
-        {
+        if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0) {
             return Err(DemError::Invalid {
                 field: "active_set.tol / skin_factor / max_change_fraction".into(),
                 value: format!(
@@ -470,7 +480,12 @@ impl ActiveSet {
     }
 
     /// Tangent D of every link for a status (slip direction t where slipping).
-    fn tangents(links: &[Link], laws: &[LinkLaw], status: &[Status], t: &[V3]) -> Vec<Matrix3<f64>> {
+    fn tangents(
+        links: &[Link],
+        laws: &[LinkLaw],
+        status: &[Status],
+        t: &[V3],
+    ) -> Vec<Matrix3<f64>> {
         links
             .iter()
             .zip(laws)
@@ -649,7 +664,11 @@ impl ActiveSet {
         for k in 0..self.map.n_spheres() {
             let d = self.map.dof(k);
             for j in 0..6 {
-                let x = if j < 3 { v[d + j] } else { v[d + j] / self.rbar };
+                let x = if j < 3 {
+                    v[d + j]
+                } else {
+                    v[d + j] / self.rbar
+                };
                 s += x * x;
             }
         }
@@ -700,8 +719,8 @@ impl ActiveSet {
             }
         }
         let w = &state.walls[self.wall];
-        f[self.map.wall_dof()] =
-            load.wall_force - load.wall_goal * state.wall_area(self.wall) * w.inward_normal()[w.axis];
+        f[self.map.wall_dof()] = load.wall_force
+            - load.wall_goal * state.wall_area(self.wall) * w.inward_normal()[w.axis];
         f
     }
 
@@ -720,11 +739,17 @@ impl ActiveSet {
         }
         if !(load.wall_goal.is_finite()
             && load.wall_force.is_finite()
-            && load.sphere_force.iter().all(|f| f.iter().all(|v| v.is_finite())))
+            && load
+                .sphere_force
+                .iter()
+                .all(|f| f.iter().all(|v| v.is_finite())))
         {
             return Err(DemError::Invalid {
                 field: "load".into(),
-                value: format!("wall_goal {} wall_force {}", load.wall_goal, load.wall_force),
+                value: format!(
+                    "wall_goal {} wall_force {}",
+                    load.wall_goal, load.wall_force
+                ),
                 reason: "forces and goal change must be finite".into(),
             });
         }
@@ -830,8 +855,7 @@ impl ActiveSet {
             Some(reason) if !self.params.fallback => Err(DemError::Invalid {
                 field: "active_set step".into(),
                 value: reason.to_string(),
-                reason: "the quasi-static increment failed and the explicit fallback is off"
-                    .into(),
+                reason: "the quasi-static increment failed and the explicit fallback is off".into(),
             }),
             Some(reason) => {
                 let usable = !matches!(
@@ -965,7 +989,12 @@ impl ActiveSet {
                     } else {
                         // Frictionless: keep the Ip2 value for the state (unused by the law).
                         let (_, ks, _) = if (l.id1 as usize) < N_WALLS {
-                            ip2_stiffness(&state.wall_mat, sp.radius[k2], &state.sphere_mat, sp.radius[k2])
+                            ip2_stiffness(
+                                &state.wall_mat,
+                                sp.radius[k2],
+                                &state.sphere_mat,
+                                sp.radius[k2],
+                            )
                         } else {
                             let r1 = sp.radius[l.id1 as usize - N_WALLS];
                             ip2_stiffness(&state.sphere_mat, r1, &state.sphere_mat, sp.radius[k2])
@@ -993,7 +1022,12 @@ impl ActiveSet {
 
     /// Explicit fallback: relax `state` (loads already applied) to `fallback_unb`.
     fn explicit(&mut self, state: &mut DemState) -> Result<(u64, f64), DemError> {
-        for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+        for v in state
+            .spheres
+            .vel
+            .iter_mut()
+            .chain(state.spheres.angvel.iter_mut())
+        {
             *v = V3::zeros();
         }
         let p = &self.params;
@@ -1001,7 +1035,12 @@ impl ActiveSet {
         let it = ex.relax(p.fallback_unb, p.fallback_chunk, p.fallback_max_iter)?;
         let unb = ex.unbalanced_force();
         *state = ex.snapshot();
-        for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+        for v in state
+            .spheres
+            .vel
+            .iter_mut()
+            .chain(state.spheres.angvel.iter_mut())
+        {
             *v = V3::zeros();
         }
         // Contacts and positions changed beyond the increment: new pattern next step.
@@ -1020,7 +1059,12 @@ fn apply_load(state: &mut DemState, wall: usize, load: &Load) {
     if let WallControl::Stress(g) = w.control {
         w.control = WallControl::Stress(g + load.wall_goal);
     }
-    for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+    for v in state
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(state.spheres.angvel.iter_mut())
+    {
         *v = V3::zeros();
     }
     for w in &mut state.walls {

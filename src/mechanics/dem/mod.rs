@@ -18,6 +18,8 @@
 //! * [`consolidate`]: consolidation protocols — a loose random cloud (YADE makeCloud), radius
 //!   growth to the confining stress at fixed friction or REFD, then the final friction with
 //!   six stress-servoed walls (dem.md §8.4–8.5, thesis §4.2.3).
+//! * [`seat`]: seating of the loads the frozen network cannot carry (rattlers, mechanisms)
+//!   on normal-only contacts with nearby bodies (quasi-static oedometer).
 //! * [`io`]: a YADE state (packing text + contacts CSV) and porestudy's own state format.
 //!
 //! Body ids follow YADE: 0–5 are the walls x_min, x_max, y_min, y_max, z_min, z_max; sphere k
@@ -31,6 +33,7 @@ pub mod detect;
 pub mod explicit;
 pub mod io;
 pub mod quasi_static;
+pub mod seat;
 pub mod state;
 pub mod stiffness;
 pub mod stress;

@@ -230,7 +230,13 @@ impl Pattern {
 
     /// Values of K = Σ_l G_lᵀ·D_l·G_l + diagonal: `shift[j]` added to DOF j (links in order:
     /// deterministic).
-    pub fn assemble(&self, links: &[Link], d: &[Matrix3<f64>], map: &DofMap, shift: &[f64]) -> Vec<f64> {
+    pub fn assemble(
+        &self,
+        links: &[Link],
+        d: &[Matrix3<f64>],
+        map: &DofMap,
+        shift: &[f64],
+    ) -> Vec<f64> {
         let mut val = vec![0.0; self.nnz()];
         for (li, l) in links.iter().enumerate() {
             let dl = &d[li];
@@ -256,7 +262,13 @@ impl Pattern {
     }
 
     pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        SymbolicSparseColMatRef::new_checked(self.ndof, self.ndof, &self.col_ptr, None, &self.row_idx)
+        SymbolicSparseColMatRef::new_checked(
+            self.ndof,
+            self.ndof,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        )
     }
 }
 

@@ -112,12 +112,7 @@ pub fn cloud_radii(psd: &Psd, n: usize, volume: f64, porosity: f64) -> Vec<f64> 
 }
 
 /// Random sequential addition; `None` when a sphere found no free spot in `max_try` tries.
-fn place<R: Rng>(
-    radii: &[f64],
-    bbox: &Aabb,
-    max_try: usize,
-    rng: &mut R,
-) -> Option<Vec<[f64; 3]>> {
+fn place<R: Rng>(radii: &[f64], bbox: &Aabb, max_try: usize, rng: &mut R) -> Option<Vec<[f64; 3]>> {
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let size = bbox.size();
     let cell = (2.0 * rmax).max(1e-300);
@@ -146,8 +141,8 @@ fn place<R: Rng>(
                         if (0..3).any(|k| q[k] < 0 || q[k] >= dims[k] as i64) {
                             continue;
                         }
-                        let idx = (q[0] as usize * dims[1] + q[1] as usize) * dims[2]
-                            + q[2] as usize;
+                        let idx =
+                            (q[0] as usize * dims[1] + q[1] as usize) * dims[2] + q[2] as usize;
                         for &j in &grid[idx] {
                             let cj = &centers[j as usize];
                             let d2 = (cj[0] - c[0]).powi(2)
