@@ -10,6 +10,7 @@
 
 use porestudy::drainage::{self, Cascade, DrainageSpec, Events, Schedule, Side, Trapping};
 use porestudy::mechanics::dem::{io, DemState, Material};
+use porestudy::mechanics::local_chi::local_chi;
 use porestudy::mechanics::oedometer::{self, MechSolver, OedometerOptions, OedometerRun};
 use porestudy::mechanics::{FluidArea, ForceOptions};
 use porestudy::network::{self, NetworkOptions, PoreNetwork, WallPlacement, WallThroat};
@@ -95,6 +96,11 @@ fn drained(st: &DemState) -> (PoreNetwork, Events) {
 }
 
 fn run(solver: MechSolver) -> (Vec<f64>, OedometerRun) {
+    let (sw, r, _, _) = run_full(solver);
+    (sw, r)
+}
+
+fn run_full(solver: MechSolver) -> (Vec<f64>, OedometerRun, PoreNetwork, Events) {
     let st = load();
     let (net, ev) = drained(&st);
     let sw = porestudy::observe::curve::curve(&net, &ev).unwrap().sw;
@@ -105,14 +111,60 @@ fn run(solver: MechSolver) -> (Vec<f64>, OedometerRun) {
         },
         ..Default::default()
     };
-    (sw, oedometer::run(&st, &net, &ev, &opts).unwrap())
+    let r = oedometer::run(&st, &net, &ev, &opts).unwrap();
+    (sw, r, net, ev)
+}
+
+/// The layer stresses add up to the whole-sample one: Σ_i Δσ_i·V_i = Δσ^c_11·V (every sphere
+/// centre is in one layer), to rounding: 1e-13 of the reference moment σ^c_0·V (the sample's
+/// Δσ is a difference of two ~1e8 N·m sums) plus 1e-9 of the largest term.
+fn check_layers_add_up(r: &OedometerRun) {
+    for m in &r.steps {
+        let sum: f64 = m.layer_dsig_yy.iter().map(|d| d * r.layers.volume).sum();
+        let whole = (m.sigma_c[(1, 1)] - r.sigma_c0[(1, 1)]) * r.volume;
+        let scale = m
+            .layer_dsig_yy
+            .iter()
+            .map(|d| (d * r.layers.volume).abs())
+            .fold(whole.abs(), f64::max);
+        let rounding = 1e-13 * (r.sigma_c0[(1, 1)] * r.volume).abs();
+        assert!(
+            (sum - whole).abs() <= 1e-9 * scale + rounding,
+            "step {}: layers {sum} vs sample {whole}",
+            m.step
+        );
+    }
 }
 
 #[test]
 fn quasi_static_run_matches_yade_and_the_identities() {
     let y = Yade::read();
-    let (sw, r) = run(MechSolver::QuasiStatic);
+    let (sw, r, net, ev) = run_full(MechSolver::QuasiStatic);
     assert_eq!(r.steps.len(), 150);
+    check_layers_add_up(&r);
+    // Local χ (eqs. 6.8–6.9): the local pc never exceeds the imposed one (trapped clusters keep
+    // the pc of their trapping); where no W pore of a layer is trapped the two χ coincide.
+    let lc = local_chi(&net, &ev, &r).unwrap();
+    assert_eq!(lc.step.len(), 150 * r.layers.n);
+    let mut trapped_rows = 0;
+    for j in 0..lc.step.len() {
+        if lc.pc_local[j].is_nan() {
+            assert_eq!(lc.sw[j], 0.0, "a layer without W pores has s_w 0");
+            continue;
+        }
+        assert!(lc.pc_local[j] <= lc.pc[j] * (1.0 + 1e-12));
+        // (a volume-weighted mean of equal values is that value to rounding)
+        if lc.pc_local[j] < lc.pc[j] * (1.0 - 1e-12) {
+            trapped_rows += 1;
+            assert!(lc.chi_pc_local[j].abs() >= lc.chi_pc[j].abs());
+        } else {
+            assert!((lc.chi_pc_local[j] - lc.chi_pc[j]).abs() <= 1e-12 * lc.chi_pc[j].abs());
+        }
+    }
+    assert!(
+        trapped_rows > 100,
+        "with-trap: {trapped_rows} rows with trapped W"
+    );
     // The schedule is the script's (pc in Pa to 1e-9 relative).
     for (m, p) in r.steps.iter().zip(&y.col("pc")) {
         assert!((m.pc / p - 1.0).abs() < 1e-9, "pc {} vs YADE {p}", m.pc);
@@ -262,5 +314,6 @@ fn explicit_run_matches_yade_at_every_step() {
     for m in &r.steps {
         assert!(m.unbalanced < 0.01, "step {} unb {}", m.step, m.unbalanced);
     }
+    check_layers_add_up(&r);
     compare(&y, &sw, &r, 0.0);
 }

@@ -45,6 +45,12 @@ pub struct OedometerArgs {
     /// Output CSV (default: stdout).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Number of layers along y for the local χ (thesis §6.4: 10).
+    #[arg(long, default_value_t = 10)]
+    pub n_layers: usize,
+    /// Per-layer CSV (step × layer: s_w, pc, local pc, Δσ^c_11, χ by eqs. 6.8 and 6.9).
+    #[arg(long)]
+    pub layers: Option<PathBuf>,
 }
 
 pub fn run(a: &OedometerArgs) -> Result<()> {
@@ -96,6 +102,7 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
             fluid_area: FluidArea::Network,
         },
         unb_tol: a.unb_tol,
+        layers: a.n_layers,
         ..Default::default()
     };
     let r = oedometer::run(&st, &net, &ev, &opts)?;
@@ -128,6 +135,28 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
             m.unseated,
             r.solver.name()
         )?;
+    }
+    if let Some(path) = &a.layers {
+        let lc = porestudy::mechanics::local_chi::local_chi(&net, &ev, &r)?;
+        let mut t =
+            String::from("step,layer,y_lo,y_hi,sw,pc,pc_local,dsig_c_yy,chi_pc,chi_pc_local\n");
+        for j in 0..lc.step.len() {
+            writeln!(
+                t,
+                "{},{},{},{},{},{},{},{},{},{}",
+                lc.step[j],
+                lc.layer[j],
+                lc.y_lo[j],
+                lc.y_hi[j],
+                lc.sw[j],
+                lc.pc[j],
+                lc.pc_local[j],
+                lc.dsig_c_yy[j],
+                lc.chi_pc[j],
+                lc.chi_pc_local[j]
+            )?;
+        }
+        porestudy::store::write_atomic(path, t.as_bytes())?;
     }
     match &a.output {
         Some(o) => porestudy::store::write_atomic(o, out.as_bytes())?,

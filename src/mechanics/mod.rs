@@ -11,10 +11,12 @@
 //! * [`vtk`]: legacy-VTK export of pores as tetrahedra, spheres and force vectors.
 //!
 //! Oedometer drainage (issue 14): [`oedometer`] couples the drainage, the fluid forces and
-//! the DEM ([`dem`]) step by step and records ε11, σ^c, χ^M and χ^m.
+//! the DEM ([`dem`]) step by step and records ε11, σ^c, χ^M and χ^m; [`local_chi`] gives the
+//! per-layer s_w, local pc and χ of eqs. 6.8–6.9.
 
 pub mod fluid_forces;
 pub mod force_steps;
+pub mod local_chi;
 pub mod oedometer;
 pub mod pressure;
 pub mod vtk;

@@ -95,6 +95,8 @@ pub struct OedometerOptions {
     pub chunk: u64,
     pub max_iter: u64,
     pub settle: u64,
+    /// Layers along y for the local stresses (thesis §6.4: 10), over the network's box.
+    pub layers: usize,
 }
 
 impl Default for OedometerOptions {
@@ -112,6 +114,7 @@ impl Default for OedometerOptions {
             chunk: 1000,
             max_iter: 100_000,
             settle: 1000,
+            layers: 10,
         }
     }
 }
@@ -145,6 +148,9 @@ pub struct MechStep {
     pub unseated: usize,
     /// Total fluid force on the spheres (N).
     pub fluid_sum: V3,
+    /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / V_layer (Pa, tension
+    /// positive; S_p = Σ_c f ⊗ (x_c − x_p), eq. 6.5 with the layer slab as V_σ*).
+    pub layer_dsig_yy: Vec<f64>,
 }
 
 /// A coupled run: the reference and one row per schedule step.
@@ -160,7 +166,68 @@ pub struct OedometerRun {
     pub volume: f64,
     /// Reference Love–Weber stress (Pa, tension positive).
     pub sigma_c0: Matrix3<f64>,
+    /// The layers of `MechStep::layer_dsig_yy`: lower bound y0, thickness dy, slab volume.
+    pub layers: LayerGrid,
     pub steps: Vec<MechStep>,
+}
+
+/// Equal layers along y over [y0, y0 + n·dy) (the network's box, as `observe::layers`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LayerGrid {
+    pub n: usize,
+    pub y0: f64,
+    pub dy: f64,
+    /// Slab volume Lx·Lz·dy with Lx, Lz of the reference wall box.
+    pub volume: f64,
+}
+
+impl LayerGrid {
+    fn new(network: &PoreNetwork, state: &DemState, n: usize) -> Self {
+        let y0 = network.bbox.min[Y];
+        let dy = (network.bbox.max[Y] - y0) / n as f64;
+        let b = state.box_size();
+        LayerGrid {
+            n,
+            y0,
+            dy,
+            volume: b[0] * b[2] * dy,
+        }
+    }
+    /// Layer of a height (clamped to the first and last layer).
+    pub fn of(&self, y: f64) -> usize {
+        let f = ((y - self.y0) / self.dy).floor();
+        if f.is_nan() || f < 0.0 {
+            0
+        } else {
+            (f as usize).min(self.n - 1)
+        }
+    }
+    /// Σ per layer of per-sphere yy moments, over the slab volume.
+    fn stress(&self, moment_yy: &[f64], pos: &[V3]) -> Vec<f64> {
+        let mut out = vec![0.0; self.n];
+        for (m, x) in moment_yy.iter().zip(pos) {
+            out[self.of(x.y)] += m;
+        }
+        out.iter().map(|m| m / self.volume).collect()
+    }
+}
+
+/// Per-sphere yy component of S_p = Σ_c f ⊗ (x_c − x_p) (eq. 6.5 numerator) for contact
+/// forces `force` (on body 2) of `contacts` at positions `pos`.
+fn moments_yy<'a>(
+    contacts: impl Iterator<Item = (&'a super::dem::Contact, V3)>,
+    pos: &[V3],
+) -> Vec<f64> {
+    let mut m = vec![0.0; pos.len()];
+    for (c, f) in contacts {
+        let k2 = c.id2 as usize - N_WALLS;
+        m[k2] += f.y * (c.point.y - pos[k2].y);
+        if (c.id1 as usize) >= N_WALLS {
+            let k1 = c.id1 as usize - N_WALLS;
+            m[k1] -= f.y * (c.point.y - pos[k1].y);
+        }
+    }
+    m
 }
 
 /// Errors of a coupled run.
@@ -170,6 +237,8 @@ pub enum OedometerError {
     Dem(#[from] DemError),
     #[error(transparent)]
     Forces(#[from] ForceError),
+    #[error(transparent)]
+    Drainage(#[from] crate::drainage::DrainageError),
     #[error("the DEM state has {state} spheres but the network has {network}")]
     Mismatch { state: usize, network: usize },
     #[error("invalid oedometer option {field} = {value}: {reason}")]
@@ -227,9 +296,17 @@ pub fn run(
     for_each_step(&fv, network, events, opts.p_n, |_, f| {
         fluid.push(f.to_vec())
     })?;
+    if opts.layers == 0 {
+        return Err(OedometerError::Invalid {
+            field: "layers",
+            value: "0".into(),
+            reason: "at least one layer",
+        });
+    }
+    let grid = LayerGrid::new(network, state, opts.layers);
     match opts.solver {
-        MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc),
-        MechSolver::Explicit => explicit(state, events, &fluid, opts),
+        MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc, grid),
+        MechSolver::Explicit => explicit(state, events, &fluid, opts, grid),
     }
 }
 
@@ -243,6 +320,7 @@ fn quasi_static(
     events: &Events,
     fluid: &[Vec<[f64; 3]>],
     modulus_increment: f64,
+    grid: LayerGrid,
 ) -> Result<OedometerRun, OedometerError> {
     let n = state.spheres.len();
     let qs = QuasiStatic::new(state, Some(TOP))?;
@@ -281,6 +359,17 @@ fn quasi_static(
                 wall_df.push((*d, c.point));
             }
         }
+        let pos = &state.spheres.pos;
+        let mut m_yy = moments_yy(state.contacts.iter().zip(sol.dforce.iter().copied()), pos);
+        for st in &seated.seats {
+            let f_body = st.lambda * st.normal;
+            m_yy[st.sphere] -= f_body.y * (st.point.y - pos[st.sphere].y);
+            if (st.body as usize) >= N_WALLS {
+                let j = st.body as usize - N_WALLS;
+                m_yy[j] += f_body.y * (st.point.y - pos[j].y);
+            }
+        }
+        let layer_dsig_yy = grid.stress(&m_yy, pos);
         for st in &seated.seats {
             let xp = state.spheres.pos[st.sphere];
             let f_body = st.lambda * st.normal; // on the seat body; −f_body on the sphere
@@ -312,6 +401,7 @@ fn quasi_static(
             seated: seated.seats.len() / 3,
             unseated: seated.unseated,
             fluid_sum: sum_spheres(f),
+            layer_dsig_yy,
         });
     }
     Ok(OedometerRun {
@@ -321,6 +411,7 @@ fn quasi_static(
         h0,
         volume,
         sigma_c0,
+        layers: grid,
         steps,
     })
 }
@@ -431,6 +522,7 @@ fn explicit(
     events: &Events,
     fluid: &[Vec<[f64; 3]>],
     o: &OedometerOptions,
+    grid: LayerGrid,
 ) -> Result<OedometerRun, OedometerError> {
     let n = state.spheres.len();
     let mut s = Explicit::new(state.clone(), o.explicit)?;
@@ -444,6 +536,13 @@ fn explicit(
     let h0 = reference.box_size()[Y];
     let volume = reference.box_volume();
     let sigma_c0 = contact_moment(reference.contacts.iter(), &reference.spheres) / volume;
+    let ref_layers = grid.stress(
+        &moments_yy(
+            reference.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
+            &reference.spheres.pos,
+        ),
+        &reference.spheres.pos,
+    );
     let sig0 = s.wall_stress(TOP);
     // E on a copy: top goal × (1 + increment), the same number of iterations as one round.
     let e_oed = {
@@ -470,6 +569,17 @@ fn explicit(
         let eps = -(h - h0) / h0;
         let sigma_c = contact_moment(snap.contacts.iter(), &snap.spheres) / volume;
         let dsig_c = sigma_c - sigma_c0;
+        // Layers by the reference heights (as the network), moments at the current positions.
+        let now = moments_yy(
+            snap.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
+            &snap.spheres.pos,
+        );
+        let layer_dsig_yy: Vec<f64> = grid
+            .stress(&now, &reference.spheres.pos)
+            .iter()
+            .zip(&ref_layers)
+            .map(|(a, b)| a - b)
+            .collect();
         // identity (dem.md §11.3) as a difference from the reference (no permanent forces
         // there): Δ Σ_wall contacts f_{w→s} ⊗ x_c + Σ_p F_p ⊗ x_p.
         let mut m = Matrix3::zeros();
@@ -505,6 +615,7 @@ fn explicit(
             seated: 0,
             unseated: 0,
             fluid_sum: sum_spheres(f),
+            layer_dsig_yy,
         });
     }
     Ok(OedometerRun {
@@ -514,6 +625,7 @@ fn explicit(
         h0,
         volume,
         sigma_c0,
+        layers: grid,
         steps,
     })
 }
