@@ -5,7 +5,7 @@ use porestudy::mechanics::dem::consolidate::{
     self, box_for_count, CloudSpec, ConsolidateParams, Consolidated, Protocol, Refd,
 };
 use porestudy::mechanics::dem::{io as dem_io, InternalCompaction};
-use porestudy::packing::{io, Aabb};
+use porestudy::packing::{info, io, Aabb};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -23,8 +23,10 @@ pub struct ConsolidateArgs {
     /// Box edges in mm along x, y, z (e.g. 5,6,5).
     #[arg(long, value_delimiter = ',', conflicts_with = "input")]
     pub box_mm: Option<Vec<f64>>,
-    /// Size distribution: a built-in name (glass-beads) or a CSV file `diameter_mm,cumulative_mass`.
-    #[arg(long, default_value = "glass-beads")]
+    /// Size distribution: `yade-glass-beads` (makeCloud's psdSizes of the thesis script and the
+    /// YADE fixtures, 0.599–0.6/0.849–0.85/1.0–1.4 mm), another built-in name (glass-beads:
+    /// point masses at 0.6 and 0.85 mm) or a CSV file `diameter_mm,cumulative_mass`.
+    #[arg(long, default_value = "yade-glass-beads")]
     pub psd: String,
     /// Box porosity of the nominal spheres that sizes the box with --aspect (YADE fixtures: 0.39).
     #[arg(long, default_value_t = 0.39)]
@@ -162,7 +164,11 @@ pub fn run(a: &ConsolidateArgs) -> Result<()> {
             let Some(n) = a.n else {
                 bail!("give either a packing file IN or -n N (with --aspect A or --box-mm X,Y,Z)");
             };
-            let psd = super::packing_cmd::resolve_psd(&a.psd)?;
+            let psd = if a.psd == "yade-glass-beads" {
+                consolidate::yade_psd()
+            } else {
+                super::packing_cmd::resolve_psd(&a.psd)?
+            };
             let edges = match (&a.box_mm, a.aspect) {
                 (Some(b), _) => {
                     if b.len() != 3 || !b.iter().all(|x| x.is_finite() && *x > 0.0) {
@@ -172,10 +178,7 @@ pub fn run(a: &ConsolidateArgs) -> Result<()> {
                 }
                 (None, asp) => {
                     if !(a.sizing_porosity > 0.0 && a.sizing_porosity < 1.0) {
-                        bail!(
-                            "--sizing-porosity {} must be in (0, 1)",
-                            a.sizing_porosity
-                        );
+                        bail!("--sizing-porosity {} must be in (0, 1)", a.sizing_porosity);
                     }
                     let asp = asp.unwrap_or(1.0);
                     if !(asp.is_finite() && asp > 0.0) {
@@ -236,6 +239,20 @@ fn print_summary(res: &Consolidated, wall_s: f64, state: &Path, pack: &Path) {
     );
     println!("porosity             {:.5}", res.porosity);
     println!("porosity_compacted   {:.5}", res.porosity_compacted);
+    // Core porosity: the box shrunk by k number-mean diameters on every side (the wall layers
+    // are loose, tests/fixtures/yade/README.md).
+    let pk = consolidate::to_packing(&res.state);
+    let n = pk.radii.len().max(1) as f64;
+    let dmean = 2.0 * pk.radii.iter().sum::<f64>() / n;
+    for k in [1.0, 2.0] {
+        if let Some(core) = info::core_box(&pk.bbox, k * dmean) {
+            println!(
+                "porosity_core_{k}d    {:.5}",
+                info::region_porosity(&pk, &core)
+            );
+        }
+    }
+    println!("mean_diameter_mm     {:.6}", dmean * 1e3);
     println!(
         "contacts             {} sphere-sphere, {} sphere-wall",
         c.sphere_contacts, c.wall_contacts

@@ -44,8 +44,34 @@ pub fn box_for_count(psd: &Psd, n: usize, aspect: f64, sizing_porosity: f64) -> 
     [l, aspect * l, l]
 }
 
-/// Number of nominal spheres of `psd` whose total volume is V·(1 − porosity) (YADE
-/// `psdCumm2` total, dem.md §13.1).
+/// The glass-bead PSD exactly as the thesis script and the YADE fixtures give it to makeCloud:
+/// `psdSizes=[.599,.6,.849,.85,1.0,1.4]` mm, `psdCumm=[0,.35,.35,.70,.70,1]` (dem.md §13.1;
+/// tests/fixtures/yade/README.md). It differs from [`Psd::glass_beads`] (point masses at
+/// exactly 0.6 and 0.85 mm): YADE's 35 % fractions are spread over 1 µm-wide ramps
+/// (0.599–0.6, 0.849–0.85 mm), so its spheres are up to 1 µm smaller and 0.2 % more of them
+/// fit a given volume (1590.26 against 1586.88 in the thesis script's 10³ box at porosity
+/// 0.65). YADE cannot take a point mass at all (its psdCumm2 divides by the segment width).
+pub fn yade_psd() -> Psd {
+    let mm = 1e-3;
+    Psd {
+        name: "yade-glass-beads".into(),
+        sizes: vec![
+            0.599 * mm,
+            0.6 * mm,
+            0.849 * mm,
+            0.85 * mm,
+            1.0 * mm,
+            1.4 * mm,
+        ],
+        cumm: vec![0.0, 0.35, 0.35, 0.70, 0.70, 1.0],
+    }
+}
+
+/// Number of nominal spheres of `psd` whose total volume is V·(1 − porosity): YADE's
+/// `psdCumm2` total (SpherePack.cpp, dem.md §13.1),
+/// Σ_i 3V(1 − φ)/π · ΔP_i/ΔD_i · (D_{i−1}⁻² − D_i⁻²), which is the integral of the number
+/// density V(1 − φ)·(dP/dD)/(π D³/6) and therefore equals V(1 − φ)/v̄, v̄ the mean sphere
+/// volume of the number distribution (this form also takes point masses, the limit ΔD → 0).
 pub fn nominal_fit(psd: &Psd, volume: f64, porosity: f64) -> f64 {
     volume * (1.0 - porosity) / psd.mean_sphere_volume()
 }
@@ -112,12 +138,7 @@ pub fn cloud_radii(psd: &Psd, n: usize, volume: f64, porosity: f64) -> Vec<f64> 
 }
 
 /// Random sequential addition; `None` when a sphere found no free spot in `max_try` tries.
-fn place<R: Rng>(
-    radii: &[f64],
-    bbox: &Aabb,
-    max_try: usize,
-    rng: &mut R,
-) -> Option<Vec<[f64; 3]>> {
+fn place<R: Rng>(radii: &[f64], bbox: &Aabb, max_try: usize, rng: &mut R) -> Option<Vec<[f64; 3]>> {
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let size = bbox.size();
     let cell = (2.0 * rmax).max(1e-300);
@@ -146,8 +167,8 @@ fn place<R: Rng>(
                         if (0..3).any(|k| q[k] < 0 || q[k] >= dims[k] as i64) {
                             continue;
                         }
-                        let idx = (q[0] as usize * dims[1] + q[1] as usize) * dims[2]
-                            + q[2] as usize;
+                        let idx =
+                            (q[0] as usize * dims[1] + q[1] as usize) * dims[2] + q[2] as usize;
                         for &j in &grid[idx] {
                             let cj = &centers[j as usize];
                             let d2 = (cj[0] - c[0]).powi(2)

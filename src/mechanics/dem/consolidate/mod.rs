@@ -28,7 +28,7 @@
 pub mod cloud;
 pub mod coordination;
 
-pub use cloud::{box_for_count, make_cloud, CloudSpec};
+pub use cloud::{box_for_count, make_cloud, yade_psd, CloudSpec};
 pub use coordination::{coordination, Coordination};
 
 use super::explicit::{Explicit, ExplicitParams, InternalCompaction};
