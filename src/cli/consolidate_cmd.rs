@@ -10,8 +10,15 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The options, boxed so that `PackingCmd` stays small (clippy::large_enum_variant).
 #[derive(Args)]
 pub struct ConsolidateArgs {
+    #[command(flatten)]
+    pub opts: Box<ConsolidateOpts>,
+}
+
+#[derive(Args)]
+pub struct ConsolidateOpts {
     /// Start from this packing file (spheres kept, walls at its box) instead of a random cloud.
     pub input: Option<PathBuf>,
     /// Number of spheres of the random cloud.
@@ -95,7 +102,7 @@ pub struct ConsolidateArgs {
     pub threads: usize,
 }
 
-fn params(a: &ConsolidateArgs) -> ConsolidateParams {
+fn params(a: &ConsolidateOpts) -> ConsolidateParams {
     let d = ConsolidateParams::default();
     ConsolidateParams {
         stress: a.stress,
@@ -128,7 +135,7 @@ fn params(a: &ConsolidateArgs) -> ConsolidateParams {
 }
 
 /// The packing path next to the state: the state path with extension `.txt`.
-fn packing_path(a: &ConsolidateArgs) -> Result<PathBuf> {
+fn packing_path(a: &ConsolidateOpts) -> Result<PathBuf> {
     if let Some(p) = &a.packing_out {
         return Ok(p.clone());
     }
@@ -143,7 +150,8 @@ fn packing_path(a: &ConsolidateArgs) -> Result<PathBuf> {
     Ok(p)
 }
 
-pub fn run(a: &ConsolidateArgs) -> Result<()> {
+pub fn run(args: &ConsolidateArgs) -> Result<()> {
+    let a = &*args.opts;
     super::check_output_folder(&a.output)?;
     let pack_out = packing_path(a)?;
     super::check_output_folder(&pack_out)?;
@@ -245,11 +253,13 @@ fn print_summary(res: &Consolidated, wall_s: f64, state: &Path, pack: &Path) {
     let n = pk.radii.len().max(1) as f64;
     let dmean = 2.0 * pk.radii.iter().sum::<f64>() / n;
     for k in [1.0, 2.0] {
-        if let Some(core) = info::core_box(&pk.bbox, k * dmean) {
-            println!(
-                "porosity_core_{k}d    {:.5}",
+        // Only a core at least 2 D̄ wide says anything (a smaller one holds a sphere or two).
+        match info::core_box(&pk.bbox, k * dmean) {
+            Some(core) if core.size().iter().all(|&e| e >= 2.0 * dmean) => println!(
+                "porosity_core_{k}d     {:.5}",
                 info::region_porosity(&pk, &core)
-            );
+            ),
+            _ => println!("porosity_core_{k}d     n/a (core narrower than 2 mean diameters)"),
         }
     }
     println!("mean_diameter_mm     {:.6}", dmean * 1e3);

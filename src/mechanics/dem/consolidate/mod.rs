@@ -21,6 +21,24 @@
 //!    (dem.md §8.3), run until unb < `final_unb` (10⁻³) and the mean-stress test (dem.md §8.5
 //!    step 2).
 //!
+//! YADE's REFD fixtures (tests/fixtures/yade/packing_N*.txt.json) stop after the last stage
+//! (friction kept at 0.0456°, ≤ 2000 relaxation iterations); [`Consolidated::porosity_compacted`]
+//! is the number comparable with them. The 30° final stage here changes the porosity by
+//! < 0.001.
+//!
+//! **Measured against YADE 2023.02a** (release CLI `porestudy packing consolidate`, one
+//! thread, seeds 1–8; YADE: one seed each, its own RNG, so only statistics can agree):
+//!
+//! | protocol | ours: box porosity, Z, rattlers (< 2 contacts) | YADE |
+//! |---|---|---|
+//! | fixed 15°, 1000 in 10³ (thesis script) | 0.4306 ± 0.0029, 3.83, 0.153 | 0.4328, 3.83, 0.158 |
+//! | REFD, 1000 in the 7.124 mm cube | 0.3926 ± 0.0015 (0.3930 before 30°), 4.94, 0.068 | 0.3943, 4.88, 0.077 |
+//! | REFD, 408 in 5 × 6 × 5 mm | 0.4114 ± 0.0025, 4.62, 0.067 | 0.4113, 4.69, 0.054 |
+//!
+//! Core porosity (box shrunk by 1 D̄): 0.384 / 0.347 / 0.351 against YADE's 0.382 / 0.348 /
+//! 0.355. YADE's Z and rattlers counted from its packings' overlaps (all its contacts are
+//! overlaps).
+//!
 //! Box porosity = 1 − Σ 4/3 π r³ / V_box with the final wall positions (YADE convention,
 //! overlaps not subtracted). Everything is deterministic from the seed (ChaCha8 as in
 //! `packing::generate`) and bit-identical for any thread count (the explicit solver is).
@@ -282,8 +300,8 @@ pub fn validate(p: &ConsolidateParams) -> Result<(), DemError> {
     let (sm, wm) = materials(p);
     sm.validate("consolidate.sphere")?;
     wm.validate("consolidate.wall")?;
-    if !(p.density > 0.0) {
-        return Err(bad("density", p.density, "must be > 0"));
+    if !p.density.is_finite() || p.density <= 0.0 {
+        return Err(bad("density", p.density, "must be finite and > 0"));
     }
     if !(0.0..90.0).contains(&p.friction_deg) {
         return Err(bad("friction_deg", p.friction_deg, "must be in [0, 90)"));
