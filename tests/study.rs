@@ -63,6 +63,27 @@ fn expansion_counts_and_ids() {
     assert_ne!(s.spec_hash, s3.spec_hash);
 }
 
+/// `porosity = { consolidate = … }` expands into configurations with the consolidation
+/// attached and its label in the packing key.
+#[test]
+fn consolidation_is_a_porosity_option() {
+    let text = GOOD.replace(
+        "porosity = 0.4",
+        "porosity = [0.4, { consolidate = \"refd\" }, { consolidate = \"fixed\", stress = 2e5 }]",
+    );
+    let s = parse(&text).unwrap();
+    let cfgs = expand::configs(&s, &text).unwrap();
+    assert_eq!(cfgs.len(), 2 * 3 * 2);
+    let c: Vec<_> = cfgs.iter().filter_map(|c| c.consolidate).collect();
+    assert_eq!(c.len(), 8);
+    assert!(cfgs.iter().any(|c| c
+        .packing_key
+        .contains("porosity=consolidate:refd@100000,15,30")));
+    assert!(cfgs.iter().any(|c| c
+        .packing_key
+        .contains("porosity=consolidate:fixed@200000,15,30")));
+}
+
 #[test]
 fn quickstart_is_valid() {
     let s = Study::quickstart().unwrap();
@@ -95,6 +116,22 @@ fn malformed_studies_are_rejected_with_position_and_reason() {
         (
             &GOOD.replace("n = [100, 200]", "n = [100, -5]"),
             &["line 5", "-5", "between 1 and"],
+        ),
+        // unknown consolidation protocol; consolidation fields outside `consolidate`
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = { consolidate = \"slow\" }"),
+            &["line 6", "slow", "refd", "fixed"],
+        ),
+        (
+            &GOOD.replace(
+                "porosity = 0.4",
+                "porosity = { consolidate = \"refd\", friction = 95 }",
+            ),
+            &["line 6", "friction = 95", "0 ≤ φ < 90"],
+        ),
+        (
+            &GOOD.replace("porosity = 0.4", "porosity = { box = 0.4, stress = 1e5 }"),
+            &["line 6", "belong to { consolidate"],
         ),
         // porosity ≥ 1
         (

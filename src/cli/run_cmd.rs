@@ -87,6 +87,10 @@ pub fn run(a: &RunArgs) -> Result<()> {
 
 /// Rough cost model (this machine, one core): seconds per sphere of each stage, bytes per row.
 const SECONDS_PER_SPHERE: f64 = 4e-4;
+/// DEM consolidation (BENCHMARKS.md "Consolidation", one thread): REFD ≈ 10 ms per sphere
+/// (408 spheres 3.5–4.3 s, 1000 spheres 10–28 s), fixed friction ≈ 3 ms.
+const SECONDS_PER_SPHERE_REFD: f64 = 1e-2;
+const SECONDS_PER_SPHERE_FIXED: f64 = 3e-3;
 const BYTES_PER_CURVE_ROW: f64 = 40.0;
 
 pub fn check(file: &std::path::Path) -> Result<()> {
@@ -122,8 +126,9 @@ pub fn check(file: &std::path::Path) -> Result<()> {
     }
     let steps = study.file.drainage.schedule.len() as f64;
     let mut spheres = 0.0;
+    let mut dem_seconds = 0.0;
     for r in &runs {
-        spheres += match &r.config.packing {
+        let n = match &r.config.packing {
             porestudy::study::PackingSource::Generate(g) => match g.size {
                 porestudy::packing::SampleSize::Count(n) => n as f64,
                 porestudy::packing::SampleSize::Box(b) => {
@@ -131,6 +136,12 @@ pub fn check(file: &std::path::Path) -> Result<()> {
                 }
             },
             porestudy::study::PackingSource::Files(_) => 1000.0,
+        };
+        spheres += n;
+        dem_seconds += match r.config.consolidate {
+            Some(c) if c.refd => n * SECONDS_PER_SPHERE_REFD,
+            Some(_) => n * SECONDS_PER_SPHERE_FIXED,
+            None => 0.0,
         };
     }
     let layers = study.file.observe.layers as f64;
@@ -143,8 +154,8 @@ pub fn check(file: &std::path::Path) -> Result<()> {
     );
     println!(
         "estimate   ≈ {:.0} CPU-s ({:.0} s on 2 cores), ≈ {:.1} MB of Parquet (rough; measure with a first shard)",
-        spheres * SECONDS_PER_SPHERE,
-        spheres * SECONDS_PER_SPHERE / 2.0,
+        spheres * SECONDS_PER_SPHERE + dem_seconds,
+        (spheres * SECONDS_PER_SPHERE + dem_seconds) / 2.0,
         bytes / 1e6
     );
     Ok(())

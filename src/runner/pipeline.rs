@@ -34,9 +34,10 @@ pub struct Timings {
 /// Produces the packing of a run.
 pub fn packing_of(run: &RunSpec) -> Result<Packing, String> {
     match &run.config.packing {
-        PackingSource::Generate(spec) => {
-            packing::generate(spec, run.packing_seed).map_err(|e| e.to_string())
-        }
+        PackingSource::Generate(spec) => match &run.config.consolidate {
+            Some(c) => consolidated(spec, c, run.packing_seed),
+            None => packing::generate(spec, run.packing_seed).map_err(|e| e.to_string()),
+        },
         PackingSource::Files(_) => {
             let f = run
                 .packing_file()
@@ -44,6 +45,57 @@ pub fn packing_of(run: &RunSpec) -> Result<Packing, String> {
             packing::io::read(f).map_err(|e| e.to_string())
         }
     }
+}
+
+/// Box porosity of the nominal spheres that sizes a consolidation box from `n` and the aspect
+/// (and `n` from `box_mm`): 0.39, as the YADE fixtures (tests/fixtures/yade README).
+pub const CONSOLIDATE_SIZING_POROSITY: f64 = 0.39;
+
+/// A packing by DEM consolidation (mechanics::dem::consolidate, issue 13): YADE makeCloud in the
+/// box, radius growth to the confining stress at the compaction friction (fixed or REFD), then
+/// the final friction with servoed walls; the packing is the spheres inside the final walls.
+/// With `box_mm`, n = round(V·(1 − 0.39)/v̄) with v̄ the PSD's mean sphere volume.
+fn consolidated(
+    spec: &packing::GenerateSpec,
+    c: &crate::study::ConsolidateSpec,
+    seed: u64,
+) -> Result<Packing, String> {
+    use crate::mechanics::dem::consolidate::{
+        self as cons, CloudSpec, ConsolidateParams, Protocol,
+    };
+    let (n, edges) = match spec.size {
+        packing::SampleSize::Count(n) => (
+            n,
+            cons::box_for_count(&spec.psd, n, spec.aspect, CONSOLIDATE_SIZING_POROSITY),
+        ),
+        packing::SampleSize::Box(b) => {
+            let v = b[0] * b[1] * b[2];
+            let n = (v * (1.0 - CONSOLIDATE_SIZING_POROSITY) / spec.psd.mean_sphere_volume())
+                .round() as usize;
+            (n.max(1), b)
+        }
+    };
+    let cloud = CloudSpec {
+        psd: spec.psd.clone(),
+        n,
+        bbox: packing::Aabb::new([0.0; 3], edges),
+        porosity: 0.65,
+        max_try: 1000,
+    };
+    let params = ConsolidateParams {
+        stress: c.stress,
+        friction_compaction_deg: c.friction_compaction,
+        friction_deg: c.friction,
+        protocol: if c.refd {
+            Protocol::Refd(Default::default())
+        } else {
+            Protocol::Fixed
+        },
+        ..Default::default()
+    };
+    let r = cons::consolidate_cloud(&cloud, seed, &params)
+        .map_err(|e| format!("consolidation: {e}"))?;
+    Ok(crate::mechanics::oedometer::packing_of(&r.state))
 }
 
 /// Network options of a configuration.

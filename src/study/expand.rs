@@ -20,6 +20,9 @@ pub enum PackingSource {
 pub struct Config {
     pub id: usize,
     pub packing: PackingSource,
+    /// Generated packings: DEM consolidation of a random cloud instead of the jamming
+    /// generator (`porosity = { consolidate = … }`).
+    pub consolidate: Option<ConsolidateSpec>,
     /// Human-readable labels of the packing parameters (psd, n, box, aspect, porosity).
     pub psd_label: String,
     pub n_label: String,
@@ -192,6 +195,7 @@ fn check_generate(
         PorositySpec::Box(v) => format!("{v}"),
         PorositySpec::Core { value, margin } => format!("{{ core = {value}, margin = {margin} }}"),
         PorositySpec::Densest => "\"densest\"".into(),
+        PorositySpec::Consolidate(c) => c.label(),
     };
     let (key, value, reason) = match &e {
         PackingError::Spec {
@@ -316,6 +320,7 @@ fn porosity_label(p: &PorositySpec) -> String {
         PorositySpec::Box(v) => format!("box:{v}"),
         PorositySpec::Core { value, margin } => format!("core:{value}@{margin}"),
         PorositySpec::Densest => "densest".into(),
+        PorositySpec::Consolidate(c) => c.label(),
     }
 }
 
@@ -324,7 +329,15 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
     let f = &study.file;
     let p = &f.packing;
     // Packing alternatives: (source, psd label, n label, aspect, porosity label).
-    let mut packs: Vec<(PackingSource, String, String, f64, String)> = Vec::new();
+    #[allow(clippy::type_complexity)]
+    let mut packs: Vec<(
+        PackingSource,
+        String,
+        String,
+        f64,
+        String,
+        Option<ConsolidateSpec>,
+    )> = Vec::new();
     if let Some(files) = &p.files {
         for (k, present) in [
             ("psd", p.psd.is_some()),
@@ -361,6 +374,7 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
             "file".into(),
             0.0,
             "file".into(),
+            None,
         ));
     } else {
         if f.seeds.is_none() {
@@ -458,7 +472,11 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                             PorositySpec::Core { value, margin } => {
                                 PorosityTarget::Core { value, margin }
                             }
-                            PorositySpec::Densest => PorosityTarget::Densest,
+                            // The generator's checks (n, box ≥ 2 d_max …) still apply; the
+                            // porosity is the consolidation's (Config::consolidate).
+                            PorositySpec::Densest | PorositySpec::Consolidate(_) => {
+                                PorosityTarget::Densest
+                            }
                         };
                         let spec = GenerateSpec {
                             psd: psd.clone(),
@@ -477,6 +495,10 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                             nlabel.clone(),
                             aspect,
                             porosity_label(por),
+                            match por {
+                                PorositySpec::Consolidate(c) => Some(*c),
+                                _ => None,
+                            },
                         ));
                     }
                 }
@@ -486,7 +508,7 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
     let n = &f.network;
     let d = &f.drainage;
     let mut out = Vec::new();
-    for (src, plabel, nlabel, aspect, porl) in &packs {
+    for (src, plabel, nlabel, aspect, porl, consolidate) in &packs {
         let packing_key = format!(
             "psd={plabel};n={nlabel};aspect={aspect};porosity={porl};on_unreachable={}",
             p.on_unreachable.unwrap_or_default().key()
@@ -508,6 +530,7 @@ pub fn configs(study: &Study, text: &str) -> Result<Vec<Config>, StudyError> {
                             out.push(Config {
                                 id: out.len(),
                                 packing: src.clone(),
+                                consolidate: *consolidate,
                                 psd_label: plabel.clone(),
                                 n_label: nlabel.clone(),
                                 aspect: *aspect,

@@ -9,7 +9,7 @@ pub mod schema;
 
 pub use expand::{Config, PackingSource, RunSpec};
 pub use keys::StableKey;
-pub use schema::StudyFile;
+pub use schema::{ConsolidateSpec, StudyFile};
 
 use std::path::{Path, PathBuf};
 

@@ -253,8 +253,39 @@ impl TryFrom<f64> for Porosity {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PorositySpec {
     Box(f64),
-    Core { value: f64, margin: f64 },
+    Core {
+        value: f64,
+        margin: f64,
+    },
     Densest,
+    /// DEM consolidation of a random cloud (`mechanics::dem::consolidate`; issue 13): the
+    /// porosity is what the protocol reaches.
+    Consolidate(ConsolidateSpec),
+}
+
+/// `porosity = { consolidate = "refd" | "fixed", stress = 1e5, friction_compaction = 15,
+/// friction = 30 }`: radius growth to the confining stress (Pa) in six rigid walls at the
+/// compaction friction (degrees) — kept fixed (the thesis script) or decreased ×0.9 per stage
+/// (REFD, thesis §4.2.3) — then the final friction with servoed walls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConsolidateSpec {
+    pub refd: bool,
+    pub stress: f64,
+    pub friction_compaction: f64,
+    pub friction: f64,
+}
+
+impl ConsolidateSpec {
+    /// Label in configuration keys, e.g. `consolidate:refd@100000,15,30`.
+    pub fn label(&self) -> String {
+        format!(
+            "consolidate:{}@{},{},{}",
+            if self.refd { "refd" } else { "fixed" },
+            self.stress,
+            self.friction_compaction,
+            self.friction
+        )
+    }
 }
 
 impl<'de> Deserialize<'de> for PorositySpec {
@@ -266,11 +297,15 @@ impl<'de> Deserialize<'de> for PorositySpec {
             bx: Option<Porosity>,
             core: Option<Porosity>,
             margin: Option<f64>,
+            consolidate: Option<String>,
+            stress: Option<f64>,
+            friction_compaction: Option<f64>,
+            friction: Option<f64>,
         }
         let v = toml::Value::deserialize(d)?;
         let bad = || {
             D::Error::custom(
-                "porosity: expected a number (box porosity), \"densest\", { box = φ } or { core = φ, margin = 2.0 }",
+                "porosity: expected a number (box porosity), \"densest\", { box = φ }, { core = φ, margin = 2.0 } or { consolidate = \"refd\" | \"fixed\" }",
             )
         };
         match v {
@@ -284,6 +319,48 @@ impl<'de> Deserialize<'de> for PorositySpec {
             ))),
             t @ toml::Value::Table(_) => {
                 let t = Tbl::deserialize(t).map_err(D::Error::custom)?;
+                if let Some(kind) = &t.consolidate {
+                    if t.bx.is_some() || t.core.is_some() || t.margin.is_some() {
+                        return Err(D::Error::custom(
+                            "porosity: `consolidate` takes no `box`, `core` or `margin` (the protocol sets the porosity)",
+                        ));
+                    }
+                    let refd = match kind.as_str() {
+                        "refd" => true,
+                        "fixed" => false,
+                        other => {
+                            return Err(D::Error::custom(format!(
+                                "porosity.consolidate = \"{other}\": unknown protocol; allowed: \"refd\", \"fixed\""
+                            )))
+                        }
+                    };
+                    let stress = t.stress.unwrap_or(1e5);
+                    if !(stress.is_finite() && stress > 0.0) {
+                        return Err(D::Error::custom(format!(
+                            "porosity.stress = {stress}: the confining stress must be a positive number of Pa"
+                        )));
+                    }
+                    let fc = t.friction_compaction.unwrap_or(15.0);
+                    let f = t.friction.unwrap_or(30.0);
+                    for (name, v) in [("friction_compaction", fc), ("friction", f)] {
+                        if !(v.is_finite() && (0.0..90.0).contains(&v)) {
+                            return Err(D::Error::custom(format!(
+                                "porosity.{name} = {v}: a friction angle in degrees, 0 ≤ φ < 90"
+                            )));
+                        }
+                    }
+                    return Ok(PorositySpec::Consolidate(ConsolidateSpec {
+                        refd,
+                        stress,
+                        friction_compaction: fc,
+                        friction: f,
+                    }));
+                }
+                if t.stress.is_some() || t.friction_compaction.is_some() || t.friction.is_some() {
+                    return Err(D::Error::custom(
+                        "porosity: `stress`, `friction_compaction` and `friction` belong to { consolidate = … }",
+                    ));
+                }
                 match (t.bx, t.core, t.margin) {
                     (Some(b), None, None) => Ok(PorositySpec::Box(b.0)),
                     (None, Some(c), m) => {
