@@ -261,7 +261,30 @@ impl Dataset {
         let dir = self.table_dir(table);
         fs::create_dir_all(&dir).map_err(io_err(&dir))?;
         let path = self.part_path(table, run_id);
-        let tmp = dir.join(format!(".part-{run_id}.parquet.{}.tmp", std::process::id()));
+        write_parquet(&path, table, &self.study, &self.spec_hash, batch)?;
+        Ok(path)
+    }
+}
+
+/// Writes one Parquet file atomically (temporary file + fsync + rename) with porestudy's
+/// metadata: study, spec hash, version, code revision, table.
+pub fn write_parquet(
+    path: &Path,
+    table: &str,
+    study: &str,
+    spec_hash: &str,
+    batch: &RecordBatch,
+) -> Result<(), StoreError> {
+    {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
         let perr = |source| StoreError::Parquet {
             path: path.display().to_string(),
             source,
@@ -270,8 +293,8 @@ impl Dataset {
             .set_compression(Compression::ZSTD(ZstdLevel::default()))
             .set_created_by(format!("porestudy {VERSION}"))
             .set_key_value_metadata(Some(vec![
-                KeyValue::new("porestudy.study".to_string(), self.study.clone()),
-                KeyValue::new("porestudy.spec_hash".to_string(), self.spec_hash.clone()),
+                KeyValue::new("porestudy.study".to_string(), study.to_string()),
+                KeyValue::new("porestudy.spec_hash".to_string(), spec_hash.to_string()),
                 KeyValue::new("porestudy.version".to_string(), VERSION.to_string()),
                 KeyValue::new(
                     "porestudy.code_revision".to_string(),
@@ -286,8 +309,8 @@ impl Dataset {
         let file = w.into_inner().map_err(perr)?;
         file.sync_all().map_err(io_err(&tmp))?;
         drop(file);
-        fs::rename(&tmp, &path).map_err(io_err(&path))?;
-        Ok(path)
+        fs::rename(&tmp, path).map_err(io_err(path))?;
+        Ok(())
     }
 }
 

@@ -432,6 +432,60 @@ table!(
     }
 );
 
+table!(
+    /// Coupled oedometer drainage (issue 14), one row per step: the mechanical curve.
+    mech_curves, "mech_curves", {
+        RUN_ID: Utf8 = "run_id",
+        STEP: U32 = "step",
+        PC: F64 = "pc",
+        PC_NORM: F64 = "pc_norm",
+        SW: F64 = "sw",
+        /// ε11 = −Δh/h0, compression positive.
+        EPS11: F64 = "eps11",
+        /// Love–Weber contact stress over the reference box volume (Pa, tension positive).
+        SIGMA_C_XX: F64 = "sigma_c_xx",
+        SIGMA_C_YY: F64 = "sigma_c_yy",
+        SIGMA_C_ZZ: F64 = "sigma_c_zz",
+        SIGMA_C_XY: F64 = "sigma_c_xy",
+        SIGMA_C_XZ: F64 = "sigma_c_xz",
+        SIGMA_C_YZ: F64 = "sigma_c_yz",
+        TOP_STRESS: F64 = "top_stress",
+        CHI_MACRO: F64OrNull = "chi_macro",
+        CHI_MICRO: F64OrNull = "chi_micro",
+        CHI_MICRO_IDENTITY: F64OrNull = "chi_micro_identity",
+        UNBALANCED: F64 = "unbalanced",
+        ITERATIONS: U64 = "iterations",
+        SEATED: U32 = "seated",
+        UNSEATED: U32 = "unseated",
+        SOLVER: Utf8 = "solver",
+        /// Per run (repeated): oedometric modulus (Pa), reference top stress (Pa), porosity.
+        E_OED: F64 = "e_oed",
+        SIGMA0: F64 = "sigma0",
+        POROSITY: F64 = "porosity",
+    }
+);
+
+table!(
+    /// Coupled oedometer drainage, one row per (step, layer): local χ (eqs. 6.8–6.9).
+    mech_layers, "mech_layers", {
+        RUN_ID: Utf8 = "run_id",
+        STEP: U32 = "step",
+        LAYER: U32 = "layer",
+        Y_LO: F64 = "y_lo",
+        Y_HI: F64 = "y_hi",
+        SW: F64OrNull = "sw",
+        PC: F64 = "pc",
+        PC_LOCAL: F64OrNull = "pc_local",
+        DSIG_C_YY: F64 = "dsig_c_yy",
+        CHI_PC: F64OrNull = "chi_pc",
+        CHI_PC_LOCAL: F64OrNull = "chi_pc_local",
+    }
+);
+
+/// Tables of the coupled oedometer run (`porestudy oedometer --parquet DIR`); not yet written
+/// by the study runner (the `[mechanics]` section is planned).
+pub const MECHANICS: [&TableDef; 2] = [&mech_curves::TABLE, &mech_layers::TABLE];
+
 /// Every table the runner writes.
 pub const ALL: [&TableDef; 9] = [
     &runs::TABLE,
