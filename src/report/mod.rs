@@ -398,7 +398,7 @@ pub fn markdown(
     if planned > present {
         let _ = writeln!(
             m,
-            "**Partial dataset:** {present} of the {planned} seeds of the study per configuration (run with `--max-seeds`); rerunning the study completes it.\n"
+            "**Partial dataset:** {present} of the {planned} seeds of the study per configuration (a run with `--max-seeds`, or runs that failed — the run log names them); rerunning the study completes it where the failure was not deterministic.\n"
         );
     }
     let _ = writeln!(m, "Pressures are normalised as p̄c = pc·D̄/γ (thesis eq. 4.1) with D̄ the number-mean sphere diameter of each packing.\n");
