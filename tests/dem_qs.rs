@@ -98,9 +98,14 @@ fn slip_on_a_frictional_wall_and_new_contact() {
     assert!(rel(ux, t / (0.4 * kn)) < 1e-9, "u {ux} vs T/ks {}", t / (0.4 * kn));
     assert!(rel(st.contacts[0].fs.x, -t) < 1e-9);
     assert!(rep.residual < 1e-8);
-    // Slip and contact creation.
+    // Slip and contact creation. The side force is a third of the load, so checking it to
+    // 1e-9 needs the residual well below the default 1e-8·|ΔF|: tol 1e-12.
     let mut st = build();
-    let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
+    let tight = ActiveSetParams {
+        tol: 1e-12,
+        ..Default::default()
+    };
+    let mut qs = ActiveSet::new(&st, 3, tight).unwrap();
     let t = 1.5 * mu * nf;
     load.sphere_force[0] = V3::new(t, 0.0, 0.0);
     let rep = qs.step(&mut st, &load).unwrap();
@@ -108,9 +113,10 @@ fn slip_on_a_frictional_wall_and_new_contact() {
     assert_eq!(rep.solver, SolverUsed::QuasiStatic);
     assert_eq!((rep.slipping, rep.opened, rep.added), (1, 0, 1));
     assert_eq!(st.contacts.len(), 2);
-    let floor = &st.contacts[0];
-    let side = &st.contacts[1];
-    assert_eq!((floor.id1, side.id1), (2, 1));
+    // The contact list is sorted by (id1, id2) (detect::merge), so the side wall (id 1)
+    // comes before the floor (id 2).
+    let floor = st.contacts.iter().find(|c| c.id1 == 2).expect("floor contact");
+    let side = st.contacts.iter().find(|c| c.id1 == 1).expect("side-wall contact");
     assert!(rel(floor.fs.norm(), mu * nf) < 1e-9, "Fs {:?}", floor.fs);
     assert!(floor.fs.x < 0.0 && floor.fs.y == 0.0);
     assert!(rel(floor.fn_.y, nf) < 1e-9);
@@ -156,7 +162,14 @@ fn contact_pulled_apart_opens() {
     assert_eq!(s2.contacts[0].id1, 1);
     assert!(rel(-s2.contacts[0].fn_.x, 3.0 * q) < 1e-9);
     assert!(rel(s2.spheres.pos[0].x, 2.0 * q / kn) < 1e-9);
-    assert!(rep.factorizations >= 2, "the opening changed the tangent");
+    // The opening changed the tangent: the second solve is not the direct one with the first
+    // factor. With the default PCG-on-the-old-factor design (module doc) this 1-DOF system is
+    // solved by one PCG iteration, not a second factorisation, so require either.
+    assert!(rep.iterations >= 2, "one solve per status");
+    assert!(
+        rep.factorizations >= 2 || rep.pcg_iterations >= 1,
+        "the opening changed the tangent"
+    );
 }
 
 /// Spheres with at least 4 contacts (the load-carrying skeleton; fewer can be mechanisms).
@@ -188,6 +201,7 @@ fn first_moment_identity_quasi_static() {
     load.wall_goal = 1e-3 * GOAL_TOP;
     let lhs0 = contact_moment(st.contacts.iter(), &st.spheres);
     let rhs0 = applied_moment(st.contacts.iter(), &st.spheres);
+    let top0 = -st.contacts.iter().filter(|c| c.id1 == 3).map(|c| c.fn_.y).sum::<f64>();
     let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
     let rep = qs.step(&mut st, &load).unwrap();
     eprintln!("identity step: {rep:?}");
@@ -197,10 +211,16 @@ fn first_moment_identity_quasi_static() {
     let gap = (dl - dr).norm() / dl.norm();
     eprintln!("Δ moment {:.6e}, relative gap {gap:e}", dl.norm());
     assert!(gap < 1e-6, "first-moment identity off by {gap:e}");
-    // The top-wall force balance: Σ contact forces on the top wall = −goal·A (dem.md §16.2).
-    let top: f64 = st.contacts.iter().filter(|c| c.id1 == 3).map(|c| c.fn_.y).sum();
-    let want = -(GOAL_TOP * 1.001) * st.wall_area(3);
-    assert!(rel(top, want) < 1e-9, "top wall force {top} vs {want}");
+    // The top-wall force balance (dem.md §16.2) of the increment: the contacts' force on the
+    // top wall (−Σ fn_ of its contacts, fn_ being the force on the sphere) changes by
+    // −Δgoal·A. Only the increment is exact: YADE's servo leaves the saved state off its goal
+    // by ≈7e-6 (relative), and the quasi-static step balances increments.
+    let top = |s: &DemState| -> f64 {
+        -s.contacts.iter().filter(|c| c.id1 == 3).map(|c| c.fn_.y).sum::<f64>()
+    };
+    let dtop = top(&st) - top0;
+    let want = -(GOAL_TOP * 1e-3) * st.wall_area(3);
+    assert!(rel(dtop, want) < 1e-6, "top wall force change {dtop} vs {want}");
 }
 
 /// Explicit relaxation of the YADE state in the oedometer to unb < 1e-5.
@@ -295,9 +315,11 @@ fn loaded_rattler_falls_back_to_explicit() {
         }
     }
     let k = count.iter().position(|&c| c == 0).expect("the YADE state has rattlers");
+    // Settling off: the documented fallback (dem.md §15.3 step 5 (ii)).
     let params = ActiveSetParams {
         fallback_unb: 1e-3,
         fallback_max_iter: 20_000,
+        settle_rattlers: false,
         ..Default::default()
     };
     let mut qs = ActiveSet::new(&st, 3, params).unwrap();
@@ -326,6 +348,7 @@ fn loaded_rattler_falls_back_to_explicit() {
     // Without the fallback the same step is an error naming the reason.
     let params = ActiveSetParams {
         fallback: false,
+        settle_rattlers: false,
         ..Default::default()
     };
     let mut st = yade_1k();
@@ -387,4 +410,56 @@ fn deterministic_across_threads() {
         })
     };
     assert!(run(1) == run(2), "1 and 2 threads differ");
+}
+
+/// The coupled oedometer's case: a force on every sphere, rattlers included (fluid forces,
+/// dem.md §9). With `settle_rattlers` (dem.md §15.3 step 5 (i)) each loaded rattler is moved
+/// along its force into a pocket of the fixed packing, and the increment is then solved
+/// quasi-statically with its new contacts: no fallback, every rattler ends with contacts, and
+/// the first-moment identity (dem.md §11.3) holds, i.e. every sphere is in force balance.
+#[test]
+fn loaded_rattlers_settle_quasi_statically() {
+    let mut st = yade_1k();
+    let fmean = st.contacts.iter().map(|c| c.fn_.norm()).sum::<f64>() / st.contacts.len() as f64;
+    let n = st.spheres.len();
+    let mut count = vec![0usize; n];
+    for c in &st.contacts {
+        count[c.id2 as usize - N_WALLS] += 1;
+        if c.id1 as usize >= N_WALLS {
+            count[c.id1 as usize - N_WALLS] += 1;
+        }
+    }
+    let rattlers: Vec<usize> = (0..n).filter(|&k| count[k] == 0).collect();
+    assert!(rattlers.len() > 10, "{} rattlers", rattlers.len());
+    let mut load = Load::zeros(n);
+    for f in load.sphere_force.iter_mut() {
+        *f = V3::new(0.0, -1e-4 * fmean, 0.0);
+    }
+    let lhs0 = contact_moment(st.contacts.iter(), &st.spheres);
+    let rhs0 = applied_moment(st.contacts.iter(), &st.spheres);
+    let t0 = std::time::Instant::now();
+    let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
+    let rep = qs.step(&mut st, &load).unwrap();
+    eprintln!(
+        "all spheres loaded ({} rattlers): {:.3} s, {rep:?}",
+        rattlers.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    assert_eq!(rep.solver, SolverUsed::QuasiStatic);
+    assert_eq!(rep.settled, rattlers.len());
+    for &k in &rattlers {
+        let b = (k + N_WALLS) as u32;
+        assert!(
+            st.contacts.iter().any(|c| c.id1 == b || c.id2 == b),
+            "rattler {k} has no contact"
+        );
+    }
+    let dl = contact_moment(st.contacts.iter(), &st.spheres) - lhs0;
+    let dr = applied_moment(st.contacts.iter(), &st.spheres) - rhs0;
+    let gap = (dl - dr).norm() / dl.norm();
+    eprintln!("Δ moment {:.6e}, relative gap {gap:e}", dl.norm());
+    assert!(gap < 1e-6, "first-moment identity off by {gap:e}");
+    for c in &st.contacts {
+        assert!(c.fs.norm() <= c.tan_phi * c.fn_.norm() * (1.0 + 1e-9) + 1e-9 * fmean);
+    }
 }

@@ -69,6 +69,14 @@ pub struct ActiveSetParams {
     pub pcg_tol: f64,
     /// Hand failed steps to the explicit solver (otherwise return the failure as an error).
     pub fallback: bool,
+    /// Settle loaded rattlers before the solve (dem.md §15.3 step 5 (i)): each sphere with a
+    /// force and no contact is moved along its force, frictionless, against the fixed rest
+    /// of the packing until it rests in a pocket; its new contacts are then solved with the
+    /// rest. Off: a loaded rattler is a fallback (step 5 (ii)).
+    pub settle_rattlers: bool,
+    /// Furthest a rattler may travel while settling, in units of its radius (beyond it the
+    /// step falls back as a loaded rattler).
+    pub settle_reach: f64,
     /// Explicit fallback: parameters, unbalanced-force target, chunk and iteration cap.
     pub explicit: ExplicitParams,
     pub fallback_unb: f64,
@@ -90,6 +98,8 @@ impl Default for ActiveSetParams {
             pcg_max: 30,
             pcg_tol: 1e-10,
             fallback: true,
+            settle_rattlers: true,
+            settle_reach: 1.0,
             explicit: ExplicitParams {
                 max_vel: 10.0,
                 ..ExplicitParams::default()
@@ -184,6 +194,8 @@ pub struct StepReport {
     pub opened: usize,
     pub slipping: usize,
     pub added: usize,
+    /// Loaded rattlers settled into a pocket before the solve.
+    pub settled: usize,
     /// Real contacts at the end.
     pub contacts: usize,
     /// Final |R|/|ΔF_ext| (quasi-static only; NaN after a fallback).
@@ -213,6 +225,8 @@ struct LinkLaw {
     f0: V3,
     fs0: V3,
     real: bool,
+    /// Link of an unloaded rattler: kept open (see [`ActiveSet::step`]).
+    excluded: bool,
     src: Option<Contact>,
 }
 
@@ -431,6 +445,7 @@ impl ActiveSet {
                             f0: c.fn_ + c.fs,
                             fs0: c.fs,
                             real: true,
+                            excluded: false,
                             src: Some(c),
                         },
                     )
@@ -458,6 +473,7 @@ impl ActiveSet {
                             f0: V3::zeros(),
                             fs0: V3::zeros(),
                             real: false,
+                            excluded: false,
                             src: None,
                         },
                     )
@@ -601,7 +617,7 @@ impl ActiveSet {
             }
             let n = l.normal;
             let fnew = w.fn0 - w.kn * n.dot(&rel);
-            let (st, t, fs, f2) = if fnew <= 0.0 {
+            let (st, t, fs, f2) = if w.excluded || fnew <= 0.0 {
                 (Status::Open, V3::zeros(), V3::zeros(), V3::zeros())
             } else {
                 let prel = rel - n * n.dot(&rel);
@@ -728,17 +744,68 @@ impl ActiveSet {
                 reason: "forces and goal change must be finite".into(),
             });
         }
+        // Rattlers (no real contact, dem.md §15.3 "zero modes"). A loaded one (force on it
+        // now or after the increment) has no load path: settle it (step 5 (i)) or fall back.
+        let mut ncont = vec![0usize; n];
+        for c in &state.contacts {
+            ncont[c.id2 as usize - N_WALLS] += 1;
+            if c.id1 as usize >= N_WALLS {
+                ncont[c.id1 as usize - N_WALLS] += 1;
+            }
+        }
+        let total: Vec<V3> = (0..n)
+            .map(|k| state.spheres.perm_force[k] + load.sphere_force[k])
+            .collect();
+        let loaded: Vec<usize> = (0..n)
+            .filter(|&k| ncont[k] == 0 && total[k] != V3::zeros())
+            .collect();
+        let mut settled = 0;
+        let mut early = None;
+        if !loaded.is_empty() {
+            if self.params.settle_rattlers {
+                match settle(state, &loaded, &ncont, &total, self.params.settle_reach) {
+                    Ok(pos) => {
+                        state.spheres.pos = pos;
+                        settled = loaded.len();
+                        // New neighbours: new candidate list and pattern.
+                        self.ref_pos.clear();
+                    }
+                    Err(k) => early = Some(FallbackReason::LoadedRattler { sphere: k }),
+                }
+            } else {
+                early = Some(FallbackReason::LoadedRattler { sphere: loaded[0] });
+            }
+        }
+        // An unloaded rattler carries no force whatever its position (it is free): its links
+        // stay open, and after the step it is pushed out of any overlap (`push_out`).
+        // Otherwise a neighbour touching it makes a one-contact sphere, singular under slip.
+        let free: Vec<bool> = (0..n)
+            .map(|k| ncont[k] == 0 && total[k] == V3::zeros())
+            .collect();
         if self.needs_rebuild(state) {
             self.rebuild(state)?;
         }
-        let (links, laws) = self.links(state);
+        let (links, mut laws) = self.links(state);
+        let is_free = |id: u32| (id as usize) >= N_WALLS && free[id as usize - N_WALLS];
+        for (l, w) in links.iter().zip(laws.iter_mut()) {
+            w.excluded = !w.real && (is_free(l.id1) || is_free(l.id2));
+        }
         let m = links.len();
         let fext = self.load_vector(state, load);
         let fref = self.fnorm(&fext);
         let n_real = laws.iter().filter(|w| w.real).count();
+        // Initial tangent: real contacts stick; candidates touching within 1e-3 of the skin
+        // (e.g. settled rattlers) are taken as closed, else their sphere has no stiffness.
+        let touch = 1e-3 * self.skin;
         let mut status: Vec<Status> = laws
             .iter()
-            .map(|w| if w.real { Status::Stick } else { Status::Open })
+            .map(|w| {
+                if w.real || (!w.excluded && w.fn0 >= -w.kn * touch) {
+                    Status::Stick
+                } else {
+                    Status::Open
+                }
+            })
             .collect();
         let mut tdir = vec![V3::zeros(); m];
         let mut d = Self::tangents(&links, &laws, &status, &tdir);
@@ -747,11 +814,11 @@ impl ActiveSet {
         let mut r = fext.clone();
         let (mut iters, mut pcg_it, mut facts) = (0, 0, 0);
         let mut resid = if fref > 0.0 { 1.0 } else { 0.0 };
-        let mut failure = None;
+        let mut failure = early;
         let mut last: Option<Eval> = None;
         let max_changes = ((self.params.max_change_fraction * n_real as f64).floor() as usize)
             .max(self.params.min_changes);
-        while fref > 0.0 {
+        while fref > 0.0 && failure.is_none() {
             if iters == self.params.max_iter {
                 failure = Some(FallbackReason::NotConverged {
                     iterations: iters,
@@ -786,6 +853,22 @@ impl ActiveSet {
             if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
                 let nch = e.status.iter().zip(&status).filter(|(a, b)| a != b).count();
                 eprintln!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
+                let mut nc = vec![0usize; n];
+                for w in laws.iter().filter(|w| w.real) {
+                    let c = w.src.unwrap();
+                    nc[c.id2 as usize - N_WALLS] += 1;
+                    if c.id1 as usize >= N_WALLS { nc[c.id1 as usize - N_WALLS] += 1; }
+                }
+                let mut kmax = 0; let mut um = 0.0;
+                for k in 0..n { let dd = self.map.dof(k); let u = V3::new(dx[dd], dx[dd + 1], dx[dd + 2]).norm(); if u > um { um = u; kmax = k; } }
+                eprintln!("   umax {um:.3e} at sphere {kmax} ({} contacts, load {:?})", nc[kmax], load.sphere_force[kmax]);
+                for (i, (a, b)) in e.status.iter().zip(&status).enumerate() {
+                    if a != b {
+                        let l = &links[i];
+                        let c1 = if (l.id1 as usize) < N_WALLS { 99 } else { nc[l.id1 as usize - N_WALLS] };
+                        eprintln!("   link {}-{} real {} {:?}->{:?} fn {:.3e} fn0 {:.3e} |fs| {:.3e} contacts {} {}", l.id1, l.id2, laws[i].real, b, a, e.fn_[i], laws[i].fn0, e.fs[i].norm(), c1, nc[l.id2 as usize - N_WALLS]);
+                    }
+                }
             }
             if changed {
                 self.current = false;
@@ -810,7 +893,7 @@ impl ActiveSet {
         let h0 = state.box_size()[state.walls[self.wall].axis];
         match failure {
             None => {
-                self.update_state(state, &links, &laws, &e, &dq, load);
+                self.update_state(state, &links, &laws, &e, &dq, load, &free);
                 let du_wall = dq[self.map.wall_dof()];
                 let h1 = state.box_size()[state.walls[self.wall].axis];
                 Ok(StepReport {
@@ -821,6 +904,7 @@ impl ActiveSet {
                     opened,
                     slipping,
                     added,
+                    settled,
                     contacts: state.contacts.len(),
                     residual: resid,
                     du_wall,
@@ -841,7 +925,7 @@ impl ActiveSet {
                 );
                 let wall0 = state.walls[self.wall].pos;
                 if usable {
-                    self.update_state(state, &links, &laws, &e, &dq, load);
+                    self.update_state(state, &links, &laws, &e, &dq, load, &free);
                 } else {
                     apply_load(state, self.wall, load);
                 }
@@ -860,6 +944,7 @@ impl ActiveSet {
                     opened,
                     slipping,
                     added,
+                    settled,
                     contacts: state.contacts.len(),
                     residual: f64::NAN,
                     du_wall: state.walls[self.wall].pos - wall0,
@@ -926,6 +1011,7 @@ impl ActiveSet {
     }
 
     /// Writes the converged increment into the state.
+    #[allow(clippy::too_many_arguments)]
     fn update_state(
         &self,
         state: &mut DemState,
@@ -934,6 +1020,7 @@ impl ActiveSet {
         e: &Eval,
         dq: &[f64],
         load: &Load,
+        free: &[bool],
     ) {
         let n = state.spheres.len();
         for k in 0..n {
@@ -941,6 +1028,7 @@ impl ActiveSet {
             state.spheres.pos[k] += V3::new(dq[d], dq[d + 1], dq[d + 2]);
         }
         state.walls[self.wall].pos += dq[self.map.wall_dof()];
+        push_out(state, links, free);
         apply_load(state, self.wall, load);
         let sp = &state.spheres;
         let mut contacts = Vec::with_capacity(state.contacts.len());
@@ -998,7 +1086,29 @@ impl ActiveSet {
         }
         let p = &self.params;
         let mut ex = Explicit::new(state.clone(), p.explicit)?;
-        let it = ex.relax(p.fallback_unb, p.fallback_chunk, p.fallback_max_iter)?;
+        let mut it = ex.relax(p.fallback_unb, p.fallback_chunk, p.fallback_max_iter)?;
+        // The unbalanced force (dem.md §7) is a mean over the packing: a loaded rattler still
+        // falling barely moves it. Keep running until every sphere with a force has a contact
+        // (and the target still holds), within the iteration cap.
+        let loaded: Vec<u32> = (0..state.spheres.len())
+            .filter(|&k| state.spheres.perm_force[k] != V3::zeros())
+            .map(|k| (k + N_WALLS) as u32)
+            .collect();
+        while it < p.fallback_max_iter {
+            let mut touched = vec![false; state.spheres.len() + N_WALLS];
+            for c in ex.contacts() {
+                touched[c.id1 as usize] = true;
+                touched[c.id2 as usize] = true;
+            }
+            if loaded.iter().all(|&b| touched[b as usize])
+                && ex.unbalanced_force() < p.fallback_unb
+            {
+                break;
+            }
+            let chunk = p.fallback_chunk.min(p.fallback_max_iter - it);
+            ex.run(chunk)?;
+            it += chunk;
+        }
         let unb = ex.unbalanced_force();
         *state = ex.snapshot();
         for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
@@ -1082,4 +1192,235 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         s += x * y;
     }
     s
+}
+
+/// Moves unloaded rattlers (`free`) out of the overlaps the step made with their link
+/// partners: along the normal by the overlap (half each when both are free), a few
+/// Gauss–Seidel sweeps. They carry no force (dem.md §15.3: a rattler's position is
+/// indeterminate; only non-penetration constrains it).
+fn push_out(state: &mut DemState, links: &[Link], free: &[bool]) {
+    let is_free = |id: u32| (id as usize) >= N_WALLS && free[id as usize - N_WALLS];
+    let mine: Vec<&Link> = links
+        .iter()
+        .filter(|l| is_free(l.id1) || is_free(l.id2))
+        .collect();
+    for _ in 0..20 {
+        let mut moved = false;
+        for l in &mine {
+            let k2 = l.id2 as usize - N_WALLS;
+            let sp = &state.spheres;
+            let (g, k1) = if (l.id1 as usize) < N_WALLS {
+                let w = &state.walls[l.id1 as usize];
+                (wall_sphere_geom(w, &sp.pos[k2], sp.radius[k2]), None)
+            } else {
+                let k1 = l.id1 as usize - N_WALLS;
+                (
+                    sphere_sphere_geom(&sp.pos[k1], sp.radius[k1], &sp.pos[k2], sp.radius[k2]),
+                    Some(k1),
+                )
+            };
+            if g.delta <= 0.0 {
+                continue;
+            }
+            moved = true;
+            let f1 = k1.is_some_and(|k| free[k]);
+            let f2 = free[k2];
+            let share = if f1 && f2 { 0.5 } else { 1.0 };
+            if f2 {
+                state.spheres.pos[k2] += g.normal * (share * g.delta);
+            }
+            if let (Some(k1), true) = (k1, f1) {
+                state.spheres.pos[k1] -= g.normal * (share * g.delta);
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+}
+
+/// Obstacle of a settling rattler: a wall (inward normal, plane point) or a sphere.
+enum Obstacle {
+    Wall { n: V3, p: V3 },
+    Sphere { x: V3, r: f64 },
+}
+
+impl Obstacle {
+    /// Surface gap to a sphere (x, r) and the unit normal from the obstacle to it.
+    fn gap(&self, x: &V3, r: f64) -> (f64, V3) {
+        match self {
+            Obstacle::Wall { n, p } => (n.dot(&(x - p)) - r, *n),
+            Obstacle::Sphere { x: y, r: ry } => {
+                let d = x - y;
+                let l = d.norm();
+                (l - r - ry, d / l)
+            }
+        }
+    }
+    /// Distance along the unit direction `dir` at which a sphere (x, r) outside touches it.
+    fn hit(&self, x: &V3, r: f64, dir: &V3) -> Option<f64> {
+        match self {
+            Obstacle::Wall { n, p } => {
+                let rate = n.dot(dir);
+                (rate < 0.0).then(|| ((n.dot(&(x - p)) - r) / -rate).max(0.0))
+            }
+            Obstacle::Sphere { x: y, r: ry } => {
+                let rr = r + ry;
+                let d = x - y;
+                let b = d.dot(dir);
+                let c = d.norm_squared() - rr * rr;
+                let disc = b * b - c;
+                (b < 0.0 && disc >= 0.0).then(|| (-b - disc.sqrt()).max(0.0))
+            }
+        }
+    }
+}
+
+/// Euclidean projection of `f` onto the cone {d : d·n_j ≥ 0} of the active contact normals
+/// (KKT by enumeration of active subsets of size ≤ 3: d = f + Σ_S μ_j n_j, μ ≥ 0).
+fn cone_projection(f: &V3, normals: &[V3]) -> V3 {
+    let feasible = |d: &V3| normals.iter().all(|n| n.dot(d) >= -1e-12);
+    if feasible(f) {
+        return *f;
+    }
+    let m = normals.len();
+    let mut best: Option<(f64, V3)> = None;
+    let mut consider = |s: &[usize]| {
+        let k = s.len();
+        let mut g = nalgebra::DMatrix::<f64>::zeros(k, k);
+        let mut b = nalgebra::DVector::<f64>::zeros(k);
+        for (i, &a) in s.iter().enumerate() {
+            b[i] = -normals[a].dot(f);
+            for (j, &c) in s.iter().enumerate() {
+                g[(i, j)] = normals[a].dot(&normals[c]);
+            }
+        }
+        let Some(mu) = g.lu().solve(&b) else { return };
+        if mu.iter().any(|&v| !(v >= -1e-12)) {
+            return;
+        }
+        let mut d = *f;
+        for (i, &a) in s.iter().enumerate() {
+            d += normals[a] * mu[i];
+        }
+        if feasible(&d) {
+            let dist = (d - f).norm();
+            if best.is_none_or(|(b, _)| dist < b) {
+                best = Some((dist, d));
+            }
+        }
+    };
+    for a in 0..m {
+        consider(&[a]);
+        for b in a + 1..m {
+            consider(&[a, b]);
+            for c in b + 1..m {
+                consider(&[a, b, c]);
+            }
+        }
+    }
+    best.map_or(V3::zeros(), |(_, d)| d)
+}
+
+/// Settles the loaded rattlers (dem.md §15.3 step 5 (i)), most advanced along its force
+/// first: each moves, frictionless and quasi-statically, along the projection of its force on
+/// the cone allowed by its contacts (falls, slides on one or two neighbours) until the force
+/// lies in the cone of its contact normals, i.e. a pocket that can carry it with normal
+/// forces alone. The rest of the packing is fixed; walls and spheres with contacts (and
+/// rattlers already settled) are obstacles. Returns the new positions, or the first rattler
+/// that travels beyond `reach`·r or finds no pocket.
+fn settle(
+    state: &DemState,
+    rattlers: &[usize],
+    ncont: &[usize],
+    force: &[V3],
+    reach: f64,
+) -> Result<Vec<V3>, usize> {
+    let sp = &state.spheres;
+    let mut pos = sp.pos.clone();
+    let mut solid: Vec<bool> = ncont.iter().map(|&c| c > 0).collect();
+    let mut order: Vec<usize> = rattlers.to_vec();
+    let key = |k: usize| {
+        let f = force[k];
+        -f.dot(&sp.pos[k]) / f.norm()
+    };
+    order.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+    let rmax = sp.radius.iter().cloned().fold(0.0, f64::max);
+    for &k in &order {
+        let r = sp.radius[k];
+        let f = force[k] / force[k].norm();
+        let x0 = pos[k];
+        let mut obs: Vec<Obstacle> = state
+            .walls
+            .iter()
+            .map(|w| {
+                let mut p = V3::zeros();
+                p[w.axis] = w.pos;
+                Obstacle::Wall {
+                    n: w.inward_normal(),
+                    p,
+                }
+            })
+            .collect();
+        let range = r + rmax + reach * r;
+        for j in 0..sp.len() {
+            if j != k && solid[j] && (pos[j] - x0).norm() < range + sp.radius[j] - rmax {
+                obs.push(Obstacle::Sphere {
+                    x: pos[j],
+                    r: sp.radius[j],
+                });
+            }
+        }
+        // Sub-steps of at most h; contacts within `tol` are active. h shrinks when the
+        // rattler stops (pocket found at that resolution) down to 1e-7·r.
+        let mut x = x0;
+        let mut h = 0.02 * r;
+        let mut done = false;
+        for _ in 0..20_000 {
+            let tol = 1e-3 * h;
+            let normals: Vec<V3> = obs
+                .iter()
+                .map(|o| o.gap(&x, r))
+                .filter(|(g, _)| *g <= tol)
+                .map(|(_, n)| n)
+                .collect();
+            let d = cone_projection(&f, &normals);
+            let dn = d.norm();
+            if dn < 1e-9 {
+                if h < 1e-7 * r {
+                    done = true;
+                    break;
+                }
+                h *= 0.1;
+                continue;
+            }
+            let dir = d / dn;
+            let mut t = h;
+            for o in &obs {
+                let (g, _) = o.gap(&x, r);
+                if g > tol {
+                    if let Some(th) = o.hit(&x, r, &dir) {
+                        t = t.min(th);
+                    }
+                }
+            }
+            x += dir * t;
+            // Sliding on a curved neighbour may overlap another slightly: push back.
+            for o in &obs {
+                let (g, n) = o.gap(&x, r);
+                if g < 0.0 {
+                    x -= n * g;
+                }
+            }
+            if (x - x0).norm() > reach * r {
+                return Err(k);
+            }
+        }
+        if !done {
+            return Err(k);
+        }
+        pos[k] = x;
+        solid[k] = true;
+    }
+    Ok(pos)
 }
