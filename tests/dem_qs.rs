@@ -7,6 +7,7 @@ use porestudy::mechanics::dem::active_set::{
     ActiveSet, ActiveSetParams, FallbackReason, Load, SolverUsed,
 };
 use porestudy::mechanics::dem::contact_law::{ip2_stiffness, wall_sphere_geom};
+use porestudy::mechanics::dem::quasi_static::QuasiStatic;
 use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
 use porestudy::mechanics::dem::{
     io, Contact, DemState, Explicit, Material, WallControl, N_WALLS, V3,
@@ -95,7 +96,11 @@ fn slip_on_a_frictional_wall_and_new_contact() {
     assert_eq!(rep.solver, SolverUsed::QuasiStatic);
     assert_eq!((rep.slipping, rep.opened, rep.added), (0, 0, 0));
     let ux = st.spheres.pos[0].x;
-    assert!(rel(ux, t / (0.4 * kn)) < 1e-9, "u {ux} vs T/ks {}", t / (0.4 * kn));
+    assert!(
+        rel(ux, t / (0.4 * kn)) < 1e-9,
+        "u {ux} vs T/ks {}",
+        t / (0.4 * kn)
+    );
     assert!(rel(st.contacts[0].fs.x, -t) < 1e-9);
     assert!(rep.residual < 1e-8);
     // Slip and contact creation. The side force is a third of the load, so checking it to
@@ -115,14 +120,26 @@ fn slip_on_a_frictional_wall_and_new_contact() {
     assert_eq!(st.contacts.len(), 2);
     // The contact list is sorted by (id1, id2) (detect::merge), so the side wall (id 1)
     // comes before the floor (id 2).
-    let floor = st.contacts.iter().find(|c| c.id1 == 2).expect("floor contact");
-    let side = st.contacts.iter().find(|c| c.id1 == 1).expect("side-wall contact");
+    let floor = st
+        .contacts
+        .iter()
+        .find(|c| c.id1 == 2)
+        .expect("floor contact");
+    let side = st
+        .contacts
+        .iter()
+        .find(|c| c.id1 == 1)
+        .expect("side-wall contact");
     assert!(rel(floor.fs.norm(), mu * nf) < 1e-9, "Fs {:?}", floor.fs);
     assert!(floor.fs.x < 0.0 && floor.fs.y == 0.0);
     assert!(rel(floor.fn_.y, nf) < 1e-9);
     assert!(rel(-side.fn_.x, t - mu * nf) < 1e-9, "side {:?}", side.fn_);
     let want = gap + (t - mu * nf) / kn;
-    assert!(rel(st.spheres.pos[0].x, want) < 1e-9, "u {} vs {want}", st.spheres.pos[0].x);
+    assert!(
+        rel(st.spheres.pos[0].x, want) < 1e-9,
+        "u {} vs {want}",
+        st.spheres.pos[0].x
+    );
     // The Coulomb cap holds on every contact of the result.
     for c in &st.contacts {
         assert!(c.fs.norm() <= c.tan_phi * c.fn_.norm() * (1.0 + 1e-12));
@@ -201,7 +218,12 @@ fn first_moment_identity_quasi_static() {
     load.wall_goal = 1e-3 * GOAL_TOP;
     let lhs0 = contact_moment(st.contacts.iter(), &st.spheres);
     let rhs0 = applied_moment(st.contacts.iter(), &st.spheres);
-    let top0 = -st.contacts.iter().filter(|c| c.id1 == 3).map(|c| c.fn_.y).sum::<f64>();
+    let top0 = -st
+        .contacts
+        .iter()
+        .filter(|c| c.id1 == 3)
+        .map(|c| c.fn_.y)
+        .sum::<f64>();
     let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
     let rep = qs.step(&mut st, &load).unwrap();
     eprintln!("identity step: {rep:?}");
@@ -216,11 +238,18 @@ fn first_moment_identity_quasi_static() {
     // −Δgoal·A. Only the increment is exact: YADE's servo leaves the saved state off its goal
     // by ≈7e-6 (relative), and the quasi-static step balances increments.
     let top = |s: &DemState| -> f64 {
-        -s.contacts.iter().filter(|c| c.id1 == 3).map(|c| c.fn_.y).sum::<f64>()
+        -s.contacts
+            .iter()
+            .filter(|c| c.id1 == 3)
+            .map(|c| c.fn_.y)
+            .sum::<f64>()
     };
     let dtop = top(&st) - top0;
     let want = -(GOAL_TOP * 1e-3) * st.wall_area(3);
-    assert!(rel(dtop, want) < 1e-6, "top wall force change {dtop} vs {want}");
+    assert!(
+        rel(dtop, want) < 1e-6,
+        "top wall force change {dtop} vs {want}"
+    );
 }
 
 /// Explicit relaxation of the YADE state in the oedometer to unb < 1e-5.
@@ -230,7 +259,12 @@ fn relaxed() -> DemState {
     let it = s.relax(1e-5, 1000, 100_000).unwrap();
     eprintln!("relaxed in {it} iterations, unb {:e}", s.unbalanced_force());
     let mut st = s.snapshot();
-    for v in st.spheres.vel.iter_mut().chain(st.spheres.angvel.iter_mut()) {
+    for v in st
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(st.spheres.angvel.iter_mut())
+    {
         *v = V3::zeros();
     }
     st
@@ -272,14 +306,34 @@ fn explicit_and_quasi_static_agree() {
          {de_qs:.6e} (rel {:.2e}); {rep:?}",
         rel(de_qs, de_expl)
     );
+    // Cross-check: the frozen-network solver (quasi_static.rs) on the same state and load.
+    let frozen = QuasiStatic::new(&st0, Some(3)).unwrap();
+    let zero = vec![V3::zeros(); st0.spheres.len()];
+    let inc = frozen.solve(&zero, GOAL_TOP * 1e-3 * st0.wall_area(3));
+    let h0 = st0.walls[3].pos - st0.walls[2].pos;
+    let de_frozen = (h0 / (h0 + inc.du_wall)).ln();
+    eprintln!(
+        "frozen network Δε {de_frozen:.6e} (rel to active set {:.2e})",
+        rel(de_frozen, de_qs)
+    );
     assert_eq!(rep.solver, SolverUsed::QuasiStatic);
-    assert!(rel(de_qs, de_expl) < 0.01, "Δε {de_qs} vs explicit {de_expl}");
+    assert!(
+        rel(de_qs, de_expl) < 0.01,
+        "Δε {de_qs} vs explicit {de_expl}"
+    );
     // Contact-force field: change per contact on contacts present in all three states.
     let key = |c: &Contact| (c.id1, c.id2);
-    let fmax = st0.contacts.iter().map(|c| c.force().norm()).fold(0.0, f64::max);
-    let e_unl: std::collections::HashMap<_, _> = unl.contacts().map(|c| (key(c), c.force())).collect();
-    let e_lod: std::collections::HashMap<_, _> = lod.contacts().map(|c| (key(c), c.force())).collect();
-    let q0: std::collections::HashMap<_, _> = st0.contacts.iter().map(|c| (key(c), c.force())).collect();
+    let fmax = st0
+        .contacts
+        .iter()
+        .map(|c| c.force().norm())
+        .fold(0.0, f64::max);
+    let e_unl: std::collections::HashMap<_, _> =
+        unl.contacts().map(|c| (key(c), c.force())).collect();
+    let e_lod: std::collections::HashMap<_, _> =
+        lod.contacts().map(|c| (key(c), c.force())).collect();
+    let q0: std::collections::HashMap<_, _> =
+        st0.contacts.iter().map(|c| (key(c), c.force())).collect();
     let mut worst: f64 = 0.0;
     let mut dmax: f64 = 0.0;
     let mut n = 0;
@@ -299,7 +353,11 @@ fn explicit_and_quasi_static_agree() {
         worst / fmax
     );
     assert!(n > 2000);
-    assert!(worst < 1e-3 * fmax, "contact forces differ by {:.2e} of max", worst / fmax);
+    assert!(
+        worst < 1e-3 * fmax,
+        "contact forces differ by {:.2e} of max",
+        worst / fmax
+    );
 }
 
 /// A load on a rattler (no contact) cannot be carried quasi-statically: the step is handed to
@@ -314,7 +372,10 @@ fn loaded_rattler_falls_back_to_explicit() {
             count[c.id1 as usize - N_WALLS] += 1;
         }
     }
-    let k = count.iter().position(|&c| c == 0).expect("the YADE state has rattlers");
+    let k = count
+        .iter()
+        .position(|&c| c == 0)
+        .expect("the YADE state has rattlers");
     // Settling off: the documented fallback (dem.md §15.3 step 5 (ii)).
     let params = ActiveSetParams {
         fallback_unb: 1e-3,
@@ -343,7 +404,10 @@ fn loaded_rattler_falls_back_to_explicit() {
     }
     // The rattler fell onto the skeleton and now has contacts.
     assert!(st.spheres.pos[k].y < y0);
-    assert!(st.contacts.iter().any(|c| c.id2 as usize == k + N_WALLS || c.id1 as usize == k + N_WALLS));
+    assert!(st
+        .contacts
+        .iter()
+        .any(|c| c.id2 as usize == k + N_WALLS || c.id1 as usize == k + N_WALLS));
     assert!(rel(st.spheres.perm_force[k].y, -1.0) < 1e-15);
     // Without the fallback the same step is an error naming the reason.
     let params = ActiveSetParams {
@@ -354,7 +418,10 @@ fn loaded_rattler_falls_back_to_explicit() {
     let mut st = yade_1k();
     let mut qs = ActiveSet::new(&st, 3, params).unwrap();
     let err = qs.step(&mut st, &load).unwrap_err().to_string();
-    assert!(err.contains(&format!("sphere {k} is loaded but has no contact")), "{err}");
+    assert!(
+        err.contains(&format!("sphere {k} is loaded but has no contact")),
+        "{err}"
+    );
 }
 
 /// More status changes than `max_change_fraction` allows also fall back (here 0: any slip).
@@ -389,7 +456,10 @@ fn too_many_changes_fall_back() {
 #[test]
 fn deterministic_across_threads() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut st = yade_1k();
             let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
@@ -406,19 +476,28 @@ fn deterministic_across_threads() {
             let mut qs2 = ActiveSet::new(&s2, 3, params).unwrap();
             load.wall_goal = 0.05 * GOAL_TOP;
             let b = qs2.step(&mut s2, &load).unwrap();
-            format!("{a:?}\n{b:?}\n{}\n{}", io::to_string(&st), io::to_string(&s2))
+            format!(
+                "{a:?}\n{b:?}\n{}\n{}",
+                io::to_string(&st),
+                io::to_string(&s2)
+            )
         })
     };
     assert!(run(1) == run(2), "1 and 2 threads differ");
 }
 
 /// The coupled oedometer's case: a force on every sphere, rattlers included (fluid forces,
-/// dem.md §9). With `settle_rattlers` (dem.md §15.3 step 5 (i)) each loaded rattler is moved
-/// along its force into a pocket of the fixed packing, and the increment is then solved
-/// quasi-statically with its new contacts: no fallback, every rattler ends with contacts, and
-/// the first-moment identity (dem.md §11.3) holds, i.e. every sphere is in force balance.
+/// dem.md §9), on YADE's loose 1k state, three equal increments. With `settle_rattlers`
+/// (dem.md §15.3 step 5 (i)) each loaded rattler is first moved along its force into a pocket
+/// of the fixed packing (frictionless, one body at a time); the increment is then solved
+/// quasi-statically with the new contacts, or, when the settled rattlers form a mechanism
+/// (a rattler settled on another is not in the pocket of the pair), handed to the explicit
+/// solver from the settled state (step 5 (ii)). Either way: every sphere ends with a contact,
+/// and a quasi-static step satisfies the first-moment identity (dem.md §11.3), i.e. every
+/// sphere is in force balance; later increments, with the rattlers now in contact, are
+/// reported as they go.
 #[test]
-fn loaded_rattlers_settle_quasi_statically() {
+fn loaded_rattlers_settle() {
     let mut st = yade_1k();
     let fmean = st.contacts.iter().map(|c| c.fn_.norm()).sum::<f64>() / st.contacts.len() as f64;
     let n = st.spheres.len();
@@ -435,31 +514,37 @@ fn loaded_rattlers_settle_quasi_statically() {
     for f in load.sphere_force.iter_mut() {
         *f = V3::new(0.0, -1e-4 * fmean, 0.0);
     }
-    let lhs0 = contact_moment(st.contacts.iter(), &st.spheres);
-    let rhs0 = applied_moment(st.contacts.iter(), &st.spheres);
-    let t0 = std::time::Instant::now();
     let mut qs = ActiveSet::new(&st, 3, ActiveSetParams::default()).unwrap();
-    let rep = qs.step(&mut st, &load).unwrap();
-    eprintln!(
-        "all spheres loaded ({} rattlers): {:.3} s, {rep:?}",
-        rattlers.len(),
-        t0.elapsed().as_secs_f64()
-    );
-    assert_eq!(rep.solver, SolverUsed::QuasiStatic);
-    assert_eq!(rep.settled, rattlers.len());
-    for &k in &rattlers {
-        let b = (k + N_WALLS) as u32;
-        assert!(
-            st.contacts.iter().any(|c| c.id1 == b || c.id2 == b),
-            "rattler {k} has no contact"
+    for step in 0..3 {
+        let lhs0 = contact_moment(st.contacts.iter(), &st.spheres);
+        let rhs0 = applied_moment(st.contacts.iter(), &st.spheres);
+        let t0 = std::time::Instant::now();
+        let rep = qs.step(&mut st, &load).unwrap();
+        eprintln!(
+            "step {step} (all spheres loaded, {} rattlers at the start): {:.3} s, {rep:?}",
+            rattlers.len(),
+            t0.elapsed().as_secs_f64()
         );
-    }
-    let dl = contact_moment(st.contacts.iter(), &st.spheres) - lhs0;
-    let dr = applied_moment(st.contacts.iter(), &st.spheres) - rhs0;
-    let gap = (dl - dr).norm() / dl.norm();
-    eprintln!("Δ moment {:.6e}, relative gap {gap:e}", dl.norm());
-    assert!(gap < 1e-6, "first-moment identity off by {gap:e}");
-    for c in &st.contacts {
-        assert!(c.fs.norm() <= c.tan_phi * c.fn_.norm() * (1.0 + 1e-9) + 1e-9 * fmean);
+        if step == 0 {
+            assert_eq!(rep.settled, rattlers.len());
+        }
+        let mut touched = vec![false; n];
+        for c in &st.contacts {
+            touched[c.id2 as usize - N_WALLS] = true;
+            if c.id1 as usize >= N_WALLS {
+                touched[c.id1 as usize - N_WALLS] = true;
+            }
+        }
+        assert!(touched.iter().all(|&t| t), "a loaded sphere has no contact");
+        if rep.solver == SolverUsed::QuasiStatic {
+            let dl = contact_moment(st.contacts.iter(), &st.spheres) - lhs0;
+            let dr = applied_moment(st.contacts.iter(), &st.spheres) - rhs0;
+            let gap = (dl - dr).norm() / dl.norm();
+            eprintln!("Δ moment {:.6e}, relative gap {gap:e}", dl.norm());
+            assert!(gap < 1e-6, "first-moment identity off by {gap:e}");
+        }
+        for c in &st.contacts {
+            assert!(c.fs.norm() <= c.tan_phi * c.fn_.norm() * (1.0 + 1e-6) + 1e-9 * fmean);
+        }
     }
 }

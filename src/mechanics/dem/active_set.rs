@@ -28,15 +28,15 @@
 //! link (loaded rattler), a sphere moves more than skin/2 in the step, or the loop does not
 //! converge, the step is handed to the explicit solver, started from the quasi-static state
 //! (or from the step's start when the quasi-static displacements are not usable), and run to
-//! the unbalanced force `fallback_unb`; the report says so ([`SolverUsed::ExplicitFallback`]).
+//! the unbalanced force `fallback_unb` (tighter for small sphere loads, see `step`), also
+//! until every loaded sphere touches something; the report says so ([`SolverUsed::ExplicitFallback`]).
 
 use super::contact_law::{ip2_stiffness, sphere_sphere_geom, wall_sphere_geom};
 use super::detect::{candidate_keys, merge};
 use super::explicit::{Explicit, ExplicitParams};
 use super::state::{Contact, DemState, WallControl, N_WALLS};
 use super::stiffness::{
-    link_g, morton_order, nested_dissection, DofMap, Factor, FactorOrdering, Link, Pattern,
-    SHIFT,
+    link_g, morton_order, nested_dissection, DofMap, Factor, FactorOrdering, Link, Pattern, SHIFT,
 };
 use super::{DemError, V3};
 use faer::Par;
@@ -99,7 +99,7 @@ impl Default for ActiveSetParams {
             pcg_tol: 1e-10,
             fallback: true,
             settle_rattlers: true,
-            settle_reach: 1.0,
+            settle_reach: 3.0,
             explicit: ExplicitParams {
                 max_vel: 10.0,
                 ..ExplicitParams::default()
@@ -134,10 +134,22 @@ impl Load {
 /// Why a step was handed to the explicit solver.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FallbackReason {
-    TooManyChanges { changed: usize, contacts: usize },
-    LoadedRattler { sphere: usize },
-    DisplacementBeyondSkin { sphere: usize, displacement: f64, skin: f64 },
-    NotConverged { iterations: usize, residual: f64 },
+    TooManyChanges {
+        changed: usize,
+        contacts: usize,
+    },
+    LoadedRattler {
+        sphere: usize,
+    },
+    DisplacementBeyondSkin {
+        sphere: usize,
+        displacement: f64,
+        skin: f64,
+    },
+    NotConverged {
+        iterations: usize,
+        residual: f64,
+    },
 }
 
 impl std::fmt::Display for FallbackReason {
@@ -227,6 +239,9 @@ struct LinkLaw {
     real: bool,
     /// Link of an unloaded rattler: kept open (see [`ActiveSet::step`]).
     excluded: bool,
+    /// Link of a rattler settled in this step: its closing is planned, not a status change
+    /// of the packing (not counted against `max_change_fraction`).
+    settled: bool,
     src: Option<Contact>,
 }
 
@@ -268,8 +283,7 @@ impl ActiveSet {
     pub fn new(state: &DemState, wall: usize, params: ActiveSetParams) -> Result<Self, DemError> {
         state.validate()?;
         check(state, wall)?;
-        if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0)
-        {
+        if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0) {
             return Err(DemError::Invalid {
                 field: "active_set.tol / skin_factor / max_change_fraction".into(),
                 value: format!(
@@ -446,6 +460,7 @@ impl ActiveSet {
                             fs0: c.fs,
                             real: true,
                             excluded: false,
+                            settled: false,
                             src: Some(c),
                         },
                     )
@@ -474,6 +489,7 @@ impl ActiveSet {
                             fs0: V3::zeros(),
                             real: false,
                             excluded: false,
+                            settled: false,
                             src: None,
                         },
                     )
@@ -486,7 +502,12 @@ impl ActiveSet {
     }
 
     /// Tangent D of every link for a status (slip direction t where slipping).
-    fn tangents(links: &[Link], laws: &[LinkLaw], status: &[Status], t: &[V3]) -> Vec<Matrix3<f64>> {
+    fn tangents(
+        links: &[Link],
+        laws: &[LinkLaw],
+        status: &[Status],
+        t: &[V3],
+    ) -> Vec<Matrix3<f64>> {
         links
             .iter()
             .zip(laws)
@@ -576,7 +597,7 @@ impl ActiveSet {
         for it in 1..=self.params.pcg_max {
             self.apply(links, d, &p, &mut q);
             let pq = dot(&p, &q);
-            if !(pq > 0.0) {
+            if pq.is_nan() || pq <= 0.0 {
                 return (x, it, false);
             }
             let alpha = rz / pq;
@@ -624,8 +645,13 @@ impl ActiveSet {
                 let trial = if w.real {
                     w.fs0 - prel * w.ks
                 } else {
-                    // Proportional path: shear only after the gap closed (λ = Fn0/(Fn0 − Fn)).
-                    let lam = w.fn0 / (w.fn0 - fnew);
+                    // Proportional path: shear only after the gap closed (λ = Fn0/(Fn0 − Fn));
+                    // λ = 0 for a candidate overlapping from the start (Fn0 ≥ 0; avoids 0/0).
+                    let lam = if w.fn0 >= 0.0 {
+                        0.0
+                    } else {
+                        w.fn0 / (w.fn0 - fnew)
+                    };
                     -prel * (w.ks * (1.0 - lam))
                 };
                 let lim = w.mu * fnew;
@@ -639,8 +665,8 @@ impl ActiveSet {
             };
             let df = f2 - w.f0;
             if df != V3::zeros() {
-                for a in 0..nd {
-                    e.resid[dofs[a]] += g.column(a).dot(&df);
+                for (a, &dof) in dofs.iter().enumerate().take(nd) {
+                    e.resid[dof] += g.column(a).dot(&df);
                 }
             }
             e.status.push(st);
@@ -665,7 +691,11 @@ impl ActiveSet {
         for k in 0..self.map.n_spheres() {
             let d = self.map.dof(k);
             for j in 0..6 {
-                let x = if j < 3 { v[d + j] } else { v[d + j] / self.rbar };
+                let x = if j < 3 {
+                    v[d + j]
+                } else {
+                    v[d + j] / self.rbar
+                };
                 s += x * x;
             }
         }
@@ -716,8 +746,8 @@ impl ActiveSet {
             }
         }
         let w = &state.walls[self.wall];
-        f[self.map.wall_dof()] =
-            load.wall_force - load.wall_goal * state.wall_area(self.wall) * w.inward_normal()[w.axis];
+        f[self.map.wall_dof()] = load.wall_force
+            - load.wall_goal * state.wall_area(self.wall) * w.inward_normal()[w.axis];
         f
     }
 
@@ -736,11 +766,17 @@ impl ActiveSet {
         }
         if !(load.wall_goal.is_finite()
             && load.wall_force.is_finite()
-            && load.sphere_force.iter().all(|f| f.iter().all(|v| v.is_finite())))
+            && load
+                .sphere_force
+                .iter()
+                .all(|f| f.iter().all(|v| v.is_finite())))
         {
             return Err(DemError::Invalid {
                 field: "load".into(),
-                value: format!("wall_goal {} wall_force {}", load.wall_goal, load.wall_force),
+                value: format!(
+                    "wall_goal {} wall_force {}",
+                    load.wall_goal, load.wall_force
+                ),
                 reason: "forces and goal change must be finite".into(),
             });
         }
@@ -761,10 +797,14 @@ impl ActiveSet {
             .collect();
         let mut settled = 0;
         let mut early = None;
+        let mut was_rattler = vec![false; n];
         if !loaded.is_empty() {
             if self.params.settle_rattlers {
                 match settle(state, &loaded, &ncont, &total, self.params.settle_reach) {
                     Ok(pos) => {
+                        for &k in &loaded {
+                            was_rattler[k] = true;
+                        }
                         state.spheres.pos = pos;
                         settled = loaded.len();
                         // New neighbours: new candidate list and pattern.
@@ -787,8 +827,10 @@ impl ActiveSet {
         }
         let (links, mut laws) = self.links(state);
         let is_free = |id: u32| (id as usize) >= N_WALLS && free[id as usize - N_WALLS];
+        let is_settled = |id: u32| (id as usize) >= N_WALLS && was_rattler[id as usize - N_WALLS];
         for (l, w) in links.iter().zip(laws.iter_mut()) {
             w.excluded = !w.real && (is_free(l.id1) || is_free(l.id2));
+            w.settled = !w.real && (is_settled(l.id1) || is_settled(l.id2));
         }
         let m = links.len();
         let fext = self.load_vector(state, load);
@@ -844,31 +886,15 @@ impl ActiveSet {
             let e = self.evaluate(&links, &laws, &dq, &fext);
             resid = self.fnorm(&e.resid) / fref;
             r.copy_from_slice(&e.resid);
-            if let Some(f) = self.check_step(state, &links, &laws, &e, &dq, load, max_changes) {
-                failure = Some(f);
-                last = Some(e);
-                break;
-            }
             let changed = e.status != status;
             if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
                 let nch = e.status.iter().zip(&status).filter(|(a, b)| a != b).count();
                 eprintln!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
-                let mut nc = vec![0usize; n];
-                for w in laws.iter().filter(|w| w.real) {
-                    let c = w.src.unwrap();
-                    nc[c.id2 as usize - N_WALLS] += 1;
-                    if c.id1 as usize >= N_WALLS { nc[c.id1 as usize - N_WALLS] += 1; }
-                }
-                let mut kmax = 0; let mut um = 0.0;
-                for k in 0..n { let dd = self.map.dof(k); let u = V3::new(dx[dd], dx[dd + 1], dx[dd + 2]).norm(); if u > um { um = u; kmax = k; } }
-                eprintln!("   umax {um:.3e} at sphere {kmax} ({} contacts, load {:?})", nc[kmax], load.sphere_force[kmax]);
-                for (i, (a, b)) in e.status.iter().zip(&status).enumerate() {
-                    if a != b {
-                        let l = &links[i];
-                        let c1 = if (l.id1 as usize) < N_WALLS { 99 } else { nc[l.id1 as usize - N_WALLS] };
-                        eprintln!("   link {}-{} real {} {:?}->{:?} fn {:.3e} fn0 {:.3e} |fs| {:.3e} contacts {} {}", l.id1, l.id2, laws[i].real, b, a, e.fn_[i], laws[i].fn0, e.fs[i].norm(), c1, nc[l.id2 as usize - N_WALLS]);
-                    }
-                }
+            }
+            if let Some(f) = self.check_step(state, &links, &laws, &e, &dq, load, max_changes) {
+                failure = Some(f);
+                last = Some(e);
+                break;
             }
             if changed {
                 self.current = false;
@@ -914,8 +940,7 @@ impl ActiveSet {
             Some(reason) if !self.params.fallback => Err(DemError::Invalid {
                 field: "active_set step".into(),
                 value: reason.to_string(),
-                reason: "the quasi-static increment failed and the explicit fallback is off"
-                    .into(),
+                reason: "the quasi-static increment failed and the explicit fallback is off".into(),
             }),
             Some(reason) => {
                 let usable = !matches!(
@@ -923,13 +948,24 @@ impl ActiveSet {
                     FallbackReason::LoadedRattler { .. }
                         | FallbackReason::DisplacementBeyondSkin { .. }
                 );
+                // Target: `fallback_unb`, but at most 1 % of the unbalanced force the sphere
+                // loads alone would make (dem.md §7 measure), floored at 1e-8: the mean-based
+                // measure is met at once by a small increment that has not propagated yet.
+                let fc = state.contacts.iter().map(|c| c.force().norm()).sum::<f64>()
+                    / state.contacts.len().max(1) as f64;
+                let fl = load.sphere_force.iter().map(|f| f.norm()).sum::<f64>() / n.max(1) as f64;
+                let target = if fl > 0.0 && fc > 0.0 {
+                    (0.01 * fl / fc).max(1e-8).min(self.params.fallback_unb)
+                } else {
+                    self.params.fallback_unb
+                };
                 let wall0 = state.walls[self.wall].pos;
                 if usable {
                     self.update_state(state, &links, &laws, &e, &dq, load, &free);
                 } else {
                     apply_load(state, self.wall, load);
                 }
-                let (iterations, unbalanced) = self.explicit(state)?;
+                let (iterations, unbalanced) = self.explicit(state, target)?;
                 let h1 = state.box_size()[state.walls[self.wall].axis];
                 Ok(StepReport {
                     solver: SolverUsed::ExplicitFallback {
@@ -1053,7 +1089,12 @@ impl ActiveSet {
                     } else {
                         // Frictionless: keep the Ip2 value for the state (unused by the law).
                         let (_, ks, _) = if (l.id1 as usize) < N_WALLS {
-                            ip2_stiffness(&state.wall_mat, sp.radius[k2], &state.sphere_mat, sp.radius[k2])
+                            ip2_stiffness(
+                                &state.wall_mat,
+                                sp.radius[k2],
+                                &state.sphere_mat,
+                                sp.radius[k2],
+                            )
                         } else {
                             let r1 = sp.radius[l.id1 as usize - N_WALLS];
                             ip2_stiffness(&state.sphere_mat, r1, &state.sphere_mat, sp.radius[k2])
@@ -1079,14 +1120,20 @@ impl ActiveSet {
         state.contacts = contacts;
     }
 
-    /// Explicit fallback: relax `state` (loads already applied) to `fallback_unb`.
-    fn explicit(&mut self, state: &mut DemState) -> Result<(u64, f64), DemError> {
-        for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+    /// Explicit fallback: relax `state` (loads already applied) to the unbalanced force
+    /// `target` (≤ `fallback_unb`).
+    fn explicit(&mut self, state: &mut DemState, target: f64) -> Result<(u64, f64), DemError> {
+        for v in state
+            .spheres
+            .vel
+            .iter_mut()
+            .chain(state.spheres.angvel.iter_mut())
+        {
             *v = V3::zeros();
         }
         let p = &self.params;
         let mut ex = Explicit::new(state.clone(), p.explicit)?;
-        let mut it = ex.relax(p.fallback_unb, p.fallback_chunk, p.fallback_max_iter)?;
+        let mut it = ex.relax(target, p.fallback_chunk, p.fallback_max_iter)?;
         // The unbalanced force (dem.md §7) is a mean over the packing: a loaded rattler still
         // falling barely moves it. Keep running until every sphere with a force has a contact
         // (and the target still holds), within the iteration cap.
@@ -1100,9 +1147,7 @@ impl ActiveSet {
                 touched[c.id1 as usize] = true;
                 touched[c.id2 as usize] = true;
             }
-            if loaded.iter().all(|&b| touched[b as usize])
-                && ex.unbalanced_force() < p.fallback_unb
-            {
+            if loaded.iter().all(|&b| touched[b as usize]) && ex.unbalanced_force() < target {
                 break;
             }
             let chunk = p.fallback_chunk.min(p.fallback_max_iter - it);
@@ -1111,7 +1156,12 @@ impl ActiveSet {
         }
         let unb = ex.unbalanced_force();
         *state = ex.snapshot();
-        for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+        for v in state
+            .spheres
+            .vel
+            .iter_mut()
+            .chain(state.spheres.angvel.iter_mut())
+        {
             *v = V3::zeros();
         }
         // Contacts and positions changed beyond the increment: new pattern next step.
@@ -1130,7 +1180,12 @@ fn apply_load(state: &mut DemState, wall: usize, load: &Load) {
     if let WallControl::Stress(g) = w.control {
         w.control = WallControl::Stress(g + load.wall_goal);
     }
-    for v in state.spheres.vel.iter_mut().chain(state.spheres.angvel.iter_mut()) {
+    for v in state
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(state.spheres.angvel.iter_mut())
+    {
         *v = V3::zeros();
     }
     for w in &mut state.walls {
@@ -1142,7 +1197,11 @@ fn apply_load(state: &mut DemState, wall: usize, load: &Load) {
 fn counts(laws: &[LinkLaw], status: &[Status]) -> (usize, usize, usize, usize) {
     let (mut opened, mut slipping, mut added) = (0, 0, 0);
     let mut both = 0;
+    let mut planned = 0;
     for (w, s) in laws.iter().zip(status) {
+        if w.settled && *s != Status::Open {
+            planned += 1;
+        }
         match (w.real, s) {
             (true, Status::Open) => opened += 1,
             (false, Status::Stick) => added += 1,
@@ -1155,7 +1214,12 @@ fn counts(laws: &[LinkLaw], status: &[Status]) -> (usize, usize, usize, usize) {
             _ => {}
         }
     }
-    (opened, slipping, added, opened + slipping + added - both)
+    (
+        opened,
+        slipping,
+        added,
+        opened + slipping + added - both - planned,
+    )
 }
 
 fn check(state: &DemState, wall: usize) -> Result<(), DemError> {
@@ -1296,7 +1360,7 @@ fn cone_projection(f: &V3, normals: &[V3]) -> V3 {
             }
         }
         let Some(mu) = g.lu().solve(&b) else { return };
-        if mu.iter().any(|&v| !(v >= -1e-12)) {
+        if mu.iter().any(|&v| v.is_nan() || v < -1e-12) {
             return;
         }
         let mut d = *f;
@@ -1338,7 +1402,11 @@ fn settle(
 ) -> Result<Vec<V3>, usize> {
     let sp = &state.spheres;
     let mut pos = sp.pos.clone();
+    // Obstacles: spheres with contacts and the loaded rattlers (at their current positions).
     let mut solid: Vec<bool> = ncont.iter().map(|&c| c > 0).collect();
+    for &k in rattlers {
+        solid[k] = true;
+    }
     let mut order: Vec<usize> = rattlers.to_vec();
     let key = |k: usize| {
         let f = force[k];
@@ -1346,81 +1414,143 @@ fn settle(
     };
     order.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
     let rmax = sp.radius.iter().cloned().fold(0.0, f64::max);
-    for &k in &order {
-        let r = sp.radius[k];
-        let f = force[k] / force[k].norm();
-        let x0 = pos[k];
-        let mut obs: Vec<Obstacle> = state
-            .walls
-            .iter()
-            .map(|w| {
-                let mut p = V3::zeros();
-                p[w.axis] = w.pos;
-                Obstacle::Wall {
-                    n: w.inward_normal(),
-                    p,
-                }
-            })
-            .collect();
-        let range = r + rmax + reach * r;
-        for j in 0..sp.len() {
-            if j != k && solid[j] && (pos[j] - x0).norm() < range + sp.radius[j] - rmax {
-                obs.push(Obstacle::Sphere {
-                    x: pos[j],
-                    r: sp.radius[j],
-                });
-            }
-        }
-        // Sub-steps of at most h; contacts within `tol` are active. h shrinks when the
-        // rattler stops (pocket found at that resolution) down to 1e-7·r.
-        let mut x = x0;
-        let mut h = 0.02 * r;
-        let mut done = false;
-        for _ in 0..20_000 {
-            let tol = 1e-3 * h;
-            let normals: Vec<V3> = obs
+    // Gauss–Seidel passes: a rattler resting on another that settles later is settled again.
+    for _pass in 0..10 {
+        let mut moved = false;
+        for &k in &order {
+            let r = sp.radius[k];
+            let f = force[k] / force[k].norm();
+            let x0 = pos[k];
+            let mut obs: Vec<Obstacle> = state
+                .walls
                 .iter()
-                .map(|o| o.gap(&x, r))
-                .filter(|(g, _)| *g <= tol)
-                .map(|(_, n)| n)
+                .map(|w| {
+                    let mut p = V3::zeros();
+                    p[w.axis] = w.pos;
+                    Obstacle::Wall {
+                        n: w.inward_normal(),
+                        p,
+                    }
+                })
                 .collect();
-            let d = cone_projection(&f, &normals);
-            let dn = d.norm();
-            if dn < 1e-9 {
-                if h < 1e-7 * r {
-                    done = true;
-                    break;
+            let range = r + rmax + reach * r;
+            for j in 0..sp.len() {
+                if j != k && solid[j] && (pos[j] - x0).norm() < range + sp.radius[j] - rmax {
+                    obs.push(Obstacle::Sphere {
+                        x: pos[j],
+                        r: sp.radius[j],
+                    });
                 }
-                h *= 0.1;
-                continue;
             }
-            let dir = d / dn;
-            let mut t = h;
-            for o in &obs {
-                let (g, _) = o.gap(&x, r);
-                if g > tol {
-                    if let Some(th) = o.hit(&x, r, &dir) {
-                        t = t.min(th);
+            // Sub-steps of at most h; contacts within `tol` are active. h shrinks when the
+            // rattler stops (pocket found at that resolution) down to 1e-7·r.
+            // Gauss–Seidel push-back out of overlaps; the worst remaining gap.
+            let resolve = |x: &mut V3| -> f64 {
+                let mut worst = 0.0;
+                for _ in 0..50 {
+                    worst = 0.0;
+                    for o in &obs {
+                        let (g, n) = o.gap(x, r);
+                        if g < 0.0 {
+                            *x -= n * g;
+                            worst = f64::min(worst, g);
+                        }
+                    }
+                    if worst == 0.0 {
+                        break;
                     }
                 }
-            }
-            x += dir * t;
-            // Sliding on a curved neighbour may overlap another slightly: push back.
-            for o in &obs {
-                let (g, n) = o.gap(&x, r);
-                if g < 0.0 {
-                    x -= n * g;
+                obs.iter()
+                    .map(|o| o.gap(x, r).0)
+                    .fold(0.0, f64::min)
+                    .min(worst.min(0.0))
+            };
+            let mut x = x0;
+            let g0 = resolve(&mut x);
+            if g0 < -1e-9 * r {
+                if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                    let gaps: Vec<f64> = obs
+                        .iter()
+                        .map(|o| o.gap(&x0, r).0)
+                        .filter(|g| *g < 0.0)
+                        .collect();
+                    eprintln!("settle {k}: overlaps at the start {gaps:?}, after resolve {g0:e}");
                 }
-            }
-            if (x - x0).norm() > reach * r {
                 return Err(k);
             }
+            let mut h = 0.02 * r;
+            let mut done = false;
+            for _ in 0..20_000 {
+                let tol = 1e-3 * h;
+                let normals: Vec<V3> = obs
+                    .iter()
+                    .map(|o| o.gap(&x, r))
+                    .filter(|(g, _)| *g <= tol)
+                    .map(|(_, n)| n)
+                    .collect();
+                let d = cone_projection(&f, &normals);
+                let dn = d.norm();
+                if dn < 1e-9 {
+                    if h < 1e-7 * r {
+                        done = true;
+                        break;
+                    }
+                    h *= 0.1;
+                    continue;
+                }
+                let dir = d / dn;
+                let mut t = h;
+                for o in &obs {
+                    let (g, _) = o.gap(&x, r);
+                    if g > tol {
+                        if let Some(th) = o.hit(&x, r, &dir) {
+                            t = t.min(th);
+                        }
+                    }
+                }
+                // Sliding on a curved neighbour may overlap another slightly: push back; if that
+                // does not resolve it (a gap narrower than the rattler), retry with a shorter step.
+                let xold = x;
+                x += dir * t;
+                if resolve(&mut x) < -1e-9 * r {
+                    x = xold;
+                    h *= 0.5;
+                    if h < 1e-7 * r {
+                        done = true;
+                        break;
+                    }
+                    continue;
+                }
+                if (x - x0).norm() > reach * r {
+                    if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                        eprintln!(
+                            "settle {k}: beyond reach, at {:?} from {x0:?}, f {f:?}",
+                            x - x0
+                        );
+                    }
+                    return Err(k);
+                }
+            }
+            if !done {
+                if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                    let act: Vec<_> = obs
+                        .iter()
+                        .map(|o| o.gap(&x, r))
+                        .filter(|(g, _)| *g < 1e-3 * r)
+                        .collect();
+                    eprintln!(
+                        "settle {k}: no pocket, moved {:?}, h {h:e}, near {act:?}",
+                        x - x0
+                    );
+                }
+                return Err(k);
+            }
+            moved |= (x - pos[k]).norm() > 1e-9 * r;
+            pos[k] = x;
         }
-        if !done {
-            return Err(k);
+        if !moved {
+            break;
         }
-        pos[k] = x;
-        solid[k] = true;
     }
     Ok(pos)
 }

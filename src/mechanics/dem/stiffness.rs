@@ -181,14 +181,14 @@ impl Pattern {
         let mut row_idx = Vec::new();
         col_ptr.push(0);
         let mut diag = vec![0usize; ndof];
-        for b in 0..nb {
+        for (b, nb_b) in nbr.iter().enumerate() {
             for j in 0..width(b) {
                 let c = first(b) + j;
                 diag[c] = row_idx.len();
                 for i in j..width(b) {
                     row_idx.push(first(b) + i);
                 }
-                for &o in &nbr[b] {
+                for &o in nb_b {
                     let o = o as usize;
                     for i in 0..width(o) {
                         row_idx.push(first(o) + i);
@@ -230,7 +230,13 @@ impl Pattern {
 
     /// Values of K = Σ_l G_lᵀ·D_l·G_l + diagonal: `shift[j]` added to DOF j (links in order:
     /// deterministic).
-    pub fn assemble(&self, links: &[Link], d: &[Matrix3<f64>], map: &DofMap, shift: &[f64]) -> Vec<f64> {
+    pub fn assemble(
+        &self,
+        links: &[Link],
+        d: &[Matrix3<f64>],
+        map: &DofMap,
+        shift: &[f64],
+    ) -> Vec<f64> {
         let mut val = vec![0.0; self.nnz()];
         for (li, l) in links.iter().enumerate() {
             let dl = &d[li];
@@ -256,7 +262,13 @@ impl Pattern {
     }
 
     pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        SymbolicSparseColMatRef::new_checked(self.ndof, self.ndof, &self.col_ptr, None, &self.row_idx)
+        SymbolicSparseColMatRef::new_checked(
+            self.ndof,
+            self.ndof,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        )
     }
 }
 
