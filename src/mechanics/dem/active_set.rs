@@ -23,6 +23,16 @@
 //! applications); when PCG needs more than `pcg_max` iterations, K_s is refactorised
 //! numerically on the same symbolic structure (the pattern holds every candidate pair).
 //!
+//! **Rattlers** (spheres without a real contact at the step's start; dem.md §15.3 "zero
+//! modes"). An *unloaded* rattler (no permanent force, no load increment) carries no force
+//! wherever it is: its links are kept open during the solve (otherwise a neighbour touching
+//! it makes a one-contact sphere whose slip mode is singular, and the modified Newton stalls)
+//! and afterwards it is pushed out of any overlap the step made. A *loaded* rattler is,
+//! with `settle_rattlers` (default), first moved along its force into a pocket of the fixed
+//! packing (dem.md §15.3 step 5 (i), frictionless, one body at a time, Gauss–Seidel passes);
+//! its new contacts are then solved with the rest (they do not count as status changes).
+//! Without settling, or when settling fails, it is a fallback (`LoadedRattler`).
+//!
 //! **Fallback** (dem.md §15.3 step 5 (ii)). When more than `max_change_fraction` of the
 //! contacts change status (open, slip or new), a sphere with a load increment has no active
 //! link (loaded rattler), a sphere moves more than skin/2 in the step, or the loop does not
