@@ -1,5 +1,6 @@
 //! Quasi-static DEM (issue 13 Deliver 5): pattern + symbolic analysis, numeric factorisation,
 //! one load increment (active set, Δσ = 1e-3 σ0 on the top wall) and the adjoint ε shortcut,
+//! then three increments of a force on every sphere, rattlers included (printed to stderr),
 //! on the YADE consolidated 1k state (tests/fixtures/yade-mech) and on 10k / 40k states tiled
 //! from it (as benches/dem.rs: copies trimmed along x, contacts from the overlaps, then an
 //! explicit relaxation of `relax` iterations with the top servo).
@@ -64,7 +65,11 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
     all.retain(|a| a.0.x + a.1 <= xmax);
     all.truncate(n);
     let (sm, wm) = mats();
-    let hi = V3::new(xmax, lo.y + t[1] as f64 * size.y, lo.z + t[2] as f64 * size.z);
+    let hi = V3::new(
+        xmax,
+        lo.y + t[1] as f64 * size.y,
+        lo.z + t[2] as f64 * size.z,
+    );
     let mut st = DemState::new_box([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z], sm, wm);
     for (p, r) in all {
         st.spheres.push(p, r, sm.density);
@@ -82,7 +87,12 @@ fn relaxed(st: DemState, relax: u64) -> DemState {
     let goal = s.wall_stress(3);
     eprintln!("  relaxed {relax} it., unb {:.2e}", s.unbalanced_force());
     let mut st = s.snapshot();
-    for v in st.spheres.vel.iter_mut().chain(st.spheres.angvel.iter_mut()) {
+    for v in st
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(st.spheres.angvel.iter_mut())
+    {
         *v = V3::zeros();
     }
     st.walls[3].control = WallControl::Stress(goal);
@@ -183,6 +193,29 @@ fn main() {
                 rep.pcg_iterations,
                 rep.factorizations,
                 t_adj
+            );
+        }
+        // The coupled oedometer's case: a downward force of 1e-4 of the mean contact force on
+        // every sphere, rattlers included (settled, then solved or handed to the explicit
+        // solver; the solver used is printed).
+        let fmean = st.contacts.iter().map(|c| c.force().norm()).sum::<f64>()
+            / st.contacts.len().max(1) as f64;
+        let mut load = Load::zeros(st.spheres.len());
+        for f in load.sphere_force.iter_mut() {
+            *f = V3::new(0.0, -1e-4 * fmean, 0.0);
+        }
+        let mut s2 = st.clone();
+        let mut qs = ActiveSet::new(&s2, 3, ActiveSetParams::default()).expect("analyse");
+        for step in 0..3 {
+            let t = Instant::now();
+            let rep = qs.step(&mut s2, &load).expect("step");
+            eprintln!(
+                "  N {n}, all spheres loaded, step {step}: {:.3} s, settled {}, {} QS iterations, \
+                 {:?}",
+                t.elapsed().as_secs_f64(),
+                rep.settled,
+                rep.iterations,
+                rep.solver
             );
         }
     }
