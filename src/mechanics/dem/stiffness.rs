@@ -181,14 +181,14 @@ impl Pattern {
         let mut row_idx = Vec::new();
         col_ptr.push(0);
         let mut diag = vec![0usize; ndof];
-        for b in 0..nb {
+        for (b, nb_b) in nbr.iter().enumerate() {
             for j in 0..width(b) {
                 let c = first(b) + j;
                 diag[c] = row_idx.len();
                 for i in j..width(b) {
                     row_idx.push(first(b) + i);
                 }
-                for &o in &nbr[b] {
+                for &o in nb_b {
                     let o = o as usize;
                     for i in 0..width(o) {
                         row_idx.push(first(o) + i);
