@@ -9,18 +9,61 @@
 //!   press into their walls (YADE's oedometer state in `tests/fixtures/yade-mech` by up to
 //!   ≈ 2.5 % of r); beyond that it is an input error.
 //! * **Void volumes**: a pore's void volume (tetrahedron minus the sphere sectors, thesis §3.2)
-//!   turns negative when strongly overlapping spheres count the same solid twice; that is an
-//!   error, never a volume used in a saturation. The smallest void volume is recorded.
-//!   Measured: it also happens without large overlaps in flat cells of loose generated
-//!   packings (the sector of a sphere whose centre is closer than r to the opposite face
-//!   reaches outside the cell): 6 of 200 runs at N = 60, porosity 0.55, and 1 of 4 at
-//!   N = 1000, porosity 0.5, fail; none of 60 quickstart runs nor 32 rev-size runs (seeds 0–1,
-//!   N ≤ 40,000; all `densest`) does. An exact sector–cell intersection is not implemented.
+//!   turns negative (a) when strongly overlapping spheres count the same solid twice — an
+//!   error, never a volume used in a saturation — or (b) in flat cells ("slivers"): the sector
+//!   of a sphere whose centre is closer than r to the opposite face reaches outside the cell.
+//!   Case (b) happens in legitimate packings: measured 6 of 200 runs at N = 60, porosity 0.55;
+//!   1 of 4 at N = 1000, porosity 0.5; 6 of the 1600 rev-size runs (3 `densest` packings of
+//!   20,000–40,000 spheres, max overlap ≤ 0.5 % of r; −4e-13 … −2.5e-12 m³) and 1 of 100
+//!   REFD-consolidated culligan packings. [`clamp_slivers`] sets the void of a negative pore to
+//!   0 when no pair of its spheres overlaps by more than [`SLIVER_MAX_OVERLAP`] of the smaller
+//!   radius (a sliver: its true void is ≥ 0 and tiny) and counts it; with a larger overlap the
+//!   negative void stays and [`check`] rejects it. Clamping adds |v| to the pore space (≈ 1e-7
+//!   of it here), so pore + solid = box holds to that. The smallest void volume recorded is
+//!   after clamping (0 exactly when a sliver was clamped). An exact sector–cell intersection is
+//!   not implemented.
 
 pub use crate::packing::io::MAX_WALL_PENETRATION;
 use crate::packing::{Aabb, Packing};
 
 use super::{NetworkError, PoreNetwork};
+
+/// A negative pore whose spheres overlap pairwise by at most this fraction of the smaller
+/// radius is a sliver and is clamped to zero void ([`clamp_slivers`]).
+pub const SLIVER_MAX_OVERLAP: f64 = 0.05;
+
+/// Sets the void volume of sliver pores (negative void, no pair of its spheres overlapping by
+/// more than [`SLIVER_MAX_OVERLAP`]·r_min) to 0; returns how many were clamped. Other negative
+/// pores are left for [`check`] to reject.
+pub fn clamp_slivers(packing: &Packing, net: &mut PoreNetwork) -> u64 {
+    let mut n = 0;
+    for p in 0..net.pore_volume.len() {
+        if net.pore_volume[p] >= 0.0 {
+            continue;
+        }
+        let spheres: Vec<usize> = net.pore_vertices[p]
+            .iter()
+            .filter_map(|&v| (v as usize).checked_sub(6))
+            .filter(|&k| k < packing.radii.len())
+            .collect();
+        let mut worst: f64 = 0.0;
+        for (a, &i) in spheres.iter().enumerate() {
+            for &j in &spheres[a + 1..] {
+                let (ci, cj) = (packing.centers[i], packing.centers[j]);
+                let d =
+                    ((ci[0] - cj[0]).powi(2) + (ci[1] - cj[1]).powi(2) + (ci[2] - cj[2]).powi(2))
+                        .sqrt();
+                let overlap = packing.radii[i] + packing.radii[j] - d;
+                worst = worst.max(overlap / packing.radii[i].min(packing.radii[j]));
+            }
+        }
+        if worst <= SLIVER_MAX_OVERLAP {
+            net.pore_volume[p] = 0.0;
+            n += 1;
+        }
+    }
+    n
+}
 
 /// Crossings up to this fraction of r are rounding, not crossings.
 pub const CROSSING_EPS: f64 = 1e-9;
@@ -211,6 +254,41 @@ mod tests {
         );
     }
 
+    /// A negative pore of non-overlapping spheres (a sliver) is clamped to zero and counted;
+    /// the other pores are untouched.
+    #[test]
+    fn slivers_are_clamped() {
+        let mut c = Vec::new();
+        for i in 0..3 {
+            for j in 0..3 {
+                for k in 0..3 {
+                    let jit = 0.01 * ((i * 7 + j * 3 + k) % 5) as f64;
+                    c.push([
+                        1.0 + 2.0 * i as f64 + jit,
+                        1.0 + 2.0 * j as f64,
+                        1.0 + 2.0 * k as f64 - jit,
+                    ]);
+                }
+            }
+        }
+        let n = c.len();
+        let p = packing(c, vec![0.99; n], 6.0);
+        let mut net = build(&p, &NetworkOptions::default()).unwrap();
+        let before = net.pore_volume.clone();
+        let q = (0..net.n_pores())
+            .find(|&q| net.pore_vertices[q].iter().all(|&v| v >= 6))
+            .unwrap();
+        net.pore_volume[q] = -1e-15;
+        assert_eq!(clamp_slivers(&p, &mut net), 1);
+        assert_eq!(net.pore_volume[q], 0.0);
+        for (k, (a, b)) in before.iter().zip(&net.pore_volume).enumerate() {
+            if k != q {
+                assert_eq!(a, b);
+            }
+        }
+        assert!(check(&p, &net).is_ok());
+    }
+
     /// Four strongly overlapping spheres on a regular tetrahedron of edge a, r = 0.9 a: the
     /// four sectors (4·Ω r³/3 ≈ 0.54 a³, Ω ≈ 0.551 sr) exceed the tetrahedron (a³/6√2 ≈
     /// 0.118 a³), so the central pore's void volume is negative: an error.
@@ -226,11 +304,13 @@ mod tests {
             [o - s / 2.0, o - s / 2.0, o + s / 2.0],
         ];
         let p = packing(c, vec![0.9 * a; 4], 10.0);
-        let net = build(&p, &NetworkOptions::default()).unwrap();
+        let mut net = build(&p, &NetworkOptions::default()).unwrap();
         assert!(
             net.pore_volume.iter().any(|&v| v < 0.0),
             "the constructed case should have a negative void volume"
         );
+        // overlaps of 80 % of r: not a sliver, nothing is clamped
+        assert_eq!(clamp_slivers(&p, &mut net), 0);
         let e = check(&p, &net).unwrap_err();
         assert!(
             matches!(e, NetworkError::NegativeVoidVolume { volume, .. } if volume < 0.0),

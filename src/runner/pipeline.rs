@@ -201,13 +201,15 @@ fn source_name(run: &RunSpec) -> String {
 /// crossings, void volumes). Errors name the packing file (or generator seed).
 pub fn network_stage(packing: &Packing, run: &RunSpec) -> Result<(PoreNetwork, Hygiene), String> {
     let at = |e: network::NetworkError| format!("network of {}: {e}", source_name(run));
-    let net = network::build(packing, &network_options(&run.config)).map_err(at)?;
-    let h = checked(packing, &net).map_err(at)?;
+    let mut net = network::build(packing, &network_options(&run.config)).map_err(at)?;
+    let h = checked(packing, &mut net).map_err(at)?;
     Ok((net, h))
 }
 
-/// The invariants and hygiene checks of a network (see [`network_stage`]).
-pub fn checked(packing: &Packing, net: &PoreNetwork) -> Result<Hygiene, network::NetworkError> {
+/// The invariants and hygiene checks of a network (see [`network_stage`]); sliver pores are
+/// clamped to zero void first (`hygiene::clamp_slivers`).
+pub fn checked(packing: &Packing, net: &mut PoreNetwork) -> Result<Hygiene, network::NetworkError> {
+    hygiene::clamp_slivers(packing, net);
     let h = hygiene::check(packing, net)?;
     network::validate(net)?;
     Ok(h)
