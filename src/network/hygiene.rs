@@ -19,9 +19,9 @@
 //!   0 when no pair of its spheres overlaps by more than [`SLIVER_MAX_OVERLAP`] of the smaller
 //!   radius (a sliver: its true void is ≥ 0 and tiny) and counts it; with a larger overlap the
 //!   negative void stays and [`check`] rejects it. Clamping adds |v| to the pore space (≈ 1e-7
-//!   of it here), so pore + solid = box holds to that. The smallest void volume recorded is
-//!   after clamping (0 exactly when a sliver was clamped). An exact sector–cell intersection is
-//!   not implemented.
+//!   of it here), so pore + solid = box holds to that. The smallest void volume recorded in the
+//!   `runs` table is the raw one, before clamping (negative when a sliver was clamped), so a
+//!   clamp is never silent. An exact sector–cell intersection is not implemented.
 
 pub use crate::packing::io::MAX_WALL_PENETRATION;
 use crate::packing::{Aabb, Packing};
@@ -35,9 +35,11 @@ pub const SLIVER_MAX_OVERLAP: f64 = 0.05;
 /// Sets the void volume of sliver pores (negative void, no pair of its spheres overlapping by
 /// more than [`SLIVER_MAX_OVERLAP`]·r_min) to 0; returns how many were clamped. Other negative
 /// pores are left for [`check`] to reject.
-pub fn clamp_slivers(packing: &Packing, net: &mut PoreNetwork) -> u64 {
+pub fn clamp_slivers(packing: &Packing, net: &mut PoreNetwork) -> Clamped {
     let mut n = 0;
+    let mut raw_min = f64::INFINITY;
     for p in 0..net.pore_volume.len() {
+        raw_min = raw_min.min(net.pore_volume[p]);
         if net.pore_volume[p] >= 0.0 {
             continue;
         }
@@ -62,7 +64,18 @@ pub fn clamp_slivers(packing: &Packing, net: &mut PoreNetwork) -> u64 {
             n += 1;
         }
     }
-    n
+    Clamped {
+        n_clamped: n,
+        raw_min_void_volume: raw_min,
+    }
+}
+
+/// What [`clamp_slivers`] did: how many pores it clamped and the smallest void volume before
+/// clamping (recorded as the `runs` column `min_void_volume`, so a clamp is never silent).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clamped {
+    pub n_clamped: u64,
+    pub raw_min_void_volume: f64,
 }
 
 /// Crossings up to this fraction of r are rounding, not crossings.
@@ -279,7 +292,9 @@ mod tests {
             .find(|&q| net.pore_vertices[q].iter().all(|&v| v >= 6))
             .unwrap();
         net.pore_volume[q] = -1e-15;
-        assert_eq!(clamp_slivers(&p, &mut net), 1);
+        let c = clamp_slivers(&p, &mut net);
+        assert_eq!(c.n_clamped, 1);
+        assert_eq!(c.raw_min_void_volume, -1e-15);
         assert_eq!(net.pore_volume[q], 0.0);
         for (k, (a, b)) in before.iter().zip(&net.pore_volume).enumerate() {
             if k != q {
@@ -310,7 +325,7 @@ mod tests {
             "the constructed case should have a negative void volume"
         );
         // overlaps of 80 % of r: not a sliver, nothing is clamped
-        assert_eq!(clamp_slivers(&p, &mut net), 0);
+        assert_eq!(clamp_slivers(&p, &mut net).n_clamped, 0);
         let e = check(&p, &net).unwrap_err();
         assert!(
             matches!(e, NetworkError::NegativeVoidVolume { volume, .. } if volume < 0.0),

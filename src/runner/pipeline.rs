@@ -209,8 +209,9 @@ pub fn network_stage(packing: &Packing, run: &RunSpec) -> Result<(PoreNetwork, H
 /// The invariants and hygiene checks of a network (see [`network_stage`]); sliver pores are
 /// clamped to zero void first (`hygiene::clamp_slivers`).
 pub fn checked(packing: &Packing, net: &mut PoreNetwork) -> Result<Hygiene, network::NetworkError> {
-    hygiene::clamp_slivers(packing, net);
-    let h = hygiene::check(packing, net)?;
+    let clamped = hygiene::clamp_slivers(packing, net);
+    let mut h = hygiene::check(packing, net)?;
+    h.min_void_volume = h.min_void_volume.min(clamped.raw_min_void_volume);
     network::validate(net)?;
     Ok(h)
 }

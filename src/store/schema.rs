@@ -284,8 +284,8 @@ table!(
         N_WALL_CROSSING: U64 = "n_wall_crossing",
         /// Largest wall crossing, as a fraction of the sphere's radius.
         MAX_WALL_CROSSING: F64 = "max_wall_crossing",
-        /// Smallest pore void volume (m³) after sliver clamping (0 exactly when a sliver pore was
-        /// clamped, network::hygiene; a negative void is an error).
+        /// Smallest pore void volume (m³) before sliver clamping: negative when a sliver pore
+        /// was clamped to zero void (network::hygiene); other negative voids are an error.
         MIN_VOID_VOLUME: F64OrNull = "min_void_volume",
         VERSION: Utf8 = "version",
         SPEC_HASH: Utf8 = "spec_hash",
