@@ -92,8 +92,10 @@ fn main() {
                         t_net - tp - tt
                     );
                     // the runner's per-network checks (invariants + hygiene), serial
+                    // (on a copy: the checks clamp sliver pores in place)
+                    let mut checked_net = net.clone();
                     let (tc, _, _) = time(reps, || {
-                        porestudy::runner::pipeline::checked(&p, &net).expect("checks")
+                        porestudy::runner::pipeline::checked(&p, &mut checked_net).expect("checks")
                     });
                     eprintln!(
                         "  runner checks (validate + hygiene, 1 thread): {tc:.4} s = {:.1} % of the build",
