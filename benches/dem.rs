@@ -1,6 +1,7 @@
 //! Explicit DEM iterations per second (issue 13 Deliver 5) on the YADE consolidated 1k state
-//! (tests/fixtures/yade-mech) and on a 10k state tiled from it (3×2×2 copies trimmed to
-//! 10,000 spheres along x, contacts rebuilt from the overlaps, relaxed 2000 iterations first).
+//! (tests/fixtures/yade-mech) and on 10k and 40k states tiled from it (3×2×2 and 4×4×3 copies
+//! trimmed to 10,000 / 40,000 spheres along x, contacts rebuilt from the overlaps, relaxed 2000
+//! iterations first).
 //! `cargo bench --no-default-features --bench dem [-- quick]`.
 
 use porestudy::mechanics::dem::{
@@ -102,6 +103,7 @@ fn main() {
     let cases = [
         ("1k YADE state", yade_1k(), 0u64),
         ("10k tiled", tiled(10_000, [3, 2, 2]), 2000),
+        ("40k tiled", tiled(40_000, [4, 4, 3]), 2000),
     ];
     println!("| state | N | contacts | threads | ms/iter | ns per sphere·iter |");
     println!("|---|---|---|---|---|---|");
