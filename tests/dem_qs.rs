@@ -3,6 +3,7 @@
 //! the elastic response of YADE's consolidated 1000-sphere state (dem.md §15.5;
 //! tests/fixtures/yade-mech); fallback to the explicit solver; determinism.
 
+mod common;
 use porestudy::mechanics::dem::active_set::{
     ActiveSet, ActiveSetParams, FallbackReason, Load, SolverUsed,
 };
@@ -34,13 +35,7 @@ fn rel(a: f64, b: f64) -> f64 {
 /// YADE's consolidated state of the thesis script (README there): spheres 30°, walls
 /// frictionless; top wall servo at its current stress, the other walls fixed.
 fn yade_1k() -> DemState {
-    let mut st = io::read_yade(
-        &Path::new(DIR).join("oed_N1000_s1_trap_packing.txt"),
-        &Path::new(DIR).join("oed_N1000_s1_trap_contacts.csv"),
-        mat(30.0),
-        mat(0.0),
-    )
-    .unwrap();
+    let mut st = common::yade_oedometer_state();
     st.walls[3].control = WallControl::Stress(GOAL_TOP);
     st
 }

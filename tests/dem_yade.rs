@@ -1,6 +1,7 @@
 //! The DEM against YADE 2023.02a on the thesis script's consolidated 1000-sphere state
 //! (tests/fixtures/yade-mech, a copy of the YADE 2023.02a mechanics fixtures; README there).
 
+mod common;
 use porestudy::mechanics::dem::contact_law::{sphere_sphere_geom, wall_sphere_geom};
 use porestudy::mechanics::dem::quasi_static::QuasiStatic;
 use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
@@ -16,24 +17,7 @@ const GOAL_TOP: f64 = -99999.45200949117;
 const YADE_DT: f64 = 1.6514533169568826e-3;
 
 fn load() -> DemState {
-    // The script's materials after consolidation (README §2): spheres 30°, walls frictionless.
-    let sphere = Material {
-        young: 15e7,
-        ks_kn: 0.4,
-        friction_deg: 30.0,
-        density: 2600.0,
-    };
-    let wall = Material {
-        friction_deg: 0.0,
-        ..sphere
-    };
-    io::read_yade(
-        &Path::new(DIR).join("oed_N1000_s1_trap_packing.txt"),
-        &Path::new(DIR).join("oed_N1000_s1_trap_contacts.csv"),
-        sphere,
-        wall,
-    )
-    .unwrap()
+    common::yade_oedometer_state()
 }
 
 /// YADE's oedometer (README §2): top wall servo at its current stress, the others fixed;

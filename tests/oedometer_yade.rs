@@ -8,8 +8,9 @@
 //! every step in explicit mode, while YADE's s_w ≥ 0.6 in quasi-static mode, whose elastic
 //! response misses what follows (the swelling); χ^m within 0.05 at every step in both.
 
+mod common;
 use porestudy::drainage::{self, Cascade, DrainageSpec, Events, Schedule, Side, Trapping};
-use porestudy::mechanics::dem::{io, DemState, Material};
+use porestudy::mechanics::dem::DemState;
 use porestudy::mechanics::local_chi::local_chi;
 use porestudy::mechanics::oedometer::{self, MechSolver, OedometerOptions, OedometerRun};
 use porestudy::mechanics::{FluidArea, ForceOptions};
@@ -21,24 +22,7 @@ const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade-mech
 const GAMMA: f64 = 10.0;
 
 fn load() -> DemState {
-    // The script's materials after consolidation (README §2): spheres 30°, walls frictionless.
-    let sphere = Material {
-        young: 15e7,
-        ks_kn: 0.4,
-        friction_deg: 30.0,
-        density: 2600.0,
-    };
-    let wall = Material {
-        friction_deg: 0.0,
-        ..sphere
-    };
-    io::read_yade(
-        &Path::new(DIR).join("oed_N1000_s1_trap_packing.txt"),
-        &Path::new(DIR).join("oed_N1000_s1_trap_contacts.csv"),
-        sphere,
-        wall,
-    )
-    .unwrap()
+    common::yade_oedometer_state()
 }
 
 /// The YADE steps table: column name → values.

@@ -582,21 +582,18 @@ fn explicit(
             .collect();
         // identity (dem.md §11.3) as a difference from the reference (no permanent forces
         // there): Δ Σ_wall contacts f_{w→s} ⊗ x_c + Σ_p F_p ⊗ x_p.
-        let mut m = Matrix3::zeros();
-        for c in snap.contacts.iter().filter(|c| (c.id1 as usize) < N_WALLS) {
-            m += (c.fn_ + c.fs) * c.point.transpose();
-        }
-        for c in reference
+        let wall = |c: &&super::dem::Contact| (c.id1 as usize) < N_WALLS;
+        let walls_now = snap
             .contacts
             .iter()
-            .filter(|c| (c.id1 as usize) < N_WALLS)
-        {
-            m -= (c.fn_ + c.fs) * c.point.transpose();
-        }
-        for (v, x) in f[N_WALLS..].iter().zip(&snap.spheres.pos) {
-            m += V3::new(v[0], v[1], v[2]) * x.transpose();
-        }
-        let dsig_id = m / volume;
+            .filter(wall)
+            .map(|c| (c.fn_ + c.fs, c.point));
+        let walls_ref = reference
+            .contacts
+            .iter()
+            .filter(wall)
+            .map(|c| (-(c.fn_ + c.fs), c.point));
+        let dsig_id = identity_moment(walls_now.chain(walls_ref), f, &snap.spheres.pos) / volume;
         let pc = events.schedule.pc[k];
         let (chi_macro, chi_micro, chi_micro_identity) =
             chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);

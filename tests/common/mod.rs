@@ -5,6 +5,7 @@ use std::path::Path;
 /// Every complete part file of a dataset, as `table/name → bytes`; the `timings` table (wall
 /// clock) and the `slurm` log folder are left out, as are temporary files (never matched by
 /// the `part-*.parquet` readers; see [`temporaries`]).
+#[allow(dead_code)]
 pub fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut m = BTreeMap::new();
     for t in std::fs::read_dir(dir).unwrap().flatten() {
@@ -39,4 +40,30 @@ pub fn temporaries(dir: &Path) -> Vec<String> {
         }
     }
     v
+}
+
+/// YADE 2023.02a's consolidated 1000-sphere state of the thesis script
+/// (tests/fixtures/yade-mech, README §2): its materials after consolidation — spheres
+/// E = 15e7 Pa, ks/kn 0.4, 30°, 2600 kg/m³; walls frictionless — all walls as read (fixed).
+#[allow(dead_code)]
+pub fn yade_oedometer_state() -> porestudy::mechanics::dem::DemState {
+    use porestudy::mechanics::dem::{io, Material};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/yade-mech");
+    let sphere = Material {
+        young: 15e7,
+        ks_kn: 0.4,
+        friction_deg: 30.0,
+        density: 2600.0,
+    };
+    let wall = Material {
+        friction_deg: 0.0,
+        ..sphere
+    };
+    io::read_yade(
+        &dir.join("oed_N1000_s1_trap_packing.txt"),
+        &dir.join("oed_N1000_s1_trap_contacts.csv"),
+        sphere,
+        wall,
+    )
+    .unwrap()
 }
