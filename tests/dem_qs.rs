@@ -13,9 +13,7 @@ use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
 use porestudy::mechanics::dem::{
     io, Contact, DemState, Explicit, Material, WallControl, N_WALLS, V3,
 };
-use std::path::Path;
 
-const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade-mech");
 /// meta.json `goal_top` (YADE, tension > 0).
 const GOAL_TOP: f64 = -99999.45200949117;
 

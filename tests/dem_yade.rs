@@ -5,12 +5,8 @@ mod common;
 use porestudy::mechanics::dem::contact_law::{sphere_sphere_geom, wall_sphere_geom};
 use porestudy::mechanics::dem::quasi_static::QuasiStatic;
 use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
-use porestudy::mechanics::dem::{
-    io, DemState, Explicit, ExplicitParams, Material, WallControl, N_WALLS, V3,
-};
-use std::path::Path;
+use porestudy::mechanics::dem::{io, DemState, Explicit, ExplicitParams, WallControl, N_WALLS, V3};
 
-const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade-mech");
 /// meta.json `goal_top`: the top stress at the reference state (YADE, tension > 0).
 const GOAL_TOP: f64 = -99999.45200949117;
 /// meta.json `dt`.
