@@ -189,7 +189,7 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
     Ok(())
 }
 
-/// The `mech_curves` and `mech_layers` tables of one run.
+/// The `mech_curves` and `mech_layers` tables of one run (the batches of the study runner).
 fn write_tables(
     dir: &std::path::Path,
     run_id: &str,
@@ -198,66 +198,13 @@ fn write_tables(
     lc: &porestudy::mechanics::local_chi::LocalChi,
     porosity: f64,
 ) -> Result<()> {
-    use porestudy::store::schema::{mech_curves as mc, mech_layers as ml, Batch};
     anyhow::ensure!(
         dir.is_dir(),
         "--parquet {}: not an existing folder",
         dir.display()
     );
-    let n = r.steps.len();
-    let f = |g: &dyn Fn(&porestudy::mechanics::oedometer::MechStep) -> f64| -> Vec<f64> {
-        r.steps.iter().map(g).collect()
-    };
-    let sym = |i: usize, j: usize| f(&|m| 0.5 * (m.sigma_c[(i, j)] + m.sigma_c[(j, i)]));
-    let curves = Batch::new(&mc::TABLE)
-        .set_str(mc::RUN_ID, run_id, n)
-        .set(mc::STEP, r.steps.iter().map(|m| m.step as u32).collect())
-        .set(mc::PC, f(&|m| m.pc))
-        .set(mc::PC_NORM, f(&|m| m.pc_norm))
-        .set(mc::SW, sw[..n].to_vec())
-        .set(mc::EPS11, f(&|m| m.eps11))
-        .set(mc::SIGMA_C_XX, sym(0, 0))
-        .set(mc::SIGMA_C_YY, sym(1, 1))
-        .set(mc::SIGMA_C_ZZ, sym(2, 2))
-        .set(mc::SIGMA_C_XY, sym(0, 1))
-        .set(mc::SIGMA_C_XZ, sym(0, 2))
-        .set(mc::SIGMA_C_YZ, sym(1, 2))
-        .set(mc::TOP_STRESS, f(&|m| m.top_stress))
-        .set(mc::CHI_MACRO, f(&|m| m.chi_macro))
-        .set(mc::CHI_MICRO, f(&|m| m.chi_micro))
-        .set(mc::CHI_MICRO_IDENTITY, f(&|m| m.chi_micro_identity))
-        .set(mc::UNBALANCED, f(&|m| m.unbalanced))
-        .set(
-            mc::ITERATIONS,
-            r.steps.iter().map(|m| m.iterations).collect(),
-        )
-        .set(
-            mc::SEATED,
-            r.steps.iter().map(|m| m.seated as u32).collect(),
-        )
-        .set(
-            mc::UNSEATED,
-            r.steps.iter().map(|m| m.unseated as u32).collect(),
-        )
-        .set_str(mc::SOLVER, r.solver.name(), n)
-        .set(mc::E_OED, vec![r.e_oed; n])
-        .set(mc::SIGMA0, vec![r.sigma0; n])
-        .set(mc::POROSITY, vec![porosity; n])
-        .finish()?;
-    let m = lc.step.len();
-    let layers = Batch::new(&ml::TABLE)
-        .set_str(ml::RUN_ID, run_id, m)
-        .set(ml::STEP, lc.step.clone())
-        .set(ml::LAYER, lc.layer.clone())
-        .set(ml::Y_LO, lc.y_lo.clone())
-        .set(ml::Y_HI, lc.y_hi.clone())
-        .set(ml::SW, lc.sw.clone())
-        .set(ml::PC, lc.pc.clone())
-        .set(ml::PC_LOCAL, lc.pc_local.clone())
-        .set(ml::DSIG_C_YY, lc.dsig_c_yy.clone())
-        .set(ml::CHI_PC, lc.chi_pc.clone())
-        .set(ml::CHI_PC_LOCAL, lc.chi_pc_local.clone())
-        .finish()?;
+    let (curves, layers) =
+        porestudy::runner::mech_tables::curve_and_layer_batches(run_id, r, sw, lc, porosity)?;
     for (table, batch) in [("mech_curves", &curves), ("mech_layers", &layers)] {
         let path = dir.join(format!("{table}.parquet"));
         porestudy::store::write_parquet(&path, table, "oedometer", "-", batch)?;

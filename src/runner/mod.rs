@@ -6,6 +6,7 @@
 //! the run's spec, never on the order, the shard or the thread count.
 
 mod force_tables;
+pub mod mech_tables;
 pub mod pipeline;
 mod progress;
 pub mod slurm;

@@ -7,13 +7,16 @@
 //! `RunTables::parts` in [`compute`]; nothing else changes.
 
 use crate::drainage::{self, DrainageSpec, Schedule};
+use crate::mechanics::dem::DemState;
 use crate::network::hygiene::{self, Hygiene};
 use crate::network::{self, NetworkOptions, PoreClass, PoreNetwork};
 use crate::observe::{self, layers::LayerOptions, subdomains::Shape, subdomains::Subdomain};
 use crate::packing::{self, info, Packing};
 use crate::store::schema::{self as tab, Batch, TableDef};
 use crate::store::{Dataset, VERSION};
-use crate::study::schema::{ScheduleSpec, SubdomainShape, WallThroatSpec, WallsSpec};
+use crate::study::schema::{
+    MechanicsSection, ScheduleSpec, SubdomainShape, WallThroatSpec, WallsSpec,
+};
 use crate::study::StableKey;
 use crate::study::{Config, PackingSource, RunSpec, Study};
 use arrow_array::RecordBatch;
@@ -31,18 +34,31 @@ pub struct Timings {
     pub observe: f64,
 }
 
-/// Produces the packing of a run.
-pub fn packing_of(run: &RunSpec) -> Result<Packing, String> {
+/// Produces the packing of a run and, when it has one, its DEM state (consolidated packings and
+/// `.state` files: walls and contacts with their forces, for `[mechanics]`).
+pub fn packing_of(run: &RunSpec, study: &Study) -> Result<(Packing, Option<DemState>), String> {
     match &run.config.packing {
         PackingSource::Generate(spec) => match &run.config.consolidate {
-            Some(c) => consolidated(spec, c, run.packing_seed),
-            None => packing::generate(spec, run.packing_seed).map_err(|e| e.to_string()),
+            Some(c) => {
+                let st = consolidated(spec, c, study.file.mechanics.as_ref(), run.packing_seed)?;
+                Ok((crate::mechanics::oedometer::packing_of(&st), Some(st)))
+            }
+            None => packing::generate(spec, run.packing_seed)
+                .map(|p| (p, None))
+                .map_err(|e| e.to_string()),
         },
         PackingSource::Files(_) => {
             let f = run
                 .packing_file()
                 .ok_or_else(|| format!("no packing file for sample {}", run.seed_index))?;
-            packing::io::read(f).map_err(|e| e.to_string())
+            if crate::study::expand::is_state_file(f) {
+                let st = crate::mechanics::dem::io::read(f).map_err(|e| e.to_string())?;
+                Ok((crate::mechanics::oedometer::packing_of(&st), Some(st)))
+            } else {
+                packing::io::read(f)
+                    .map(|p| (p, None))
+                    .map_err(|e| e.to_string())
+            }
         }
     }
 }
@@ -55,11 +71,13 @@ pub const CONSOLIDATE_SIZING_POROSITY: f64 = 0.39;
 /// box, radius growth to the confining stress at the compaction friction (fixed or REFD), then
 /// the final friction with servoed walls; the packing is the spheres inside the final walls.
 /// With `box_mm`, n = round(V·(1 − 0.39)/v̄) with v̄ the PSD's mean sphere volume.
+/// The material (E, ks/kn, density) is `[mechanics]`'s, or the consolidation defaults.
 fn consolidated(
     spec: &packing::GenerateSpec,
     c: &crate::study::ConsolidateSpec,
+    mech: Option<&MechanicsSection>,
     seed: u64,
-) -> Result<Packing, String> {
+) -> Result<DemState, String> {
     use crate::mechanics::dem::consolidate::{
         self as cons, CloudSpec, ConsolidateParams, Protocol,
     };
@@ -82,7 +100,11 @@ fn consolidated(
         porosity: 0.65,
         max_try: 1000,
     };
+    let material = mech.cloned().unwrap_or_default();
     let params = ConsolidateParams {
+        young: material.young,
+        ks_kn: material.ks_kn,
+        density: material.density,
         stress: c.stress,
         friction_compaction_deg: c.friction_compaction,
         friction_deg: c.friction,
@@ -95,7 +117,7 @@ fn consolidated(
     };
     let r = cons::consolidate_cloud(&cloud, seed, &params)
         .map_err(|e| format!("consolidation: {e}"))?;
-    Ok(crate::mechanics::oedometer::packing_of(&r.state))
+    Ok(r.state)
 }
 
 /// Network options of a configuration.
@@ -152,7 +174,7 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
         return Vec::new();
     };
     let t = Instant::now();
-    let packing = match packing_of(first) {
+    let (packing, state) = match packing_of(first, study) {
         Ok(p) => p,
         Err(e) => return group.iter().map(|_| Err(format!("packing: {e}"))).collect(),
     };
@@ -179,7 +201,15 @@ pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(
                     (n, h)
                 }
             };
-            let tables = compute(study, run, &packing, &net, &hygiene, timings)?;
+            let tables = compute(
+                study,
+                run,
+                &packing,
+                state.as_ref(),
+                &net,
+                &hygiene,
+                timings,
+            )?;
             write_run(ds, &run.run_id, &tables)
         })
         .collect()
@@ -234,10 +264,12 @@ fn s(e: &dyn std::fmt::Display) -> String {
 }
 
 /// Drainage and observable stages of one run: every table it writes (pure; no I/O).
+#[allow(clippy::too_many_arguments)]
 pub fn compute(
     study: &Study,
     run: &RunSpec,
     p: &Packing,
+    state: Option<&DemState>,
     net: &PoreNetwork,
     hyg: &Hygiene,
     mut timings: Timings,
@@ -290,6 +322,14 @@ pub fn compute(
         observe::vtk::write_vtk(&mut buf, net, &events, pcn * c.gamma / d_mean)
             .map_err(|e| format!("vtk: {e}"))?;
         files.push((PathBuf::from("vtk").join(format!("{rid}_pc{pcn}.vtk")), buf));
+    }
+    if let Some(m) = &study.file.mechanics {
+        // study::expand::validate guarantees a state; a missing one is a runner bug.
+        let st =
+            state.ok_or_else(|| format!("mechanics: {} has no DEM state", source_name(run)))?;
+        parts.extend(super::mech_tables::mech_tables(
+            rid, st, net, &events, &cv.sw, m,
+        )?);
     }
     let runs = runs_row(study, run, p, net, hyg, d_mean)?;
     timings.observe = t.elapsed().as_secs_f64();

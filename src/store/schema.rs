@@ -384,6 +384,7 @@ table!(
         PACKING_S: F64 = "packing_s",
         NETWORK_S: F64 = "network_s",
         DRAINAGE_S: F64 = "drainage_s",
+        /// Observables and, with `[mechanics]`, the coupled oedometer run.
         OBSERVE_S: F64 = "observe_s",
         THREADS: U32 = "threads",
     }
@@ -483,12 +484,47 @@ table!(
     }
 );
 
-/// Tables of the coupled oedometer run (`porestudy oedometer --parquet DIR`); not yet written
-/// by the study runner (the `[mechanics]` section is planned).
-pub const MECHANICS: [&TableDef; 2] = [&mech_curves::TABLE, &mech_layers::TABLE];
+table!(
+    /// Coupled oedometer drainage, one row per run: the consolidated state and its response.
+    mech_runs, "mech_runs", {
+        RUN_ID: Utf8 = "run_id",
+        N_SPHERES: U64 = "n_spheres",
+        /// Oedometric modulus measured by a small top-stress increment before drainage (Pa).
+        E_OED: F64 = "e_oed",
+        /// Top-wall stress of the consolidated state (Pa, compression positive).
+        SIGMA0: F64 = "sigma0",
+        /// Sample height h0 (m) and box volume V (m³) between the walls.
+        H0: F64 = "h0",
+        VOLUME: F64 = "volume",
+        /// Box porosity of the DEM state (walls' box).
+        POROSITY: F64 = "porosity",
+        /// Coordination Z = 2C/N, mechanical Z_m, rattler fraction (YADE definitions,
+        /// mechanics::dem::consolidate::coordination).
+        Z: F64 = "z",
+        Z_MECHANICAL: F64 = "z_mechanical",
+        RATTLER_FRACTION: F64 = "rattler_fraction",
+        SPHERE_CONTACTS: U64 = "sphere_contacts",
+        WALL_CONTACTS: U64 = "wall_contacts",
+        /// Contact law of the state: E (Pa), ks/kn, friction (degrees).
+        YOUNG: F64 = "young",
+        KS_KN: F64 = "ks_kn",
+        FRICTION_DEG: F64 = "friction_deg",
+        SOLVER: Utf8 = "solver",
+        /// Steps whose equilibrium fell back or left loads unseated (quasi-static), or did not
+        /// reach the tolerance (explicit).
+        STEPS_UNSEATED: U32 = "steps_unseated",
+    }
+);
+
+/// Tables of the coupled oedometer run (`[mechanics]` studies; `porestudy oedometer --parquet`
+/// writes the first two).
+pub const MECHANICS: [&TableDef; 3] = [&mech_curves::TABLE, &mech_layers::TABLE, &mech_runs::TABLE];
 
 /// Every table the runner writes.
-pub const ALL: [&TableDef; 9] = [
+pub const ALL: [&TableDef; 12] = [
+    &mech_curves::TABLE,
+    &mech_layers::TABLE,
+    &mech_runs::TABLE,
     &runs::TABLE,
     &curves::TABLE,
     &layers::TABLE,

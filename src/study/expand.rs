@@ -133,6 +133,12 @@ fn resolve_psd(study: &Study, text: &str, r: &PsdRef) -> Result<Psd, StudyError>
     }
 }
 
+/// A DEM state file (porestudy-dem-state format, `mechanics::dem::io`): read as a packing
+/// plus its walls and contacts.
+pub fn is_state_file(p: &std::path::Path) -> bool {
+    p.extension().is_some_and(|e| e == "state")
+}
+
 fn expand_files(study: &Study, text: &str, files: &[String]) -> Result<Vec<PathBuf>, StudyError> {
     if files.is_empty() {
         return Err(invalid(
@@ -229,7 +235,39 @@ fn check_generate(
 
 /// Semantic checks that need more than one field (called by `Study::parse`).
 pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
-    configs(study, text)?;
+    let cfgs = configs(study, text)?;
+    if let Some(m) = &study.file.mechanics {
+        if let Some((key, value, reason)) = m.invalid_field() {
+            return Err(invalid(study, text, "mechanics", key, value, reason.into()));
+        }
+        // The oedometer needs a DEM state (walls, contacts with their forces) per packing.
+        for c in &cfgs {
+            let ok = match &c.packing {
+                PackingSource::Generate(_) => c.consolidate.is_some(),
+                PackingSource::Files(list) => list.iter().all(|f| is_state_file(f)),
+            };
+            if !ok {
+                let (key, value) = match &c.packing {
+                    PackingSource::Generate(_) => ("porosity", c.porosity_label.clone()),
+                    PackingSource::Files(list) => (
+                        "files",
+                        list.iter()
+                            .find(|f| !is_state_file(f))
+                            .map(|f| f.display().to_string())
+                            .unwrap_or_default(),
+                    ),
+                };
+                return Err(invalid(
+                    study,
+                    text,
+                    "packing",
+                    key,
+                    value,
+                    "[mechanics] needs DEM states: generate with porosity = { consolidate = \"refd\" | \"fixed\" } or read `.state` files (porestudy packing consolidate, porestudy dem import)".into(),
+                ));
+            }
+        }
+    }
     let o = &study.file.observe;
     let steps = study.file.drainage.schedule.len();
     if let Some(at) = &o.at_steps {

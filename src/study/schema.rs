@@ -67,6 +67,9 @@ pub struct StudyFile {
     pub drainage: DrainageSection,
     #[serde(default)]
     pub observe: ObserveSection,
+    /// The coupled oedometer drainage of every run (issue 14); absent: drainage only.
+    #[serde(default)]
+    pub mechanics: Option<MechanicsSection>,
     /// Analysis options (read by `porestudy analyze`; not part of the spec hash).
     #[serde(default)]
     pub analysis: Option<AnalysisOptions>,
@@ -612,6 +615,104 @@ pub enum SubdomainShape {
     #[default]
     Cube,
     Sphere,
+}
+
+/// `[mechanics]`: after the drainage, every run drains its DEM state under oedometer conditions
+/// with the fluid forces applied after each step (`mechanics::oedometer`; thesis §4.2, ch. 6):
+/// one-way coupling on the frozen network (§4.1.2). Needs DEM states: generated packings with
+/// `porosity = { consolidate = … }` (whose `stress` and frictions are the confining stress and
+/// contact frictions) or `.state` packing files (`porestudy packing consolidate`, `porestudy dem
+/// import`). The material (E, ks/kn, density) is the consolidation's; with `.state` files it is
+/// the file's. γ is `[network] gamma`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MechanicsSection {
+    /// Young's modulus of the contact law (Pa; thesis eq. 3.28: k_n = 2E·R1R2/(R1+R2)).
+    pub young: f64,
+    /// ks/kn (YADE's "poisson"; thesis eq. 3.29).
+    pub ks_kn: f64,
+    /// Sphere density (kg/m³; explicit dynamics only).
+    pub density: f64,
+    /// Equilibrium solver of each step: "quasi-static" (default) or "explicit" (YADE parity).
+    pub solver: crate::mechanics::oedometer::MechSolver,
+    /// Explicit solver: unbalanced-force tolerance of each step (YADE: 0.01).
+    pub unb_tol: f64,
+    /// Explicit solver: non-viscous local damping (NewtonIntegrator.damping).
+    pub damping: f64,
+    /// Relative top-stress increment that measures the oedometric modulus E of χ^M (eq. 6.4).
+    pub modulus_increment: f64,
+    /// Layers along y for the local χ (thesis §6.4: 10).
+    pub layers: u32,
+}
+
+impl Default for MechanicsSection {
+    fn default() -> Self {
+        let c = crate::mechanics::dem::consolidate::ConsolidateParams::default();
+        let o = crate::mechanics::oedometer::OedometerOptions::default();
+        Self {
+            young: c.young,
+            ks_kn: c.ks_kn,
+            density: c.density,
+            solver: o.solver,
+            unb_tol: o.unb_tol,
+            damping: o.explicit.damping,
+            modulus_increment: o.modulus_increment,
+            layers: o.layers as u32,
+        }
+    }
+}
+
+impl MechanicsSection {
+    /// The first invalid field: (key, value, reason).
+    pub fn invalid_field(&self) -> Option<(&'static str, String, &'static str)> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(self.young) {
+            return Some((
+                "young",
+                self.young.to_string(),
+                "Young's modulus must be a positive number of Pa",
+            ));
+        }
+        if !pos(self.ks_kn) {
+            return Some((
+                "ks_kn",
+                self.ks_kn.to_string(),
+                "the ks/kn ratio must be positive",
+            ));
+        }
+        if !pos(self.density) {
+            return Some((
+                "density",
+                self.density.to_string(),
+                "the density must be a positive number of kg/m³",
+            ));
+        }
+        if !pos(self.unb_tol) || self.unb_tol >= 1.0 {
+            return Some((
+                "unb_tol",
+                self.unb_tol.to_string(),
+                "the unbalanced-force tolerance is in (0, 1) (YADE: 0.01)",
+            ));
+        }
+        if !(self.damping.is_finite() && (0.0..1.0).contains(&self.damping)) {
+            return Some((
+                "damping",
+                self.damping.to_string(),
+                "the local damping is in [0, 1)",
+            ));
+        }
+        if !(pos(self.modulus_increment) && self.modulus_increment < 0.5) {
+            return Some((
+                "modulus_increment",
+                self.modulus_increment.to_string(),
+                "a small positive fraction of the top stress (e.g. 0.01)",
+            ));
+        }
+        if self.layers == 0 {
+            return Some(("layers", "0".into(), "at least one layer"));
+        }
+        None
+    }
 }
 
 /// `[analysis]`: what `porestudy analyze` computes (every key optional). Validated when the

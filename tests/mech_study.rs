@@ -1,0 +1,217 @@
+//! `[mechanics]` studies (issue 14): every run drains its DEM state under oedometer conditions
+//! and writes `mech_curves`, `mech_layers` and `mech_runs` beside the drainage tables.
+//! Checked: the study is rejected without DEM states and with bad `[mechanics]` values (file,
+//! key, value named); the runner's tables equal a direct library run on the same state and
+//! network; χ^m from the contact forces equals the first-moment identity of the fluid forces
+//! (dem.md §11.3) to 1e-6 at every quasi-static step; mech_curves.sw is the drainage curve;
+//! 1 vs 2 threads give bit-identical datasets; a finished dataset resumes with nothing to do.
+mod common;
+use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
+use common::{contents, yade_oedometer_state};
+use porestudy::runner::{self, ProgressMode, RunOptions};
+use porestudy::store;
+use porestudy::study::Study;
+use std::path::Path;
+
+fn opts(out: &Path, jobs: usize) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        jobs,
+        shard: None,
+        force: false,
+        progress: ProgressMode::Quiet,
+        max_seeds: None,
+    }
+}
+
+fn col(path: &Path, name: &str) -> Vec<f64> {
+    let b = &store::read_parquet(path).unwrap()[0];
+    let a = b.column_by_name(name).unwrap();
+    let a = a.as_any().downcast_ref::<Float64Array>().unwrap();
+    (0..a.len())
+        .map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) })
+        .collect()
+}
+
+fn parse(text: &str, dir: &Path) -> Result<Study, String> {
+    Study::parse(text, "mech.toml", dir).map_err(|e| e.to_string())
+}
+
+#[test]
+fn mechanics_needs_dem_states_and_valid_values() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let e = parse(
+        "name = \"m\"\nseeds = 1\n[packing]\nn = 200\nporosity = \"densest\"\n[mechanics]\n",
+        dir,
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("mech.toml") && e.contains("packing.porosity") && e.contains("DEM states"),
+        "{e}"
+    );
+    let e = parse(
+        "name = \"m\"\nseeds = 1\n[packing]\nn = 200\nporosity = { consolidate = \"fixed\" }\n[mechanics]\nyoung = -1\n",
+        dir,
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("mech.toml:7") && e.contains("mechanics.young") && e.contains("-1"),
+        "{e}"
+    );
+    let e = parse(
+        "name = \"m\"\nseeds = 1\n[packing]\nn = 200\nporosity = { consolidate = \"fixed\" }\n[mechanics]\nsolver = \"implicit\"\n",
+        dir,
+    )
+    .unwrap_err();
+    assert!(e.contains("implicit"), "{e}");
+    // A valid section parses, with the defaults of the library.
+    let s = parse(
+        "name = \"m\"\nseeds = 1\n[packing]\nn = 200\nporosity = { consolidate = \"fixed\" }\n[mechanics]\nlayers = 4\n",
+        dir,
+    )
+    .unwrap();
+    let m = s.file.mechanics.unwrap();
+    assert_eq!((m.layers, m.young, m.ks_kn), (4, 15e7, 0.4));
+}
+
+/// YADE's consolidated 1000-sphere state as a `.state` file study input, with- and
+/// without-trap: the runner's mech tables against a direct library run.
+#[test]
+fn state_file_study_equals_the_library_run() {
+    use porestudy::drainage;
+    use porestudy::mechanics::{local_chi, oedometer};
+    let input = tempfile::tempdir().unwrap();
+    let st = yade_oedometer_state();
+    porestudy::mechanics::dem::io::write(&st, &input.path().join("yade1000.state")).unwrap();
+    let text = "name = \"mst\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\ntrapping = [\"with\", \"without\"]\nschedule = { pc_norm_max = 16, steps = 40 }\n[observe]\nlayers = 0\n[mechanics]\nlayers = 5\n";
+    let s = parse(text, input.path()).unwrap();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    runner::run_study(&s, &opts(a.path(), 1)).unwrap();
+    runner::run_study(&s, &opts(b.path(), 2)).unwrap();
+    let ds = a.path().join("mst");
+    let (ca, cb) = (contents(&ds), contents(&b.path().join("mst")));
+    for t in ["mech_curves", "mech_layers", "mech_runs"] {
+        assert_eq!(
+            ca.keys()
+                .filter(|k| k.starts_with(&format!("{t}/")))
+                .count(),
+            2,
+            "{t}: one part per run"
+        );
+    }
+    assert_eq!(ca, cb, "1 vs 2 threads");
+    // Resume: nothing left to do, nothing rewritten.
+    runner::run_study(&s, &opts(a.path(), 1)).unwrap();
+    assert_eq!(contents(&ds), ca, "resume rewrote a finished dataset");
+
+    // The library, directly: same packing, network options, drainage and mechanics defaults.
+    let p = oedometer::packing_of(&st);
+    let runs = porestudy::study::expand::runs(&s).unwrap();
+    for run in &runs {
+        let net = {
+            let mut n = porestudy::network::build(
+                &p,
+                &porestudy::runner::pipeline::network_options(&run.config),
+            )
+            .unwrap();
+            porestudy::runner::pipeline::checked(&p, &mut n).unwrap();
+            n
+        };
+        let spec = porestudy::runner::pipeline::drainage_spec(
+            &run.config,
+            &s.file.drainage.schedule,
+            p.mean_diameter(),
+        );
+        let ev = drainage::solve(&net, &spec).unwrap();
+        let opts =
+            porestudy::runner::mech_tables::oedometer_options(s.file.mechanics.as_ref().unwrap());
+        let r = oedometer::run(&st, &net, &ev, &opts).unwrap();
+        let lc = local_chi::local_chi(&net, &ev, &r).unwrap();
+        let part = |t: &str| ds.join(t).join(format!("part-{}.parquet", run.run_id));
+        let mc = part("mech_curves");
+        let chi_m = col(&mc, "chi_micro");
+        let chi_id = col(&mc, "chi_micro_identity");
+        let eps = col(&mc, "eps11");
+        assert_eq!(chi_m.len(), r.steps.len());
+        for (k, m) in r.steps.iter().enumerate() {
+            assert_eq!(eps[k].to_bits(), m.eps11.to_bits(), "step {k} ε11");
+            if m.chi_micro.is_finite() {
+                assert_eq!(chi_m[k].to_bits(), m.chi_micro.to_bits(), "step {k} χ^m");
+                // dem.md §11.3: contact-stress change = first moment of the applied forces.
+                assert!(
+                    (chi_m[k] - chi_id[k]).abs() <= 1e-6 * chi_id[k].abs().max(1e-3),
+                    "step {k}: χ^m {} vs identity {}",
+                    chi_m[k],
+                    chi_id[k]
+                );
+            }
+        }
+        let ml = part("mech_layers");
+        let chi_l = col(&ml, "chi_pc_local");
+        assert_eq!(chi_l.len(), lc.chi_pc_local.len());
+        assert_eq!(chi_l.len(), r.steps.len() * 5);
+        // mech_curves.sw is the drainage curve of the same run.
+        let sw_m = col(&mc, "sw");
+        let sw_c = col(&part("curves"), "sw");
+        assert_eq!(sw_m, sw_c);
+        // The saturated loading (thesis §6.2): χ^m ≈ 0.9 for this state (YADE 0.86–0.96).
+        assert!((0.8..1.0).contains(&chi_m[1]), "saturated χ^m {}", chi_m[1]);
+        // mech_runs: the state and its response.
+        let mr = part("mech_runs");
+        assert_eq!(col(&mr, "e_oed")[0].to_bits(), r.e_oed.to_bits());
+        assert!((0.42..0.45).contains(&col(&mr, "porosity")[0]));
+        let b = &store::read_parquet(&mr).unwrap()[0];
+        let solver = b.column_by_name("solver").unwrap();
+        let solver = solver.as_any().downcast_ref::<StringArray>().unwrap();
+        assert_eq!(solver.value(0), "quasi-static");
+        let n = b.column_by_name("n_spheres").unwrap();
+        let n = n.as_any().downcast_ref::<UInt64Array>().unwrap();
+        assert_eq!(n.value(0), 1000);
+        // YADE's thesis-script state: Z = 3.83 (BENCHMARKS.md "Consolidation").
+        let z = col(&mr, "z")[0];
+        assert!((3.5..4.2).contains(&z), "Z {z}");
+    }
+}
+
+/// Generated consolidated packings: the runner consolidates, then drains mechanically.
+#[test]
+fn consolidated_study_writes_mech_tables() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = parse(
+        "name = \"mc\"\nseeds = 2\n[packing]\nbox_mm = [4.0, 4.5, 4.0]\nporosity = { consolidate = \"fixed\" }\n[drainage]\nschedule = { pc_norm_max = 20, steps = 30 }\n[mechanics]\n",
+        dir,
+    )
+    .unwrap();
+    let a = tempfile::tempdir().unwrap();
+    runner::run_study(&s, &opts(a.path(), 2)).unwrap();
+    let ds = a.path().join("mc");
+    for seed in 0..2 {
+        let mr = ds
+            .join("mech_runs")
+            .join(format!("part-c000-s{seed:04}.parquet"));
+        let runs = ds
+            .join("runs")
+            .join(format!("part-c000-s{seed:04}.parquet"));
+        // The same spheres and box: the DEM state's porosity is the runs table's.
+        let (pm, pr) = (col(&mr, "porosity")[0], col(&runs, "porosity")[0]);
+        assert!((pm - pr).abs() < 1e-12, "porosity {pm} vs {pr}");
+        let e = col(&mr, "e_oed")[0];
+        let s0 = col(&mr, "sigma0")[0];
+        // 100 kPa confinement of E = 150 MPa glass beads: E_oed of the order of 10–60 MPa.
+        assert!((5e6..1e8).contains(&e), "E_oed {e}");
+        // σ0 in the state's sign (tension positive): the 100 kPa confinement.
+        assert!((0.9e5..1.1e5).contains(&-s0), "σ0 {s0}");
+        let mc = ds
+            .join("mech_curves")
+            .join(format!("part-c000-s{seed:04}.parquet"));
+        let (chi_m, chi_id) = (col(&mc, "chi_micro"), col(&mc, "chi_micro_identity"));
+        for k in 1..chi_m.len() {
+            assert!(
+                (chi_m[k] - chi_id[k]).abs() <= 1e-6 * chi_id[k].abs().max(1e-3),
+                "seed {seed} step {k}: {} vs {}",
+                chi_m[k],
+                chi_id[k]
+            );
+        }
+    }
+}
