@@ -215,3 +215,102 @@ fn consolidated_study_writes_mech_tables() {
         }
     }
 }
+
+/// The `bishop` analysis stage against a brute-force recomputation from the mech_curves parts,
+/// and the report's mechanics section and figures.
+#[cfg(feature = "analysis")]
+#[test]
+fn bishop_stage_and_report_of_a_mechanics_dataset() {
+    use porestudy::analysis::mech;
+    let input = tempfile::tempdir().unwrap();
+    let st = yade_oedometer_state();
+    porestudy::mechanics::dem::io::write(&st, &input.path().join("a.state")).unwrap();
+    std::fs::create_dir_all(input.path().join("references")).unwrap();
+    std::fs::write(
+        input.path().join("references/msa.toml"),
+        "[[mechanics]]\nquantity = \"saturated_gap\"\nvalue = 0.5\ntext = \"within 50 %\"\nsource = \"test\"\n\n[[mechanics]]\nquantity = \"saturated_chi\"\nvalue = 1.0\ndirection = \"above\"\ntext = \"≥ 1\"\nsource = \"test\"\n",
+    )
+    .unwrap();
+    let text = "name = \"msa\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\nschedule = { pc_norm_max = 16, steps = 40 }\n[mechanics]\nlayers = 4\n";
+    let s = parse(text, input.path()).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    runner::run_study(&s, &opts(out.path(), 2)).unwrap();
+    let ds = out.path().join("msa");
+    let m = mech::mechanics(&ds).unwrap();
+    assert_eq!(m.len(), 1);
+    let c = &m[0];
+    assert_eq!((c.n_runs, c.n), (1, 1000.0));
+    // Brute force from the part file: saturated steps and one s_w bin.
+    let part = ds.join("mech_curves").join("part-c000-s0000.parquet");
+    let (sw, pcn, chi_m, chi_mu) = (
+        col(&part, "sw"),
+        col(&part, "pc_norm"),
+        col(&part, "chi_macro"),
+        col(&part, "chi_micro"),
+    );
+    let sat: Vec<usize> = (0..sw.len())
+        .filter(|&k| pcn[k] > 0.0 && sw[k] >= mech::SATURATED)
+        .collect();
+    assert!(sat.len() >= 3, "saturated steps {}", sat.len());
+    let mean = |v: &[f64], ks: &[usize]| ks.iter().map(|&k| v[k]).sum::<f64>() / ks.len() as f64;
+    assert!((c.sat_chi_micro.mean - mean(&chi_mu, &sat)).abs() < 1e-12);
+    assert!((c.sat_chi_macro.mean - mean(&chi_m, &sat)).abs() < 1e-12);
+    for b in &c.bins {
+        let ks: Vec<usize> = (0..sw.len())
+            .filter(|&k| pcn[k] > 0.0 && sw[k] >= b.sw_lo && (sw[k] < b.sw_hi || b.sw_hi >= 1.0))
+            .collect();
+        assert!(!ks.is_empty());
+        assert!(
+            (b.chi_micro.mean - mean(&chi_mu, &ks)).abs() < 1e-12,
+            "bin {}",
+            b.sw_lo
+        );
+        assert!((b.sw.mean - mean(&sw, &ks)).abs() < 1e-12);
+        // One run: no interval.
+        assert!(b.chi_micro.ci95.is_nan());
+    }
+    // Saturated χ^m of this state: 0.908 (tests/oedometer_yade.rs); in (0.8, 1).
+    assert!((0.8..1.0).contains(&c.sat_chi_micro.mean));
+    assert!(!c.local.is_empty());
+    // The report: mechanics section, claim verdicts, figures on disk.
+    let reports = tempfile::tempdir().unwrap();
+    let md = porestudy::report::build(&s, &ds, reports.path()).unwrap();
+    let md = std::fs::read_to_string(md).unwrap();
+    assert!(
+        md.contains("## Mechanics: oedometer drainage and Bishop's χ"),
+        "{md}"
+    );
+    let line = |q: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {q} |")))
+            .unwrap()
+            .to_string()
+    };
+    assert!(
+        line("SaturatedGap").ends_with("| hit |"),
+        "{}",
+        line("SaturatedGap")
+    );
+    assert!(
+        line("SaturatedChi").ends_with("| **miss** |"),
+        "{}",
+        line("SaturatedChi")
+    );
+    for f in [
+        "mech_eps11.svg",
+        "mech_chi_c000.svg",
+        "mech_gap.svg",
+        "mech_strain_stress.svg",
+        "mech_local_c000.svg",
+        "mech_saturated_chi.svg",
+    ] {
+        let p = reports.path().join("msa").join(f);
+        assert!(
+            std::fs::metadata(&p)
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{f}"
+        );
+        assert!(md.contains(f), "{f} not in the report");
+    }
+}

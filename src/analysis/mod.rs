@@ -2,9 +2,11 @@
 //! writes `data/<study>/analysis/<stage>.parquet`, which the figures read.
 //!
 //! Stages: `mean-curves`, `sigma-vs-n`, `bias-vs-n`, `layers`, `depth` (in mean-curves),
-//! `subsampling`, `clusters` (see the functions' docs).
+//! `subsampling`, `clusters` (see the functions' docs), and `bishop` for `[mechanics]` datasets
+//! ([`mech`]: χ^M, χ^m, strain, local χ).
 
 pub mod load;
+pub mod mech;
 pub mod stages;
 pub mod stats;
 

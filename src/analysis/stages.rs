@@ -147,6 +147,8 @@ pub struct Summary {
     /// (config, at_sw, quantity "porosity"|"saturation", α, lo, hi) for σ_sub = α/√N_sub.
     pub sub_alpha: Vec<(u64, f64, String, f64, f64, f64)>,
     pub clusters: Vec<ClusterStats>,
+    /// Stage `bishop` (`[mechanics]` datasets; empty otherwise).
+    pub mech: Vec<super::mech::MechConfig>,
     pub n_runs: usize,
     pub total_seconds: f64,
 }
@@ -893,6 +895,10 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
         ])?;
         load::write(&mut df, &out_dir.join("clusters.parquet"))?;
     }
+    let mech = super::mech::mechanics(dataset)?;
+    if !mech.is_empty() {
+        write_mech(&mech, &out_dir)?;
+    }
     let runs = load::runs(dataset)?;
     let total_seconds = load::table(dataset, "timings")?
         .map(|t| -> Result<f64, AnalysisError> {
@@ -917,6 +923,67 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
         subsampling,
         sub_alpha,
         clusters,
+        mech,
         total_seconds,
     })
+}
+
+/// `analysis/mech_steps.parquet` (config × step: mean and 95 % half-interval over runs) and
+/// `analysis/mech_bins.parquet` (config × s_w bin).
+fn write_mech(mech: &[super::mech::MechConfig], out_dir: &Path) -> Result<(), AnalysisError> {
+    use super::mech::Stat;
+    let flat = |f: &dyn Fn(&super::mech::MechConfig) -> Vec<f64>| -> Vec<f64> {
+        mech.iter().flat_map(f).collect()
+    };
+    let stat_cols = |name: &str, f: &dyn Fn(&super::mech::MechConfig) -> &Vec<Stat>| {
+        vec![
+            Column::new(
+                name.into(),
+                flat(&|c| f(c).iter().map(|s| s.mean).collect()),
+            ),
+            Column::new(
+                format!("{name}_ci95").into(),
+                flat(&|c| f(c).iter().map(|s| s.ci95).collect()),
+            ),
+        ]
+    };
+    let mut cols = vec![
+        Column::new(
+            "config_id".into(),
+            mech.iter()
+                .flat_map(|c| vec![c.config_id; c.pc_norm.len()])
+                .collect::<Vec<_>>(),
+        ),
+        Column::new("pc_norm".into(), flat(&|c| c.pc_norm.clone())),
+    ];
+    cols.extend(stat_cols("sw", &|c| &c.sw));
+    cols.extend(stat_cols("eps11", &|c| &c.eps11));
+    cols.extend(stat_cols("dsig_c11", &|c| &c.dsig_c));
+    cols.extend(stat_cols("chi_macro", &|c| &c.chi_macro));
+    cols.extend(stat_cols("chi_micro", &|c| &c.chi_micro));
+    load::write(&mut frame(cols)?, &out_dir.join("mech_steps.parquet"))?;
+    let bflat = |f: &dyn Fn(&super::mech::ChiBin) -> f64| -> Vec<f64> {
+        mech.iter().flat_map(|c| c.bins.iter().map(f)).collect()
+    };
+    let cols = vec![
+        Column::new(
+            "config_id".into(),
+            mech.iter()
+                .flat_map(|c| vec![c.config_id; c.bins.len()])
+                .collect::<Vec<_>>(),
+        ),
+        Column::new("sw_lo".into(), bflat(&|b| b.sw_lo)),
+        Column::new("sw_mean".into(), bflat(&|b| b.sw.mean)),
+        Column::new("runs".into(), bflat(&|b| b.sw.n as f64)),
+        Column::new("chi_macro".into(), bflat(&|b| b.chi_macro.mean)),
+        Column::new("chi_macro_ci95".into(), bflat(&|b| b.chi_macro.ci95)),
+        Column::new("chi_micro".into(), bflat(&|b| b.chi_micro.mean)),
+        Column::new("chi_micro_ci95".into(), bflat(&|b| b.chi_micro.ci95)),
+        Column::new("gap".into(), bflat(&|b| b.gap.mean)),
+        Column::new("gap_ci95".into(), bflat(&|b| b.gap.ci95)),
+        Column::new("above_sw".into(), bflat(&|b| b.above_sw.mean)),
+        Column::new("above_sw_ci95".into(), bflat(&|b| b.above_sw.ci95)),
+    ];
+    load::write(&mut frame(cols)?, &out_dir.join("mech_bins.parquet"))?;
+    Ok(())
 }

@@ -12,7 +12,19 @@ use serde::{Deserialize, Deserializer};
 
 /// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
 /// embedded quickstart and installed binaries carry them).
-pub const BUILTIN: [(&str, &str); 6] = [
+pub const BUILTIN: [(&str, &str); 9] = [
+    (
+        "bishop",
+        include_str!("../../studies/references/bishop.toml"),
+    ),
+    (
+        "bishop-large",
+        include_str!("../../studies/references/bishop-large.toml"),
+    ),
+    (
+        "bishop-loose",
+        include_str!("../../studies/references/bishop-loose.toml"),
+    ),
     (
         "quickstart",
         include_str!("../../studies/references/quickstart.toml"),
@@ -161,6 +173,9 @@ pub struct References {
     pub note: Option<String>,
     #[serde(default)]
     pub reference: Vec<Reference>,
+    /// Thesis claims about the mechanics (`[[mechanics]]`; report::mech).
+    #[serde(default)]
+    pub mechanics: Vec<super::mech::MechClaim>,
 }
 
 /// Parses a reference file (`what` names it in errors).

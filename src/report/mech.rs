@@ -1,0 +1,455 @@
+//! The mechanics part of a report (`[mechanics]` datasets; stage `analysis::mech`): figures
+//! 6.1, 6.3, 6.4, 6.7–6.9 and 7.14/7.16-style gaps, the per-configuration table, χ by s_w, and
+//! the thesis claims of `studies/references/<study>.toml` (`[[mechanics]]` rows) evaluated at
+//! every sample size of the dataset.
+
+use super::{Figure, ReportError};
+use crate::analysis::mech::{MechConfig, Stat};
+use crate::analysis::stages::Summary;
+use crate::figures::{self, Series};
+use serde::Deserialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What a mechanics claim measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MechQuantity {
+    /// Largest |(χ^M − χ^m)/χ^M| over the s_w bins with s_w ≥ `at` (default 0.2).
+    ChiGapMax,
+    /// Saturated-loading χ^m (thesis §6.2: Terzaghi, χ = 1).
+    SaturatedChi,
+    /// |(χ^M − χ^m)/χ^M| of the saturated loading.
+    SaturatedGap,
+    /// Fraction of the s_w bins in [`at`, 0.95) where both χ^M and χ^m lie above s_w.
+    ChiAboveSw,
+    /// Smallest R² of the per-run linear fits of contact stress against strain (fig. 6.4).
+    LinearR2,
+}
+
+/// One thesis claim about the mechanics (a `[[mechanics]]` row of the reference file).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MechClaim {
+    pub quantity: MechQuantity,
+    /// Trapping of the configurations it applies to ("with" | "without").
+    #[serde(default = "with")]
+    pub trapping: String,
+    /// Sample size at which the thesis states it (display only: every N is evaluated).
+    #[serde(default)]
+    pub n: Option<f64>,
+    /// Lower s_w bound of the bins considered.
+    #[serde(default)]
+    pub at: Option<f64>,
+    pub value: f64,
+    /// "below" (ours ≤ value is a hit), "above" (ours ≥ value) or "near" (report the difference).
+    #[serde(default = "below")]
+    pub direction: String,
+    pub text: String,
+    pub source: String,
+}
+
+fn with() -> String {
+    "with".into()
+}
+fn below() -> String {
+    "below".into()
+}
+
+fn pm(s: &Stat) -> String {
+    if !s.mean.is_finite() {
+        "–".into()
+    } else if s.ci95.is_finite() {
+        format!("{:.3} ± {:.3}", s.mean, s.ci95)
+    } else {
+        format!("{:.3}", s.mean)
+    }
+}
+
+/// Our value of a claim for one configuration, and its text.
+fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>) -> (f64, String) {
+    match q {
+        MechQuantity::ChiGapMax => {
+            let lo = at.unwrap_or(0.2);
+            // Only bins reached by at least half of the runs (a rule set after seeing the first
+            // bishop data, where 3 of 19 runs made the worst bin; the report says so).
+            let worst = c
+                .bins
+                .iter()
+                .filter(|b| {
+                    b.sw_lo >= lo - 1e-12 && b.gap.mean.is_finite() && 2 * b.sw.n >= c.n_runs
+                })
+                .max_by(|a, b| a.gap.mean.abs().total_cmp(&b.gap.mean.abs()));
+            match worst {
+                Some(b) => (
+                    b.gap.mean.abs(),
+                    format!(
+                        "{:.3} (bin s_w {:.2}–{:.2}: {})",
+                        b.gap.mean.abs(),
+                        b.sw_lo,
+                        b.sw_hi,
+                        pm(&b.gap)
+                    ),
+                ),
+                None => (f64::NAN, "no bin".into()),
+            }
+        }
+        MechQuantity::SaturatedChi => (
+            c.sat_chi_micro.mean,
+            format!(
+                "χ^m {} (χ^M {})",
+                pm(&c.sat_chi_micro),
+                pm(&c.sat_chi_macro)
+            ),
+        ),
+        MechQuantity::SaturatedGap => (c.sat_gap.mean.abs(), pm(&c.sat_gap)),
+        MechQuantity::ChiAboveSw => {
+            let lo = at.unwrap_or(0.05);
+            let bins: Vec<_> = c
+                .bins
+                .iter()
+                .filter(|b| b.sw_lo >= lo - 1e-12 && b.sw_hi <= 0.95 + 1e-12)
+                .collect();
+            let above = bins
+                .iter()
+                .filter(|b| b.chi_macro.mean > b.sw.mean && b.chi_micro.mean > b.sw.mean)
+                .count();
+            if bins.is_empty() {
+                (f64::NAN, "no bin".into())
+            } else {
+                (
+                    above as f64 / bins.len() as f64,
+                    format!("{above} of {} bins", bins.len()),
+                )
+            }
+        }
+        MechQuantity::LinearR2 => (c.r2_min, format!("min {:.4}, mean {}", c.r2_min, pm(&c.r2))),
+    }
+}
+
+/// The mechanics section of the report (empty without mechanics).
+pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
+    let mut m = String::new();
+    if s.mech.is_empty() {
+        return m;
+    }
+    let _ = writeln!(m, "## Mechanics: oedometer drainage and Bishop's χ\n");
+    let _ = writeln!(
+        m,
+        "Each run drains its consolidated DEM state under oedometer conditions (lateral walls and \
+         bottom fixed, top wall at the consolidation stress) with the fluid forces applied after \
+         every step, one-way coupled on the frozen network (thesis §4.1.2). χ^M = (E·ε11 − \
+         σ^net_11)/p^c (eq. 6.4) with the oedometric modulus E measured on the same state by a \
+         1 % top-stress increment before drainage; χ^m = (σ^c_11 − σ^net_11)/p^c (eq. 6.7) with \
+         σ^c the Love–Weber contact stress over the box volume (eqs. 6.5–6.6); σ^net_11 = 0 (p_n \
+         = 0). Intervals are 95 % Student t over runs; a bin's value for one run is the mean of its \
+         steps in the bin; relative gaps are per run, then averaged. The largest gap of a claim \
+         is taken over the bins that at least half of the runs reach (a rule set after seeing \
+         the first data, where the worst bin held 3 of 19 runs).\n"
+    );
+    if !claims.is_empty() {
+        let _ = writeln!(m, "### Thesis claims, evaluated at every N of this study\n");
+        let _ = writeln!(
+            m,
+            "| claim | thesis | source | config | N | trapping | ours | verdict |"
+        );
+        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+        for cl in claims {
+            let cs: Vec<&MechConfig> = s
+                .mech
+                .iter()
+                .filter(|c| c.trapping == cl.trapping)
+                .collect();
+            if cs.is_empty() {
+                let _ = writeln!(
+                    m,
+                    "| {:?} | {} | {} | – | – | {} | not measured (no {}-trap configuration) | – |",
+                    cl.quantity, cl.text, cl.source, cl.trapping, cl.trapping
+                );
+            }
+            for c in cs {
+                let (v, text) = measure(c, cl.quantity, cl.at);
+                let verdict = if !v.is_finite() {
+                    "not measurable".to_string()
+                } else {
+                    match cl.direction.as_str() {
+                        "above" if v >= cl.value => "hit".into(),
+                        "above" => "**miss**".into(),
+                        "near" => format!("{:+.3}", v - cl.value),
+                        _ if v <= cl.value => "hit".into(),
+                        _ => "**miss**".into(),
+                    }
+                };
+                let _ = writeln!(
+                    m,
+                    "| {:?} | {}{} | {} | c{:03} | {:.0} | {} | {} | {} |",
+                    cl.quantity,
+                    cl.text,
+                    cl.n.map(|n| format!(" (N = {n:.0})")).unwrap_or_default(),
+                    cl.source,
+                    c.config_id,
+                    c.n,
+                    c.trapping,
+                    text.replace('|', "\\|"),
+                    verdict
+                );
+            }
+        }
+        let _ = writeln!(m);
+    }
+    let _ = writeln!(m, "### Configurations (mechanics)\n");
+    let _ = writeln!(
+        m,
+        "| config | N | trapping | runs | solver | E_oed (MPa) | box porosity | Z | Z_m | rattlers | saturated χ^M | saturated χ^m | saturated (χ^M − χ^m)/χ^M | R² strain–stress (min) | steps unseated |"
+    );
+    let _ = writeln!(
+        m,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for c in &s.mech {
+        let mpa = Stat {
+            mean: c.e_oed.mean / 1e6,
+            ci95: c.e_oed.ci95 / 1e6,
+            n: c.e_oed.n,
+        };
+        let _ = writeln!(
+            m,
+            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} |",
+            c.config_id,
+            c.n,
+            c.trapping,
+            c.n_runs,
+            c.solver,
+            pm(&mpa),
+            pm(&c.porosity),
+            pm(&c.z),
+            pm(&c.z_mechanical),
+            pm(&c.rattlers),
+            pm(&c.sat_chi_macro),
+            pm(&c.sat_chi_micro),
+            pm(&c.sat_gap),
+            c.r2_min,
+            c.steps_unseated
+        );
+    }
+    let _ = writeln!(m, "\n### χ by saturation\n");
+    let _ = writeln!(
+        m,
+        "Bins of width {:.2} in s_w; runs = runs with a step in the bin.\n",
+        crate::analysis::mech::SW_BIN
+    );
+    let _ = writeln!(
+        m,
+        "| config | N | trapping | s_w bin | runs | s_w | χ^M | χ^m | (χ^M − χ^m)/χ^M | (χ^M − s_w)/χ^M |"
+    );
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|");
+    for c in &s.mech {
+        for b in c.bins.iter().rev() {
+            let _ = writeln!(
+                m,
+                "| c{:03} | {:.0} | {} | {:.2}–{:.2} | {} | {:.3} | {} | {} | {} | {} |",
+                c.config_id,
+                c.n,
+                c.trapping,
+                b.sw_lo,
+                b.sw_hi,
+                b.sw.n,
+                b.sw.mean,
+                pm(&b.chi_macro),
+                pm(&b.chi_micro),
+                pm(&b.gap),
+                pm(&b.above_sw)
+            );
+        }
+    }
+    let _ = writeln!(m, "\n### Figures (mechanics)\n");
+    for f in figs {
+        let _ = writeln!(m, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
+    }
+    m
+}
+
+fn label(c: &MechConfig) -> String {
+    format!("N = {:.0}, {}-trap", c.n, c.trapping)
+}
+
+/// The mechanics figures.
+pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
+    let mut figs = Vec::new();
+    if s.mech.is_empty() {
+        return Ok(figs);
+    }
+    let mut push = |file: &str, caption: String| {
+        figs.push(Figure {
+            file: file.into(),
+            caption,
+        })
+    };
+    let mean_pts = |x: &[f64], y: &[Stat]| -> (Vec<(f64, f64)>, Vec<f64>) {
+        (
+            x.iter().zip(y).map(|(a, b)| (*a, b.mean)).collect(),
+            y.iter().map(|b| b.ci95).collect(),
+        )
+    };
+    // Fig. 6.1: ε11 against p̄c.
+    let series: Vec<Series> = s
+        .mech
+        .iter()
+        .map(|c| {
+            let (p, _) = mean_pts(&c.pc_norm, &c.eps11);
+            Series::line(label(c), p)
+        })
+        .collect();
+    figures::line_chart(
+        &dir.join("mech_eps11.svg"),
+        "One-dimensional strain during drainage (mean over runs)",
+        "normalised capillary pressure p̄c = pc·D̄/γ (–)",
+        "ε11 = −Δh/h0 (compression > 0)",
+        None,
+        &series,
+    )?;
+    push("mech_eps11.svg", "Mean ε11 against p̄c per configuration (cf. thesis figs. 4.8, 6.1: the sample shrinks, then swells after breakthrough).".into());
+    // Fig. 6.3 per configuration: χ^M and χ^m against s_w, with χ = s_w.
+    for c in &s.mech {
+        let f = format!("mech_chi_c{:03}.svg", c.config_id);
+        let bx = |g: &dyn Fn(&crate::analysis::mech::ChiBin) -> &Stat| -> Series {
+            let mut se = Series::line("", c.bins.iter().map(|b| (b.sw.mean, g(b).mean)).collect());
+            se.err = Some(c.bins.iter().map(|b| g(b).ci95).collect());
+            se
+        };
+        let mut a = bx(&|b| &b.chi_macro);
+        a.label = "χ^M (eq. 6.4)".into();
+        let mut b = bx(&|b| &b.chi_micro);
+        b.label = "χ^m (eq. 6.7)".into();
+        b.dashed = true;
+        let line = Series::line("χ = s_w", vec![(0.0, 0.0), (1.0, 1.0)]);
+        figures::line_chart(
+            &dir.join(&f),
+            &format!("Bishop's χ, {}", label(c)),
+            "wetting saturation s_w (–)",
+            "χ (–)",
+            Some((-0.05, 1.1)),
+            &[a, b, line],
+        )?;
+        push(&f, format!("χ^M and χ^m against s_w (bins of {:.2}, 95 % intervals over {} runs) with the χ = s_w line (cf. thesis fig. 6.3), c{:03}.", crate::analysis::mech::SW_BIN, c.n_runs, c.config_id));
+    }
+    // Figs. 7.14/7.16: relative gaps against s_w.
+    let mut series = Vec::new();
+    for c in &s.mech {
+        let mut g = Series::line(
+            format!("(χ^M − χ^m)/χ^M, {}", label(c)),
+            c.bins.iter().map(|b| (b.sw.mean, b.gap.mean)).collect(),
+        );
+        g.err = Some(c.bins.iter().map(|b| b.gap.ci95).collect());
+        series.push(g);
+    }
+    for c in &s.mech {
+        let mut g = Series::line(
+            format!("(χ^M − s_w)/χ^M, {}", label(c)),
+            c.bins
+                .iter()
+                .map(|b| (b.sw.mean, b.above_sw.mean))
+                .collect(),
+        );
+        g.dashed = true;
+        series.push(g);
+    }
+    figures::line_chart(
+        &dir.join("mech_gap.svg"),
+        "Relative differences of χ",
+        "wetting saturation s_w (–)",
+        "relative difference (–)",
+        Some((-0.3, 1.0)),
+        &series,
+    )?;
+    push("mech_gap.svg", "(χ^M − χ^m)/χ^M (solid, 95 % intervals) and (χ^M − s_w)/χ^M (dashed) against s_w (cf. thesis figs. 7.14, 7.16).".into());
+    // Fig. 6.4: contact stress against strain.
+    let series: Vec<Series> = s
+        .mech
+        .iter()
+        .map(|c| {
+            Series::line(
+                label(c),
+                c.eps11
+                    .iter()
+                    .zip(&c.dsig_c)
+                    .map(|(e, d)| (e.mean, d.mean / 1e3))
+                    .collect(),
+            )
+        })
+        .collect();
+    figures::line_chart(
+        &dir.join("mech_strain_stress.svg"),
+        "Contact stress against strain (mean over runs)",
+        "ε11 (–)",
+        "−Δσ^c_11 (kPa)",
+        None,
+        &series,
+    )?;
+    push("mech_strain_stress.svg", "Change of the Love–Weber contact stress against ε11 along the drainage (cf. thesis fig. 6.4; the report's table gives the R² of the per-run linear fits).".into());
+    // Figs. 6.7–6.9: local χ against local s_w.
+    for c in &s.mech {
+        if c.local.is_empty() {
+            continue;
+        }
+        let f = format!("mech_local_c{:03}.svg", c.config_id);
+        let mut a = Series::line(
+            "eq. 6.8 (imposed p^c)",
+            c.local.iter().map(|b| (b.sw.mean, b.chi_pc.mean)).collect(),
+        );
+        a.err = Some(c.local.iter().map(|b| b.chi_pc.ci95).collect());
+        let mut b = Series::line(
+            "eq. 6.9 (local p^c)",
+            c.local
+                .iter()
+                .map(|b| (b.sw.mean, b.chi_pc_local.mean))
+                .collect(),
+        );
+        b.err = Some(c.local.iter().map(|b| b.chi_pc_local.ci95).collect());
+        b.dashed = true;
+        let line = Series::line("χ = s_w", vec![(0.0, 0.0), (1.0, 1.0)]);
+        figures::line_chart(
+            &dir.join(&f),
+            &format!("Local χ of the layers, {}", label(c)),
+            "local wetting saturation s_w of the layer (–)",
+            "local χ (–)",
+            None,
+            &[a, b, line],
+        )?;
+        push(&f, format!("Local χ of the layers against their saturation, with the imposed p^c (eq. 6.8) and with the local p^c of trapped clusters (eq. 6.9); bins of {:.2}, 95 % intervals over runs (cf. thesis figs. 6.7–6.9), c{:03}.", crate::analysis::mech::SW_BIN, c.config_id));
+    }
+    // Saturated χ against N (approach to Terzaghi's 1).
+    let mut traps: Vec<String> = s.mech.iter().map(|c| c.trapping.clone()).collect();
+    traps.sort();
+    traps.dedup();
+    let mut series = Vec::new();
+    for t in &traps {
+        let mut cs: Vec<&MechConfig> = s.mech.iter().filter(|c| &c.trapping == t).collect();
+        cs.sort_by(|a, b| a.n.total_cmp(&b.n));
+        for (name, g) in [
+            (
+                "χ^M",
+                &(|c: &MechConfig| c.sat_chi_macro) as &dyn Fn(&MechConfig) -> Stat,
+            ),
+            ("χ^m", &|c: &MechConfig| c.sat_chi_micro),
+        ] {
+            let mut se = Series::line(
+                format!("saturated {name}, {t}-trap"),
+                cs.iter().map(|c| (c.n.log10(), g(c).mean)).collect(),
+            );
+            se.err = Some(cs.iter().map(|c| g(c).ci95).collect());
+            se.markers = cs.len() < 2;
+            series.push(se);
+        }
+    }
+    figures::line_chart(
+        &dir.join("mech_saturated_chi.svg"),
+        "Saturated loading: χ against sample size",
+        "log10 N (–)",
+        "χ before the first invasion (–)",
+        None,
+        &series,
+    )?;
+    push("mech_saturated_chi.svg", "χ^M and χ^m of the saturated loading (steps before the first invasion) against the sample size; Terzaghi's principle gives 1 (thesis §6.2).".into());
+    Ok(figs)
+}
