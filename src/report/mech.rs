@@ -25,6 +25,9 @@ pub enum MechQuantity {
     ChiAboveSw,
     /// Smallest R² of the per-run linear fits of contact stress against strain (fig. 6.4).
     LinearR2,
+    /// Swelling after the peak of the mean ε11: (max ε11 − final ε11)/max ε11 (figs. 4.8, 6.1:
+    /// "the sample first shrinks, then swells").
+    Swelling,
 }
 
 /// One thesis claim about the mechanics (a `[[mechanics]]` row of the reference file).
@@ -121,6 +124,33 @@ fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>) -> (f64, String) {
                     above as f64 / bins.len() as f64,
                     format!("{above} of {} bins", bins.len()),
                 )
+            }
+        }
+        MechQuantity::Swelling => {
+            let e: Vec<f64> = c.eps11.iter().map(|s| s.mean).collect();
+            let (k, max) =
+                e.iter()
+                    .copied()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |a, (k, v)| if v > a.1 { (k, v) } else { a },
+                    );
+            let last = e.last().copied().unwrap_or(f64::NAN);
+            if max > 0.0 {
+                let pk = c.pc_norm.get(k).copied().unwrap_or(f64::NAN);
+                (
+                    (max - last) / max,
+                    format!(
+                        "{:.3} (peak ε11 {:.3e} at p̄c {:.2}, final {:.3e})",
+                        (max - last) / max,
+                        max,
+                        pk,
+                        last
+                    ),
+                )
+            } else {
+                (f64::NAN, "no compression".into())
             }
         }
         MechQuantity::LinearR2 => (c.r2_min, format!("min {:.4}, mean {}", c.r2_min, pm(&c.r2))),
