@@ -314,3 +314,38 @@ fn bishop_stage_and_report_of_a_mechanics_dataset() {
         assert!(md.contains(f), "{f} not in the report");
     }
 }
+
+/// Per-particle σ* (eq. 6.5) with power-cell volumes on YADE's consolidated state: the cells
+/// tile the wall box, and Σ_p V_p σ*_p is the Love–Weber moment (eq. 6.6) of the sample.
+#[test]
+fn particle_stresses_average_to_the_love_weber_stress() {
+    use porestudy::mechanics::dem::stress::{contact_moment, particle_stresses};
+    use porestudy::mechanics::oedometer;
+    let st = yade_oedometer_state();
+    let p = oedometer::packing_of(&st);
+    let net = porestudy::network::build(&p, &Default::default()).unwrap();
+    let v = porestudy::network::power_cells::power_cell_volumes(&net, &p);
+    let b = p.bbox.size();
+    let box_v = b[0] * b[1] * b[2];
+    let tot: f64 = v.iter().sum();
+    assert!(
+        (tot - box_v).abs() < 1e-9 * box_v,
+        "Σ V_p {tot} vs box {box_v}"
+    );
+    assert!(v.iter().all(|x| *x > 0.0), "every sphere has a cell");
+    let sig = particle_stresses(st.contacts.iter(), &st.spheres, &v);
+    let mut sum = nalgebra::Matrix3::zeros();
+    for (s, vp) in sig.iter().zip(&v) {
+        sum += s * *vp;
+    }
+    let m = contact_moment(st.contacts.iter(), &st.spheres);
+    let err = (sum - m).abs().max();
+    assert!(
+        err < 1e-10 * m.abs().max(),
+        "Σ V σ* − moment: {err} of {}",
+        m.abs().max()
+    );
+    // The confined state is compressive in yy for the mean particle: σ*_yy < 0 on average.
+    let mean_yy = sig.iter().map(|s| s[(1, 1)]).sum::<f64>() / sig.len() as f64;
+    assert!(mean_yy < 0.0, "mean σ*_yy {mean_yy}");
+}

@@ -100,16 +100,22 @@ fn run_full(solver: MechSolver) -> (Vec<f64>, OedometerRun, PoreNetwork, Events)
 }
 
 /// The layer stresses add up to the whole-sample one: Σ_i Δσ_i·V_i = Δσ^c_11·V (every sphere
-/// centre is in one layer), to rounding: 1e-13 of the reference moment σ^c_0·V (the sample's
+/// centre is in one layer; V_i the layer's power-cell volume), to rounding: 1e-13 of the reference moment σ^c_0·V (the sample's
 /// Δσ is a difference of two ~1e8 N·m sums) plus 1e-9 of the largest term.
 fn check_layers_add_up(r: &OedometerRun) {
     for m in &r.steps {
-        let sum: f64 = m.layer_dsig_yy.iter().map(|d| d * r.layers.volume).sum();
+        let sum: f64 = m
+            .layer_dsig_yy
+            .iter()
+            .zip(&r.layers.volumes)
+            .map(|(d, v)| d * v)
+            .sum();
         let whole = (m.sigma_c[(1, 1)] - r.sigma_c0[(1, 1)]) * r.volume;
         let scale = m
             .layer_dsig_yy
             .iter()
-            .map(|d| (d * r.layers.volume).abs())
+            .zip(&r.layers.volumes)
+            .map(|(d, v)| (d * v).abs())
             .fold(whole.abs(), f64::max);
         let rounding = 1e-13 * (r.sigma_c0[(1, 1)] * r.volume).abs();
         assert!(
@@ -124,6 +130,14 @@ fn check_layers_add_up(r: &OedometerRun) {
 fn quasi_static_run_matches_yade_and_the_identities() {
     let y = Yade::read();
     let (sw, r, net, ev) = run_full(MechSolver::QuasiStatic);
+    // The layers' power-cell volumes (V_σ*, eq. 6.5) tile the network box.
+    let b = net.bbox.size();
+    let tot: f64 = r.layers.volumes.iter().sum();
+    assert!(
+        (tot - b[0] * b[1] * b[2]).abs() < 1e-9 * b[0] * b[1] * b[2],
+        "Σ layer cell volumes {tot} vs box {}",
+        b[0] * b[1] * b[2]
+    );
     assert_eq!(r.steps.len(), 150);
     check_layers_add_up(&r);
     // Local χ (eqs. 6.8–6.9): the local pc never exceeds the imposed one (trapped clusters keep

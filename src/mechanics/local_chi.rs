@@ -39,7 +39,7 @@ pub fn local_chi(
     events: &Events,
     run: &OedometerRun,
 ) -> Result<LocalChi, OedometerError> {
-    let grid = run.layers;
+    let grid = &run.layers;
     let lay = observe::layers(
         network,
         events,

@@ -148,8 +148,8 @@ pub struct MechStep {
     pub unseated: usize,
     /// Total fluid force on the spheres (N).
     pub fluid_sum: V3,
-    /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / V_layer (Pa, tension
-    /// positive; S_p = Σ_c f ⊗ (x_c − x_p), eq. 6.5 with the layer slab as V_σ*).
+    /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / Σ_{p in layer} V_p (Pa,
+    /// tension positive; S_p = Σ_c f ⊗ (x_c − x_p), eq. 6.5, V_p the power-cell volume).
     pub layer_dsig_yy: Vec<f64>,
 }
 
@@ -166,32 +166,38 @@ pub struct OedometerRun {
     pub volume: f64,
     /// Reference Love–Weber stress (Pa, tension positive).
     pub sigma_c0: Matrix3<f64>,
-    /// The layers of `MechStep::layer_dsig_yy`: lower bound y0, thickness dy, slab volume.
+    /// The layers of `MechStep::layer_dsig_yy`: lower bound y0, thickness dy, cell volumes.
     pub layers: LayerGrid,
     pub steps: Vec<MechStep>,
 }
 
 /// Equal layers along y over [y0, y0 + n·dy) (the network's box, as `observe::layers`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LayerGrid {
     pub n: usize,
     pub y0: f64,
     pub dy: f64,
-    /// Slab volume Lx·Lz·dy with Lx, Lz of the reference wall box.
-    pub volume: f64,
+    /// V_σ* of each layer (eq. 6.5): Σ of the power-cell volumes of the spheres whose centre is
+    /// in the layer (`network::power_cells`; the layers' volumes add up to the network box).
+    pub volumes: Vec<f64>,
 }
 
 impl LayerGrid {
     fn new(network: &PoreNetwork, state: &DemState, n: usize) -> Self {
         let y0 = network.bbox.min[Y];
         let dy = (network.bbox.max[Y] - y0) / n as f64;
-        let b = state.box_size();
-        LayerGrid {
+        let mut g = LayerGrid {
             n,
             y0,
             dy,
-            volume: b[0] * b[2] * dy,
+            volumes: vec![0.0; n],
+        };
+        let cells = crate::network::power_cells::power_cell_volumes(network, &packing_of(state));
+        for (v, x) in cells.iter().zip(&state.spheres.pos) {
+            let k = g.of(x.y);
+            g.volumes[k] += v;
         }
+        g
     }
     /// Layer of a height (clamped to the first and last layer).
     pub fn of(&self, y: f64) -> usize {
@@ -202,13 +208,17 @@ impl LayerGrid {
             (f as usize).min(self.n - 1)
         }
     }
-    /// Σ per layer of per-sphere yy moments, over the slab volume.
+    /// Σ per layer of per-sphere yy moments over the layer's power-cell volume (eq. 6.5–6.6:
+    /// the volume-weighted mean of σ*_yy of the layer's spheres).
     fn stress(&self, moment_yy: &[f64], pos: &[V3]) -> Vec<f64> {
         let mut out = vec![0.0; self.n];
         for (m, x) in moment_yy.iter().zip(pos) {
             out[self.of(x.y)] += m;
         }
-        out.iter().map(|m| m / self.volume).collect()
+        out.iter()
+            .zip(&self.volumes)
+            .map(|(m, v)| if *v > 0.0 { m / v } else { f64::NAN })
+            .collect()
     }
 }
 

@@ -34,6 +34,7 @@ pub mod facet;
 pub mod hygiene;
 pub mod msp;
 pub mod orient;
+pub mod power_cells;
 mod summary;
 mod validate;
 pub(crate) mod vec3;

@@ -24,6 +24,37 @@ pub fn contact_moment<'a>(
     s
 }
 
+/// Per-particle stress σ*_p = S_p / V_p (thesis eq. 6.5) with S_p = Σ_{c∈p} f_{c→p} ⊗ (x_c − x_p)
+/// and V_p the particle's volume share, e.g. its power-cell volume
+/// (`network::power_cells::power_cell_volumes`, which tile the box so that Σ_p V_p σ*_p is the
+/// Love–Weber moment, eq. 6.6). A sphere with V_p = 0 (hidden: no power cell) gets NaN.
+pub fn particle_stresses<'a>(
+    contacts: impl Iterator<Item = &'a Contact>,
+    sp: &Spheres,
+    volumes: &[f64],
+) -> Vec<Matrix3<f64>> {
+    let mut s = vec![Matrix3::zeros(); sp.len()];
+    for c in contacts {
+        let f2 = c.fn_ + c.fs;
+        let k2 = c.id2 as usize - N_WALLS;
+        s[k2] += f2 * (c.point - sp.pos[k2]).transpose();
+        if c.id1 as usize >= N_WALLS {
+            let k1 = c.id1 as usize - N_WALLS;
+            s[k1] -= f2 * (c.point - sp.pos[k1]).transpose();
+        }
+    }
+    s.iter()
+        .zip(volumes)
+        .map(|(m, v)| {
+            if *v > 0.0 {
+                m / *v
+            } else {
+                Matrix3::from_element(f64::NAN)
+            }
+        })
+        .collect()
+}
+
 /// Love–Weber stress (1/V) Σ_p S_p (tension > 0); pass V = box volume (decision D8).
 pub fn love_weber<'a>(
     contacts: impl Iterator<Item = &'a Contact>,
