@@ -20,6 +20,7 @@
 //! Run: `cargo bench --no-default-features --bench pendular` (lookups on one thread; the table
 //! build uses all rayon threads).
 
+use porestudy::pendular::bank::BridgeBank;
 use porestudy::pendular::table::{BridgeTables, ForceCurve, TableSpec};
 use porestudy::pendular::{solve_pc, solve_volume, Pair};
 use rand::{Rng, SeedableRng};
@@ -78,26 +79,27 @@ fn setup(t: &BridgeTables, pc: f64) -> Pairs {
     p
 }
 
-/// CPU time of this thread (s), from /proc/thread-self/stat (Linux; NaN elsewhere).
+/// CPU time of this thread (s): run time in ns from /proc/thread-self/schedstat (Linux; NaN
+/// elsewhere).
 fn thread_cpu() -> f64 {
-    cpu("/proc/thread-self/stat")
+    schedstat("/proc/thread-self/schedstat")
 }
 
-/// CPU time (utime + stime, s) from a /proc stat file.
-fn cpu(path: &str) -> f64 {
-    let Ok(stat) = std::fs::read_to_string(path) else {
+/// CPU time of the whole process (s): Σ over its threads of /proc/self/task/*/schedstat.
+fn process_cpu() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
         return f64::NAN;
     };
-    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
-        return f64::NAN;
-    };
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| {
-        f.get(i)
-            .and_then(|x| x.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
-    (tick(11) + tick(12)) / 100.0
+    dir.filter_map(|e| e.ok())
+        .map(|e| schedstat(&format!("{}/schedstat", e.path().display())))
+        .sum()
+}
+
+fn schedstat(path: &str) -> f64 {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
 }
 
 /// (best wall time, mean thread CPU time, last result).
@@ -115,14 +117,14 @@ fn best_of(mut f: impl FnMut() -> f64) -> (f64, f64, f64) {
 
 fn main() {
     let t0 = Instant::now();
-    let c0 = cpu("/proc/self/stat");
+    let c0 = process_cpu();
     let t = BridgeTables::build(TableSpec::default()).expect("tables");
     println!(
         "table build (θ = 0, r ≤ 3, default grid, {} threads): {:.1} s wall ({:.1} s CPU, all \
          threads)",
         rayon::current_num_threads(),
         t0.elapsed().as_secs_f64(),
-        cpu("/proc/self/stat") - c0
+        process_cpu() - c0
     );
     let pc = 10.0 * GAMMA / (2.0 * R_MEAN); // p̄c = 10
     let p = setup(&t, pc);
@@ -177,6 +179,60 @@ fn main() {
             s_build * 1e3,
             c_build * 1e3
         );
+    }
+    // Pools kept alive: a dropped pool's exiting threads would leave the CPU sum.
+    let pools: Vec<rayon::ThreadPool> = [1, 2]
+        .iter()
+        .map(|&n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .expect("pool")
+        })
+        .collect();
+    // The bank (src/pendular/bank.rs): the same curves stored contiguously in f32; a step on a
+    // fresh copy of the bank each repeat (the first step ruptures and removes some bridges).
+    for mode in ["volume", "pc"] {
+        let mut bank = BridgeBank::new();
+        for k in 0..N_PAIRS {
+            let (i, j) = p.ij[k];
+            let c = if mode == "volume" {
+                t.volume_curve(p.rad[i], p.rad[j], p.vol[k], GAMMA)
+            } else {
+                t.pc_curve(p.rad[i], p.rad[j], pc, GAMMA)
+            }
+            .expect("in table");
+            bank.push(i, j, p.offset[k], p.vol[k], &c).expect("push");
+        }
+        for (threads, pool) in [1, 2].into_iter().zip(&pools) {
+            let (mut best, mut cpu_sum) = (f64::INFINITY, 0.0);
+            let mut rep = None;
+            for _ in 0..REPEAT {
+                let mut b = bank.clone();
+                let (t0, c0) = (Instant::now(), process_cpu());
+                let r = pool.install(|| {
+                    for f in force.iter_mut() {
+                        *f = [0.0; 3];
+                    }
+                    b.step(&p.pos, &mut force).expect("step")
+                });
+                best = best.min(t0.elapsed().as_secs_f64());
+                cpu_sum += process_cpu() - c0;
+                black_box(&force);
+                rep = Some(r);
+            }
+            let r = rep.expect("repeats");
+            println!(
+                "DEM step, {mode:>6} mode, bank (f32), {threads} thread(s): {N_PAIRS} pairs in \
+                 {:.2} ms wall / {:.2} ms CPU all threads ({:.0} ns/pair CPU), {} alive, {} \
+                 ruptured",
+                best * 1e3,
+                cpu_sum / REPEAT as f64 * 1e3,
+                cpu_sum / REPEAT as f64 * 1e9 / N_PAIRS as f64,
+                r.alive,
+                r.ruptured
+            );
+        }
     }
     for mode in ["volume", "pc"] {
         let (s, c, sum) = best_of(|| {

@@ -8,11 +8,13 @@
 //! - [`bridge`]: the physical-unit API ([`solve_pc`], [`solve_volume`]).
 //! - [`closed_form`]: Willett et al. (2000) and Lian et al. (1993) approximations (checks).
 //! - [`table`]: cached interpolation tables built by the same solver, for the DEM loop.
+//! - [`bank`]: the curves of many bridges stored contiguously; the per-DEM-step update.
 //! - [`cycle`]: bridge life cycle on the drainage events of a static packing (Fun+Pen without
 //!   the DEM): per-step bridge table, pendular saturation.
 //!
 //! Decisions (research/pendular.md §8): D1 overlap is clamped to D = 0; D4 constant-volume
 //! rupture is the exact first maximum of D along the branch (not a table limit).
+pub mod bank;
 pub mod bridge;
 pub mod closed_form;
 pub mod cycle;

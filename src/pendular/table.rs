@@ -5,7 +5,8 @@
 //! - imposed pressure: (ρ, asinh u, τ) with ρ = √(ln r), u = pc·R_s/γ ∈ [0, u_max];
 //! - constant volume: (ρ, ln V*, τ) with V* = V/R_s³ ∈ [V_min, V_max];
 //! - τ = √(1 − D/D_rupt) ∈ [0, 1] (τ = 1 contact, τ = 0 rupture), tabulated at nodes
-//!   τ = sin(πσ/2), σ uniform (see `node_tau`). D_rupt is its own 2-D table,
+//!   uniform in σ ≈ (2/π)·asin τ (an arcsine-free polynomial form, see `tau_coord`; nodes
+//!   τ = sin(πσ/2) before session 6). D_rupt is its own 2-D table,
 //!   so rupture is the explicit test D > D_rupt and no cell straddles it (unlike YADE's
 //!   "blend to zero", §3.1). Both branches end in a fold, where every quantity varies like
 //!   √(D_rupt − D): smooth in τ, singular in D.
@@ -18,6 +19,7 @@
 use super::pc_mode;
 use super::volume_mode::Branch;
 use rayon::prelude::*;
+use std::f64::consts::{FRAC_2_PI, FRAC_PI_2, FRAC_PI_4};
 use thiserror::Error;
 
 /// Grid of the tables.
@@ -92,10 +94,10 @@ pub struct TableBridge {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Axis {
+pub(crate) struct Axis {
     lo: f64,
     step: f64,
-    n: usize,
+    pub(crate) n: usize,
 }
 
 impl Axis {
@@ -111,13 +113,16 @@ impl Axis {
     }
     /// First of the 4 nodes and the cubic Lagrange weights at x (None outside the axis).
     #[inline]
-    fn weights(&self, x: f64) -> Option<(usize, [f64; 4])> {
+    pub(crate) fn weights(&self, x: f64) -> Option<(usize, [f64; 4])> {
         let t = (x - self.lo) / self.step;
         let top = (self.n - 1) as f64;
         if !(t >= -1e-12 && t <= top + 1e-12) {
             return None;
         }
-        let i0 = (t.floor() as isize - 1).clamp(0, self.n as isize - 4) as usize;
+        // t > −1e-12 here, so truncation is the floor wherever it matters (t ∈ (−1e-12, 0)
+        // clamps to node 0 either way); `as` is one instruction, `floor` a libm call on the
+        // baseline x86-64 target.
+        let i0 = (t as isize - 1).clamp(0, self.n as isize - 4) as usize;
         let z = t - i0 as f64; // nodes at 0, 1, 2, 3
         let (a, b, c, d) = (z, z - 1.0, z - 2.0, z - 3.0);
         Some((
@@ -139,15 +144,16 @@ pub const MAX_TAU: usize = 48;
 
 /// The force of one bridge as a function of its gap at fixed (R1, R2, V) or (R1, R2, pc): the
 /// table contracted over the radius-ratio and volume/pressure axes once (at bridge creation,
-/// or when the reservoir pc changes), so that a DEM step costs one square root, one arcsine,
+/// or when the reservoir pc changes), so that a DEM step costs two square roots, one division,
 /// a 4-point cubic and one exponential per bridge. Identical (to rounding) to the full lookup.
+/// Many bridges: [`super::bank::BridgeBank`] stores the same curves contiguously in f32.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceCurve {
     /// Rupture distance (m).
     pub rupture_distance: f64,
-    f_scale: f64,
-    sigma: Axis,
-    ln_f: [f64; MAX_TAU],
+    pub(crate) f_scale: f64,
+    pub(crate) sigma: Axis,
+    pub(crate) ln_f: [f64; MAX_TAU],
 }
 
 impl ForceCurve {
@@ -238,19 +244,53 @@ fn rho_of(ratio: f64) -> f64 {
     ratio.ln().max(0.0).sqrt()
 }
 
-/// τ of table node coordinate σ ∈ [0, 1]: τ = sin(πσ/2), which clusters nodes towards contact
-/// (s = D/D_rupt = cos²(πσ/2)), where constant-volume forces are steep (F halves between
-/// s = 0 and 0.1 at V* = 10⁻⁴, research note §6.3), and is smooth at rupture.
+/// Odd quintic p(x) ≈ atan x on [−1, 1] with p(±1) = ±π/4, p′(0) = 1 and p′(±1) = ½ (as atan),
+/// strictly increasing (p′ ≥ ½ there); |p − atan| ≤ 3.4e-3. Coefficients of x³ and x⁵.
+const P5: f64 = (3.0 * (1.0 - FRAC_PI_4) - 0.5) / 2.0;
+const P3: f64 = FRAC_PI_4 - 1.0 - P5;
+
 #[inline]
-fn node_tau(sigma: f64) -> f64 {
-    (sigma * std::f64::consts::FRAC_PI_2).sin()
+fn p_atan(x: f64) -> f64 {
+    let x2 = x * x;
+    x * (1.0 + x2 * (P3 + x2 * P5))
 }
 
-/// The table coordinate σ of a gap (clamped to contact), inverse of [`node_tau`].
+/// The table coordinate σ ∈ [0, 1] of a gap (clamped to contact; σ = 1 contact, σ = 0
+/// rupture), inverse of [`node_tau`]. With s = D/D_rupt, τ = √(1 − s) = sin φ and √s = cos φ,
+/// so φ = π/4 + atan x with x = (τ − √s)/(τ + √s) (tan(φ − π/4), exact). σ = ½ + (2/π)·p(x)
+/// replaces atan by the polynomial [`p_atan`]: σ is a smooth, strictly increasing function of φ
+/// within 2.2e-3 of the earlier arcsine coordinate 2φ/π, so the nodes keep its distribution
+/// (clustered towards contact, s ≈ (π/2)²(1 − σ)², where constant-volume forces are steep: F
+/// halves between s = 0 and 0.1 at V* = 10⁻⁴, research note §6.3; smooth at rupture, where
+/// every quantity varies like √(D_rupt − D), i.e. linearly in τ) at two square roots and one
+/// division instead of a libm arcsine per query.
 #[inline]
-fn tau_coord(gap: f64, d_rupt: f64) -> f64 {
-    let tau = (1.0 - gap.max(0.0) / d_rupt).sqrt();
-    tau.min(1.0).asin() * std::f64::consts::FRAC_2_PI
+pub(crate) fn tau_coord(gap: f64, d_rupt: f64) -> f64 {
+    let s = (gap.max(0.0) / d_rupt).min(1.0);
+    let (tau, a) = ((1.0 - s).sqrt(), s.sqrt());
+    0.5 + FRAC_2_PI * p_atan((tau - a) / (tau + a))
+}
+
+/// τ = √(1 − D/D_rupt) of table node coordinate σ ∈ [0, 1] (inverse of [`tau_coord`]):
+/// p(x) = (σ − ½)·π/2 solved by bisection (p is increasing), then τ = sin(π/4 + atan x).
+fn node_tau(sigma: f64) -> f64 {
+    if sigma <= 0.0 {
+        return 0.0;
+    }
+    if sigma >= 1.0 {
+        return 1.0;
+    }
+    let target = (sigma - 0.5) * FRAC_PI_2;
+    let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if p_atan(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (FRAC_PI_4 + (0.5 * (lo + hi)).atan()).sin()
 }
 
 impl BridgeTables {
