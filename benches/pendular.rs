@@ -2,14 +2,20 @@
 //! when drained). Per pair: the gap from the sphere centres, force, rupture test, and the force
 //! added to both spheres along the centre line, from the cached tables (src/pendular/table.rs)
 //! in both modes:
-//! - "DEM step": per-bridge `ForceCurve`s (table contracted over ratio and V or pc once);
+//! - "DEM step": per-bridge `ForceCurve`s (table contracted over ratio and V or pc once), and
+//!   the `BridgeBank` (src/pendular/bank.rs: the same curves in f32, stored contiguously,
+//!   blocked evaluation, ruptured bridges removed) on one and two rayon threads, each repeat
+//!   on a fresh copy (cold cell caches, first-step ruptures);
+//! - "DEM sequence": the bank after its first step, then steps on slowly moving spheres (the
+//!   DEM case: bridges mostly stay in their cell);
 //! - "full lookup": force, volume (pc table) or pc (volume table), filling angles and rupture
 //!   distance by the 3-D cubic lookup, every pair;
 //! - curve (re)build per pair (at creation, or when the reservoir pc changes);
 //!
 //! versus the direct Young–Laplace solve per pair (a sample). Times are the best wall time of
-//! `REPEAT` runs and, because the bench machine is shared, also the mean thread CPU time
-//! (utime + stime of /proc/thread-self/stat, 10 ms ticks, over all repeats).
+//! `REPEAT` runs and, because the bench machine is shared, also the mean CPU time over all
+//! repeats (ns run time of /proc/…/schedstat: this thread, or all threads of the process for
+//! the bank).
 //!
 //! Pairs: radii uniform in [0.5, 1.5]·R̄ (ratio ≤ 3), R̄ = 0.35 mm, γ = 0.0728 N/m, random
 //! partners; reservoir p̄c = pc·D̄/γ = 10 (thesis §4.2 range); constant-volume bridges carry the
@@ -17,8 +23,8 @@
 //! some overlapping). The gap is computed from random centres as |c_j − c_i| − ℓ_k, with ℓ_k
 //! fixed so that it equals the chosen gap (the distance computation is part of the cost).
 //!
-//! Run: `cargo bench --no-default-features --bench pendular` (lookups on one thread; the table
-//! build uses all rayon threads).
+//! Run: `cargo bench --no-default-features --bench pendular` (lookups on one thread, the bank
+//! on pools of 1 and 2 threads; the table build uses all rayon threads).
 
 use porestudy::pendular::bank::BridgeBank;
 use porestudy::pendular::table::{BridgeTables, ForceCurve, TableSpec};
@@ -231,6 +237,49 @@ fn main() {
                 cpu_sum / REPEAT as f64 * 1e9 / N_PAIRS as f64,
                 r.alive,
                 r.ruptured
+            );
+        }
+        // DEM sequence: the bank after its first step (ruptured bridges removed, cells
+        // cached), then REPEAT steps on spheres moving by ±δ = 1e-5·R̄ per coordinate and
+        // step (a random walk; an explicit DEM step moves grains by far less).
+        let mut primed = bank.clone();
+        primed.step(&p.pos, &mut force).expect("step");
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let delta = 1e-5 * R_MEAN;
+        let mut walk = p.pos.clone();
+        let moves: Vec<Vec<[f64; 3]>> = (0..REPEAT)
+            .map(|_| {
+                for c in walk.iter_mut() {
+                    for x in c.iter_mut() {
+                        *x += delta * (2.0 * rng.random::<f64>() - 1.0);
+                    }
+                }
+                walk.clone()
+            })
+            .collect();
+        for (threads, pool) in [1, 2].into_iter().zip(&pools) {
+            let mut b = primed.clone();
+            let (mut best, mut cpu_sum, mut ruptured) = (f64::INFINITY, 0.0, 0);
+            for pos in &moves {
+                let (t0, c0) = (Instant::now(), process_cpu());
+                let r = pool.install(|| {
+                    for f in force.iter_mut() {
+                        *f = [0.0; 3];
+                    }
+                    b.step(pos, &mut force).expect("step")
+                });
+                best = best.min(t0.elapsed().as_secs_f64());
+                cpu_sum += process_cpu() - c0;
+                black_box(&force);
+                ruptured += r.ruptured;
+            }
+            println!(
+                "DEM sequence, {mode:>6} mode, bank, {threads} thread(s): {} bridges in {:.2} ms \
+                 wall (best) / {:.2} ms CPU all threads (mean of {REPEAT} steps), {ruptured} \
+                 ruptured in all",
+                primed.len(),
+                best * 1e3,
+                cpu_sum / REPEAT as f64 * 1e3,
             );
         }
     }

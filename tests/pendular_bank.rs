@@ -204,9 +204,16 @@ fn bank_equals_the_f64_curves_to_f32_rounding() {
 
 /// A random packing-like set of bridges (more than one parallel chunk), some beyond rupture:
 /// sphere forces, the report and the surviving bridges are bit-identical for 1, 2 and 3
-/// threads; removed bridges never come back when the spheres return to contact.
+/// threads; removed bridges never come back when the spheres return to contact. Few ruptures
+/// (gaps up to 1.1 D_rupt: ≈ 9 %, swap removal) and many (up to 2 D_rupt: ≈ 50 %, compaction).
 #[test]
 fn step_is_bit_identical_for_any_thread_count_and_ruptures_are_final() {
+    for top in [1.1, 2.0] {
+        thread_identity(top);
+    }
+}
+
+fn thread_identity(top: f64) {
     let t = tables();
     let mut rng = ChaCha8Rng::seed_from_u64(99);
     let n_s = 3000;
@@ -227,7 +234,7 @@ fn step_is_bit_identical_for_any_thread_count_and_ruptures_are_final() {
         let rs = rad[i].min(rad[j]);
         let v = 10f64.powf(-4.0 + 2.0 * rng.random::<f64>()) * rs * rs * rs;
         let c = t.volume_curve(rad[i], rad[j], v, GAMMA).expect("in table");
-        let gap = (-0.05 + 1.15 * rng.random::<f64>()) * c.rupture_distance;
+        let gap = (-0.05 + (top + 0.05) * rng.random::<f64>()) * c.rupture_distance;
         // reach chosen so that the gap from these centres is `gap`.
         bank.push(i, j, dist(centers[i], centers[j]) - gap, v, &c)
             .expect("push");
@@ -307,4 +314,63 @@ fn bad_input_is_reported() {
         .volume_curve(1e-4, 1e-4, 4e-15, GAMMA)
         .expect("in table");
     assert!(b.push(0, 1, 2e-4, 4e-15, &c2).is_err());
+}
+
+/// The per-bridge cell cache does not change results: a bank stepped through a sequence of
+/// geometries (bridges moving within and across cells) gives, at every step, the sphere forces
+/// of a fresh bank (empty cache) stepped once at that geometry, bit for bit.
+#[test]
+fn cached_cells_do_not_depend_on_the_history() {
+    let t = tables();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut pairs = Vec::new();
+    let mut curves = Vec::new();
+    for _ in 0..500 {
+        let (r1, r2) = radii(&mut rng);
+        let rs = r1.min(r2);
+        let v = 10f64.powf(-5.0 + 4.0 * rng.random::<f64>()) * rs * rs * rs;
+        let c = t.volume_curve(r1, r2, v, GAMMA).expect("in table");
+        pairs.push((r1, r2, rng.random::<f64>() * 0.95 * c.rupture_distance));
+        curves.push((v, c));
+    }
+    let reach: Vec<f64> = pairs.iter().map(|&(r1, r2, _)| r1 + r2).collect();
+    let fresh = || {
+        let mut b = BridgeBank::new();
+        for (k, (l, (v, c))) in reach.iter().zip(&curves).enumerate() {
+            b.push(2 * k, 2 * k + 1, *l, *v, c).expect("push");
+        }
+        b
+    };
+    let mut warm = fresh();
+    let mut moved = 0;
+    for step in 0..6 {
+        // Small moves (mostly the same cell) and, every other step, large ones (other cells).
+        let scale = if step % 2 == 0 { 1e-4 } else { 0.2 };
+        let geo: Vec<(f64, f64, f64)> = pairs
+            .iter()
+            .zip(&curves)
+            .map(|(&(r1, r2, g), (_, c))| {
+                let d = c.rupture_distance;
+                let g2 = (g + scale * d * (2.0 * rng.random::<f64>() - 1.0)).clamp(0.0, 0.99 * d);
+                (r1, r2, g2)
+            })
+            .collect();
+        if scale > 0.1 {
+            moved += 1;
+        }
+        let centers = line_up(&geo);
+        let (mut fw, mut fc) = (vec![[0.0; 3]; centers.len()], vec![[0.0; 3]; centers.len()]);
+        let rw = warm.step(&centers, &mut fw).expect("step");
+        let rc = fresh().step(&centers, &mut fc).expect("step");
+        assert_eq!(rw.ruptured, 0);
+        let bits =
+            |f: &[[f64; 3]]| -> Vec<u64> { f.iter().flatten().map(|x| x.to_bits()).collect() };
+        assert!(
+            bits(&fw) == bits(&fc),
+            "step {step}: warm and cold banks differ"
+        );
+        assert_eq!(rw.force_sum.to_bits(), rc.force_sum.to_bits());
+        pairs = geo;
+    }
+    assert!(moved > 0);
 }

@@ -8,8 +8,14 @@
 //! (eq. 7.4, attractive along the centre line, thesis eq. 7.7), adds it to both spheres, and
 //! drops the ruptured bridges (a ruptured bridge never re-forms while drained, thesis §7.4.1).
 //!
-//! Accuracy: f32 storage of ln(F/(γ R_s)) (|ln F| ≲ 10) adds ≤ 1e-6 relative to the f64
-//! curve (tests/pendular_bank.rs measures it, and the bank against the direct solve).
+//! Speed (benches/pendular.rs, BENCHMARKS.md "Pendular bridges"): the bridges of a block of 64
+//! are evaluated in passes so that their scattered loads (sphere centres, curve nodes, sphere
+//! forces) overlap; each bridge keeps a copy of the 4 curve nodes of its last cell, which a
+//! DEM step rarely leaves (a copy: results do not depend on the history).
+//!
+//! Accuracy: f32 storage of ln(F/(γ R_s)) (|ln F| ≲ 12) adds ≤ 2e-6 relative to the f64
+//! curve (measured 1.4e-7); against the direct solve the bank is as accurate as the tables
+//! (tests/pendular_bank.rs measures both, in the bulk and in the last 10 % before rupture).
 //!
 //! Threads: with more than one rayon thread the per-bridge forces are computed in parallel
 //! into a buffer and added to the spheres serially in bridge order, the order of the
@@ -53,6 +59,12 @@ pub struct BridgeBank {
     volume: Vec<f64>,
     /// ln(F/(γ R_s)) at the σ nodes, n_τ per bridge.
     ln_f: Vec<f32>,
+    /// Per bridge, the cell (first of the 4 nodes, `u8::MAX` = none) of its last evaluation and
+    /// a copy of those 4 nodes: a DEM step rarely moves a bridge to another cell, so the hot
+    /// loop reads 16 contiguous bytes instead of a scattered load into the 132-byte curve.
+    /// A copy, so the result does not depend on the history.
+    cell: Vec<u8>,
+    near: Vec<[f32; 4]>,
     /// Parallel path scratch: per-bridge force on sphere i (toward j) and |F|; rupture flag.
     pair_force: Vec<[f64; 4]>,
     gone: Vec<bool>,
@@ -118,6 +130,8 @@ impl BridgeBank {
         self.f_scale.push(curve.f_scale);
         self.volume.push(volume);
         self.ln_f.extend(curve.ln_f[..n].iter().map(|&x| x as f32));
+        self.cell.push(u8::MAX);
+        self.near.push([0.0; 4]);
         Ok(())
     }
 
@@ -157,14 +171,21 @@ impl BridgeBank {
         let mut force_sum = 0.0;
         let mut ruptured = 0usize;
         let mut gone = std::mem::take(&mut self.gone);
+        let mut cell = std::mem::take(&mut self.cell);
+        let mut near = std::mem::take(&mut self.near);
         let res = if rayon::current_num_threads() <= 1 {
             // One thread: each block evaluated into a stack buffer, then added in bridge order.
             let mut buf = [[0.0; 4]; BLOCK];
             let mut res = Ok(());
-            for (b, g) in gone.chunks_mut(BLOCK).enumerate() {
+            for (b, ((g, c), nr)) in gone
+                .chunks_mut(BLOCK)
+                .zip(cell.chunks_mut(BLOCK))
+                .zip(near.chunks_mut(BLOCK))
+                .enumerate()
+            {
                 let k0 = b * BLOCK;
                 let out = &mut buf[..g.len()];
-                if let Err(e) = self.block(&sigma, k0, centers, out, g) {
+                if let Err(e) = self.block(&sigma, k0, centers, out, g, (c, nr)) {
                     res = Err(e);
                     break;
                 }
@@ -188,12 +209,18 @@ impl BridgeBank {
             let res: Result<(), BankError> = pf
                 .par_chunks_mut(CHUNK)
                 .zip(gone.par_chunks_mut(CHUNK))
+                .zip(cell.par_chunks_mut(CHUNK))
+                .zip(near.par_chunks_mut(CHUNK))
                 .enumerate()
-                .try_for_each(|(c, (pf, gone))| {
-                    for (b, (out, g)) in
-                        pf.chunks_mut(BLOCK).zip(gone.chunks_mut(BLOCK)).enumerate()
+                .try_for_each(|(c, (((pf, gone), cell), near))| {
+                    for (b, (((out, g), cl), nr)) in pf
+                        .chunks_mut(BLOCK)
+                        .zip(gone.chunks_mut(BLOCK))
+                        .zip(cell.chunks_mut(BLOCK))
+                        .zip(near.chunks_mut(BLOCK))
+                        .enumerate()
                     {
-                        me.block(&sigma, c * CHUNK + b * BLOCK, centers, out, g)?;
+                        me.block(&sigma, c * CHUNK + b * BLOCK, centers, out, g, (cl, nr))?;
                     }
                     Ok(())
                 });
@@ -211,9 +238,11 @@ impl BridgeBank {
             res
         };
         self.gone = gone;
+        self.cell = cell;
+        self.near = near;
         res?;
         if ruptured > 0 {
-            self.remove_gone();
+            self.remove_gone(ruptured);
         }
         Ok(StepReport {
             alive: self.ij.len(),
@@ -225,10 +254,10 @@ impl BridgeBank {
 
     /// Bridges k0 .. k0 + out.len(): `out[q]` = force on sphere i toward j and |F|, or
     /// `gone[q]` = true beyond rupture. Four passes over the block (centre differences;
-    /// distance, rupture test and weights;
-    /// gather of the 4 ln F nodes; exp and direction) so that the scattered loads of a block
-    /// (centres, curve nodes) are independent of each other and overlap in memory (the
-    /// one-pass loop waited on each curve load: ≈ 40 % of its time).
+    /// distance, rupture test and weights; the 4 ln F nodes, from the per-bridge copy when the
+    /// cell is unchanged, else from the curve; exp and direction) so that the scattered loads
+    /// of a block (centres, curve nodes) are independent of each other and overlap in memory
+    /// (the one-pass loop waited on each curve load: ≈ 40 % of its time).
     #[inline]
     fn block(
         &self,
@@ -237,6 +266,7 @@ impl BridgeBank {
         centers: &[[f64; 3]],
         out: &mut [[f64; 4]],
         gone: &mut [bool],
+        (cell, near): (&mut [u8], &mut [[f32; 4]]),
     ) -> Result<(), BankError> {
         let m = out.len();
         debug_assert!(m <= BLOCK && gone.len() == m);
@@ -258,7 +288,6 @@ impl BridgeBank {
             let d_rupt = self.rupture[k];
             if gap > d_rupt {
                 gone[q] = true;
-                at[q] = k * sigma.n;
                 continue;
             }
             if gap.is_nan() {
@@ -270,12 +299,22 @@ impl BridgeBank {
                 });
             }
             let (i0, w) = weights(sigma, gap, d_rupt);
-            at[q] = k * sigma.n + i0;
+            at[q] = i0;
             wt[q] = w;
             out[q] = [d[0], d[1], d[2], dist];
         }
         for q in 0..m {
-            ln[q] = dot(&wt[q], &self.ln_f[at[q]..at[q] + 4]);
+            if gone[q] {
+                continue;
+            }
+            let i0 = at[q];
+            if cell[q] as usize != i0 {
+                let b = (k0 + q) * sigma.n + i0;
+                let f = &self.ln_f[b..b + 4];
+                near[q] = [f[0], f[1], f[2], f[3]];
+                cell[q] = i0 as u8;
+            }
+            ln[q] = dot(&wt[q], &near[q]);
         }
         for q in 0..m {
             if gone[q] {
@@ -290,27 +329,60 @@ impl BridgeBank {
         Ok(())
     }
 
-    /// Remove the bridges flagged in `gone`, in descending index order, each replaced by the
-    /// last bridge (O(ruptured) copies; the resulting order depends only on which bridges
-    /// ruptured, not on the thread count).
-    fn remove_gone(&mut self) {
+    /// Remove the `ruptured` bridges flagged in `gone`. Few (≤ 1/8 of the bank, the DEM
+    /// case): in descending index order, each replaced by the last bridge (O(ruptured)
+    /// copies). Many (a pc change, or the first step on a new geometry): one order-keeping
+    /// compaction pass (O(n)). Either way the resulting order depends only on which bridges
+    /// ruptured, not on the thread count.
+    fn remove_gone(&mut self, ruptured: usize) {
         let n_tau = self.sigma.map_or(0, |a| a.n);
-        for k in (0..self.ij.len()).rev() {
-            if !self.gone[k] {
+        let n = self.ij.len();
+        if ruptured * 8 <= n {
+            for k in (0..n).rev() {
+                if !self.gone[k] {
+                    continue;
+                }
+                let last = self.ij.len() - 1;
+                self.ij.swap_remove(k);
+                self.reach.swap_remove(k);
+                self.rupture.swap_remove(k);
+                self.f_scale.swap_remove(k);
+                self.volume.swap_remove(k);
+                self.cell.swap_remove(k);
+                self.near.swap_remove(k);
+                if k != last {
+                    self.ln_f
+                        .copy_within(last * n_tau..(last + 1) * n_tau, k * n_tau);
+                }
+                self.ln_f.truncate(last * n_tau);
+            }
+            return;
+        }
+        let mut w = 0;
+        for k in 0..n {
+            if self.gone[k] {
                 continue;
             }
-            let last = self.ij.len() - 1;
-            self.ij.swap_remove(k);
-            self.reach.swap_remove(k);
-            self.rupture.swap_remove(k);
-            self.f_scale.swap_remove(k);
-            self.volume.swap_remove(k);
-            if k != last {
-                self.ln_f
-                    .copy_within(last * n_tau..(last + 1) * n_tau, k * n_tau);
+            if w != k {
+                self.ij[w] = self.ij[k];
+                self.reach[w] = self.reach[k];
+                self.rupture[w] = self.rupture[k];
+                self.f_scale[w] = self.f_scale[k];
+                self.volume[w] = self.volume[k];
+                self.cell[w] = self.cell[k];
+                self.near[w] = self.near[k];
+                self.ln_f.copy_within(k * n_tau..(k + 1) * n_tau, w * n_tau);
             }
-            self.ln_f.truncate(last * n_tau);
+            w += 1;
         }
+        self.ij.truncate(w);
+        self.reach.truncate(w);
+        self.rupture.truncate(w);
+        self.f_scale.truncate(w);
+        self.volume.truncate(w);
+        self.cell.truncate(w);
+        self.near.truncate(w);
+        self.ln_f.truncate(w * n_tau);
     }
 }
 
