@@ -294,6 +294,10 @@ fn bad_input_is_reported() {
     b.push(0, 5, 2e-4, 1e-15, &c).expect("push");
     let mut f = vec![[0.0; 3]; 2];
     assert!(b.step(&[[0.0; 3]; 2], &mut f).is_err(), "sphere 5 of 2");
+    assert!(
+        b.push(3, 3, 2e-4, 1e-15, &c).is_err(),
+        "a sphere with itself"
+    );
     let mut b = BridgeBank::new();
     b.push(0, 1, 2e-4, 1e-15, &c).expect("push");
     assert!(b.step(&[[0.0; 3], [f64::NAN, 0.0, 0.0]], &mut f).is_err());

@@ -31,6 +31,8 @@ pub enum BankError {
     Axis { got: usize, want: usize },
     #[error("sphere index {index} out of range ({n} spheres)")]
     Sphere { index: usize, n: usize },
+    #[error("a bridge needs two spheres (got {i} twice)")]
+    SamePair { i: usize },
     #[error("non-finite gap for bridge {bridge} (spheres {i}, {j})")]
     NonFinite { bridge: usize, i: usize, j: usize },
 }
@@ -110,6 +112,9 @@ impl BridgeBank {
         volume: f64,
         curve: &ForceCurve,
     ) -> Result<(), BankError> {
+        if i == j {
+            return Err(BankError::SamePair { i });
+        }
         let n = curve.sigma.n;
         match self.sigma {
             None => self.sigma = Some(curve.sigma),
