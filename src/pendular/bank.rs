@@ -91,7 +91,8 @@ impl BridgeBank {
         self.ij.is_empty()
     }
 
-    /// Sphere pairs of the live bridges, in bank order.
+    /// Sphere pairs of the live bridges, in bank order (push order, except that a step with
+    /// few ruptures moves the last bridges into the removed ones' places).
     pub fn pairs(&self) -> &[[u32; 2]] {
         &self.ij
     }
@@ -115,12 +116,6 @@ impl BridgeBank {
         if i == j {
             return Err(BankError::SamePair { i });
         }
-        let n = curve.sigma.n;
-        match self.sigma {
-            None => self.sigma = Some(curve.sigma),
-            Some(a) if a == curve.sigma => {}
-            Some(a) => return Err(BankError::Axis { got: n, want: a.n }),
-        }
         for index in [i, j] {
             if index > u32::MAX as usize {
                 return Err(BankError::Sphere {
@@ -128,6 +123,12 @@ impl BridgeBank {
                     n: u32::MAX as usize,
                 });
             }
+        }
+        let n = curve.sigma.n;
+        match self.sigma {
+            None => self.sigma = Some(curve.sigma),
+            Some(a) if a == curve.sigma => {}
+            Some(a) => return Err(BankError::Axis { got: n, want: a.n }),
         }
         self.ij.push([i as u32, j as u32]);
         self.reach.push(reach);
