@@ -40,13 +40,14 @@ fn line_up(pairs: &[(f64, f64, f64)]) -> Vec<[f64; 3]> {
     c
 }
 
+/// Relative errors in the bulk (s = D/D_rupt ≤ 0.9) and in the last 10 % before rupture.
 #[derive(Default)]
-struct Err2 {
+struct Errors {
     body: Vec<f64>,
     tail: Vec<f64>,
 }
 
-impl Err2 {
+impl Errors {
     fn push(&mut self, s: f64, e: f64) {
         if s > 0.9 {
             self.tail.push(e)
@@ -117,7 +118,7 @@ fn check_against_direct(volume_mode: bool, seed: u64, n: usize) -> (f64, f64) {
     let centers = line_up(&pairs);
     let mut forces = vec![[0.0; 3]; centers.len()];
     let rep = bank.step(&centers, &mut forces).expect("step");
-    let mut err = Err2::default();
+    let mut err = Errors::default();
     let mut n_rupt = 0;
     for k in 0..n {
         let (fi, fj) = (forces[2 * k], forces[2 * k + 1]);
@@ -143,7 +144,7 @@ fn check_against_direct(volume_mode: bool, seed: u64, n: usize) -> (f64, f64) {
         .pairs()
         .iter()
         .all(|&[i, _]| frac[i as usize / 2] <= 1.0));
-    (Err2::max(&err.body), Err2::max(&err.tail))
+    (Errors::max(&err.body), Errors::max(&err.tail))
 }
 
 /// Accuracy of the bank (tables + σ coordinate + f32 curves) against the direct solve. The
