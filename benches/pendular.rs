@@ -2,14 +2,20 @@
 //! when drained). Per pair: the gap from the sphere centres, force, rupture test, and the force
 //! added to both spheres along the centre line, from the cached tables (src/pendular/table.rs)
 //! in both modes:
-//! - "DEM step": per-bridge `ForceCurve`s (table contracted over ratio and V or pc once);
+//! - "DEM step": per-bridge `ForceCurve`s (table contracted over ratio and V or pc once), and
+//!   the `BridgeBank` (src/pendular/bank.rs: the same curves in f32, stored contiguously,
+//!   blocked evaluation, ruptured bridges removed) on one and two rayon threads, each repeat
+//!   on a fresh copy (cold cell caches, first-step ruptures);
+//! - "DEM sequence": the bank after its first step, then steps on slowly moving spheres (the
+//!   DEM case: bridges mostly stay in their cell);
 //! - "full lookup": force, volume (pc table) or pc (volume table), filling angles and rupture
 //!   distance by the 3-D cubic lookup, every pair;
 //! - curve (re)build per pair (at creation, or when the reservoir pc changes);
 //!
 //! versus the direct Young–Laplace solve per pair (a sample). Times are the best wall time of
-//! `REPEAT` runs and, because the bench machine is shared, also the mean thread CPU time
-//! (utime + stime of /proc/thread-self/stat, 10 ms ticks, over all repeats).
+//! `REPEAT` runs and, because the bench machine is shared, also the mean CPU time over all
+//! repeats (ns run time of /proc/…/schedstat: this thread, or all threads of the process for
+//! the bank).
 //!
 //! Pairs: radii uniform in [0.5, 1.5]·R̄ (ratio ≤ 3), R̄ = 0.35 mm, γ = 0.0728 N/m, random
 //! partners; reservoir p̄c = pc·D̄/γ = 10 (thesis §4.2 range); constant-volume bridges carry the
@@ -17,9 +23,10 @@
 //! some overlapping). The gap is computed from random centres as |c_j − c_i| − ℓ_k, with ℓ_k
 //! fixed so that it equals the chosen gap (the distance computation is part of the cost).
 //!
-//! Run: `cargo bench --no-default-features --bench pendular` (lookups on one thread; the table
-//! build uses all rayon threads).
+//! Run: `cargo bench --no-default-features --bench pendular` (lookups on one thread, the bank
+//! on pools of 1 and 2 threads; the table build uses all rayon threads).
 
+use porestudy::pendular::bank::BridgeBank;
 use porestudy::pendular::table::{BridgeTables, ForceCurve, TableSpec};
 use porestudy::pendular::{solve_pc, solve_volume, Pair};
 use rand::{Rng, SeedableRng};
@@ -78,26 +85,27 @@ fn setup(t: &BridgeTables, pc: f64) -> Pairs {
     p
 }
 
-/// CPU time of this thread (s), from /proc/thread-self/stat (Linux; NaN elsewhere).
+/// CPU time of this thread (s): run time in ns from /proc/thread-self/schedstat (Linux; NaN
+/// elsewhere).
 fn thread_cpu() -> f64 {
-    cpu("/proc/thread-self/stat")
+    schedstat("/proc/thread-self/schedstat")
 }
 
-/// CPU time (utime + stime, s) from a /proc stat file.
-fn cpu(path: &str) -> f64 {
-    let Ok(stat) = std::fs::read_to_string(path) else {
+/// CPU time of the whole process (s): Σ over its threads of /proc/self/task/*/schedstat.
+fn process_cpu() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
         return f64::NAN;
     };
-    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
-        return f64::NAN;
-    };
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| {
-        f.get(i)
-            .and_then(|x| x.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
-    (tick(11) + tick(12)) / 100.0
+    dir.filter_map(|e| e.ok())
+        .map(|e| schedstat(&format!("{}/schedstat", e.path().display())))
+        .sum()
+}
+
+fn schedstat(path: &str) -> f64 {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
 }
 
 /// (best wall time, mean thread CPU time, last result).
@@ -115,14 +123,14 @@ fn best_of(mut f: impl FnMut() -> f64) -> (f64, f64, f64) {
 
 fn main() {
     let t0 = Instant::now();
-    let c0 = cpu("/proc/self/stat");
+    let c0 = process_cpu();
     let t = BridgeTables::build(TableSpec::default()).expect("tables");
     println!(
         "table build (θ = 0, r ≤ 3, default grid, {} threads): {:.1} s wall ({:.1} s CPU, all \
          threads)",
         rayon::current_num_threads(),
         t0.elapsed().as_secs_f64(),
-        cpu("/proc/self/stat") - c0
+        process_cpu() - c0
     );
     let pc = 10.0 * GAMMA / (2.0 * R_MEAN); // p̄c = 10
     let p = setup(&t, pc);
@@ -177,6 +185,103 @@ fn main() {
             s_build * 1e3,
             c_build * 1e3
         );
+    }
+    // Pools kept alive: a dropped pool's exiting threads would leave the CPU sum.
+    let pools: Vec<rayon::ThreadPool> = [1, 2]
+        .iter()
+        .map(|&n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .expect("pool")
+        })
+        .collect();
+    // The bank (src/pendular/bank.rs): the same curves stored contiguously in f32; a step on a
+    // fresh copy of the bank each repeat (the first step ruptures and removes some bridges).
+    for mode in ["volume", "pc"] {
+        let mut bank = BridgeBank::new();
+        for k in 0..N_PAIRS {
+            let (i, j) = p.ij[k];
+            let c = if mode == "volume" {
+                t.volume_curve(p.rad[i], p.rad[j], p.vol[k], GAMMA)
+            } else {
+                t.pc_curve(p.rad[i], p.rad[j], pc, GAMMA)
+            }
+            .expect("in table");
+            bank.push(i, j, p.offset[k], p.vol[k], &c).expect("push");
+        }
+        for (threads, pool) in [1, 2].into_iter().zip(&pools) {
+            let (mut best, mut cpu_sum) = (f64::INFINITY, 0.0);
+            let mut rep = None;
+            for _ in 0..REPEAT {
+                let mut b = bank.clone();
+                let (t0, c0) = (Instant::now(), process_cpu());
+                let r = pool.install(|| {
+                    for f in force.iter_mut() {
+                        *f = [0.0; 3];
+                    }
+                    b.step(&p.pos, &mut force).expect("step")
+                });
+                best = best.min(t0.elapsed().as_secs_f64());
+                cpu_sum += process_cpu() - c0;
+                black_box(&force);
+                rep = Some(r);
+            }
+            let r = rep.expect("repeats");
+            println!(
+                "DEM step, {mode:>6} mode, bank (f32), {threads} thread(s): {N_PAIRS} pairs in \
+                 {:.2} ms wall / {:.2} ms CPU all threads ({:.0} ns/pair CPU), {} alive, {} \
+                 ruptured",
+                best * 1e3,
+                cpu_sum / REPEAT as f64 * 1e3,
+                cpu_sum / REPEAT as f64 * 1e9 / N_PAIRS as f64,
+                r.alive,
+                r.ruptured
+            );
+        }
+        // DEM sequence: the bank after its first step (ruptured bridges removed, cells
+        // cached), then REPEAT steps on spheres moving by ±δ = 1e-5·R̄ per coordinate and
+        // step (a random walk; an explicit DEM step moves grains by far less).
+        let mut primed = bank.clone();
+        primed.step(&p.pos, &mut force).expect("step");
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let delta = 1e-5 * R_MEAN;
+        let mut walk = p.pos.clone();
+        let moves: Vec<Vec<[f64; 3]>> = (0..REPEAT)
+            .map(|_| {
+                for c in walk.iter_mut() {
+                    for x in c.iter_mut() {
+                        *x += delta * (2.0 * rng.random::<f64>() - 1.0);
+                    }
+                }
+                walk.clone()
+            })
+            .collect();
+        for (threads, pool) in [1, 2].into_iter().zip(&pools) {
+            let mut b = primed.clone();
+            let (mut best, mut cpu_sum, mut ruptured) = (f64::INFINITY, 0.0, 0);
+            for pos in &moves {
+                let (t0, c0) = (Instant::now(), process_cpu());
+                let r = pool.install(|| {
+                    for f in force.iter_mut() {
+                        *f = [0.0; 3];
+                    }
+                    b.step(pos, &mut force).expect("step")
+                });
+                best = best.min(t0.elapsed().as_secs_f64());
+                cpu_sum += process_cpu() - c0;
+                black_box(&force);
+                ruptured += r.ruptured;
+            }
+            println!(
+                "DEM sequence, {mode:>6} mode, bank, {threads} thread(s): {} bridges in {:.2} ms \
+                 wall (best) / {:.2} ms CPU all threads (mean of {REPEAT} steps), {ruptured} \
+                 ruptured in all",
+                primed.len(),
+                best * 1e3,
+                cpu_sum / REPEAT as f64 * 1e3,
+            );
+        }
     }
     for mode in ["volume", "pc"] {
         let (s, c, sum) = best_of(|| {
