@@ -109,6 +109,10 @@ pub struct MechConfig {
     /// Steps of all runs whose equilibrium left loads unseated / missed the tolerance.
     pub steps_unseated: u64,
     pub local: Vec<LocalBin>,
+    /// Mean wall-clock seconds per run (`timings`): packing (incl. consolidation), network +
+    /// drainage, observables + mechanics; NaN without timings. Runs sharing a packing book it
+    /// once, so the packing mean is over the runs that built it.
+    pub seconds: [f64; 3],
 }
 
 fn bin_of(sw: f64) -> usize {
@@ -199,6 +203,7 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
         r.chi_mu.push(chimu[i]);
     }
     let per_run = per_run_table(dataset)?;
+    let secs = seconds(dataset)?;
     let local = local_bins(dataset)?;
     let n_bins = (1.0 / SW_BIN).round() as usize;
     let mut out = Vec::new();
@@ -303,7 +308,46 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
             rattlers: g(4),
             steps_unseated: pr.map(|p| p[5].iter().sum::<f64>() as u64).unwrap_or(0),
             local: local.get(&id).cloned().unwrap_or_default(),
+            seconds: secs.get(&id).copied().unwrap_or([f64::NAN; 3]),
         });
+    }
+    Ok(out)
+}
+
+/// Per configuration: mean seconds per run of [packing, network + drainage, observe].
+fn seconds(dataset: &Path) -> Result<BTreeMap<u64, [f64; 3]>, AnalysisError> {
+    let mut out = BTreeMap::new();
+    let Some(df) = load::table(dataset, "timings")? else {
+        return Ok(out);
+    };
+    let cfg = u64s(&df, "config_id")?;
+    let (pk, nw, dr, ob) = (
+        f64s(&df, "packing_s")?,
+        f64s(&df, "network_s")?,
+        f64s(&df, "drainage_s")?,
+        f64s(&df, "observe_s")?,
+    );
+    // (Σ packing, runs with packing > 0, Σ network + drainage, Σ observe, runs)
+    let mut acc: BTreeMap<u64, [f64; 5]> = BTreeMap::new();
+    for i in 0..cfg.len() {
+        let a = acc.entry(cfg[i]).or_default();
+        if pk[i] > 0.0 {
+            a[0] += pk[i];
+            a[1] += 1.0;
+        }
+        a[2] += nw[i] + dr[i];
+        a[3] += ob[i];
+        a[4] += 1.0;
+    }
+    for (c, a) in acc {
+        out.insert(
+            c,
+            [
+                if a[1] > 0.0 { a[0] / a[1] } else { f64::NAN },
+                a[2] / a[4],
+                a[3] / a[4],
+            ],
+        );
     }
     Ok(out)
 }

@@ -173,7 +173,9 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
          1 % top-stress increment before drainage; χ^m = (σ^c_11 − σ^net_11)/p^c (eq. 6.7) with \
          σ^c the Love–Weber contact stress over the box volume (eqs. 6.5–6.6); σ^net_11 = 0 (p_n \
          = 0). Intervals are 95 % Student t over runs; a bin's value for one run is the mean of its \
-         steps in the bin; relative gaps are per run, then averaged. The largest gap of a claim \
+         steps in the bin; relative gaps are per run, then averaged. Local stresses use the layers' \
+         power-cell volumes (V_σ*, eq. 6.5; since revision 76ea783 — data of earlier revisions \
+         used the slab volume). The largest gap of a claim \
          is taken over the bins that at least half of the runs reach (a rule set after seeing \
          the first data, where the worst bin held 3 of 19 runs).\n"
     );
@@ -244,7 +246,7 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
         };
         let _ = writeln!(
             m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} |",
+            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {:.1} / {:.2} / {:.2} |",
             c.config_id,
             c.n,
             c.trapping,
@@ -259,7 +261,10 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
             pm(&c.sat_chi_micro),
             pm(&c.sat_gap),
             c.r2_min,
-            c.steps_unseated
+            c.steps_unseated,
+            c.seconds[0],
+            c.seconds[1],
+            c.seconds[2]
         );
     }
     let _ = writeln!(m, "\n### χ by saturation\n");
