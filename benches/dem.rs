@@ -3,6 +3,12 @@
 //! trimmed to 10,000 / 40,000 spheres along x, contacts rebuilt from the overlaps, relaxed 2000
 //! iterations first).
 //! `cargo bench --no-default-features --bench dem [-- quick]`.
+//!
+//! `cargo bench --no-default-features --bench dem -- write-states DIR` only writes the three
+//! states as timed here *before* the relaxation (`bench_<N>_packing.txt`: YADE packing text,
+//! header box = the six wall planes, `x y z r` per sphere in body order; `bench_<N>_contacts.csv`:
+//! the contacts in the fixture's YADE CSV columns, empty for the tiled states) for the same-run
+//! YADE side-by-side, benches/yade/explicit_iterations.py (BENCHMARKS.md).
 
 use porestudy::mechanics::dem::{
     io, DemState, Explicit, ExplicitParams, Material, WallControl, V3,
@@ -78,7 +84,16 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
     st
 }
 
-fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> (f64, usize) {
+/// Timing of one case: seconds per iteration, real contacts before and after the timed
+/// iterations, and the time step.
+struct Timing {
+    per_iter: f64,
+    contacts_before: usize,
+    contacts_after: usize,
+    dt: f64,
+}
+
+fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> Timing {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -91,30 +106,110 @@ fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> (f64, usiz
         let mut s = Explicit::new(st.clone(), p).expect("state");
         s.set_wall_control(3, WallControl::Stress(-1e5));
         s.run(relax).expect("relax");
+        let contacts_before = s.n_contacts();
         let t0 = Instant::now();
         s.run(iters).expect("run");
-        (t0.elapsed().as_secs_f64() / iters as f64, s.n_contacts())
+        Timing {
+            per_iter: t0.elapsed().as_secs_f64() / iters as f64,
+            contacts_before,
+            contacts_after: s.n_contacts(),
+            dt: s.dt(),
+        }
     })
 }
 
+/// Writes `st` for YADE (module docs): the packing text (shortest round-trip floats, so
+/// Python's float() reads the same doubles) and the contacts as YADE's CSV (forces on id2).
+fn write_state(st: &DemState, dir: &Path, n: usize) -> std::io::Result<()> {
+    use std::fmt::Write as _;
+    let w = &st.walls;
+    let mut p = format!(
+        "# xmin={:e} ymin={:e} zmin={:e} xmax={:e} ymax={:e} zmax={:e} n={}\n",
+        w[0].pos,
+        w[2].pos,
+        w[4].pos,
+        w[1].pos,
+        w[3].pos,
+        w[5].pos,
+        st.spheres.len()
+    );
+    for k in 0..st.spheres.len() {
+        let c = st.spheres.pos[k];
+        let _ = writeln!(
+            p,
+            "{:e} {:e} {:e} {:e}",
+            c.x, c.y, c.z, st.spheres.radius[k]
+        );
+    }
+    std::fs::write(dir.join(format!("bench_{n}_packing.txt")), p)?;
+    let mut c = String::from(
+        "id1,id2,fn_x,fn_y,fn_z,fs_x,fs_y,fs_z,cp_x,cp_y,cp_z,penetration_depth,kn,ks\n",
+    );
+    for q in &st.contacts {
+        let _ = writeln!(
+            c,
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            q.id1,
+            q.id2,
+            q.fn_.x,
+            q.fn_.y,
+            q.fn_.z,
+            q.fs.x,
+            q.fs.y,
+            q.fs.z,
+            q.point.x,
+            q.point.y,
+            q.point.z,
+            q.delta,
+            q.kn,
+            q.ks
+        );
+    }
+    std::fs::write(dir.join(format!("bench_{n}_contacts.csv")), c)
+}
+
 fn main() {
-    let quick = std::env::args().any(|a| a == "quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "quick");
+    let write_dir = args
+        .iter()
+        .position(|a| a == "write-states")
+        .map(|i| args.get(i + 1).expect("write-states DIR"));
     let iters = if quick { 100 } else { 1000 };
     let cases = [
         ("1k YADE state", yade_1k(), 0u64),
         ("10k tiled", tiled(10_000, [3, 2, 2]), 2000),
         ("40k tiled", tiled(40_000, [4, 4, 3]), 2000),
     ];
-    println!("| state | N | contacts | threads | ms/iter | ns per sphere·iter |");
-    println!("|---|---|---|---|---|---|");
+    if let Some(dir) = write_dir {
+        let dir = Path::new(dir);
+        std::fs::create_dir_all(dir).expect("create the states directory");
+        for (name, st, relax) in &cases {
+            write_state(st, dir, st.spheres.len()).expect("write a state");
+            println!(
+                "{name}: {} spheres, {} contacts, relax {relax} iterations, written to {}",
+                st.spheres.len(),
+                st.contacts.len(),
+                dir.display()
+            );
+        }
+        return;
+    }
+    println!(
+        "| state | N | contacts before / after timing | threads | dt (s) | ms/iter | ns per sphere·iter |"
+    );
+    println!("|---|---|---|---|---|---|---|");
     for (name, st, relax) in &cases {
         for threads in [1usize, 2] {
-            let (t, nc) = time_run(st, threads, if quick { relax / 10 } else { *relax }, iters);
+            let t = time_run(st, threads, if quick { relax / 10 } else { *relax }, iters);
             println!(
-                "| {name} | {} | {nc} | {threads} | {:.3} | {:.0} |",
+                "| {name} | {} | {} / {} | {threads} | {:.4e} | {:.3} | {:.0} |",
                 st.spheres.len(),
-                t * 1e3,
-                t * 1e9 / st.spheres.len() as f64
+                t.contacts_before,
+                t.contacts_after,
+                t.dt,
+                t.per_iter * 1e3,
+                t.per_iter * 1e9 / st.spheres.len() as f64
             );
         }
     }
