@@ -84,10 +84,22 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
     st
 }
 
-/// Timing of one case: seconds per iteration, real contacts before and after the timed
-/// iterations, and the time step.
+/// CPU time of this process, all threads (s): the sum of the first field of
+/// /proc/self/task/*/schedstat (ns on the CPU; Linux). None elsewhere.
+fn process_cpu_s() -> Option<f64> {
+    let mut ns = 0u64;
+    for t in std::fs::read_dir("/proc/self/task").ok()? {
+        let s = std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok()?;
+        ns += s.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
+}
+
+/// Timing of one case: wall and CPU (all threads) seconds per iteration, real contacts before
+/// and after the timed iterations, and the time step.
 struct Timing {
     per_iter: f64,
+    cpu_per_iter: f64,
     contacts_before: usize,
     contacts_after: usize,
     dt: f64,
@@ -107,10 +119,16 @@ fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> Timing {
         s.set_wall_control(3, WallControl::Stress(-1e5));
         s.run(relax).expect("relax");
         let contacts_before = s.n_contacts();
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), process_cpu_s());
         s.run(iters).expect("run");
+        let el = t0.elapsed().as_secs_f64();
+        let cpu = match (c0, process_cpu_s()) {
+            (Some(a), Some(b)) => b - a,
+            _ => f64::NAN,
+        };
         Timing {
-            per_iter: t0.elapsed().as_secs_f64() / iters as f64,
+            per_iter: el / iters as f64,
+            cpu_per_iter: cpu / iters as f64,
             contacts_before,
             contacts_after: s.n_contacts(),
             dt: s.dt(),
@@ -196,19 +214,20 @@ fn main() {
         return;
     }
     println!(
-        "| state | N | contacts before / after timing | threads | dt (s) | ms/iter | ns per sphere·iter |"
+        "| state | N | contacts before / after timing | threads | dt (s) | ms/iter | CPU ms/iter | ns per sphere·iter |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for (name, st, relax) in &cases {
         for threads in [1usize, 2] {
             let t = time_run(st, threads, if quick { relax / 10 } else { *relax }, iters);
             println!(
-                "| {name} | {} | {} / {} | {threads} | {:.4e} | {:.3} | {:.0} |",
+                "| {name} | {} | {} / {} | {threads} | {:.4e} | {:.3} | {:.3} | {:.0} |",
                 st.spheres.len(),
                 t.contacts_before,
                 t.contacts_after,
                 t.dt,
                 t.per_iter * 1e3,
+                t.cpu_per_iter * 1e3,
                 t.per_iter * 1e9 / st.spheres.len() as f64
             );
         }

@@ -24,7 +24,7 @@
 # builds its Verlet list in Explicit::new), then `iters` timed iterations, O.run(iters, True).
 #
 #   yade -j1 -n -x benches/yade/explicit_iterations.py DIR N [RELAX] [ITERS]
-# prints one table row: | N | contacts before / after | threads | dt | ms/iter | ns per sphere·iter | ...
+# prints one table row: | N | contacts before / after | threads | dt | ms/iter | CPU ms/iter (all threads) | ns per sphere·iter | ...
 import math
 import sys
 import time
@@ -93,13 +93,13 @@ with open("%s/bench_%d_contacts.csv" % (state_dir, n)) as f:
 warm = max(relax, 1)
 O.run(warm, True)
 before = O.interactions.countReal()
-t0 = time.time()
+t0, c0 = time.time(), time.process_time()  # wall; CPU of all threads
 O.run(iters, True)
-el = time.time() - t0
+el, cpu = time.time() - t0, time.process_time() - c0
 after = O.interactions.countReal()
 per = el / iters
 print(
-        "| %d | %d / %d | %d | %.4e | %.3f | %.0f | warm-up %d, loaded contacts %d, unb %.3e, top stress %.1f Pa |" %
-        (n, before, after, O.numThreads, O.dt, per * 1e3, per * 1e9 / n, warm, n_loaded, utils.unbalancedForce(), triax.stress(3)[1])
+        "| %d | %d / %d | %d | %.4e | %.3f | %.3f | %.0f | warm-up %d, loaded contacts %d, unb %.3e, top stress %.1f Pa |" %
+        (n, before, after, O.numThreads, O.dt, per * 1e3, cpu / iters * 1e3, per * 1e9 / n, warm, n_loaded, utils.unbalancedForce(), triax.stress(3)[1])
 )
 sys.stdout.flush()

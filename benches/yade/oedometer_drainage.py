@@ -1,0 +1,93 @@
+# The thesis script's 1000-sphere oedometer drainage in YADE 2023.02a, timed (issue 13 Deliver 5
+# / issue 14; BENCHMARKS.md "Explicit DEM, same-run side-by-side with YADE 2023.02a").
+#
+# The scene, consolidation and drainage are those of YADE's example
+# examples/FluidCouplingPFV/drainage-2PFV-Yuan_and_Chareyre_2017.py (Debian yade 2023.02a:
+# /usr/share/doc/yade/examples/FluidCouplingPFV/), line for line, without its plots, VTK and text
+# output: seed 1, 1000 spheres, 15° compaction, 30° relaxation, reference state, oedometer
+# (stressMask 2, bottom fixed), UnsaturatedEngine with trapping, 150 steps pg = 1e-5 + 0.1·k,
+# each relaxed in 1000-iteration rounds to unbalancedForce < 0.01. This is the run that produced
+# tests/fixtures/yade-mech (its README; the same command repeats bit for bit), so the printed
+# contacts, porosity, final s_w and peak ε_yy check the state against the fixture.
+#
+#   yade -j1 -n -x benches/yade/oedometer_drainage.py
+# prints the consolidation and drainage wall times, iterations, and a check line.
+import math
+import time
+
+from yade import pack, utils
+from yade.wrapper import *  # noqa: F401,F403 (also preloaded by yade)
+from yade.minieigenHP import Vector3
+import numpy
+
+t_start = time.time()
+seed, num_spheres, compFricDegree, confiningS = 1, 1000, 15.0, -1e5
+psdSizes, psdCumm = [.599, 0.6, 0.849, 0.85, 1.0, 1.40], [0., 0.35, 0.35, 0.70, .70, 1.]
+sp = pack.SpherePack()
+mn, mx = Vector3(0, 0, 0), Vector3(10, 10, 10)
+sp.makeCloud(minCorner=mn, maxCorner=mx, psdSizes=psdSizes, psdCumm=psdCumm, distributeMass=True, num=num_spheres, seed=seed)
+O.materials.append(FrictMat(young=15e7, poisson=.4, frictionAngle=math.radians(compFricDegree), density=2600, label='spheres'))
+O.materials.append(FrictMat(young=15e7, poisson=.4, frictionAngle=0, density=0, label='frictionless'))
+O.bodies.append(utils.aabbWalls((mn, mx), thickness=0, material='frictionless'))
+O.bodies.append([utils.sphere(center, rad, material='spheres') for center, rad in sp])
+triax = TriaxialStressController(internalCompaction=True, goal1=confiningS, goal2=confiningS, goal3=confiningS, max_vel=10, label="triax")
+newton = NewtonIntegrator(damping=0.4)
+O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
+                        [Law2_ScGeom_FrictPhys_CundallStrack()]),
+        GlobalStiffnessTimeStepper(active=1, timeStepUpdateInterval=100, timestepSafetyCoefficient=0.8), triax, newton
+]
+while 1:
+    O.run(1000, True)
+    if utils.unbalancedForce() < 0.01 and abs(triax.goal1 - triax.meanStress) / abs(triax.goal1) < 0.001:
+        break
+triax.internalCompaction = False
+utils.setContactFriction(math.radians(30))
+while 1:
+    O.run(1000, True)
+    if utils.unbalancedForce() < 0.001 and abs(triax.goal1 - triax.meanStress) / abs(triax.goal1) < 0.001:
+        break
+triax.depth0, triax.height0, triax.width0 = triax.depth, triax.height, triax.width
+n_contacts_ref = O.interactions.countReal()
+O.run(1000, True)
+ei1 = -triax.strain[1]
+t_consolidation = time.time() - t_start
+iter_consolidation = O.iter
+
+triax.stressMask = 2
+triax.goal1 = triax.goal3 = 0
+triax.goal2 = triax.stress(3)[1]
+triax.wall_bottom_activated = 0
+unsat = UnsaturatedEngine()
+meanDiameter = (O.bodies[-1].shape.radius + O.bodies[6].shape.radius) / 2.
+unsat.bndCondIsPressure = [0, 0, 1, 1, 0, 0]
+unsat.bndCondValue = [0, 0, -1e8, 0, 0, 0]
+unsat.isPhaseTrapped = True
+unsat.initialization()
+unsat.surfaceTension = 10
+t0 = time.time()
+t_dem = 0.0
+eps_peak, step_peak = -1.0, -1
+for k, pg in enumerate(numpy.arange(1.0e-5, 15.0, 0.1)):
+    unsat.bndCondValue = [0, 0, (-1.0) * pg * unsat.surfaceTension / meanDiameter, 0, 0, 0]
+    unsat.invasion()
+    unsat.computeCapillaryForce()
+    for b in O.bodies:
+        O.forces.setPermF(b.id, unsat.fluidForce(b.id))
+    td = time.time()
+    while 1:
+        O.run(1000, True)
+        if utils.unbalancedForce() < 0.01:
+            break
+    t_dem += time.time() - td
+    eps = -(triax.strain[1] + ei1)  # eps_yy of the fixture's steps file (compression > 0)
+    if eps > eps_peak:
+        eps_peak, step_peak = eps, k
+t_drainage = time.time() - t0
+it_drainage = O.iter - iter_consolidation
+print("| YADE 2023.02a | %d | consolidation %.1f s (%d it.) | drainage %.1f s (%d it., DEM %.1f s = %.3f ms/it.) | total %.1f s |" %
+      (O.numThreads, t_consolidation, iter_consolidation, t_drainage, it_drainage, t_dem, t_dem / it_drainage * 1e3, time.time() - t_start))
+print("check: contacts at the reference state %d (fixture 2250), final s_w %.4f (fixture 0.1613), peak eps_yy %.4e at step %d (fixture 2.054e-6 at 43)" %
+      (n_contacts_ref, unsat.getSaturation(False), eps_peak, step_peak))
