@@ -232,11 +232,11 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
     let _ = writeln!(m, "### Configurations (mechanics)\n");
     let _ = writeln!(
         m,
-        "| config | N | trapping | runs | solver | E_oed (MPa) | box porosity | Z | Z_m | rattlers | saturated χ^M | saturated χ^m | saturated (χ^M − χ^m)/χ^M | R² strain–stress (min) | steps unseated |"
+        "| config | N | trapping | runs | solver | E_oed (MPa) | box porosity | Z | Z_m | rattlers | saturated χ^M | saturated χ^m | saturated (χ^M − χ^m)/χ^M | R² strain–stress (min) | steps unseated | s per run: packing / network + drainage / observables + mechanics |"
     );
     let _ = writeln!(
         m,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for c in &s.mech {
         let mpa = Stat {
@@ -246,7 +246,7 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
         };
         let _ = writeln!(
             m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {:.1} / {:.2} / {:.2} |",
+            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} / {:.2} / {:.2} |",
             c.config_id,
             c.n,
             c.trapping,
@@ -262,7 +262,11 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
             pm(&c.sat_gap),
             c.r2_min,
             c.steps_unseated,
-            c.seconds[0],
+            if c.seconds[0].is_finite() {
+                format!("{:.1}", c.seconds[0])
+            } else {
+                "(shared)".into()
+            },
             c.seconds[1],
             c.seconds[2]
         );
