@@ -335,15 +335,16 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
         .mech
         .iter()
         .map(|c| {
+            // In 10⁻⁶ (the axis labels print few digits).
             let (p, _) = mean_pts(&c.pc_norm, &c.eps11);
-            Series::line(label(c), p)
+            Series::line(label(c), p.iter().map(|(x, y)| (*x, y * 1e6)).collect())
         })
         .collect();
     figures::line_chart(
         &dir.join("mech_eps11.svg"),
         "One-dimensional strain during drainage (mean over runs)",
         "normalised capillary pressure p̄c = pc·D̄/γ (–)",
-        "ε11 = −Δh/h0 (compression > 0)",
+        "ε11 = −Δh/h0 (10⁻⁶, compression > 0)",
         None,
         &series,
     )?;
@@ -412,7 +413,7 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
                 c.eps11
                     .iter()
                     .zip(&c.dsig_c)
-                    .map(|(e, d)| (e.mean, d.mean / 1e3))
+                    .map(|(e, d)| (e.mean * 1e6, d.mean / 1e3))
                     .collect(),
             )
         })
@@ -420,7 +421,7 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     figures::line_chart(
         &dir.join("mech_strain_stress.svg"),
         "Contact stress against strain (mean over runs)",
-        "ε11 (–)",
+        "ε11 (10⁻⁶)",
         "−Δσ^c_11 (kPa)",
         None,
         &series,
