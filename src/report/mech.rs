@@ -44,6 +44,9 @@ pub struct MechClaim {
     /// Lower s_w bound of the bins considered.
     #[serde(default)]
     pub at: Option<f64>,
+    /// Upper s_w bound of the bins considered (default 1).
+    #[serde(default)]
+    pub sw_max: Option<f64>,
     pub value: f64,
     /// "below" (ours ≤ value is a hit), "above" (ours ≥ value) or "near" (report the difference).
     #[serde(default = "below")]
@@ -70,7 +73,8 @@ fn pm(s: &Stat) -> String {
 }
 
 /// Our value of a claim for one configuration, and its text.
-fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>) -> (f64, String) {
+fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>, sw_max: Option<f64>) -> (f64, String) {
+    let hi = sw_max.unwrap_or(1.0);
     match q {
         MechQuantity::ChiGapMax => {
             let lo = at.unwrap_or(0.2);
@@ -80,7 +84,10 @@ fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>) -> (f64, String) {
                 .bins
                 .iter()
                 .filter(|b| {
-                    b.sw_lo >= lo - 1e-12 && b.gap.mean.is_finite() && 2 * b.sw.n >= c.n_runs
+                    b.sw_lo >= lo - 1e-12
+                        && b.sw_hi <= hi + 1e-12
+                        && b.gap.mean.is_finite()
+                        && 2 * b.sw.n >= c.n_runs
                 })
                 .max_by(|a, b| a.gap.mean.abs().total_cmp(&b.gap.mean.abs()));
             match worst {
@@ -111,7 +118,7 @@ fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>) -> (f64, String) {
             let bins: Vec<_> = c
                 .bins
                 .iter()
-                .filter(|b| b.sw_lo >= lo - 1e-12 && b.sw_hi <= 0.95 + 1e-12)
+                .filter(|b| b.sw_lo >= lo - 1e-12 && b.sw_hi <= hi.min(0.95) + 1e-12)
                 .collect();
             let above = bins
                 .iter()
@@ -200,7 +207,7 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
                 );
             }
             for c in cs {
-                let (v, text) = measure(c, cl.quantity, cl.at);
+                let (v, text) = measure(c, cl.quantity, cl.at, cl.sw_max);
                 let verdict = if !v.is_finite() {
                     "not measurable".to_string()
                 } else {
