@@ -303,6 +303,7 @@ fn bishop_stage_and_report_of_a_mechanics_dataset() {
         "mech_strain_stress.svg",
         "mech_local_c000.svg",
         "mech_saturated_chi.svg",
+        "mech_sigma_fun.svg",
     ] {
         let p = reports.path().join("msa").join(f);
         assert!(

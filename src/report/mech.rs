@@ -434,6 +434,37 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
         &series,
     )?;
     push("mech_strain_stress.svg", "Change of the Love–Weber contact stress against ε11 along the drainage (cf. thesis fig. 6.4; the report's table gives the R² of the per-run linear fits).".into());
+    // Fig. 7.11–7.12, funicular part: σ̄^fun_11 = σ^fun_11·D̄/γ (eq. 7.8) with σ^fun_11 the
+    // contact-stress change the fluid forces cause, −Δσ^c_11 = χ^m·p^c (eq. 6.7, σ^net = 0),
+    // so σ̄^fun_11 = χ^m·p̄c (slope 1 while Terzaghi holds).
+    let series: Vec<Series> = s
+        .mech
+        .iter()
+        .map(|c| {
+            Series::line(
+                label(c),
+                c.pc_norm
+                    .iter()
+                    .zip(&c.chi_micro)
+                    .map(|(p, x)| (*p, if *p > 0.0 { x.mean * p } else { 0.0 }))
+                    .collect(),
+            )
+        })
+        .chain(std::iter::once({
+            let mut l = Series::line("slope 1 (χ = 1)", vec![(0.0, 0.0), (10.0, 10.0)]);
+            l.dashed = true;
+            l
+        }))
+        .collect();
+    figures::line_chart(
+        &dir.join("mech_sigma_fun.svg"),
+        "Normalised funicular capillary stress (mean over runs)",
+        "normalised capillary pressure p̄c = pc·D̄/γ (–)",
+        "σ̄^fun_11 = χ^m·p̄c (–)",
+        None,
+        &series,
+    )?;
+    push("mech_sigma_fun.svg", "Normalised capillary stress of the funicular W (eq. 7.8: σ̄^fun_11 = σ^fun_11·D̄/γ with σ^fun_11 = −Δσ^c_11 = χ^m·p^c) against p̄c (cf. the Fun part of thesis figs. 7.11–7.12; bridges are not modelled here).".into());
     // Figs. 6.7–6.9: local χ against local s_w.
     for c in &s.mech {
         if c.local.is_empty() {
