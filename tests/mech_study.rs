@@ -224,14 +224,15 @@ fn bishop_stage_and_report_of_a_mechanics_dataset() {
     use porestudy::analysis::mech;
     let input = tempfile::tempdir().unwrap();
     let st = yade_oedometer_state();
-    porestudy::mechanics::dem::io::write(&st, &input.path().join("a.state")).unwrap();
+    // Any extension: state files are recognised by their first line.
+    porestudy::mechanics::dem::io::write(&st, &input.path().join("a.dem")).unwrap();
     std::fs::create_dir_all(input.path().join("references")).unwrap();
     std::fs::write(
         input.path().join("references/msa.toml"),
         "[[mechanics]]\nquantity = \"saturated_gap\"\nvalue = 0.5\ntext = \"within 50 %\"\nsource = \"test\"\n\n[[mechanics]]\nquantity = \"saturated_chi\"\nvalue = 1.0\ndirection = \"above\"\ntext = \"≥ 1\"\nsource = \"test\"\n",
     )
     .unwrap();
-    let text = "name = \"msa\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\nschedule = { pc_norm_max = 16, steps = 40 }\n[mechanics]\nlayers = 4\n";
+    let text = "name = \"msa\"\n[packing]\nfiles = [\"*.dem\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\nschedule = { pc_norm_max = 16, steps = 40 }\n[mechanics]\nlayers = 4\n";
     let s = parse(text, input.path()).unwrap();
     let out = tempfile::tempdir().unwrap();
     runner::run_study(&s, &opts(out.path(), 2)).unwrap();

@@ -35,7 +35,7 @@ pub struct Timings {
 }
 
 /// Produces the packing of a run and, when it has one, its DEM state (consolidated packings and
-/// `.state` files: walls and contacts with their forces, for `[mechanics]`).
+/// DEM state files: walls and contacts with their forces, for `[mechanics]`).
 pub fn packing_of(run: &RunSpec, study: &Study) -> Result<(Packing, Option<DemState>), String> {
     match &run.config.packing {
         PackingSource::Generate(spec) => match &run.config.consolidate {

@@ -133,10 +133,17 @@ fn resolve_psd(study: &Study, text: &str, r: &PsdRef) -> Result<Psd, StudyError>
     }
 }
 
-/// A DEM state file (porestudy-dem-state format, `mechanics::dem::io`): read as a packing
-/// plus its walls and contacts.
+/// A DEM state file (`mechanics::dem::io` format, written by `porestudy packing consolidate`
+/// and `porestudy dem import`), recognised by its first line `porestudy-dem-state` whatever
+/// its extension: read as a packing plus its walls and contacts.
 pub fn is_state_file(p: &std::path::Path) -> bool {
-    p.extension().is_some_and(|e| e == "state")
+    use std::io::Read;
+    const MAGIC: &[u8] = b"porestudy-dem-state";
+    let mut head = [0u8; MAGIC.len()];
+    std::fs::File::open(p)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok()
+        && head == MAGIC
 }
 
 fn expand_files(study: &Study, text: &str, files: &[String]) -> Result<Vec<PathBuf>, StudyError> {
@@ -263,7 +270,7 @@ pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
                     "packing",
                     key,
                     value,
-                    "[mechanics] needs DEM states: generate with porosity = { consolidate = \"refd\" | \"fixed\" } or read `.state` files (porestudy packing consolidate, porestudy dem import)".into(),
+                    "[mechanics] needs DEM states: generate with porosity = { consolidate = \"refd\" | \"fixed\" } or read DEM state files (written by porestudy packing consolidate or porestudy dem import)".into(),
                 ));
             }
         }

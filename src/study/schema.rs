@@ -621,8 +621,8 @@ pub enum SubdomainShape {
 /// with the fluid forces applied after each step (`mechanics::oedometer`; thesis §4.2, ch. 6):
 /// one-way coupling on the frozen network (§4.1.2). Needs DEM states: generated packings with
 /// `porosity = { consolidate = … }` (whose `stress` and frictions are the confining stress and
-/// contact frictions) or `.state` packing files (`porestudy packing consolidate`, `porestudy dem
-/// import`). The material (E, ks/kn, density) is the consolidation's; with `.state` files it is
+/// contact frictions) or DEM state files as packing `files` (`porestudy packing consolidate`,
+/// `porestudy dem import`; recognised by their first line). The material (E, ks/kn, density) is the consolidation's; with state files it is
 /// the file's. γ is `[network] gamma`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
