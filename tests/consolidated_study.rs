@@ -6,7 +6,7 @@
 mod common;
 use arrow_array::{Array, Float64Array, UInt64Array};
 use common::contents;
-use porestudy::runner::{self, ProgressMode, RunOptions};
+use porestudy::runner;
 use porestudy::store;
 use porestudy::study::Study;
 use std::path::Path;
@@ -16,15 +16,8 @@ fn study() -> Study {
     Study::parse(text, "cons.toml", Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
-fn opts(out: &Path, jobs: usize) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        jobs,
-        shard: None,
-        force: false,
-        progress: ProgressMode::Quiet,
-        max_seeds: None,
-    }
+fn opts(out: &Path, jobs: usize) -> porestudy::runner::RunOptions {
+    common::run_options(out, jobs)
 }
 
 fn col_f64(path: &Path, name: &str) -> f64 {

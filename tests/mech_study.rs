@@ -8,20 +8,13 @@
 mod common;
 use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
 use common::{contents, yade_oedometer_state};
-use porestudy::runner::{self, ProgressMode, RunOptions};
+use porestudy::runner;
 use porestudy::store;
 use porestudy::study::Study;
 use std::path::Path;
 
-fn opts(out: &Path, jobs: usize) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        jobs,
-        shard: None,
-        force: false,
-        progress: ProgressMode::Quiet,
-        max_seeds: None,
-    }
+fn opts(out: &Path, jobs: usize) -> porestudy::runner::RunOptions {
+    common::run_options(out, jobs)
 }
 
 fn col(path: &Path, name: &str) -> Vec<f64> {

@@ -331,20 +331,18 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
             caption,
         })
     };
-    let mean_pts = |x: &[f64], y: &[Stat]| -> (Vec<(f64, f64)>, Vec<f64>) {
-        (
-            x.iter().zip(y).map(|(a, b)| (*a, b.mean)).collect(),
-            y.iter().map(|b| b.ci95).collect(),
-        )
-    };
     // Fig. 6.1: ε11 against p̄c.
     let series: Vec<Series> = s
         .mech
         .iter()
         .map(|c| {
             // In 10⁻⁶ (the axis labels print few digits).
-            let (p, _) = mean_pts(&c.pc_norm, &c.eps11);
-            Series::line(label(c), p.iter().map(|(x, y)| (*x, y * 1e6)).collect())
+            let p = c
+                .pc_norm
+                .iter()
+                .zip(&c.eps11)
+                .map(|(x, y)| (*x, y.mean * 1e6));
+            Series::line(label(c), p.collect())
         })
         .collect();
     figures::line_chart(

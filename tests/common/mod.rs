@@ -67,3 +67,16 @@ pub fn yade_oedometer_state() -> porestudy::mechanics::dem::DemState {
     )
     .unwrap()
 }
+
+/// Quiet run options for `out` with `jobs` threads (no shard, no force, every seed).
+#[allow(dead_code)]
+pub fn run_options(out: &Path, jobs: usize) -> porestudy::runner::RunOptions {
+    porestudy::runner::RunOptions {
+        out: out.to_path_buf(),
+        jobs,
+        shard: None,
+        force: false,
+        progress: porestudy::runner::ProgressMode::Quiet,
+        max_seeds: None,
+    }
+}
