@@ -284,6 +284,59 @@ pub fn run(
     events: &Events,
     opts: &OedometerOptions,
 ) -> Result<OedometerRun, OedometerError> {
+    run_loaded(state, network, events, opts, &ExtraLoads::default()).map(|r| r.run)
+}
+
+/// Loads beside the funicular fluid forces (issue 15, thesis eq. 7.7: F = F^fun + F^pen).
+#[derive(Debug, Clone, Default)]
+pub struct ExtraLoads {
+    /// Leave out the funicular (2PFV) forces (the "Pen" model).
+    pub no_funicular: bool,
+    /// Per step (as the schedule) the force on every sphere (N), e.g. the pendular bridges'
+    /// (`pendular::cycle::sphere_forces`), taken on the reference geometry like the fluid
+    /// forces (one-way coupling on the frozen network). Empty: none.
+    pub spheres: Vec<Vec<[f64; 3]>>,
+}
+
+/// A run with its funicular fluid stress.
+#[derive(Debug, Clone)]
+pub struct LoadedRun {
+    pub run: OedometerRun,
+    /// σ^fun per step (Pa; research/dem.md §12.5, decision D13): the first moment of the
+    /// funicular forces, −(1/V)(Σ_p x_p ⊗ F_p + Σ_w x_w ⊗ F_w), x_w the centre of wall w's
+    /// face of the box, V the box volume; pc·I for a uniform suction in a box (divergence
+    /// theorem with centre-applied sphere forces). Zero without funicular forces.
+    pub sigma_fun: Vec<Matrix3<f64>>,
+}
+
+/// σ^fun of one step's fluid forces (bodies in vertex order: walls 0–5, then spheres).
+fn fluid_stress(state: &DemState, f: &[[f64; 3]]) -> Matrix3<f64> {
+    let w = &state.walls;
+    let centre = V3::new(
+        0.5 * (w[0].pos + w[1].pos),
+        0.5 * (w[2].pos + w[3].pos),
+        0.5 * (w[4].pos + w[5].pos),
+    );
+    let mut m = Matrix3::zeros();
+    for (k, fw) in f[..N_WALLS].iter().enumerate() {
+        let mut x = centre;
+        x[w[k].axis] = w[k].pos;
+        m += x * V3::new(fw[0], fw[1], fw[2]).transpose();
+    }
+    for (fp, x) in f[N_WALLS..].iter().zip(&state.spheres.pos) {
+        m += x * V3::new(fp[0], fp[1], fp[2]).transpose();
+    }
+    -m / state.box_volume()
+}
+
+/// [`run`] with extra loads (module docs; issue 15).
+pub fn run_loaded(
+    state: &DemState,
+    network: &PoreNetwork,
+    events: &Events,
+    opts: &OedometerOptions,
+    extra: &ExtraLoads,
+) -> Result<LoadedRun, OedometerError> {
     let n = state.spheres.len();
     if network.n_spheres != n {
         return Err(OedometerError::Mismatch {
@@ -313,11 +366,41 @@ pub fn run(
             reason: "at least one layer",
         });
     }
+    let n_steps = fluid.len();
+    if !extra.spheres.is_empty() && extra.spheres.len() != n_steps {
+        return Err(OedometerError::Invalid {
+            field: "extra.spheres",
+            value: format!("{} steps", extra.spheres.len()),
+            reason: "one load vector per schedule step",
+        });
+    }
+    if extra.spheres.iter().any(|f| f.len() != n) {
+        return Err(OedometerError::Invalid {
+            field: "extra.spheres",
+            value: format!("{} spheres", n),
+            reason: "one force per sphere",
+        });
+    }
+    let mut sigma_fun = Vec::with_capacity(n_steps);
+    for (k, f) in fluid.iter_mut().enumerate() {
+        if extra.no_funicular {
+            f.iter_mut().for_each(|v| *v = [0.0; 3]);
+        }
+        sigma_fun.push(fluid_stress(state, f));
+        if let Some(e) = extra.spheres.get(k) {
+            for (v, x) in f[N_WALLS..].iter_mut().zip(e) {
+                for a in 0..3 {
+                    v[a] += x[a];
+                }
+            }
+        }
+    }
     let grid = LayerGrid::new(network, state, opts.layers);
-    match opts.solver {
+    let run = match opts.solver {
         MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc, grid),
         MechSolver::Explicit => explicit(state, events, &fluid, opts, grid),
-    }
+    }?;
+    Ok(LoadedRun { run, sigma_fun })
 }
 
 fn chi(pc: f64, e_oed: f64, eps: f64, dsig_c: f64, dsig_id: f64) -> (f64, f64, f64) {

@@ -12,7 +12,9 @@ use crate::drainage::Events;
 use crate::mechanics::dem::consolidate::coordination::coordination;
 use crate::mechanics::dem::DemState;
 use crate::mechanics::local_chi::{local_chi, LocalChi};
-use crate::mechanics::oedometer::{self, MechSolver, MechStep, OedometerOptions, OedometerRun};
+use crate::mechanics::oedometer::{
+    self, LoadedRun, MechSolver, MechStep, OedometerOptions, OedometerRun,
+};
 use crate::network::PoreNetwork;
 use crate::store::schema::{
     mech_curves as mc, mech_layers as ml, mech_runs as mr, Batch, TableDef,
@@ -42,19 +44,30 @@ pub(crate) fn mech_tables(
     events: &Events,
     sw: &[f64],
     m: &MechanicsSection,
-) -> Result<Vec<(&'static TableDef, RecordBatch)>, String> {
+) -> Result<(Vec<(&'static TableDef, RecordBatch)>, LoadedRun), String> {
     let at = |e: &dyn std::fmt::Display| format!("mechanics: {e}");
-    let r = oedometer::run(state, net, events, &oedometer_options(m)).map_err(|e| at(&e))?;
-    let lc = local_chi(net, events, &r).map_err(|e| at(&e))?;
+    let lr = oedometer::run_loaded(
+        state,
+        net,
+        events,
+        &oedometer_options(m),
+        &Default::default(),
+    )
+    .map_err(|e| at(&e))?;
+    let r = &lr.run;
+    let lc = local_chi(net, events, r).map_err(|e| at(&e))?;
     let porosity = oedometer::packing_of(state).box_porosity();
     let (curves, layers) =
-        curve_and_layer_batches(rid, &r, sw, &lc, porosity).map_err(|e| at(&e))?;
-    let runs = runs_batch(rid, state, &r, porosity, m.unb_tol).map_err(|e| at(&e))?;
-    Ok(vec![
-        (&mc::TABLE, curves),
-        (&ml::TABLE, layers),
-        (&mr::TABLE, runs),
-    ])
+        curve_and_layer_batches(rid, r, sw, &lc, porosity).map_err(|e| at(&e))?;
+    let runs = runs_batch(rid, state, r, porosity, m.unb_tol).map_err(|e| at(&e))?;
+    Ok((
+        vec![
+            (&mc::TABLE, curves),
+            (&ml::TABLE, layers),
+            (&mr::TABLE, runs),
+        ],
+        lr,
+    ))
 }
 
 /// `mech_curves` and `mech_layers` of a coupled run (`sw`: the drainage curve's s_w per step).

@@ -7,6 +7,7 @@
 
 mod force_tables;
 pub mod mech_tables;
+pub mod pendular_tables;
 pub mod pipeline;
 mod progress;
 pub mod slurm;

@@ -323,12 +323,32 @@ pub fn compute(
             .map_err(|e| format!("vtk: {e}"))?;
         files.push((PathBuf::from("vtk").join(format!("{rid}_pc{pcn}.vtk")), buf));
     }
+    let mut fun_run = None;
     if let Some(m) = &study.file.mechanics {
         // study::expand::validate guarantees a state; a missing one is a runner bug.
         let st =
             state.ok_or_else(|| format!("mechanics: {} has no DEM state", source_name(run)))?;
-        parts.extend(super::mech_tables::mech_tables(
-            rid, st, net, &events, &cv.sw, m,
+        let (tables, lr) = super::mech_tables::mech_tables(rid, st, net, &events, &cv.sw, m)?;
+        parts.extend(tables);
+        fun_run = Some((m, lr));
+    }
+    if fun_run.is_some() || study.file.pendular.is_some() {
+        // The pendular saturations count side pores unless they are closed (thesis Listing
+        // 7.1: getSaturation(True); pendular::cycle), unlike `curves.sw` (interior pores).
+        let sw_fun = if events.side == drainage::Side::Closed {
+            &cv.sw
+        } else {
+            &cv.sw_with_side
+        };
+        parts.extend(super::pendular_tables::pendular_tables(
+            rid,
+            p,
+            state,
+            net,
+            &events,
+            sw_fun,
+            study.file.pendular.as_ref(),
+            fun_run.as_ref().map(|(m, lr)| (*m, lr)),
         )?);
     }
     let runs = runs_row(study, run, p, net, hyg, d_mean)?;

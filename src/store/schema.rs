@@ -516,12 +516,81 @@ table!(
     }
 );
 
+table!(
+    /// Pendular bridges (issue 15; thesis ch. 7), one row per (model, step): the bridge life
+    /// cycle on the run's drainage (`pendular::cycle`).
+    bridges, "bridges", {
+        RUN_ID: Utf8 = "run_id",
+        /// "fun", "pen" or "fun+pen" (research/pendular.md §4).
+        MODEL: Utf8 = "model",
+        STEP: U32 = "step",
+        PC: F64 = "pc",
+        PC_NORM: F64 = "pc_norm",
+        N_BRIDGES: U32 = "n_bridges",
+        FORMED: U32 = "formed",
+        RUPTURED: U32 = "ruptured",
+        /// N̄_m = 2·N_bridges/N_spheres.
+        MENISCI_PER_PARTICLE: F64 = "menisci_per_particle",
+        /// Σ V_b (m³).
+        VOLUME: F64 = "volume",
+        /// s_fun with side pores unless closed (`curves.sw_with_side`; thesis Listing 7.1).
+        SW_FUNICULAR: F64 = "sw_funicular",
+        SW_PENDULAR: F64 = "sw_pendular",
+        /// s_w = s_fun + s_pen (Pen: s_pen).
+        SW_TOTAL: F64 = "sw_total",
+        MEAN_FORCE: F64 = "mean_force",
+        /// σ^pen (eq. 7.8) over the box volume, Pa, > 0 for attraction.
+        SIGMA_PEN_XX: F64 = "sigma_pen_xx",
+        SIGMA_PEN_YY: F64 = "sigma_pen_yy",
+        SIGMA_PEN_ZZ: F64 = "sigma_pen_zz",
+    }
+);
+
+table!(
+    /// Coupled oedometer drainage split by the source of the capillary forces (issue 14
+    /// Deliver 2's fluid-stress tensor; issue 15 Deliver 4), one row per (model, step): with
+    /// `[mechanics]` always model "fun" (the `mech_curves` run), and every `[pendular]` model.
+    capillary_stress, "capillary_stress", {
+        RUN_ID: Utf8 = "run_id",
+        MODEL: Utf8 = "model",
+        STEP: U32 = "step",
+        PC: F64 = "pc",
+        PC_NORM: F64 = "pc_norm",
+        /// Total W saturation of the model (s_fun + s_pen), side pores counted unless closed
+        /// (thesis Listing 7.1, as `bridges.sw_total`; `mech_curves.sw` counts interior pores).
+        SW: F64 = "sw",
+        EPS11: F64 = "eps11",
+        /// Δσ^c (Love–Weber contact stress change from the reference, Pa, tension positive).
+        DSIG_C_XX: F64 = "dsig_c_xx",
+        DSIG_C_YY: F64 = "dsig_c_yy",
+        DSIG_C_ZZ: F64 = "dsig_c_zz",
+        /// σ^fun = −(1/V)(Σ_p x_p ⊗ F_p + Σ_w x_w ⊗ F_w) of the funicular fluid forces
+        /// (research/dem.md §12.5, D13; Pa, = pc at saturation up to boundary effects).
+        SIGMA_FUN_XX: F64 = "sigma_fun_xx",
+        SIGMA_FUN_YY: F64 = "sigma_fun_yy",
+        SIGMA_FUN_ZZ: F64 = "sigma_fun_zz",
+        SIGMA_FUN_XY: F64 = "sigma_fun_xy",
+        SIGMA_FUN_XZ: F64 = "sigma_fun_xz",
+        SIGMA_FUN_YZ: F64 = "sigma_fun_yz",
+        /// σ^pen (eq. 7.8, Pa).
+        SIGMA_PEN_XX: F64 = "sigma_pen_xx",
+        SIGMA_PEN_YY: F64 = "sigma_pen_yy",
+        SIGMA_PEN_ZZ: F64 = "sigma_pen_zz",
+        CHI_MACRO: F64OrNull = "chi_macro",
+        CHI_MICRO: F64OrNull = "chi_micro",
+        UNBALANCED: F64 = "unbalanced",
+        N_BRIDGES: U32 = "n_bridges",
+    }
+);
+
 /// Tables of the coupled oedometer run (`[mechanics]` studies; `porestudy oedometer --parquet`
 /// writes the first two).
 pub const MECHANICS: [&TableDef; 3] = [&mech_curves::TABLE, &mech_layers::TABLE, &mech_runs::TABLE];
 
 /// Every table the runner writes.
-pub const ALL: [&TableDef; 12] = [
+pub const ALL: [&TableDef; 14] = [
+    &bridges::TABLE,
+    &capillary_stress::TABLE,
     &mech_curves::TABLE,
     &mech_layers::TABLE,
     &mech_runs::TABLE,

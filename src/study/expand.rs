@@ -243,6 +243,11 @@ fn check_generate(
 /// Semantic checks that need more than one field (called by `Study::parse`).
 pub(super) fn validate(study: &Study, text: &str) -> Result<(), StudyError> {
     let cfgs = configs(study, text)?;
+    if let Some(pen) = &study.file.pendular {
+        if let Some((key, value, reason)) = pen.invalid_field() {
+            return Err(invalid(study, text, "pendular", key, value, reason.into()));
+        }
+    }
     if let Some(m) = &study.file.mechanics {
         if let Some((key, value, reason)) = m.invalid_field() {
             return Err(invalid(study, text, "mechanics", key, value, reason.into()));

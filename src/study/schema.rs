@@ -70,6 +70,9 @@ pub struct StudyFile {
     /// The coupled oedometer drainage of every run (issue 14); absent: drainage only.
     #[serde(default)]
     pub mechanics: Option<MechanicsSection>,
+    /// Pendular liquid bridges of every run (issue 15; thesis ch. 7); absent: none.
+    #[serde(default)]
+    pub pendular: Option<PendularSection>,
     /// Analysis options (read by `porestudy analyze`; not part of the spec hash).
     #[serde(default)]
     pub analysis: Option<AnalysisOptions>,
@@ -712,6 +715,77 @@ impl MechanicsSection {
             return Some(("layers", "0".into(), "at least one layer"));
         }
         None
+    }
+}
+
+/// `[pendular]`: liquid bridges superposed on every run's drainage (`pendular::cycle`; thesis
+/// ch. 7, research/pendular.md §4): each listed model is evaluated on the same drainage (not an
+/// ensemble axis) and written to the `bridges` table; with `[mechanics]` the bridge forces
+/// join the fluid forces (eq. 7.7) in the `capillary_stress` table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PendularSection {
+    /// Models: "fun", "pen", "fun+pen" (one or a list; default "fun+pen").
+    pub models: OneOrMany<crate::pendular::cycle::Model>,
+    /// Contact angle θ in degrees, in [0, 60) (thesis: 0).
+    pub theta_deg: f64,
+    /// Which pairs get a bridge when they become potential: "distant" (D < D_rupt(pc), YADE's
+    /// createDistantMeniscii; default) or "contact" (touching pairs only).
+    pub creation: CreationSpec,
+}
+
+/// Bridge creation rule (research/pendular.md D2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CreationSpec {
+    #[default]
+    Distant,
+    Contact,
+}
+
+impl Default for PendularSection {
+    fn default() -> Self {
+        Self {
+            models: OneOrMany::one(crate::pendular::cycle::Model::FunPen),
+            theta_deg: 0.0,
+            creation: CreationSpec::Distant,
+        }
+    }
+}
+
+impl PendularSection {
+    /// The first invalid field: (key, value, reason).
+    pub fn invalid_field(&self) -> Option<(&'static str, String, &'static str)> {
+        if !(self.theta_deg.is_finite() && (0.0..60.0).contains(&self.theta_deg)) {
+            return Some((
+                "theta_deg",
+                self.theta_deg.to_string(),
+                "the contact angle is in [0, 60) degrees",
+            ));
+        }
+        let mut seen = Vec::new();
+        for m in &self.models.0 {
+            if seen.contains(m) {
+                return Some(("models", m.name().into(), "a model is listed twice"));
+            }
+            seen.push(*m);
+        }
+        None
+    }
+    /// The bridge options of one model.
+    pub fn spec(
+        &self,
+        model: crate::pendular::cycle::Model,
+    ) -> crate::pendular::cycle::PendularSpec {
+        use crate::pendular::cycle::{Creation, PendularSpec};
+        PendularSpec {
+            theta: self.theta_deg.to_radians(),
+            creation: match self.creation {
+                CreationSpec::Distant => Creation::Distant,
+                CreationSpec::Contact => Creation::Contact,
+            },
+            model,
+        }
     }
 }
 
