@@ -28,7 +28,7 @@ pub struct Stat {
 }
 
 impl Stat {
-    fn of(v: &[f64]) -> Stat {
+    pub(crate) fn of(v: &[f64]) -> Stat {
         let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
             return Stat {
@@ -148,6 +148,49 @@ struct RunCurve {
     chi_mu: Vec<f64>,
 }
 
+/// χ by s_w bins over runs, each run given as [p̄c, s_w, χ^M, χ^m] per step: per run the mean
+/// of its steps in the bin (pc > 0: χ is undefined at pc = 0), then statistics over runs.
+pub(crate) fn chi_bins(runs: &[[&[f64]; 4]]) -> Vec<ChiBin> {
+    let n_bins = (1.0 / SW_BIN).round() as usize;
+    let mut bins = Vec::new();
+    for b in 0..n_bins {
+        let mut v: [Vec<f64>; 5] = Default::default();
+        for [pcn, sw, chi_m, chi_mu] in runs {
+            let ks: Vec<usize> = (0..sw.len())
+                .filter(|&k| {
+                    pcn[k] > 0.0
+                        && bin_of(sw[k]) == b
+                        && chi_m[k].is_finite()
+                        && chi_mu[k].is_finite()
+                })
+                .collect();
+            if ks.is_empty() {
+                continue;
+            }
+            let m = |f: &dyn Fn(usize) -> f64| ks.iter().map(|&k| f(k)).sum::<f64>() / ks.len() as f64;
+            let (s, cm, cmu) = (m(&|k| sw[k]), m(&|k| chi_m[k]), m(&|k| chi_mu[k]));
+            v[0].push(s);
+            v[1].push(cm);
+            v[2].push(cmu);
+            v[3].push((cm - cmu) / cm);
+            v[4].push((cm - s) / cm);
+        }
+        if v[0].is_empty() {
+            continue;
+        }
+        bins.push(ChiBin {
+            sw_lo: b as f64 * SW_BIN,
+            sw_hi: (b + 1) as f64 * SW_BIN,
+            sw: Stat::of(&v[0]),
+            chi_macro: Stat::of(&v[1]),
+            chi_micro: Stat::of(&v[2]),
+            gap: Stat::of(&v[3]),
+            above_sw: Stat::of(&v[4]),
+        });
+    }
+    bins
+}
+
 /// The `bishop` stage: empty when the dataset has no `mech_curves`.
 pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
     let Some(df) = load::table(dataset, "mech_curves")? else {
@@ -205,7 +248,6 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
     let per_run = per_run_table(dataset)?;
     let secs = seconds(dataset)?;
     let local = local_bins(dataset)?;
-    let n_bins = (1.0 / SW_BIN).round() as usize;
     let mut out = Vec::new();
     for (&id, (fam, trap, ns, solver)) in &meta {
         let rs: Vec<&RunCurve> = runs.iter().filter(|r| r.config == id).collect();
@@ -219,45 +261,11 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
             .first()
             .map(|r| r.pc_norm[..steps].to_vec())
             .unwrap_or_default();
-        // Bins: per run, the mean of its steps in the bin (pc > 0: χ is undefined at pc = 0).
-        let mut bins = Vec::new();
-        for b in 0..n_bins {
-            let mut v: [Vec<f64>; 5] = Default::default();
-            for r in &rs {
-                let ks: Vec<usize> = (0..r.sw.len())
-                    .filter(|&k| {
-                        r.pc_norm[k] > 0.0
-                            && bin_of(r.sw[k]) == b
-                            && r.chi_m[k].is_finite()
-                            && r.chi_mu[k].is_finite()
-                    })
-                    .collect();
-                if ks.is_empty() {
-                    continue;
-                }
-                let m = |f: &dyn Fn(usize) -> f64| {
-                    ks.iter().map(|&k| f(k)).sum::<f64>() / ks.len() as f64
-                };
-                let (s, cm, cmu) = (m(&|k| r.sw[k]), m(&|k| r.chi_m[k]), m(&|k| r.chi_mu[k]));
-                v[0].push(s);
-                v[1].push(cm);
-                v[2].push(cmu);
-                v[3].push((cm - cmu) / cm);
-                v[4].push((cm - s) / cm);
-            }
-            if v[0].is_empty() {
-                continue;
-            }
-            bins.push(ChiBin {
-                sw_lo: b as f64 * SW_BIN,
-                sw_hi: (b + 1) as f64 * SW_BIN,
-                sw: Stat::of(&v[0]),
-                chi_macro: Stat::of(&v[1]),
-                chi_micro: Stat::of(&v[2]),
-                gap: Stat::of(&v[3]),
-                above_sw: Stat::of(&v[4]),
-            });
-        }
+        let bins = chi_bins(
+            &rs.iter()
+                .map(|r| [&r.pc_norm[..], &r.sw[..], &r.chi_m[..], &r.chi_mu[..]])
+                .collect::<Vec<_>>(),
+        );
         // Saturated loading (thesis §6.2): per run, the mean over its saturated steps.
         let sat = |f: &dyn Fn(&RunCurve, usize) -> f64| -> Vec<f64> {
             rs.iter()

@@ -7,6 +7,7 @@
 
 pub mod load;
 pub mod mech;
+pub mod pendular;
 pub mod stages;
 pub mod stats;
 

@@ -149,6 +149,8 @@ pub struct Summary {
     pub clusters: Vec<ClusterStats>,
     /// Stage `bishop` (`[mechanics]` datasets; empty otherwise).
     pub mech: Vec<super::mech::MechConfig>,
+    /// Stage `pendular` (`[pendular]` datasets; empty otherwise).
+    pub pendular: Vec<super::pendular::PenConfig>,
     pub n_runs: usize,
     pub total_seconds: f64,
 }
@@ -899,6 +901,7 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
     if !mech.is_empty() {
         write_mech(&mech, &out_dir)?;
     }
+    let pendular = super::pendular::pendular(dataset)?;
     let runs = load::runs(dataset)?;
     let total_seconds = load::table(dataset, "timings")?
         .map(|t| -> Result<f64, AnalysisError> {
@@ -924,6 +927,7 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
         sub_alpha,
         clusters,
         mech,
+        pendular,
         total_seconds,
     })
 }

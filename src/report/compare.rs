@@ -12,7 +12,11 @@ use serde::{Deserialize, Deserializer};
 
 /// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
 /// embedded quickstart and installed binaries carry them).
-pub const BUILTIN: [(&str, &str); 9] = [
+pub const BUILTIN: [(&str, &str); 10] = [
+    (
+        "pendular",
+        include_str!("../../studies/references/pendular.toml"),
+    ),
     (
         "bishop",
         include_str!("../../studies/references/bishop.toml"),
@@ -176,6 +180,9 @@ pub struct References {
     /// Thesis claims about the mechanics (`[[mechanics]]`; report::mech).
     #[serde(default)]
     pub mechanics: Vec<super::mech::MechClaim>,
+    /// Thesis claims about the pendular bridges (`[[pendular]]`; report::pendular).
+    #[serde(default)]
+    pub pendular: Vec<super::pendular::PenClaim>,
 }
 
 /// Parses a reference file (`what` names it in errors).

@@ -111,6 +111,7 @@ pub fn check_dataset(study: &Study, dataset: &Path) -> Result<Provenance, Report
 
 pub mod compare;
 pub mod mech;
+pub mod pendular;
 
 /// The sharp drop of a mean curve starts where the mean s_w falls below this…
 pub const DROP_START: f64 = 0.95;
@@ -341,11 +342,13 @@ pub fn build(study: &Study, dataset: &Path, reports_root: &Path) -> Result<PathB
     let refs = compare::for_study(study).map_err(ReportError::Io)?;
     let figs = render_figures(&summary, &dir)?;
     let mech_figs = mech::render(&summary, &dir)?;
+    let pen_figs = pendular::render(&summary, &dir)?;
     let mut md = markdown(study, &summary, &figs, &prov, &refs);
     let spec_at = md.rfind("## Study specification").unwrap_or(md.len());
     md.insert_str(
         spec_at,
-        &mech::section(&summary, &refs.mechanics, &mech_figs),
+        &(mech::section(&summary, &refs.mechanics, &mech_figs)
+            + &pendular::section(&summary, &refs.pendular, &pen_figs)),
     );
     let path = dir.join("report.md");
     crate::store::write_atomic(&path, md.as_bytes()).map_err(|e| ReportError::Io(e.to_string()))?;
