@@ -167,7 +167,8 @@ pub(crate) fn chi_bins(runs: &[[&[f64]; 4]]) -> Vec<ChiBin> {
             if ks.is_empty() {
                 continue;
             }
-            let m = |f: &dyn Fn(usize) -> f64| ks.iter().map(|&k| f(k)).sum::<f64>() / ks.len() as f64;
+            let m =
+                |f: &dyn Fn(usize) -> f64| ks.iter().map(|&k| f(k)).sum::<f64>() / ks.len() as f64;
             let (s, cm, cmu) = (m(&|k| sw[k]), m(&|k| chi_m[k]), m(&|k| chi_mu[k]));
             v[0].push(s);
             v[1].push(cm);

@@ -50,7 +50,17 @@ type Key = (u64, String);
 /// Per (config, model): runs in run-id order, with their meta (trapping, N).
 fn group(
     df: &polars::prelude::DataFrame,
-) -> Result<(Vec<u64>, Vec<String>, Vec<String>, Vec<String>, Vec<String>, Vec<f64>), AnalysisError> {
+) -> Result<
+    (
+        Vec<u64>,
+        Vec<String>,
+        Vec<String>,
+        Vec<String>,
+        Vec<String>,
+        Vec<f64>,
+    ),
+    AnalysisError,
+> {
     Ok((
         u64s(df, "config_id")?,
         strs(df, "model")?,

@@ -292,10 +292,25 @@ pub fn run(
 pub struct ExtraLoads {
     /// Leave out the funicular (2PFV) forces (the "Pen" model).
     pub no_funicular: bool,
-    /// Per step (as the schedule) the force on every sphere (N), e.g. the pendular bridges'
-    /// (`pendular::cycle::sphere_forces`), taken on the reference geometry like the fluid
-    /// forces (one-way coupling on the frozen network). Empty: none.
-    pub spheres: Vec<Vec<[f64; 3]>>,
+    /// Pendular bridges of every step.
+    pub bridges: Option<StepBridges>,
+}
+
+/// The live bridges of every step and how the solvers evaluate their forces: the quasi-static
+/// solver at the reference gaps (one-way coupling on the frozen network, as the fluid forces;
+/// the bridge stiffness dF/dD ~ F/D_rupt ~ 1–10 N/m is 10⁻⁴ of the contact stiffness, so the
+/// linear response does not see it); the explicit solver, with `tables`, at the current gaps
+/// every iteration (`pendular::bank`; constant volume or the step's pc), bridges whose curve
+/// leaves the tables keeping their reference force.
+#[derive(Debug, Clone)]
+pub struct StepBridges {
+    /// Live bridges after each step (schedule order; sphere indices of the state).
+    pub steps: Vec<Vec<crate::pendular::cycle::LiveBridge>>,
+    pub tables: Option<std::sync::Arc<crate::pendular::table::BridgeTables>>,
+    /// Constant-volume bridges (eq. 7.6; Fun+Pen with trapping), else the reservoir pc (eq. 7.5).
+    pub constant_volume: bool,
+    /// γ (N/m).
+    pub gamma: f64,
 }
 
 /// A run with its funicular fluid stress.
@@ -367,28 +382,41 @@ pub fn run_loaded(
         });
     }
     let n_steps = fluid.len();
-    if !extra.spheres.is_empty() && extra.spheres.len() != n_steps {
-        return Err(OedometerError::Invalid {
-            field: "extra.spheres",
-            value: format!("{} steps", extra.spheres.len()),
-            reason: "one load vector per schedule step",
-        });
+    let bridges = extra.bridges.as_ref();
+    if let Some(b) = bridges {
+        if b.steps.len() != n_steps {
+            return Err(OedometerError::Invalid {
+                field: "bridges.steps",
+                value: format!("{} steps", b.steps.len()),
+                reason: "one bridge list per schedule step",
+            });
+        }
+        if let Some(x) = b
+            .steps
+            .iter()
+            .flatten()
+            .find(|x| x.i.max(x.j) >= n || x.i == x.j)
+        {
+            return Err(OedometerError::Invalid {
+                field: "bridges.steps",
+                value: format!("bridge ({}, {})", x.i, x.j),
+                reason: "two distinct spheres of the state",
+            });
+        }
     }
-    if extra.spheres.iter().any(|f| f.len() != n) {
-        return Err(OedometerError::Invalid {
-            field: "extra.spheres",
-            value: format!("{} spheres", n),
-            reason: "one force per sphere",
-        });
-    }
+    // The explicit solver evaluates the bridges itself when it has their curves.
+    let in_solver =
+        opts.solver == MechSolver::Explicit && bridges.is_some_and(|b| b.tables.is_some());
+    let packing = packing_of(state);
     let mut sigma_fun = Vec::with_capacity(n_steps);
     for (k, f) in fluid.iter_mut().enumerate() {
         if extra.no_funicular {
             f.iter_mut().for_each(|v| *v = [0.0; 3]);
         }
         sigma_fun.push(fluid_stress(state, f));
-        if let Some(e) = extra.spheres.get(k) {
-            for (v, x) in f[N_WALLS..].iter_mut().zip(e) {
+        if let (Some(b), false) = (bridges, in_solver) {
+            let e = crate::pendular::cycle::sphere_forces(&packing, &b.steps[k]);
+            for (v, x) in f[N_WALLS..].iter_mut().zip(&e) {
                 for a in 0..3 {
                     v[a] += x[a];
                 }
@@ -398,7 +426,14 @@ pub fn run_loaded(
     let grid = LayerGrid::new(network, state, opts.layers);
     let run = match opts.solver {
         MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc, grid),
-        MechSolver::Explicit => explicit(state, events, &fluid, opts, grid),
+        MechSolver::Explicit => explicit(
+            state,
+            events,
+            &fluid,
+            opts,
+            grid,
+            bridges.filter(|_| in_solver),
+        ),
     }?;
     Ok(LoadedRun { run, sigma_fun })
 }
@@ -616,6 +651,7 @@ fn explicit(
     fluid: &[Vec<[f64; 3]>],
     o: &OedometerOptions,
     grid: LayerGrid,
+    bridges: Option<&StepBridges>,
 ) -> Result<OedometerRun, OedometerError> {
     let n = state.spheres.len();
     let mut s = Explicit::new(state.clone(), o.explicit)?;
@@ -650,8 +686,20 @@ fn explicit(
     };
     let mut steps = Vec::with_capacity(fluid.len());
     for (k, f) in fluid.iter().enumerate() {
+        // Bridges of the step as gap-dependent pair forces; those outside the tables keep
+        // their reference force as a permanent force.
+        let mut fixed = vec![V3::zeros(); n];
+        if let Some(b) = bridges {
+            s.set_bridges(Some(step_bank(
+                b,
+                k,
+                state,
+                events.schedule.pc[k],
+                &mut fixed,
+            )?));
+        }
         for (j, v) in f[N_WALLS..].iter().enumerate().take(n) {
-            s.set_perm_force(j, V3::new(v[0], v[1], v[2]));
+            s.set_perm_force(j, V3::new(v[0], v[1], v[2]) + fixed[j]);
         }
         for (w, v) in f[..N_WALLS].iter().enumerate() {
             s.set_wall_perm_force(w, V3::new(v[0], v[1], v[2]));
@@ -718,6 +766,49 @@ fn explicit(
         layers: grid,
         steps,
     })
+}
+
+/// The bank of step `k`'s bridges for the explicit solver; bridges without a table curve add
+/// their reference force (attractive, along the centre line) to `fixed`.
+fn step_bank(
+    b: &StepBridges,
+    k: usize,
+    state: &DemState,
+    pc: f64,
+    fixed: &mut [V3],
+) -> Result<crate::pendular::bank::BridgeBank, OedometerError> {
+    let mut bank = crate::pendular::bank::BridgeBank::new();
+    let Some(t) = b.tables.as_deref() else {
+        return Ok(bank);
+    };
+    let (pos, r) = (&state.spheres.pos, &state.spheres.radius);
+    for x in &b.steps[k] {
+        let curve = if b.constant_volume {
+            t.volume_curve(r[x.i], r[x.j], x.volume, b.gamma)
+        } else {
+            t.pc_curve(r[x.i], r[x.j], pc, b.gamma)
+        };
+        match curve {
+            Ok(c) => bank
+                .push(x.i, x.j, r[x.i] + r[x.j], x.volume, &c)
+                .map_err(|e| OedometerError::Invalid {
+                    field: "bridges",
+                    value: format!("({}, {})", x.i, x.j),
+                    reason: if matches!(e, crate::pendular::bank::BankError::Axis { .. }) {
+                        "bridge curves from different tables"
+                    } else {
+                        "not a valid sphere pair"
+                    },
+                })?,
+            Err(_) => {
+                let l = pos[x.j] - pos[x.i];
+                let d = l / l.norm().max(f64::MIN_POSITIVE) * x.force;
+                fixed[x.i] += d;
+                fixed[x.j] -= d;
+            }
+        }
+    }
+    Ok(bank)
 }
 
 /// The packing of a DEM state: its spheres inside the box of its six walls.

@@ -109,22 +109,26 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
             };
             let (e, ef) = (last(&c.eps11), last(&f.eps11));
             let v = (e - ef) / e;
-            (
-                v,
-                format!("{v:.3} (ε11 Fun+Pen {e:.3e}, Fun {ef:.3e})"),
-            )
+            (v, format!("{v:.3} (ε11 Fun+Pen {e:.3e}, Fun {ef:.3e})"))
         }
         PenQuantity::ChiGapMax => {
             let lo = at.unwrap_or(0.0);
             let worst = c
                 .bins
                 .iter()
-                .filter(|b| b.sw_lo >= lo - 1e-12 && b.gap.mean.is_finite() && 2 * b.sw.n >= c.n_runs)
+                .filter(|b| {
+                    b.sw_lo >= lo - 1e-12 && b.gap.mean.is_finite() && 2 * b.sw.n >= c.n_runs
+                })
                 .max_by(|a, b| a.gap.mean.abs().total_cmp(&b.gap.mean.abs()));
             match worst {
                 Some(b) => (
                     b.gap.mean.abs(),
-                    format!("{:.3} (bin s_w {:.2}–{:.2})", b.gap.mean.abs(), b.sw_lo, b.sw_hi),
+                    format!(
+                        "{:.3} (bin s_w {:.2}–{:.2})",
+                        b.gap.mean.abs(),
+                        b.sw_lo,
+                        b.sw_hi
+                    ),
                 ),
                 None => (f64::NAN, "no bin".into()),
             }
@@ -134,7 +138,10 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
             match c.menisci.iter().position(|m| m.mean > 0.5 * max) {
                 Some(k) if max > 0.0 => (
                     c.sw[k].mean,
-                    format!("s_w {:.3} (N̄_m {:.2} of max {:.2})", c.sw[k].mean, c.menisci[k].mean, max),
+                    format!(
+                        "s_w {:.3} (N̄_m {:.2} of max {:.2})",
+                        c.sw[k].mean, c.menisci[k].mean, max
+                    ),
                 ),
                 _ => (f64::NAN, "no bridges".into()),
             }
@@ -157,14 +164,18 @@ pub fn section(s: &Summary, claims: &[PenClaim], figs: &[Figure]) -> String {
          D_rupt(pc)), keeps its volume with trapping and follows the reservoir pc without; Pen \
          puts a bridge on every edge from the first step at the reservoir pc, with no funicular \
          water. Saturations count side pores (thesis Listing 7.1). With mechanics, the bridge forces \
-         (eq. 7.4) join the fluid forces (eq. 7.7) on the reference geometry (one-way coupling on \
-         the frozen network; the gap dependence of the bridge forces is not followed); σ̄^fun and \
+         (eq. 7.4) join the fluid forces (eq. 7.7): at the reference gaps in the quasi-static solver \
+         (one-way coupling on the frozen network, as the fluid forces), at the current gaps in the \
+         explicit one; σ̄^fun and \
          σ̄^pen are normalised by D̄/γ (eq. 7.8, D̄ the number-mean diameter). Intervals: 95 % \
          Student t over runs.\n"
     );
     if !claims.is_empty() {
         let _ = writeln!(m, "### Thesis claims (chapter 7), per configuration\n");
-        let _ = writeln!(m, "| claim | thesis | source | config | N | trapping | ours | verdict |");
+        let _ = writeln!(
+            m,
+            "| claim | thesis | source | config | N | trapping | ours | verdict |"
+        );
         let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
         for cl in claims {
             let cs: Vec<&PenConfig> = s
@@ -184,7 +195,11 @@ pub fn section(s: &Summary, claims: &[PenClaim], figs: &[Figure]) -> String {
                 let verdict = if !v.is_finite() {
                     "not measurable".to_string()
                 } else if let Some([lo, hi]) = cl.range {
-                    if (lo..=hi).contains(&v) { "hit".into() } else { "**miss**".into() }
+                    if (lo..=hi).contains(&v) {
+                        "hit".into()
+                    } else {
+                        "**miss**".into()
+                    }
                 } else {
                     let val = cl.value.unwrap_or(f64::NAN);
                     match cl.direction.as_str() {
@@ -271,7 +286,10 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     let series: Vec<Series> = all
         .iter()
         .map(|c| {
-            let mut se = Series::line(label(c), xy(&|k| c.sw[k].mean, &|k| c.pc_norm[k], c.sw.len()));
+            let mut se = Series::line(
+                label(c),
+                xy(&|k| c.sw[k].mean, &|k| c.pc_norm[k], c.sw.len()),
+            );
             se.dashed = c.model == "pen";
             se
         })
@@ -284,13 +302,19 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
         None,
         &series,
     )?;
-    push("pen_wrc.svg", "p̄c against the total s_w per model (cf. thesis fig. 7.5; Pen dashed).".into());
+    push(
+        "pen_wrc.svg",
+        "p̄c against the total s_w per model (cf. thesis fig. 7.5; Pen dashed).".into(),
+    );
     // Fig. 7.6: menisci per particle against s_w.
     let series: Vec<Series> = all
         .iter()
         .filter(|c| c.model != "fun")
         .map(|c| {
-            let mut se = Series::line(label(c), xy(&|k| c.sw[k].mean, &|k| c.menisci[k].mean, c.sw.len()));
+            let mut se = Series::line(
+                label(c),
+                xy(&|k| c.sw[k].mean, &|k| c.menisci[k].mean, c.sw.len()),
+            );
             se.dashed = c.model == "pen";
             se
         })
@@ -303,8 +327,15 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
         None,
         &series,
     )?;
-    push("pen_menisci.svg", "N̄_m against s_w for Fun+Pen (solid) and Pen (dashed) (cf. thesis fig. 7.6).".into());
-    let mech: Vec<&PenConfig> = all.iter().copied().filter(|c| !c.eps11.is_empty()).collect();
+    push(
+        "pen_menisci.svg",
+        "N̄_m against s_w for Fun+Pen (solid) and Pen (dashed) (cf. thesis fig. 7.6).".into(),
+    );
+    let mech: Vec<&PenConfig> = all
+        .iter()
+        .copied()
+        .filter(|c| !c.eps11.is_empty())
+        .collect();
     if mech.is_empty() {
         return Ok(figs);
     }
@@ -312,7 +343,10 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     let series: Vec<Series> = mech
         .iter()
         .map(|c| {
-            let mut se = Series::line(label(c), xy(&|k| c.pc_norm[k], &|k| c.eps11[k].mean * 1e6, c.eps11.len()));
+            let mut se = Series::line(
+                label(c),
+                xy(&|k| c.pc_norm[k], &|k| c.eps11[k].mean * 1e6, c.eps11.len()),
+            );
             se.dashed = c.model == "pen";
             se
         })
@@ -325,7 +359,10 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
         None,
         &series,
     )?;
-    push("pen_eps11.svg", "ε11 against p̄c for Fun, Fun+Pen and Pen (cf. thesis figs. 7.9–7.10).".into());
+    push(
+        "pen_eps11.svg",
+        "ε11 against p̄c for Fun, Fun+Pen and Pen (cf. thesis figs. 7.9–7.10).".into(),
+    );
     // Figs. 7.11–7.12: σ̄^fun and σ̄^pen of Fun+Pen against p̄c.
     let mut series = Vec::new();
     for c in mech.iter().filter(|c| c.model == "fun+pen") {
@@ -360,14 +397,32 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
             c.config_id,
             c.model.replace('+', "")
         );
-        let mut a = Series::line("χ^M (eq. 6.4)", c.bins.iter().map(|b| (b.sw.mean, b.chi_macro.mean)).collect());
+        let mut a = Series::line(
+            "χ^M (eq. 6.4)",
+            c.bins
+                .iter()
+                .map(|b| (b.sw.mean, b.chi_macro.mean))
+                .collect(),
+        );
         a.err = Some(c.bins.iter().map(|b| b.chi_macro.ci95).collect());
-        let mut b = Series::line("χ^m (eq. 6.7)", c.bins.iter().map(|b| (b.sw.mean, b.chi_micro.mean)).collect());
+        let mut b = Series::line(
+            "χ^m (eq. 6.7)",
+            c.bins
+                .iter()
+                .map(|b| (b.sw.mean, b.chi_micro.mean))
+                .collect(),
+        );
         b.err = Some(c.bins.iter().map(|b| b.chi_micro.ci95).collect());
         b.dashed = true;
         let mut series = vec![a, b];
         if let Some(fun) = find(s, c, "fun") {
-            let mut fm = Series::line("χ^m of Fun", fun.bins.iter().map(|b| (b.sw.mean, b.chi_micro.mean)).collect());
+            let mut fm = Series::line(
+                "χ^m of Fun",
+                fun.bins
+                    .iter()
+                    .map(|b| (b.sw.mean, b.chi_micro.mean))
+                    .collect(),
+            );
             fm.dashed = true;
             series.push(fm);
         }

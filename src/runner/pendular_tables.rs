@@ -6,14 +6,16 @@
 //!   source of the capillary forces — σ^fun (research/dem.md §12.5) and σ^pen (eq. 7.8) beside
 //!   Δσ^c, ε11, χ^M (eq. 6.4) and χ^m (eq. 6.7). Model "fun" is the `mech_curves` run itself;
 //!   every other model is a further oedometer run with the bridge forces added to the sphere
-//!   loads (eq. 7.7) on the reference geometry (one-way coupling on the frozen network, as the
-//!   fluid forces; the bridges' gap dependence is not followed by the solvers).
+//!   loads (eq. 7.7): at the reference gaps in the quasi-static solver (one-way coupling on the
+//!   frozen network, as the fluid forces), at the current gaps in the explicit solver
+//!   (`mechanics::oedometer::StepBridges`).
 //!
 //! Bridge tables (`pendular::table`) are built once per process and contact angle (≈ 25 s CPU).
 
 use crate::drainage::Events;
+use crate::drainage::Trapping;
 use crate::mechanics::dem::DemState;
-use crate::mechanics::oedometer::{self, ExtraLoads, LoadedRun};
+use crate::mechanics::oedometer::{self, ExtraLoads, LoadedRun, StepBridges};
 use crate::network::PoreNetwork;
 use crate::packing::Packing;
 use crate::pendular::cycle::{self, BridgeSteps, Model};
@@ -51,21 +53,28 @@ fn model_steps(
     pen: &PendularSection,
     model: Model,
     with_forces: bool,
-) -> Result<(BridgeSteps, Vec<Vec<[f64; 3]>>), String> {
+) -> Result<(BridgeSteps, StepBridges), String> {
     let spec = pen.spec(model);
     let t = if model == Model::Fun {
         None
     } else {
         Some(tables(spec.theta)?)
     };
-    let mut forces = Vec::new();
+    let mut live = Vec::new();
     let steps = cycle::for_each_step(net, p, events, &spec, t.as_deref(), |v| {
         if with_forces {
-            forces.push(cycle::sphere_forces(p, v.bridges));
+            live.push(v.bridges.to_vec());
         }
     })
     .map_err(|e| format!("pendular ({}): {e}", model.name()))?;
-    Ok((steps, forces))
+    let bridges = StepBridges {
+        steps: live,
+        tables: t,
+        // Fun+Pen with trapping keeps each bridge's volume (thesis §7.2 assumption 1).
+        constant_volume: model == Model::FunPen && events.trapping == Trapping::With,
+        gamma: events.schedule.gamma,
+    };
+    Ok((steps, bridges))
 }
 
 /// `bridges` rows of every model, model by model.
@@ -221,7 +230,7 @@ pub(crate) fn pendular_tables(
                 let st = state.ok_or_else(|| "pendular mechanics: no DEM state".to_string())?;
                 let extra = ExtraLoads {
                     no_funicular: !model.funicular(),
-                    spheres: forces,
+                    bridges: Some(forces),
                 };
                 let opts = super::mech_tables::oedometer_options(m);
                 let lr = oedometer::run_loaded(st, net, events, &opts, &extra)

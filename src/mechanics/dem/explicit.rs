@@ -122,6 +122,11 @@ pub struct Explicit {
     /// Radii at the last Verlet rebuild (radius growth shrinks gaps, dem.md §8.4).
     ref_radius: Vec<f64>,
     compaction: Option<InternalCompaction>,
+    /// Pendular bridges (thesis eq. 7.7): pair forces evaluated at the current gaps every
+    /// iteration (`pendular::bank`), ruptured bridges dropped.
+    bridges: Option<crate::pendular::bank::BridgeBank>,
+    bridge_buf: Vec<[f64; 3]>,
+    center_buf: Vec<[f64; 3]>,
 }
 
 impl Explicit {
@@ -164,6 +169,9 @@ impl Explicit {
             rebuilds: 0,
             ref_radius: Vec::new(),
             compaction: None,
+            bridges: None,
+            bridge_buf: Vec::new(),
+            center_buf: Vec::new(),
         };
         s.rebuild_from(contacts.into_iter());
         s.sum_forces();
@@ -234,6 +242,37 @@ impl Explicit {
         self.st.spheres.perm_force[k] = f;
     }
     /// Replaces the permanent force of wall w.
+    /// Liquid bridges acting from the next iteration on (None: none). Their forces are added
+    /// to the sphere forces after the contact forces, at the current gaps; bridges beyond
+    /// their rupture distance are removed from the bank.
+    pub fn set_bridges(&mut self, bank: Option<crate::pendular::bank::BridgeBank>) {
+        self.bridges = bank;
+    }
+
+    /// The live bridges.
+    pub fn bridges(&self) -> Option<&crate::pendular::bank::BridgeBank> {
+        self.bridges.as_ref()
+    }
+
+    /// Adds the bridge forces to `force` (eq. 7.7; bank order, deterministic).
+    fn add_bridge_forces(&mut self) {
+        let Some(bank) = self.bridges.as_mut() else {
+            return;
+        };
+        let n = self.st.spheres.len();
+        self.center_buf.clear();
+        self.center_buf
+            .extend(self.st.spheres.pos.iter().map(|p| [p.x, p.y, p.z]));
+        self.bridge_buf.clear();
+        self.bridge_buf.resize(n, [0.0; 3]);
+        // A non-finite gap means non-finite positions, which check_blowup reports.
+        if bank.step(&self.center_buf, &mut self.bridge_buf).is_ok() {
+            for (f, b) in self.force.iter_mut().zip(&self.bridge_buf) {
+                *f += V3::new(b[0], b[1], b[2]);
+            }
+        }
+    }
+
     pub fn set_wall_perm_force(&mut self, w: usize, f: V3) {
         self.st.walls[w].perm_force = f;
     }
@@ -381,6 +420,7 @@ impl Explicit {
         }
         self.contact_law();
         self.sum_forces();
+        self.add_bridge_forces();
         if self.params.fixed_dt.is_none()
             && (self.iter.is_multiple_of(self.params.dt_interval.max(1)) || self.iter < 2)
         {
