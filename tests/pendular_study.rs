@@ -227,3 +227,49 @@ fn bridge_models_on_the_yade_state() {
     runner::run_study(&s, &common::run_options(a.path(), 1)).unwrap();
     assert_eq!(contents(&ds), ca, "resume rewrote a finished dataset");
 }
+
+/// The bridge part of the strain, ε11(Fun+Pen) − ε11(Fun), with the explicit solver (bridge
+/// forces at the current gaps, `pendular::bank`) and the quasi-static one (reference gaps) on a
+/// dense REFD state (400 spheres, with trapping), where both solvers see the elastic response
+/// (on YADE's loose 1000-sphere state they do not: slip makes the explicit run swell, see
+/// tests/oedometer_yade.rs). The bridge counts come from the drainage alone and agree exactly.
+/// Measured at the commit of this test: bridge part 2.90e-6 (explicit) vs 2.44e-6 (quasi-static),
+/// Fun 6.46e-6 vs 7.30e-6; the 25 % bound was set before this run (on the loose state the
+/// explicit bridge part was 4.8e-7 against 2.9e-7).
+#[test]
+fn explicit_and_quasi_static_agree_on_the_bridge_strain() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let study = |solver: &str| {
+        format!("name = \"px\"\nseeds = 1\n[packing]\nn = 400\nporosity = {{ consolidate = \"refd\" }}\n[drainage]\ntrapping = \"with\"\nschedule = {{ pc_norm_max = 16, steps = 16 }}\n[observe]\nlayers = 0\n[mechanics]\nlayers = 2\nsolver = \"{solver}\"\n[pendular]\nmodels = \"fun+pen\"\n")
+    };
+    let mut share = Vec::new();
+    for solver in ["explicit", "quasi-static"] {
+        let s = parse(&study(solver), dir).unwrap();
+        let out = tempfile::tempdir().unwrap();
+        runner::run_study(&s, &common::run_options(out.path(), 2)).unwrap();
+        let run = &porestudy::study::expand::runs(&s).unwrap()[0];
+        let cs = out
+            .path()
+            .join("px/capillary_stress")
+            .join(format!("part-{}.parquet", run.run_id));
+        let (eps, nb) = (by_model(&cs, "eps11"), by_model(&cs, "n_bridges"));
+        let last = eps["fun"].len() - 1;
+        assert!(nb["fun+pen"][last] > 30.0);
+        let d = eps["fun+pen"][last] - eps["fun"][last];
+        eprintln!(
+            "{solver}: ε11 fun {:.4e}, fun+pen {:.4e}, bridge part {d:.4e}, bridges {}",
+            eps["fun"][last], eps["fun+pen"][last], nb["fun+pen"][last]
+        );
+        share.push((d, nb["fun+pen"].clone()));
+    }
+    assert_eq!(
+        share[0].1, share[1].1,
+        "bridge counts come from the drainage"
+    );
+    let (ex, qs) = (share[0].0, share[1].0);
+    assert!(ex > 0.0 && qs > 0.0);
+    assert!(
+        (ex - qs).abs() <= 0.25 * qs,
+        "explicit {ex:.4e} vs quasi-static {qs:.4e}"
+    );
+}
