@@ -101,6 +101,11 @@ pub struct MechConfig {
     /// R² of the per-run linear fit of −Δσ^c_11 against ε11 over all steps (fig. 6.4).
     pub r2: Stat,
     pub r2_min: f64,
+    /// Reversibility of the strain–stress path (figs. 6.4, 6.6: "linear and reversible" dense,
+    /// "irreversible" loose): per run, [`hysteresis`] of the swelling branch against the
+    /// shrinking branch; mean over runs and the largest run.
+    pub hysteresis: Stat,
+    pub hysteresis_max: f64,
     pub e_oed: Stat,
     pub porosity: Stat,
     pub z: Stat,
@@ -146,6 +151,50 @@ struct RunCurve {
     sig: Vec<f64>,
     chi_m: Vec<f64>,
     chi_mu: Vec<f64>,
+}
+
+/// Hysteresis of a run's strain–stress path: the steps after the ε11 peak (swelling) against
+/// the path up to the peak (shrinking), linearly interpolated at the same ε11: the largest
+/// |Δ(−Δσ^c_11)| over the swelling steps whose ε11 lies in the shrinking range, over the largest
+/// |−Δσ^c_11| of the shrinking branch. 0 for a path that retraces itself; NaN without a peak
+/// inside the schedule.
+pub fn hysteresis(eps: &[f64], dsig: &[f64]) -> f64 {
+    let n = eps.len().min(dsig.len());
+    let Some(peak) = (0..n).max_by(|&a, &b| eps[a].total_cmp(&eps[b])) else {
+        return f64::NAN;
+    };
+    if peak == 0 || peak + 1 >= n {
+        return f64::NAN;
+    }
+    let mut up: Vec<(f64, f64)> = (0..=peak).map(|k| (eps[k], dsig[k])).collect();
+    up.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let scale = up.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    if !(scale > 0.0) {
+        return f64::NAN;
+    }
+    let at = |e: f64| -> Option<f64> {
+        let j = up.partition_point(|p| p.0 < e);
+        if j == 0 {
+            return (e == up[0].0).then_some(up[0].1);
+        }
+        if j >= up.len() {
+            return None;
+        }
+        let (a, b) = (up[j - 1], up[j]);
+        let t = if b.0 > a.0 {
+            (e - a.0) / (b.0 - a.0)
+        } else {
+            0.0
+        };
+        Some(a.1 + t * (b.1 - a.1))
+    };
+    let mut worst: f64 = 0.0;
+    for k in peak + 1..n {
+        if let Some(s) = at(eps[k]) {
+            worst = worst.max((dsig[k] - s).abs());
+        }
+    }
+    worst / scale
 }
 
 /// χ by s_w bins over runs, each run given as [p̄c, s_w, χ^M, χ^m] per step: per run the mean
@@ -285,6 +334,13 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
                 r_squared(&r.eps, &d)
             })
             .collect();
+        let hys: Vec<f64> = rs
+            .iter()
+            .map(|r| {
+                let d: Vec<f64> = r.sig.iter().map(|s| -(s - r.sig[0])).collect();
+                hysteresis(&r.eps, &d)
+            })
+            .collect();
         let pr = per_run.get(&id);
         let g = |k: usize| -> Stat { pr.map(|p| Stat::of(&p[k])).unwrap_or_default() };
         out.push(MechConfig {
@@ -304,6 +360,12 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
             sat_chi_macro: Stat::of(&sat(&|r, k| r.chi_m[k])),
             sat_chi_micro: Stat::of(&sat(&|r, k| r.chi_mu[k])),
             sat_gap: Stat::of(&sat(&|r, k| (r.chi_m[k] - r.chi_mu[k]) / r.chi_m[k])),
+            hysteresis: Stat::of(&hys),
+            hysteresis_max: hys
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .fold(f64::NAN, f64::max),
             r2: Stat::of(&r2s),
             r2_min: r2s
                 .iter()
@@ -463,5 +525,28 @@ mod tests {
         assert_eq!(bin_of(0.05), 1);
         assert_eq!(bin_of(1.0), 19);
         assert_eq!(bin_of(0.999), 19);
+    }
+}
+
+#[cfg(test)]
+mod hysteresis_tests {
+    use super::hysteresis;
+
+    #[test]
+    fn a_path_that_retraces_itself_has_no_hysteresis() {
+        // Shrink to a peak and swell back along the same line σ = 2ε.
+        let eps = [0.0, 1.0, 2.0, 3.0, 2.5, 1.5, 0.5];
+        let sig: Vec<f64> = eps.iter().map(|e| 2.0 * e).collect();
+        assert_eq!(hysteresis(&eps, &sig), 0.0);
+    }
+
+    #[test]
+    fn an_offset_swelling_branch_is_measured_against_the_peak_stress() {
+        // Swelling branch 0.6 above the shrinking line (peak stress 6): 0.1.
+        let eps = [0.0, 1.0, 2.0, 3.0, 2.5, 1.5];
+        let sig = [0.0, 2.0, 4.0, 6.0, 5.6, 3.6];
+        assert!((hysteresis(&eps, &sig) - 0.1).abs() < 1e-12);
+        // No peak inside the path: undefined.
+        assert!(hysteresis(&[0.0, 1.0, 2.0], &[0.0, 1.0, 2.0]).is_nan());
     }
 }

@@ -25,6 +25,10 @@ pub enum MechQuantity {
     ChiAboveSw,
     /// Smallest R² of the per-run linear fits of contact stress against strain (fig. 6.4).
     LinearR2,
+    /// Hysteresis of the strain–stress path (mean over runs of `analysis::mech::hysteresis`:
+    /// swelling branch against the shrinking branch at equal ε11, relative to the peak stress;
+    /// figs. 6.4 "linear and reversible", 6.6 "irreversible").
+    Reversibility,
     /// Swelling after the peak of the mean ε11: (max ε11 − final ε11)/max ε11 (figs. 4.8, 6.1:
     /// "the sample first shrinks, then swells").
     Swelling,
@@ -161,6 +165,14 @@ fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>, sw_max: Option<f64>
             }
         }
         MechQuantity::LinearR2 => (c.r2_min, format!("min {:.4}, mean {}", c.r2_min, pm(&c.r2))),
+        MechQuantity::Reversibility => (
+            c.hysteresis.mean,
+            format!(
+                "{} (largest run {:.3})",
+                pm(&c.hysteresis),
+                c.hysteresis_max
+            ),
+        ),
     }
 }
 
@@ -239,11 +251,11 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
     let _ = writeln!(m, "### Configurations (mechanics)\n");
     let _ = writeln!(
         m,
-        "| config | N | trapping | runs | solver | E_oed (MPa) | box porosity | Z | Z_m | rattlers | saturated χ^M | saturated χ^m | saturated (χ^M − χ^m)/χ^M | R² strain–stress (min) | steps unseated | s per run: packing / network + drainage / observables + mechanics |"
+        "| config | N | trapping | runs | solver | E_oed (MPa) | box porosity | Z | Z_m | rattlers | saturated χ^M | saturated χ^m | saturated (χ^M − χ^m)/χ^M | R² strain–stress (min) | hysteresis (mean) | steps unseated | s per run: packing / network + drainage / observables + mechanics |"
     );
     let _ = writeln!(
         m,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for c in &s.mech {
         let mpa = Stat {
@@ -253,7 +265,7 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
         };
         let _ = writeln!(
             m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} / {:.2} / {:.2} |",
+            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {} / {:.2} / {:.2} |",
             c.config_id,
             c.n,
             c.trapping,
@@ -268,6 +280,7 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
             pm(&c.sat_chi_micro),
             pm(&c.sat_gap),
             c.r2_min,
+            pm(&c.hysteresis),
             c.steps_unseated,
             if c.seconds[0].is_finite() {
                 format!("{:.1}", c.seconds[0])
