@@ -134,19 +134,14 @@ fn bridge_models_on_the_yade_state() {
         );
         if trap {
             // Total W volume (funicular + pendular) never increases.
-            let v_pores = vol["fun+pen"][last] / sw_p["fun+pen"][last];
+            assert!(vol["fun+pen"][last] > 0.0);
             for k in 1..=last {
                 let (w0, w1) = (sw_t["fun+pen"][k - 1], sw_t["fun+pen"][k]);
-                assert!(w1 <= w0 + 1e-12 * v_pores.max(1.0), "step {k}: {w0} → {w1}");
+                assert!(w1 <= w0 + 1e-12, "step {k}: {w0} → {w1}");
             }
         } else {
-            for k in 0..=last {
-                assert!(
-                    n_b["pen"][k] >= n_b["fun+pen"][k],
-                    "step {k}: Pen {} < Fun+Pen {}",
-                    n_b["pen"][k],
-                    n_b["fun+pen"][k]
-                );
+            for (k, (p, fp)) in n_b["pen"].iter().zip(&n_b["fun+pen"]).enumerate() {
+                assert!(p >= fp, "step {k}: Pen {p} < Fun+Pen {fp}");
             }
         }
         // capillary_stress: "fun" is the mech_curves run; Fun+Pen = Fun before its first bridge.

@@ -169,7 +169,7 @@ pub fn hysteresis(eps: &[f64], dsig: &[f64]) -> f64 {
     let mut up: Vec<(f64, f64)> = (0..=peak).map(|k| (eps[k], dsig[k])).collect();
     up.sort_by(|a, b| a.0.total_cmp(&b.0));
     let scale = up.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
-    if !(scale > 0.0) {
+    if scale.is_nan() || scale <= 0.0 {
         return f64::NAN;
     }
     let at = |e: f64| -> Option<f64> {

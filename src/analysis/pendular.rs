@@ -47,28 +47,23 @@ struct Run {
 
 type Key = (u64, String);
 
-/// Per (config, model): runs in run-id order, with their meta (trapping, N).
-fn group(
-    df: &polars::prelude::DataFrame,
-) -> Result<
-    (
-        Vec<u64>,
-        Vec<String>,
-        Vec<String>,
-        Vec<String>,
-        Vec<String>,
-        Vec<f64>,
-    ),
-    AnalysisError,
-> {
-    Ok((
-        u64s(df, "config_id")?,
-        strs(df, "model")?,
-        strs(df, "run_id")?,
-        strs(df, "trapping")?,
-        strs(df, "family")?,
-        f64s(df, "n_spheres")?,
-    ))
+/// The key columns of a pendular table.
+struct Keys {
+    cfg: Vec<u64>,
+    model: Vec<String>,
+    run: Vec<String>,
+    trap: Vec<String>,
+    nsph: Vec<f64>,
+}
+
+fn keys(df: &polars::prelude::DataFrame) -> Result<Keys, AnalysisError> {
+    Ok(Keys {
+        cfg: u64s(df, "config_id")?,
+        model: strs(df, "model")?,
+        run: strs(df, "run_id")?,
+        trap: strs(df, "trapping")?,
+        nsph: f64s(df, "n_spheres")?,
+    })
 }
 
 /// The `pendular` stage: empty when the dataset has no `bridges` table.
@@ -77,7 +72,13 @@ pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
         return Ok(Vec::new());
     };
     let df = df.sort(["config_id", "model", "run_id", "step"], Default::default())?;
-    let (cfg, model, run, trap, _fam, nsph) = group(&df)?;
+    let Keys {
+        cfg,
+        model,
+        run,
+        trap,
+        nsph,
+    } = keys(&df)?;
     let (pcn, sw, spen, nm) = (
         f64s(&df, "pc_norm")?,
         f64s(&df, "sw_total")?,
@@ -106,7 +107,9 @@ pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
     }
     if let Some(cs) = load::table(dataset, "capillary_stress")? {
         let cs = cs.sort(["config_id", "model", "run_id", "step"], Default::default())?;
-        let (cfg, model, run, _, _, _) = group(&cs)?;
+        let Keys {
+            cfg, model, run, ..
+        } = keys(&cs)?;
         let (pc, pcn, sw, eps, sf, sp, cm, cmu) = (
             f64s(&cs, "pc")?,
             f64s(&cs, "pc_norm")?,

@@ -96,7 +96,7 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
             for (k, (a, b)) in c.sw.iter().zip(&f.sw).enumerate() {
                 if b.mean >= lo {
                     let d = a.mean - b.mean;
-                    if !(d <= worst.0) {
+                    if worst.0.is_nan() || d > worst.0 {
                         worst = (d, c.pc_norm.get(k).copied().unwrap_or(f64::NAN));
                     }
                 }

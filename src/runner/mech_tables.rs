@@ -23,6 +23,9 @@ use crate::study::schema::MechanicsSection;
 use arrow_array::RecordBatch;
 use arrow_schema::ArrowError;
 
+/// Table parts of a run.
+pub(crate) type Parts = Vec<(&'static TableDef, RecordBatch)>;
+
 /// Oedometer options of a `[mechanics]` section.
 pub fn oedometer_options(m: &MechanicsSection) -> OedometerOptions {
     let mut o = OedometerOptions {
@@ -44,7 +47,7 @@ pub(crate) fn mech_tables(
     events: &Events,
     sw: &[f64],
     m: &MechanicsSection,
-) -> Result<(Vec<(&'static TableDef, RecordBatch)>, LoadedRun), String> {
+) -> Result<(Parts, LoadedRun), String> {
     let at = |e: &dyn std::fmt::Display| format!("mechanics: {e}");
     let lr = oedometer::run_loaded(
         state,
