@@ -27,6 +27,12 @@ pub enum PenQuantity {
     /// Largest |(χ^M − χ^m)/χ^M| of Fun+Pen over the bins with s_w ≥ `at` reached by half
     /// of the runs (thesis: < 10 %).
     ChiGapMax,
+    /// σ̄^pen_11/σ̄^fun_11 of Fun+Pen at the last step (thesis figs. 7.11–7.12: with trapping
+    /// fun > pen, without trapping pen dominates).
+    PenOverFun,
+    /// N̄_m(Fun+Pen)/N̄_m(Pen) at the last step (thesis fig. 7.6: the two merge near
+    /// s_w ≈ 0.03).
+    MenisciMerge,
     /// s_w at which Fun+Pen's N̄_m first exceeds half its maximum (thesis fig. 7.6: it
     /// rises when s_w < 0.2).
     MenisciRise,
@@ -60,6 +66,11 @@ fn below() -> String {
 }
 
 fn pm(s: &Stat) -> String {
+    // Values that print as zero are zero (no "-0.000" from rounding residues).
+    let s = &Stat {
+        mean: if s.mean.abs() < 5e-4 { 0.0 } else { s.mean },
+        ..*s
+    };
     if !s.mean.is_finite() {
         "–".into()
     } else if s.ci95.is_finite() {
@@ -132,6 +143,24 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
                 ),
                 None => (f64::NAN, "no bin".into()),
             }
+        }
+        PenQuantity::PenOverFun => {
+            let (p, f) = (last(&c.sigma_pen), last(&c.sigma_fun));
+            (p / f, format!("{:.3} (σ̄^pen {p:.3}, σ̄^fun {f:.3})", p / f))
+        }
+        PenQuantity::MenisciMerge => {
+            let Some(pen) = find(s, c, "pen") else {
+                return (f64::NAN, "no Pen model".into());
+            };
+            let (a, b) = (last(&c.menisci), last(&pen.menisci));
+            (
+                a / b,
+                format!(
+                    "{:.3} (N̄_m {a:.2} vs Pen {b:.2} at s_w {:.3})",
+                    a / b,
+                    last(&c.sw)
+                ),
+            )
         }
         PenQuantity::MenisciRise => {
             let max = c.menisci.iter().map(|m| m.mean).fold(0.0, f64::max);
