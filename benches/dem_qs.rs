@@ -7,6 +7,12 @@
 //!
 //! `cargo bench --no-default-features --bench dem_qs [-- quick] [-- sizes 1000,10000]
 //! [-- orderings amd,nd] [-- renumber 0|1]`
+//!
+//! `-- state PATH [configs amd,nd64b,nd32,...] [batch 32]`: the oedometer's factor
+//! (`quasi_static::QuasiStatic` on a porestudy DEM state, e.g. a `packing consolidate`
+//! output): DOF, nnz of K and L, analysis + factorisation time, one solve, and a batched solve
+//! of `batch` right-hand sides per right-hand side. Configs: `amd`, or `nd<leaf>` with a
+//! `b` (best-cut axis and side) and/or `c` (minimum vertex cover separator).
 
 use porestudy::mechanics::dem::active_set::{ActiveSet, ActiveSetParams, Load};
 use porestudy::mechanics::dem::stiffness::FactorOrdering;
@@ -106,8 +112,81 @@ fn arg<'a>(args: &'a [String], key: &str) -> Option<&'a str> {
         .map(|s| s.as_str())
 }
 
+/// The `state PATH` mode (module docs).
+fn state_mode(path: &str, args: &[String]) {
+    use porestudy::mechanics::dem::quasi_static::{QsParams, QuasiStatic};
+    use porestudy::mechanics::dem::stiffness::NdParams;
+    let st = io::read(Path::new(path)).expect("DEM state");
+    let n = st.spheres.len();
+    let batch: usize = arg(args, "batch").map_or(32, |b| b.parse().expect("batch"));
+    println!(
+        "| N | contacts | ordering | DOF | nnz K | nnz L | analyse + factor s | solve s | \
+         batched solve s per RHS ({batch}) | max rel. diff batch vs single |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for cfg in arg(args, "configs").unwrap_or("amd,nd64b").split(',') {
+        let params = if cfg == "amd" {
+            QsParams {
+                ordering: FactorOrdering::Amd,
+                ..Default::default()
+            }
+        } else {
+            let c = cfg.strip_prefix("nd").expect("config amd | nd<leaf>[b][c]");
+            let digits = c.chars().take_while(|ch| ch.is_ascii_digit()).count();
+            let (leaf, flags) = c.split_at(digits);
+            QsParams {
+                ordering: FactorOrdering::NestedDissection,
+                nd: NdParams {
+                    leaf: leaf.parse().expect("leaf"),
+                    best_cut: flags.contains('b'),
+                    min_cover: flags.contains('c'),
+                },
+            }
+        };
+        let t0 = Instant::now();
+        let qs = QuasiStatic::with_params(&st, Some(3), params).expect("factor");
+        let t_fac = t0.elapsed().as_secs_f64();
+        // Loads: a downward force growing with the column index on every sphere, plus the
+        // wall (the shapes of the oedometer's loads do not matter for the cost).
+        let loads: Vec<(Vec<V3>, f64)> = (0..batch)
+            .map(|j| {
+                let f: Vec<V3> = (0..n)
+                    .map(|k| V3::new(1e-6 * (k % 7) as f64, -1e-5 * (1 + j) as f64, 0.0))
+                    .collect();
+                (f, 1e-3 * j as f64)
+            })
+            .collect();
+        let t1 = Instant::now();
+        let single = qs.solve(&loads[0].0, loads[0].1);
+        let t_solve = t1.elapsed().as_secs_f64();
+        let refs: Vec<(&[V3], f64)> = loads.iter().map(|(f, w)| (f.as_slice(), *w)).collect();
+        let t2 = Instant::now();
+        let many = qs.solve_batch(&refs);
+        let t_batch = t2.elapsed().as_secs_f64() / batch as f64;
+        let scale = single.du.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let diff = single
+            .du
+            .iter()
+            .zip(&many[0].du)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max)
+            / scale;
+        println!(
+            "| {n} | {} | {cfg} | {} | {:.3e} | {:.3e} | {t_fac:.2} | {t_solve:.3} | {t_batch:.4} | {diff:.1e} |",
+            st.contacts.len(),
+            qs.ndof(),
+            qs.nnz as f64,
+            qs.len_l() as f64
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    if let Some(path) = arg(&args, "state") {
+        state_mode(path, &args);
+        return;
+    }
     let quick = args.iter().any(|a| a == "quick");
     let sizes: Vec<usize> = arg(&args, "sizes")
         .map(|s| s.split(',').map(|x| x.parse().expect("size")).collect())

@@ -346,12 +346,26 @@ fn quasi_static(
     let e_oed = -dsig / (-probe.du_wall / h0);
     let seats = Seats::new(state, seat_skin(state));
     let mut steps = Vec::with_capacity(fluid.len());
+    // The steps are solved BATCH at a time (one block solve per seating round).
+    let mut solved = Vec::new();
     for (k, f) in fluid.iter().enumerate() {
-        let df: Vec<V3> = f[N_WALLS..]
-            .iter()
-            .map(|v| V3::new(v[0], v[1], v[2]))
-            .collect();
-        let seated = solve_seated(&qs, state, &seats, &df, f[TOP][Y]);
+        if k % BATCH == 0 {
+            let loads = fluid[k..(k + BATCH).min(fluid.len())]
+                .iter()
+                .map(|f| {
+                    let df: Vec<V3> = f[N_WALLS..]
+                        .iter()
+                        .map(|v| V3::new(v[0], v[1], v[2]))
+                        .collect();
+                    (df, f[TOP][Y])
+                })
+                .collect();
+            solved = solve_seated(&qs, state, &seats, loads)
+                .into_iter()
+                .rev()
+                .collect();
+        }
+        let seated = solved.pop().expect("a solution per step of the batch");
         let sol = &seated.sol;
         let eps = -sol.du_wall / h0;
         // Δσ^c from the contact force changes on the reference geometry (eqs. 6.5–6.6 summed:
@@ -447,68 +461,116 @@ struct Seated {
     solves: u64,
 }
 
-/// Solves the load `df` (spheres) and `fw` (top wall along y); a sphere whose net force after
-/// the solve exceeds `SEAT_TOL` of the largest load has that residual moved onto three seats
-/// (the seat bodies get +λ n̂, the top wall through its DOF), and the solve is repeated until
-/// no new sphere is found (at most `MAX_SOLVES` solves).
-fn solve_seated(qs: &QuasiStatic, state: &DemState, seats: &Seats, df: &[V3], fw: f64) -> Seated {
-    let n = df.len();
-    let scale = df
-        .iter()
-        .map(|v| v.norm())
-        .fold(0.0, f64::max)
-        .max(f64::MIN_POSITIVE);
-    let tol = SEAT_TOL * scale;
-    let mut load = df.to_vec();
-    let mut load_w = fw;
-    let mut flagged = vec![false; n];
-    let mut failed = vec![false; n];
-    let mut all = Vec::new();
-    let mut solves = 0;
-    loop {
-        let sol = qs.solve(&load, load_w);
-        solves += 1;
-        let r = residuals(state, &sol, &load);
-        let mut todo = Vec::new();
-        for (p, rp) in r.iter().enumerate() {
-            if rp.norm() > tol && !failed[p] {
-                flagged[p] = true;
-                todo.push(p);
-            }
-        }
-        if todo.is_empty() || solves >= MAX_SOLVES {
-            let residual = r.iter().map(|v| v.norm()).fold(0.0, f64::max) / scale;
-            let unseated = r.iter().filter(|v| v.norm() > tol).count();
-            return Seated {
-                sol,
-                seats: all,
-                residual,
-                unseated,
-                solves,
-            };
-        }
-        for p in todo {
-            // The whole load of a sphere the network cannot hold goes onto its seats (for a
-            // rattler that is its residual; for a sphere in a mechanism its residual has
-            // torque parts that a force transfer cannot remove).
-            let carry = if load[p].norm() > 0.0 { load[p] } else { r[p] };
-            match seats.seat(state, p, &carry, &flagged) {
-                Some(three) => {
-                    load[p] -= carry;
-                    for st in three {
-                        let f_body = st.lambda * st.normal;
-                        match st.body as usize {
-                            b if b == TOP => load_w += f_body[Y],
-                            b if b < N_WALLS => {} // a fixed wall takes it as a reaction
-                            b => load[b - N_WALLS] += f_body,
-                        }
-                        all.push(st);
-                    }
+/// Steps solved together ([`QuasiStatic::solve_batch`]): the block of right-hand sides.
+const BATCH: usize = 32;
+
+/// One load of [`solve_seated`] on its way.
+struct Job {
+    load: Vec<V3>,
+    load_w: f64,
+    scale: f64,
+    flagged: Vec<bool>,
+    failed: Vec<bool>,
+    seats: Vec<Seat>,
+    solves: u64,
+}
+
+/// Solves every load (`df` on the spheres, `fw` on the top wall along y); a sphere whose net
+/// force after the solve exceeds `SEAT_TOL` of the largest load has that residual moved onto
+/// three seats (the seat bodies get +λ n̂, the top wall through its DOF), and the solve is
+/// repeated until no new sphere is found (at most `MAX_SOLVES` solves). The loads are
+/// independent: each round solves all loads still open as one block, so every load goes
+/// through the same sequence of solves as alone (results equal to rounding).
+fn solve_seated(
+    qs: &QuasiStatic,
+    state: &DemState,
+    seats: &Seats,
+    loads: Vec<(Vec<V3>, f64)>,
+) -> Vec<Seated> {
+    let n = state.spheres.len();
+    let mut jobs: Vec<Job> = loads
+        .into_iter()
+        .map(|(df, fw)| Job {
+            scale: df
+                .iter()
+                .map(|v| v.norm())
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE),
+            load: df,
+            load_w: fw,
+            flagged: vec![false; n],
+            failed: vec![false; n],
+            seats: Vec::new(),
+            solves: 0,
+        })
+        .collect();
+    let mut out: Vec<Option<Seated>> = jobs.iter().map(|_| None).collect();
+    let mut open: Vec<usize> = (0..jobs.len()).collect();
+    while !open.is_empty() {
+        let sols = {
+            let rhs: Vec<(&[V3], f64)> = open
+                .iter()
+                .map(|&j| (jobs[j].load.as_slice(), jobs[j].load_w))
+                .collect();
+            qs.solve_batch(&rhs)
+        };
+        let mut still = Vec::new();
+        for (&j, sol) in open.iter().zip(sols) {
+            let job = &mut jobs[j];
+            job.solves += 1;
+            let tol = SEAT_TOL * job.scale;
+            let r = residuals(state, &sol, &job.load);
+            let mut todo = Vec::new();
+            for (p, rp) in r.iter().enumerate() {
+                if rp.norm() > tol && !job.failed[p] {
+                    job.flagged[p] = true;
+                    todo.push(p);
                 }
-                None => failed[p] = true,
             }
+            if todo.is_empty() || job.solves >= MAX_SOLVES {
+                let residual = r.iter().map(|v| v.norm()).fold(0.0, f64::max) / job.scale;
+                let unseated = r.iter().filter(|v| v.norm() > tol).count();
+                out[j] = Some(Seated {
+                    sol,
+                    seats: std::mem::take(&mut job.seats),
+                    residual,
+                    unseated,
+                    solves: job.solves,
+                });
+                continue;
+            }
+            for p in todo {
+                // The whole load of a sphere the network cannot hold goes onto its seats (for
+                // a rattler that is its residual; for a sphere in a mechanism its residual has
+                // torque parts that a force transfer cannot remove).
+                let carry = if job.load[p].norm() > 0.0 {
+                    job.load[p]
+                } else {
+                    r[p]
+                };
+                match seats.seat(state, p, &carry, &job.flagged) {
+                    Some(three) => {
+                        job.load[p] -= carry;
+                        for st in three {
+                            let f_body = st.lambda * st.normal;
+                            match st.body as usize {
+                                b if b == TOP => job.load_w += f_body[Y],
+                                b if b < N_WALLS => {} // a fixed wall takes it as a reaction
+                                b => job.load[b - N_WALLS] += f_body,
+                            }
+                            job.seats.push(st);
+                        }
+                    }
+                    None => job.failed[p] = true,
+                }
+            }
+            still.push(j);
         }
+        open = still;
     }
+    out.into_iter()
+        .map(|s| s.expect("every load solved"))
+        .collect()
 }
 
 /// Top-wall stress of a state from its contacts (inward normal · contact force / area).

@@ -9,18 +9,45 @@
 //! this is the linear elastic response of the current contact state. Zero modes (rattlers,
 //! spins) are regularised by a diagonal shift 1e-10·k̄ (decision D6).
 //!
+//! Factorisation ([`super::stiffness::Factor`], faer supernodal LLᵀ, single thread): the
+//! fill-reducing ordering is the geometric nested dissection of the sphere centres
+//! ([`super::stiffness::nested_dissection_with`], dem.md §14.5) by default; faer's AMD is the
+//! alternative ([`QsParams`]). Many load cases are solved at once with
+//! [`QuasiStatic::solve_batch`] (one pass over L for the whole block of right-hand sides).
+//!
 //! Status: the elastic solve only. The active-set loop (slip, opening, new contacts) and the
 //! explicit fallback of dem.md §15.3 are planned.
 
 use super::state::{Contact, DemState, N_WALLS};
+use super::stiffness::{nested_dissection_with, DofMap, Factor, FactorOrdering, Link, NdParams};
 use super::{DemError, V3};
-use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::{Mat, Par};
 use nalgebra::{Matrix3, SMatrix};
 
 /// Relative diagonal shift regularising zero modes.
 pub const SHIFT: f64 = 1e-10;
+
+/// Ordering of the factor of [`QuasiStatic`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QsParams {
+    pub ordering: FactorOrdering,
+    /// Nested-dissection parameters (used with `FactorOrdering::NestedDissection`).
+    pub nd: NdParams,
+}
+
+impl Default for QsParams {
+    fn default() -> Self {
+        QsParams {
+            ordering: FactorOrdering::NestedDissection,
+            nd: NdParams {
+                leaf: 64,
+                best_cut: true,
+                min_cover: true,
+            },
+        }
+    }
+}
 
 /// The factorised stiffness of a frozen contact network.
 pub struct QuasiStatic {
@@ -29,7 +56,7 @@ pub struct QuasiStatic {
     wall: Option<usize>,
     contacts: Vec<Contact>,
     arms: Vec<(f64, f64)>,
-    llt: faer::sparse::linalg::solvers::Llt<usize, f64>,
+    factor: Factor,
     /// Number of stored lower-triangle entries of K.
     pub nnz: usize,
 }
@@ -51,8 +78,17 @@ type G = SMatrix<f64, 3, 13>;
 impl QuasiStatic {
     /// Assembles and factorises K for the real contacts of `state` (its `contacts`), with the
     /// displacement of `wall` (if any) as an extra DOF — the stress-controlled wall of the
-    /// oedometer; all other walls are fixed.
+    /// oedometer; all other walls are fixed. Default ordering ([`QsParams::default`]).
     pub fn new(state: &DemState, wall: Option<usize>) -> Result<Self, DemError> {
+        Self::with_params(state, wall, QsParams::default())
+    }
+
+    /// [`QuasiStatic::new`] with the ordering of the factor.
+    pub fn with_params(
+        state: &DemState,
+        wall: Option<usize>,
+        params: QsParams,
+    ) -> Result<Self, DemError> {
         let n = state.spheres.len();
         let ndof = 6 * n + usize::from(wall.is_some());
         let sp = &state.spheres;
@@ -105,54 +141,90 @@ impl QuasiStatic {
                 }
             })?;
         let nnz = k.compute_nnz();
-        let llt = k.sp_cholesky(Side::Lower).map_err(|e| DemError::Invalid {
-            field: "quasi_static.K".into(),
-            value: format!("{ndof} DOF"),
-            reason: format!("Cholesky failed (not positive definite): {e:?}"),
-        })?;
+        let perm = match params.ordering {
+            FactorOrdering::Amd => None,
+            FactorOrdering::NestedDissection => {
+                // Natural numbering: sphere k owns DOFs 6k..6k+5, the wall DOF 6n.
+                let map = DofMap::new(sp, wall, None);
+                let links: Vec<Link> = state
+                    .contacts
+                    .iter()
+                    .map(|c| Link {
+                        id1: c.id1,
+                        id2: c.id2,
+                        normal: c.normal,
+                        arm1: 0.0,
+                        arm2: 0.0,
+                    })
+                    .collect();
+                Some(nested_dissection_with(&sp.pos, &links, &map, params.nd))
+            }
+        };
+        let mut factor = Factor::analyse_symbolic(k.symbolic(), perm.as_deref(), Par::Seq)?;
+        factor.factor_matrix(k.as_ref())?;
         Ok(QuasiStatic {
             n_spheres: n,
             wall,
             contacts: state.contacts.clone(),
             arms,
-            llt,
+            factor,
             nnz,
         })
+    }
+
+    /// Number of stored entries of the Cholesky factor L.
+    pub fn len_l(&self) -> usize {
+        self.factor.len_l()
+    }
+
+    /// Number of unknowns (6 per sphere, plus the wall DOF).
+    pub fn ndof(&self) -> usize {
+        6 * self.n_spheres + usize::from(self.wall.is_some())
     }
 
     /// Solves K·Δq = ΔF for forces `df` on the sphere centres (no torques) and `df_wall` on the
     /// stress wall along its axis: for a goal change Δσ of wall w, df_wall = −Δσ·A·n_w[axis]
     /// (the change of −R, R = σ·A·n_w, dem.md §8.3).
     pub fn solve(&self, df: &[V3], df_wall: f64) -> Increment {
+        self.solve_batch(&[(df, df_wall)])
+            .pop()
+            .expect("one increment per load")
+    }
+
+    /// [`QuasiStatic::solve`] for many loads at once (one right-hand side per load, solved as
+    /// one block; each increment equals its single solve up to rounding).
+    pub fn solve_batch(&self, loads: &[(&[V3], f64)]) -> Vec<Increment> {
         let n = self.n_spheres;
-        let ndof = 6 * n + usize::from(self.wall.is_some());
-        let mut rhs = Mat::<f64>::zeros(ndof, 1);
-        for (k, f) in df.iter().enumerate().take(n) {
-            for j in 0..3 {
-                rhs[(6 * k + j, 0)] = f[j];
+        let mut rhs = Mat::<f64>::zeros(self.ndof(), loads.len());
+        for (col, (df, df_wall)) in loads.iter().enumerate() {
+            for (k, f) in df.iter().enumerate().take(n) {
+                for j in 0..3 {
+                    rhs[(6 * k + j, col)] = f[j];
+                }
+            }
+            if self.wall.is_some() {
+                rhs[(6 * n, col)] = *df_wall;
             }
         }
-        if self.wall.is_some() {
-            rhs[(6 * n, 0)] = df_wall;
-        }
-        self.llt.solve_in_place(rhs.as_mut());
+        self.factor.solve_many(rhs.as_mut());
+        (0..loads.len())
+            .map(|col| {
+                let q = rhs.col(col).try_as_col_major().expect("column-major Mat");
+                self.increment(q.as_slice())
+            })
+            .collect()
+    }
+
+    /// The increment of one solution vector q.
+    fn increment(&self, q: &[f64]) -> Increment {
+        let n = self.n_spheres;
         let du: Vec<V3> = (0..n)
-            .map(|k| V3::new(rhs[(6 * k, 0)], rhs[(6 * k + 1, 0)], rhs[(6 * k + 2, 0)]))
+            .map(|k| V3::new(q[6 * k], q[6 * k + 1], q[6 * k + 2]))
             .collect();
         let dtheta: Vec<V3> = (0..n)
-            .map(|k| {
-                V3::new(
-                    rhs[(6 * k + 3, 0)],
-                    rhs[(6 * k + 4, 0)],
-                    rhs[(6 * k + 5, 0)],
-                )
-            })
+            .map(|k| V3::new(q[6 * k + 3], q[6 * k + 4], q[6 * k + 5]))
             .collect();
-        let du_wall = if self.wall.is_some() {
-            rhs[(6 * n, 0)]
-        } else {
-            0.0
-        };
+        let du_wall = if self.wall.is_some() { q[6 * n] } else { 0.0 };
         let mut dforce = Vec::with_capacity(self.contacts.len());
         for (c, &(a1, a2)) in self.contacts.iter().zip(&self.arms) {
             let k2 = c.id2 as usize - N_WALLS;

@@ -303,10 +303,19 @@ impl Factor {
     /// Symbolic analysis of the pattern with ordering `perm` (forward permutation of DOFs; AMD
     /// if `None`).
     pub fn analyse(pattern: &Pattern, perm: Option<&[usize]>, par: Par) -> Result<Self, DemError> {
-        let n = pattern.ndof;
+        Self::analyse_symbolic(pattern.symbolic(), perm, par)
+    }
+
+    /// Symbolic analysis of any lower-triangle CSC pattern `sym` (as [`Factor::analyse`]).
+    pub fn analyse_symbolic(
+        sym: SymbolicSparseColMatRef<'_, usize>,
+        perm: Option<&[usize]>,
+        par: Par,
+    ) -> Result<Self, DemError> {
+        let n = sym.nrows();
         let symbolic = match perm {
             None => factorize_symbolic_cholesky(
-                pattern.symbolic(),
+                sym,
                 Side::Lower,
                 SymmetricOrdering::Amd,
                 CholeskySymbolicParams::default(),
@@ -318,7 +327,7 @@ impl Factor {
                 }
                 let pr = faer::perm::PermRef::new_checked(fwd, &inv, n);
                 factorize_symbolic_cholesky(
-                    pattern.symbolic(),
+                    sym,
                     Side::Lower,
                     SymmetricOrdering::Custom(pr),
                     CholeskySymbolicParams::default(),
@@ -340,8 +349,12 @@ impl Factor {
 
     /// Numeric factorisation of K (values on `pattern`).
     pub fn factor(&mut self, pattern: &Pattern, values: &[f64]) -> Result<(), DemError> {
-        let n = pattern.ndof;
-        let a = SparseColMatRef::new(pattern.symbolic(), values);
+        self.factor_matrix(SparseColMatRef::new(pattern.symbolic(), values))
+    }
+
+    /// Numeric factorisation of the lower triangle `a` (its pattern must be the analysed one).
+    pub fn factor_matrix(&mut self, a: SparseColMatRef<'_, usize, f64>) -> Result<(), DemError> {
+        let n = a.nrows();
         self.l.resize(self.symbolic.len_val(), 0.0);
         let req = self
             .symbolic
@@ -364,11 +377,19 @@ impl Factor {
     /// Solves K·x = rhs in place.
     pub fn solve(&self, rhs: &mut [f64]) {
         let n = rhs.len();
-        let req = self.symbolic.solve_in_place_scratch::<f64>(1, self.par);
+        self.solve_many(MatMut::from_column_major_slice_mut(rhs, n, 1));
+    }
+
+    /// Solves K·X = B in place for all columns of `rhs` at once (one pass over L per
+    /// supernode for the whole block: the triangular solves become matrix–matrix products).
+    /// Each column equals its single-column solve up to rounding.
+    pub fn solve_many(&self, rhs: MatMut<'_, f64>) {
+        let req = self
+            .symbolic
+            .solve_in_place_scratch::<f64>(rhs.ncols(), self.par);
         let mut buf = MemBuffer::new(req);
         let llt = LltRef::new(&self.symbolic, &self.l);
-        let m = MatMut::from_column_major_slice_mut(rhs, n, 1);
-        llt.solve_in_place_with_conj(Conj::No, m, self.par, MemStack::new(&mut buf));
+        llt.solve_in_place_with_conj(Conj::No, rhs, self.par, MemStack::new(&mut buf));
     }
 }
 
@@ -407,6 +428,30 @@ pub fn morton_order(pos: &[V3]) -> Vec<usize> {
     keys.into_iter().map(|(_, k)| k).collect()
 }
 
+/// Parameters of [`nested_dissection_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NdParams {
+    /// Sets of at most this many spheres are not split further (kept in Morton order).
+    pub leaf: usize,
+    /// Cut on the axis and side with the smallest separator (three axes, both one-sided
+    /// separators) instead of the lower side of the longest axis.
+    pub best_cut: bool,
+    /// Separator = minimum vertex cover of the cut links (König's theorem on the bipartite
+    /// graph of the links across the median plane; never larger than either one-sided
+    /// separator).
+    pub min_cover: bool,
+}
+
+impl Default for NdParams {
+    fn default() -> Self {
+        NdParams {
+            leaf: 64,
+            best_cut: false,
+            min_cover: false,
+        }
+    }
+}
+
 /// Geometric nested dissection of the block graph (dem.md §14.5: nested dissection beats
 /// minimum degree on 3D contact graphs): recursive bisection of the sphere centres at the
 /// median of the longest axis; the separator is the set of spheres of the lower half linked to
@@ -414,6 +459,24 @@ pub fn morton_order(pos: &[V3]) -> Vec<usize> {
 /// `leaf` spheres kept in Morton order. Returns the elimination order of DOFs (forward
 /// permutation: new index → old DOF), the wall DOF last.
 pub fn nested_dissection(pos: &[V3], links: &[Link], map: &DofMap, leaf: usize) -> Vec<usize> {
+    nested_dissection_with(
+        pos,
+        links,
+        map,
+        NdParams {
+            leaf,
+            ..Default::default()
+        },
+    )
+}
+
+/// [`nested_dissection`] with its parameters.
+pub fn nested_dissection_with(
+    pos: &[V3],
+    links: &[Link],
+    map: &DofMap,
+    params: NdParams,
+) -> Vec<usize> {
     let n = pos.len();
     let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
     for l in links {
@@ -426,7 +489,11 @@ pub fn nested_dissection(pos: &[V3], links: &[Link], map: &DofMap, leaf: usize) 
     let mut side = vec![0u8; n];
     let mut order = Vec::with_capacity(n);
     let mut set: Vec<usize> = morton_order(pos);
-    nd_rec(pos, &adj, &mut set, leaf.max(8), &mut side, &mut order);
+    let p = NdParams {
+        leaf: params.leaf.max(8),
+        ..params
+    };
+    nd_rec(pos, &adj, &mut set, p, &mut side, &mut order);
     let mut fwd = Vec::with_capacity(map.ndof());
     for k in order {
         let d = map.dof(k);
@@ -438,15 +505,138 @@ pub fn nested_dissection(pos: &[V3], links: &[Link], map: &DofMap, leaf: usize) 
     fwd
 }
 
+/// Separators of the median cut of `sorted` (sorted along the cut axis): the spheres of the
+/// lower half linked to the upper half, those of the upper half linked to the lower half and
+/// (if `cover`) a minimum vertex cover of the cut links, as (lower, upper, cover; the cover
+/// empty without `cover`). `mark` is left zeroed.
+fn cut_separators(
+    adj: &[Vec<u32>],
+    sorted: &[usize],
+    mark: &mut [u8],
+    cover: bool,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let mid = sorted.len() / 2;
+    // 1 = lower half, 2 = upper half (marks are reset before returning).
+    for &k in &sorted[..mid] {
+        mark[k] = 1;
+    }
+    for &k in &sorted[mid..] {
+        mark[k] = 2;
+    }
+    let linked =
+        |k: usize, other: u8, mark: &[u8]| adj[k].iter().any(|&o| mark[o as usize] == other);
+    let lo: Vec<usize> = sorted[..mid]
+        .iter()
+        .copied()
+        .filter(|&k| linked(k, 2, mark))
+        .collect();
+    let hi: Vec<usize> = sorted[mid..]
+        .iter()
+        .copied()
+        .filter(|&k| linked(k, 1, mark))
+        .collect();
+    let cov = if cover {
+        min_vertex_cover(adj, &lo, &hi, mark)
+    } else {
+        Vec::new()
+    };
+    for &k in sorted {
+        mark[k] = 0;
+    }
+    (lo, hi, cov)
+}
+
+/// Minimum vertex cover of the links between `left` (marked 1) and `right` (marked 2):
+/// maximum matching by augmenting paths (Kuhn), then König's construction — with Z the
+/// vertices reachable from unmatched left vertices by alternating paths, the cover is
+/// (left \ Z) ∪ (right ∩ Z). Returned in the order left then right.
+fn min_vertex_cover(adj: &[Vec<u32>], left: &[usize], right: &[usize], mark: &[u8]) -> Vec<usize> {
+    use std::collections::HashMap;
+    let ridx: HashMap<usize, usize> = right.iter().enumerate().map(|(i, &k)| (k, i)).collect();
+    // Cut links of every left vertex, as right indices.
+    let nbr: Vec<Vec<usize>> = left
+        .iter()
+        .map(|&k| {
+            adj[k]
+                .iter()
+                .filter(|&&o| mark[o as usize] == 2)
+                .filter_map(|&o| ridx.get(&(o as usize)).copied())
+                .collect()
+        })
+        .collect();
+    const FREE: usize = usize::MAX;
+    let mut match_l = vec![FREE; left.len()];
+    let mut match_r = vec![FREE; right.len()];
+    let mut seen = vec![0usize; right.len()];
+    let mut stamp = 0;
+    for u in 0..left.len() {
+        stamp += 1;
+        // Iterative DFS for an augmenting path from u: stack of (left vertex, next link).
+        let mut stack: Vec<(usize, usize)> = vec![(u, 0)];
+        let mut found = None;
+        while let Some(&mut (v, ref mut i)) = stack.last_mut() {
+            if *i >= nbr[v].len() {
+                stack.pop();
+                continue;
+            }
+            let r = nbr[v][*i];
+            *i += 1;
+            if seen[r] == stamp {
+                continue;
+            }
+            seen[r] = stamp;
+            if match_r[r] == FREE {
+                found = Some(r);
+                break;
+            }
+            stack.push((match_r[r], 0));
+        }
+        if let Some(mut r) = found {
+            // Flip the path: every left vertex on the stack takes the right vertex it reached.
+            while let Some((v, _)) = stack.pop() {
+                let next = match_l[v];
+                match_l[v] = r;
+                match_r[r] = v;
+                r = next;
+            }
+        }
+    }
+    // Z: alternating reachability from the unmatched left vertices.
+    let mut zl = vec![false; left.len()];
+    let mut zr = vec![false; right.len()];
+    let mut queue: Vec<usize> = (0..left.len()).filter(|&u| match_l[u] == FREE).collect();
+    for &u in &queue {
+        zl[u] = true;
+    }
+    while let Some(u) = queue.pop() {
+        for &r in &nbr[u] {
+            if !zr[r] {
+                zr[r] = true;
+                let m = match_r[r];
+                if m != FREE && !zl[m] {
+                    zl[m] = true;
+                    queue.push(m);
+                }
+            }
+        }
+    }
+    let mut out: Vec<usize> = (0..left.len())
+        .filter(|&u| !zl[u])
+        .map(|u| left[u])
+        .collect();
+    out.extend((0..right.len()).filter(|&r| zr[r]).map(|r| right[r]));
+    out
+}
+
 fn nd_rec(
     pos: &[V3],
     adj: &[Vec<u32>],
     set: &mut [usize],
-    leaf: usize,
+    params: NdParams,
     mark: &mut [u8],
     out: &mut Vec<usize>,
 ) {
-    if set.len() <= leaf {
+    if set.len() <= params.leaf {
         out.extend_from_slice(set);
         return;
     }
@@ -457,36 +647,56 @@ fn nd_rec(
         hi = hi.sup(&pos[k]);
     }
     let ext = hi - lo;
-    let ax = if ext.x >= ext.y && ext.x >= ext.z {
+    let longest = if ext.x >= ext.y && ext.x >= ext.z {
         0
     } else if ext.y >= ext.z {
         1
     } else {
         2
     };
-    set.sort_by(|&a, &b| pos[a][ax].total_cmp(&pos[b][ax]).then(a.cmp(&b)));
+    let sort_on = |ax: usize, v: &mut [usize]| {
+        v.sort_by(|&a, &b| pos[a][ax].total_cmp(&pos[b][ax]).then(a.cmp(&b)))
+    };
     let mid = set.len() / 2;
-    // 1 = lower half, 2 = upper half (marks are reset before returning).
-    for &k in &set[..mid] {
+    // Separator of the chosen cut; `set` left sorted along its axis.
+    let pick = |(lo, hi, cov): (Vec<usize>, Vec<usize>, Vec<usize>)| {
+        if params.min_cover {
+            cov
+        } else if params.best_cut && hi.len() < lo.len() {
+            hi
+        } else {
+            lo
+        }
+    };
+    let sep = if params.best_cut {
+        let mut best: Option<(Vec<usize>, Vec<usize>)> = None;
+        for ax in [longest, (longest + 1) % 3, (longest + 2) % 3] {
+            let mut cand = set.to_vec();
+            sort_on(ax, &mut cand);
+            let s = pick(cut_separators(adj, &cand, mark, params.min_cover));
+            if best.as_ref().is_none_or(|b| s.len() < b.0.len()) {
+                best = Some((s, cand));
+            }
+        }
+        let (s, cand) = best.expect("three candidate cuts");
+        set.copy_from_slice(&cand);
+        s
+    } else {
+        sort_on(longest, set);
+        pick(cut_separators(adj, set, mark, params.min_cover))
+    };
+    for &k in &sep {
         mark[k] = 1;
     }
-    for &k in &set[mid..] {
-        mark[k] = 2;
-    }
-    let mut a = Vec::with_capacity(mid);
-    let mut sep = Vec::new();
-    for &k in &set[..mid] {
-        if adj[k].iter().any(|&o| mark[o as usize] == 2) {
-            sep.push(k);
-        } else {
-            a.push(k);
-        }
-    }
-    let mut b: Vec<usize> = set[mid..].to_vec();
-    for &k in set.iter() {
+    let rest = |part: &[usize], mark: &[u8]| -> Vec<usize> {
+        part.iter().copied().filter(|&k| mark[k] == 0).collect()
+    };
+    let mut a = rest(&set[..mid], mark);
+    let mut b = rest(&set[mid..], mark);
+    for &k in &sep {
         mark[k] = 0;
     }
-    nd_rec(pos, adj, &mut a, leaf, mark, out);
-    nd_rec(pos, adj, &mut b, leaf, mark, out);
+    nd_rec(pos, adj, &mut a, params, mark, out);
+    nd_rec(pos, adj, &mut b, params, mark, out);
     out.extend_from_slice(&sep);
 }
