@@ -40,8 +40,9 @@ impl Default for QsParams {
     fn default() -> Self {
         QsParams {
             ordering: FactorOrdering::NestedDissection,
+            // Measured best at 10k (BENCHMARKS.md "Quasi-static at 40k (session 7)").
             nd: NdParams {
-                leaf: 64,
+                leaf: 16,
                 best_cut: true,
                 min_cover: true,
             },

@@ -700,3 +700,132 @@ fn nd_rec(
     nd_rec(pos, adj, &mut b, params, mark, out);
     out.extend_from_slice(&sep);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tiny deterministic generator (xorshift) for random bipartite graphs.
+    fn xorshift(s: &mut u64) -> u64 {
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        *s
+    }
+
+    /// König cover: covers every cut link and is as small as the smallest cover found by
+    /// exhaustive search (random bipartite graphs of up to 6 + 6 vertices).
+    #[test]
+    fn min_vertex_cover_is_a_minimum_cover() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..200 {
+            let nl = 1 + (xorshift(&mut seed) % 6) as usize;
+            let nr = 1 + (xorshift(&mut seed) % 6) as usize;
+            let n = nl + nr;
+            let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+            let mut edges = Vec::new();
+            for a in 0..nl {
+                for b in nl..n {
+                    if xorshift(&mut seed) % 3 == 0 {
+                        adj[a].push(b as u32);
+                        adj[b].push(a as u32);
+                        edges.push((a, b));
+                    }
+                }
+            }
+            let mark: Vec<u8> = (0..n).map(|k| if k < nl { 1 } else { 2 }).collect();
+            let left: Vec<usize> = (0..nl).filter(|&k| !adj[k].is_empty()).collect();
+            let right: Vec<usize> = (nl..n).filter(|&k| !adj[k].is_empty()).collect();
+            let cover = min_vertex_cover(&adj, &left, &right, &mark);
+            let inc: Vec<bool> = (0..n).map(|k| cover.contains(&k)).collect();
+            assert!(
+                edges.iter().all(|&(a, b)| inc[a] || inc[b]),
+                "not a cover: {cover:?} of {edges:?}"
+            );
+            let best = (0u32..1 << n)
+                .filter(|m| {
+                    edges
+                        .iter()
+                        .all(|&(a, b)| m >> a & 1 == 1 || m >> b & 1 == 1)
+                })
+                .map(|m| m.count_ones() as usize)
+                .min()
+                .unwrap_or(0);
+            assert_eq!(cover.len(), best, "cover {cover:?} of {edges:?}");
+        }
+    }
+
+    /// Points on a 12×9×7 lattice linked to their lattice neighbours, the top layer to the
+    /// stress wall: every nested-dissection variant is a permutation of the DOFs with the
+    /// wall DOF last, and its Cholesky fill is below that of the natural (lexicographic) order.
+    #[test]
+    fn nested_dissection_is_a_permutation_and_reduces_fill() {
+        let (nx, ny, nz) = (12usize, 9usize, 7usize);
+        let mut sp = super::super::state::Spheres::default();
+        let idx = |i: usize, j: usize, k: usize| (i * ny + j) * nz + k;
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    sp.push(V3::new(i as f64, j as f64, k as f64), 0.5, 1.0);
+                }
+            }
+        }
+        let mut links = Vec::new();
+        let link = |a: usize, b: usize| Link {
+            id1: (a + N_WALLS) as u32,
+            id2: (b + N_WALLS) as u32,
+            normal: V3::x(),
+            arm1: 0.5,
+            arm2: 0.5,
+        };
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    let a = idx(i, j, k);
+                    if i + 1 < nx {
+                        links.push(link(a, idx(i + 1, j, k)));
+                    }
+                    if j + 1 < ny {
+                        links.push(link(a, idx(i, j + 1, k)));
+                    }
+                    if k + 1 < nz {
+                        links.push(link(a, idx(i, j, k + 1)));
+                    }
+                    if j + 1 == ny {
+                        // the top layer touches the stress wall (3)
+                        links.push(Link {
+                            id1: 3,
+                            ..link(0, a)
+                        });
+                    }
+                }
+            }
+        }
+        let map = DofMap::new(&sp, Some(3), None);
+        let pattern = Pattern::new(&links, &map);
+        let natural: Vec<usize> = (0..map.ndof()).collect();
+        let l_nat = Factor::analyse(&pattern, Some(&natural), Par::Seq)
+            .unwrap()
+            .len_l();
+        for (leaf, best_cut, min_cover) in [(8, false, false), (16, true, false), (16, true, true)]
+        {
+            let p = NdParams {
+                leaf,
+                best_cut,
+                min_cover,
+            };
+            let fwd = nested_dissection_with(&sp.pos, &links, &map, p);
+            let mut seen = vec![false; map.ndof()];
+            for &d in &fwd {
+                assert!(!seen[d], "{p:?}: DOF {d} twice");
+                seen[d] = true;
+            }
+            assert!(seen.iter().all(|&s| s), "{p:?}: not all DOFs");
+            assert_eq!(*fwd.last().unwrap(), map.wall_dof());
+            let l_nd = Factor::analyse(&pattern, Some(&fwd), Par::Seq)
+                .unwrap()
+                .len_l();
+            assert!(l_nd < l_nat, "{p:?}: nnz(L) {l_nd} vs natural {l_nat}");
+        }
+    }
+}
