@@ -726,7 +726,7 @@ mod tests {
             let mut edges = Vec::new();
             for a in 0..nl {
                 for b in nl..n {
-                    if xorshift(&mut seed) % 3 == 0 {
+                    if xorshift(&mut seed).is_multiple_of(3) {
                         adj[a].push(b as u32);
                         adj[b].push(a as u32);
                         edges.push((a, b));
