@@ -9,11 +9,15 @@
 //! this is the linear elastic response of the current contact state. Zero modes (rattlers,
 //! spins) are regularised by a diagonal shift 1e-10·k̄ (decision D6).
 //!
-//! Factorisation ([`super::stiffness::Factor`], faer supernodal LLᵀ, single thread): the
-//! fill-reducing ordering is the geometric nested dissection of the sphere centres
-//! ([`super::stiffness::nested_dissection_with`], dem.md §14.5) by default; faer's AMD is the
-//! alternative ([`QsParams`]). Many load cases are solved at once with
-//! [`QuasiStatic::solve_batch`] (one pass over L for the whole block of right-hand sides).
+//! Factorisation ([`super::stiffness::Factor`], faer supernodal LLᵀ, `Par::Seq`: bit-identical
+//! whatever the machine's thread count): the fill-reducing ordering is the geometric nested
+//! dissection of the sphere centres by default ([`super::stiffness::nested_dissection_with`],
+//! dem.md §14.5; minimum-vertex-cover separators on the best axis, leaves of 16 spheres);
+//! faer's AMD is the alternative ([`QsParams`]). Many load cases are solved at once with
+//! [`QuasiStatic::solve_batch`] (one pass over L for the whole block of right-hand sides; the
+//! triangular solves become matrix–matrix products). Measured (BENCHMARKS.md "Quasi-static at
+//! 40k (session 7)", REFD 40,000-sphere state, 240,001 DOF): nnz(L) 2.29e8, factorisation
+//! 29 s, 0.40 s per single solve, 0.047 s per right-hand side in blocks of 32.
 //!
 //! Status: the elastic solve only. The active-set loop (slip, opening, new contacts) and the
 //! explicit fallback of dem.md §15.3 are planned.

@@ -13,6 +13,14 @@
 //! Gᵀ·F2 (virtual work), so the contact torques are a_i·F2×n as in the explicit solver.
 //! Blocked DOFs (YADE `blockedDOFs`) get zero G columns and a unit-scale diagonal, so their
 //! increment is 0.
+//!
+//! Fill-reducing orderings ([`FactorOrdering`]): faer's AMD, or a geometric nested dissection
+//! of the sphere centres ([`nested_dissection_with`]). Measured on REFD states (BENCHMARKS.md
+//! "Quasi-static at 40k (session 7)"): with minimum-vertex-cover separators on the best of
+//! the three axes and leaves of 16 spheres, nnz(L) at 10k is 0.90× AMD's and the 40k
+//! factorisation takes 29 s (AMD: ≈ 200 s, dem.md §14.4); the plain variant (lower-side
+//! separator on the longest axis, leaves of 64, the one the active set uses) gives 1.34× AMD's
+//! fill at 10k. [`Factor::solve_many`] solves a block of right-hand sides in one pass.
 
 use super::state::{Spheres, N_WALLS};
 use super::{DemError, V3};
@@ -279,8 +287,8 @@ pub enum FactorOrdering {
     #[default]
     Amd,
     /// Geometric nested dissection of the spheres (recursive bisection of the sphere centres
-    /// on the longest axis; separator = spheres of the lower half linked across the cut),
-    /// expanded to DOFs.
+    /// at the median; [`nested_dissection`] for the active set, [`nested_dissection_with`]
+    /// with its [`NdParams`] for the oedometer's quasi-static factor), expanded to DOFs.
     NestedDissection,
 }
 
