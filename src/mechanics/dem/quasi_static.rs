@@ -61,6 +61,8 @@ pub struct QuasiStatic {
     wall: Option<usize>,
     contacts: Vec<Contact>,
     arms: Vec<(f64, f64)>,
+    /// D of every contact (kept: the increments of every solve need it).
+    d: Vec<Matrix3<f64>>,
     factor: Factor,
     /// Number of stored lower-triangle entries of K.
     pub nnz: usize,
@@ -99,11 +101,13 @@ impl QuasiStatic {
         let sp = &state.spheres;
         let mut trip: Vec<Triplet<usize, usize, f64>> = Vec::new();
         let mut arms = Vec::with_capacity(state.contacts.len());
+        let mut dm = Vec::with_capacity(state.contacts.len());
         let mut kbar = 0.0;
         let mut rbar = 0.0;
         for c in &state.contacts {
             let (dofs, g, nd) = gmat(c, sp, wall, n, &mut arms);
             let d = dmat(c);
+            dm.push(d);
             let k = g.transpose() * d * g;
             for a in 0..nd {
                 for b in 0..nd {
@@ -172,6 +176,7 @@ impl QuasiStatic {
             wall,
             contacts: state.contacts.clone(),
             arms,
+            d: dm,
             factor,
             nnz,
         })
@@ -231,7 +236,7 @@ impl QuasiStatic {
             .collect();
         let du_wall = if self.wall.is_some() { q[6 * n] } else { 0.0 };
         let mut dforce = Vec::with_capacity(self.contacts.len());
-        for (c, &(a1, a2)) in self.contacts.iter().zip(&self.arms) {
+        for ((c, &(a1, a2)), d) in self.contacts.iter().zip(&self.arms).zip(&self.d) {
             let k2 = c.id2 as usize - N_WALLS;
             let mut rel = du[k2] + c.normal.cross(&dtheta[k2]) * a2;
             if (c.id1 as usize) < N_WALLS {
@@ -244,7 +249,7 @@ impl QuasiStatic {
                 let k1 = c.id1 as usize - N_WALLS;
                 rel += -du[k1] + c.normal.cross(&dtheta[k1]) * a1;
             }
-            dforce.push(-(dmat(c) * rel));
+            dforce.push(-(d * rel));
         }
         Increment {
             du,
