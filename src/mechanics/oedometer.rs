@@ -13,9 +13,10 @@
 //! * `QuasiStatic` (default): the linear elastic response of the reference contact network
 //!   (dem.md §15.3, [`super::dem::quasi_static`]). The load of step k is the whole fluid force
 //!   field F(k) (the reference state carries none), so each step is a solve against the
-//!   factor built once; no error accumulates between steps. Loads on rattlers and on spheres
+//!   factor built once (nested-dissection ordering; steps solved 32 at a time as one block of
+//!   right-hand sides); no error accumulates between steps. Loads on rattlers and on spheres
 //!   whose contacts leave a mechanism are seated on three neighbours ([`super::dem::seat`];
-//!   a second solve). Slip and opening are not followed: the response is elastic and
+//!   further solves of the steps that need them, again in blocks). Slip and opening are not followed: the response is elastic and
 //!   reversible — valid in the small-strain dense regime the thesis assumes; on the loose
 //!   YADE fixture it misses the swelling after breakthrough (tests/oedometer_yade.rs).
 //! * `Explicit`: YADE parity — the fluid forces become permanent forces and the explicit
