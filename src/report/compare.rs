@@ -12,7 +12,11 @@ use serde::{Deserialize, Deserializer};
 
 /// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
 /// embedded quickstart and installed binaries carry them).
-pub const BUILTIN: [(&str, &str); 10] = [
+pub const BUILTIN: [(&str, &str); 11] = [
+    (
+        "bishop-40k",
+        include_str!("../../studies/references/bishop-40k.toml"),
+    ),
     (
         "pendular",
         include_str!("../../studies/references/pendular.toml"),
