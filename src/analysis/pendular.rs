@@ -25,6 +25,8 @@ pub struct PenConfig {
     pub menisci: Vec<Stat>,
     /// With mechanics (empty otherwise).
     pub eps11: Vec<Stat>,
+    /// −Δσ^c_11 (Pa, compression positive).
+    pub dsig_c: Vec<Stat>,
     pub sigma_fun: Vec<Stat>,
     pub sigma_pen: Vec<Stat>,
     pub bins: Vec<ChiBin>,
@@ -37,6 +39,7 @@ struct Run {
     spen: Vec<f64>,
     nm: Vec<f64>,
     eps: Vec<f64>,
+    dsig: Vec<f64>,
     sfun: Vec<f64>,
     spenm: Vec<f64>,
     chim: Vec<f64>,
@@ -110,11 +113,12 @@ pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
         let Keys {
             cfg, model, run, ..
         } = keys(&cs)?;
-        let (pc, pcn, sw, eps, sf, sp, cm, cmu) = (
+        let (pc, pcn, sw, eps, dsig, sf, sp, cm, cmu) = (
             f64s(&cs, "pc")?,
             f64s(&cs, "pc_norm")?,
             f64s(&cs, "sw")?,
             f64s(&cs, "eps11")?,
+            f64s(&cs, "dsig_c_yy")?,
             f64s(&cs, "sigma_fun_yy")?,
             f64s(&cs, "sigma_pen_yy")?,
             f64s(&cs, "chi_macro")?,
@@ -132,6 +136,7 @@ pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
             // eq. 7.8: σ̄ = σ·D̄/γ = σ·p̄c/pc (NaN at pc = 0 → 0 stress there).
             let scale = if pc[i] > 0.0 { pcn[i] / pc[i] } else { 0.0 };
             r.eps.push(eps[i]);
+            r.dsig.push(-dsig[i]);
             r.sfun.push(sf[i] * scale);
             r.spenm.push(sp[i] * scale);
             r.chim.push(cm[i]);
@@ -165,6 +170,7 @@ pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
             sw_pendular: col(&|r| &r.spen, steps),
             menisci: col(&|r| &r.nm, steps),
             eps11: col(&|r| &r.eps, msteps),
+            dsig_c: col(&|r| &r.dsig, msteps),
             sigma_fun: col(&|r| &r.sfun, msteps),
             sigma_pen: col(&|r| &r.spenm, msteps),
             bins: if msteps > 0 {

@@ -1,5 +1,5 @@
 //! The pendular part of a report (`[pendular]` datasets; stage `analysis::pendular`): figures
-//! in the manner of thesis figs. 7.5–7.6 and 7.9–7.15, a per-model table, and the chapter-7
+//! in the manner of thesis figs. 7.6–7.16, a per-model table, and the chapter-7
 //! claims of `studies/references/<study>.toml` (`[[pendular]]` rows) evaluated per
 //! configuration.
 
@@ -311,7 +311,7 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     let xy = |x: &dyn Fn(usize) -> f64, y: &dyn Fn(usize) -> f64, n: usize| {
         (0..n).map(|k| (x(k), y(k))).collect::<Vec<_>>()
     };
-    // Fig. 7.5: water retention with and without bridges.
+    // Figs. 7.6–7.7: water retention with and without bridges.
     let series: Vec<Series> = all
         .iter()
         .map(|c| {
@@ -333,7 +333,7 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     )?;
     push(
         "pen_wrc.svg",
-        "p̄c against the total s_w per model (cf. thesis fig. 7.5; Pen dashed).".into(),
+        "p̄c against the total s_w per model (cf. thesis figs. 7.6–7.7; Pen dashed).".into(),
     );
     // Fig. 7.6: menisci per particle against s_w.
     let series: Vec<Series> = all
@@ -368,7 +368,7 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     if mech.is_empty() {
         return Ok(figs);
     }
-    // Figs. 7.9–7.10: ε11 against p̄c.
+    // Figs. 7.8–7.9: ε11 against p̄c.
     let series: Vec<Series> = mech
         .iter()
         .map(|c| {
@@ -390,8 +390,56 @@ pub fn render(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportError> {
     )?;
     push(
         "pen_eps11.svg",
-        "ε11 against p̄c for Fun, Fun+Pen and Pen (cf. thesis figs. 7.9–7.10).".into(),
+        "ε11 against p̄c for Fun, Fun+Pen and Pen (cf. thesis figs. 7.8–7.9).".into(),
     );
+    // Fig. 7.10: contact stress against strain.
+    let series: Vec<Series> = mech
+        .iter()
+        .map(|c| {
+            let mut se = Series::line(
+                label(c),
+                xy(
+                    &|k| c.eps11[k].mean * 1e6,
+                    &|k| c.dsig_c[k].mean / 1e3,
+                    c.eps11.len(),
+                ),
+            );
+            se.dashed = c.model == "pen";
+            se
+        })
+        .collect();
+    figures::line_chart(
+        &dir.join("pen_strain_stress.svg"),
+        "Contact stress against strain per model (mean over runs)",
+        "ε11 (10⁻⁶)",
+        "−Δσ^c_11 (kPa)",
+        None,
+        &series,
+    )?;
+    push("pen_strain_stress.svg", "−Δσ^c_11 against ε11 along the drainage for each model (cf. thesis fig. 7.10: linear and reversible).".into());
+    // Figs. 7.14/7.16: (χ^M − χ^m)/χ^M against s_w, Fun and Fun+Pen.
+    let series: Vec<Series> = mech
+        .iter()
+        .filter(|c| c.model != "pen")
+        .map(|c| {
+            let mut g = Series::line(
+                label(c),
+                c.bins.iter().map(|b| (b.sw.mean, b.gap.mean)).collect(),
+            );
+            g.err = Some(c.bins.iter().map(|b| b.gap.ci95).collect());
+            g.dashed = c.model == "fun";
+            g
+        })
+        .collect();
+    figures::line_chart(
+        &dir.join("pen_gap.svg"),
+        "Relative difference of χ^M and χ^m",
+        "total wetting saturation s_w (–)",
+        "(χ^M − χ^m)/χ^M (–)",
+        Some((-0.4, 0.4)),
+        &series,
+    )?;
+    push("pen_gap.svg", "(χ^M − χ^m)/χ^M against s_w for Fun+Pen (solid) and Fun (dashed), 95 % intervals over runs (cf. thesis figs. 7.14, 7.16).".into());
     // Figs. 7.11–7.12: σ̄^fun and σ̄^pen of Fun+Pen against p̄c.
     let mut series = Vec::new();
     for c in mech.iter().filter(|c| c.model == "fun+pen") {

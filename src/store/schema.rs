@@ -626,7 +626,16 @@ mod tests {
                     c.name
                 );
             }
-            assert!(std::ptr::eq(table(t.name).unwrap(), t));
+            // Table names are unique, and `table` finds each definition by its name (compared
+            // by content: references to a `const` need not be the same address).
+            assert_eq!(
+                ALL.iter().filter(|u| u.name == t.name).count(),
+                1,
+                "{}",
+                t.name
+            );
+            let found = table(t.name).unwrap();
+            assert!(found.columns == t.columns, "{}", t.name);
         }
     }
 
