@@ -651,3 +651,20 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
     }
     out
 }
+
+#[cfg(test)]
+mod builtin_tests {
+    use super::{parse, BUILTIN};
+
+    /// Every shipped reference file parses, and names a study that exists in studies/.
+    #[test]
+    fn every_builtin_reference_file_parses() {
+        for (name, text) in BUILTIN {
+            parse(text, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let study = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("studies")
+                .join(format!("{name}.toml"));
+            assert!(study.exists(), "{name}: no study file {}", study.display());
+        }
+    }
+}
