@@ -33,6 +33,9 @@ pub enum PenQuantity {
     /// N̄_m(Fun+Pen)/N̄_m(Pen) at the last step (thesis fig. 7.6: the two merge near
     /// s_w ≈ 0.03).
     MenisciMerge,
+    /// Largest total s_w at which Pen's N̄_m (interpolated at Fun+Pen's s_w) is within 10 % of
+    /// Fun+Pen's (thesis §7.4.1: Pen is valid only below s_w ≈ 0.05).
+    PenValidity,
     /// s_w at which Fun+Pen's N̄_m first exceeds half its maximum (thesis fig. 7.6: it
     /// rises when s_w < 0.2).
     MenisciRise,
@@ -161,6 +164,42 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
                     last(&c.sw)
                 ),
             )
+        }
+        PenQuantity::PenValidity => {
+            let Some(pen) = find(s, c, "pen") else {
+                return (f64::NAN, "no Pen model".into());
+            };
+            // Pen's (s_w, N̄_m) sorted by s_w, linear interpolation inside its range.
+            let mut pts: Vec<(f64, f64)> = pen
+                .sw
+                .iter()
+                .zip(&pen.menisci)
+                .map(|(a, b)| (a.mean, b.mean))
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let at = |x: f64| -> Option<f64> {
+                let j = pts.partition_point(|p| p.0 < x);
+                if j == 0 || j >= pts.len() {
+                    return None;
+                }
+                let (a, b) = (pts[j - 1], pts[j]);
+                let t = if b.0 > a.0 {
+                    (x - a.0) / (b.0 - a.0)
+                } else {
+                    0.0
+                };
+                Some(a.1 + t * (b.1 - a.1))
+            };
+            let best =
+                c.sw.iter()
+                    .zip(&c.menisci)
+                    .filter_map(|(w, m)| {
+                        let p = at(w.mean)?;
+                        ((p - m.mean).abs() <= 0.1 * p).then_some(w.mean)
+                    })
+                    .fold(f64::NAN, f64::max);
+            (best, format!("s_w ≤ {best:.3}"))
         }
         PenQuantity::MenisciRise => {
             let max = c.menisci.iter().map(|m| m.mean).fold(0.0, f64::max);
