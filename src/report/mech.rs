@@ -59,14 +59,14 @@ pub struct MechClaim {
     pub source: String,
 }
 
-fn with() -> String {
+pub(crate) fn with() -> String {
     "with".into()
 }
-fn below() -> String {
+pub(crate) fn below() -> String {
     "below".into()
 }
 
-fn pm(s: &Stat) -> String {
+pub(crate) fn pm(s: &Stat) -> String {
     if !s.mean.is_finite() {
         "–".into()
     } else if s.ci95.is_finite() {
@@ -176,6 +176,21 @@ fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>, sw_max: Option<f64>
     }
 }
 
+/// Verdict of our value `v` against a claim's `value`: "above" (hit when v ≥ value), "near"
+/// (the signed difference) or "below" (hit when v ≤ value); "not measurable" for a non-finite v.
+pub(crate) fn verdict(v: f64, value: f64, direction: &str) -> String {
+    if !v.is_finite() {
+        return "not measurable".into();
+    }
+    match direction {
+        "above" if v >= value => "hit".into(),
+        "above" => "**miss**".into(),
+        "near" => format!("{:+.3}", v - value),
+        _ if v <= value => "hit".into(),
+        _ => "**miss**".into(),
+    }
+}
+
 /// The mechanics section of the report (empty without mechanics).
 pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
     let mut m = String::new();
@@ -220,17 +235,7 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
             }
             for c in cs {
                 let (v, text) = measure(c, cl.quantity, cl.at, cl.sw_max);
-                let verdict = if !v.is_finite() {
-                    "not measurable".to_string()
-                } else {
-                    match cl.direction.as_str() {
-                        "above" if v >= cl.value => "hit".into(),
-                        "above" => "**miss**".into(),
-                        "near" => format!("{:+.3}", v - cl.value),
-                        _ if v <= cl.value => "hit".into(),
-                        _ => "**miss**".into(),
-                    }
-                };
+                let verdict = verdict(v, cl.value, &cl.direction);
                 let _ = writeln!(
                     m,
                     "| {:?} | {}{} | {} | c{:03} | {:.0} | {} | {} | {} |",

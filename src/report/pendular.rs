@@ -46,7 +46,7 @@ pub enum PenQuantity {
 #[serde(deny_unknown_fields)]
 pub struct PenClaim {
     pub quantity: PenQuantity,
-    #[serde(default = "with")]
+    #[serde(default = "super::mech::with")]
     pub trapping: String,
     #[serde(default)]
     pub at: Option<f64>,
@@ -55,32 +55,19 @@ pub struct PenClaim {
     pub range: Option<[f64; 2]>,
     #[serde(default)]
     pub value: Option<f64>,
-    #[serde(default = "below")]
+    #[serde(default = "super::mech::below")]
     pub direction: String,
     pub text: String,
     pub source: String,
 }
 
-fn with() -> String {
-    "with".into()
-}
-fn below() -> String {
-    "below".into()
-}
-
+/// [`super::mech::pm`], with values that print as zero shown as zero (no "-0.000" from
+/// rounding residues).
 fn pm(s: &Stat) -> String {
-    // Values that print as zero are zero (no "-0.000" from rounding residues).
-    let s = &Stat {
+    super::mech::pm(&Stat {
         mean: if s.mean.abs() < 5e-4 { 0.0 } else { s.mean },
         ..*s
-    };
-    if !s.mean.is_finite() {
-        "–".into()
-    } else if s.ci95.is_finite() {
-        format!("{:.3} ± {:.3}", s.mean, s.ci95)
-    } else {
-        format!("{:.3}", s.mean)
-    }
+    })
 }
 
 fn find<'a>(s: &'a Summary, c: &PenConfig, model: &str) -> Option<&'a PenConfig> {
@@ -260,22 +247,14 @@ pub fn section(s: &Summary, claims: &[PenClaim], figs: &[Figure]) -> String {
             }
             for c in cs {
                 let (v, text) = measure(s, c, cl.quantity, cl.at);
-                let verdict = if !v.is_finite() {
-                    "not measurable".to_string()
-                } else if let Some([lo, hi]) = cl.range {
-                    if (lo..=hi).contains(&v) {
-                        "hit".into()
+                let verdict = match cl.range {
+                    Some([lo, hi]) if v.is_finite() => if (lo..=hi).contains(&v) {
+                        "hit"
                     } else {
-                        "**miss**".into()
+                        "**miss**"
                     }
-                } else {
-                    let val = cl.value.unwrap_or(f64::NAN);
-                    match cl.direction.as_str() {
-                        "above" if v >= val => "hit".into(),
-                        "above" => "**miss**".into(),
-                        _ if v <= val => "hit".into(),
-                        _ => "**miss**".into(),
-                    }
+                    .to_string(),
+                    _ => super::mech::verdict(v, cl.value.unwrap_or(f64::NAN), &cl.direction),
                 };
                 let _ = writeln!(
                     m,
