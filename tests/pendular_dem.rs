@@ -19,25 +19,24 @@ fn mat() -> Material {
     }
 }
 
-fn tables() -> BridgeTables {
-    // Only the pc table is used; a small volume table keeps the build short.
-    BridgeTables::build(TableSpec {
-        r_max: 2.0,
-        n_r: 6,
-        n_v: 4,
-        v_min: 1e-3,
-        v_max: 1e-2,
-        ..TableSpec::default()
+/// Built once for both tests; only the pc table is used, a small volume table keeps it short.
+fn tables() -> &'static BridgeTables {
+    static T: std::sync::OnceLock<BridgeTables> = std::sync::OnceLock::new();
+    T.get_or_init(|| {
+        BridgeTables::build(TableSpec {
+            r_max: 2.0,
+            n_r: 6,
+            n_v: 4,
+            v_min: 1e-3,
+            v_max: 1e-2,
+            ..TableSpec::default()
+        })
+        .expect("tables")
     })
-    .expect("tables")
 }
 
-#[test]
-fn a_bridge_pulls_two_spheres_into_contact_and_balances_it() {
-    let t = tables();
-    let (r1, r2, gamma, pc) = (0.3e-3, 0.45e-3, 0.0728, 2000.0);
-    let curve = t.pc_curve(r1, r2, pc, gamma).expect("in range");
-    let gap0 = 0.3 * curve.rupture_distance;
+/// Two spheres on the x axis at surface gap `gap` in a large box (walls far away).
+fn pair_state(r1: f64, r2: f64, gap: f64) -> DemState {
     let mut st = DemState::new_box(
         [-5e-3; 3],
         [5e-3; 3],
@@ -49,7 +48,16 @@ fn a_bridge_pulls_two_spheres_into_contact_and_balances_it() {
     );
     st.spheres.push(V3::new(0.0, 0.0, 0.0), r1, 2600.0);
     st.spheres
-        .push(V3::new(r1 + r2 + gap0, 0.0, 0.0), r2, 2600.0);
+        .push(V3::new(r1 + r2 + gap, 0.0, 0.0), r2, 2600.0);
+    st
+}
+
+#[test]
+fn a_bridge_pulls_two_spheres_into_contact_and_balances_it() {
+    let t = tables();
+    let (r1, r2, gamma, pc) = (0.3e-3, 0.45e-3, 0.0728, 2000.0);
+    let curve = t.pc_curve(r1, r2, pc, gamma).expect("in range");
+    let st = pair_state(r1, r2, 0.3 * curve.rupture_distance);
     let mut s = Explicit::new(st, ExplicitParams::default()).unwrap();
     let mut bank = BridgeBank::new();
     bank.push(0, 1, r1 + r2, 0.0, &curve).unwrap();
@@ -98,21 +106,7 @@ fn a_pair_beyond_rupture_has_no_force() {
     let t = tables();
     let (r, gamma, pc) = (0.35e-3, 0.0728, 2000.0);
     let curve = t.pc_curve(r, r, pc, gamma).expect("in range");
-    let mut st = DemState::new_box(
-        [-5e-3; 3],
-        [5e-3; 3],
-        mat(),
-        Material {
-            friction_deg: 0.0,
-            ..mat()
-        },
-    );
-    st.spheres.push(V3::new(0.0, 0.0, 0.0), r, 2600.0);
-    st.spheres.push(
-        V3::new(2.0 * r + 1.01 * curve.rupture_distance, 0.0, 0.0),
-        r,
-        2600.0,
-    );
+    let st = pair_state(r, r, 1.01 * curve.rupture_distance);
     let mut s = Explicit::new(st, ExplicitParams::default()).unwrap();
     let mut bank = BridgeBank::new();
     bank.push(0, 1, 2.0 * r, 0.0, &curve).unwrap();
