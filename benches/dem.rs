@@ -2,7 +2,8 @@
 //! (tests/fixtures/yade-mech) and on 10k and 40k states tiled from it (3×2×2 and 4×4×3 copies
 //! trimmed to 10,000 / 40,000 spheres along x, contacts rebuilt from the overlaps, relaxed 2000
 //! iterations first).
-//! `cargo bench --no-default-features --bench dem [-- quick]`.
+//! `cargo bench --no-default-features --bench dem [-- quick] [iters K] [only N]` (`only 1000`: one case,
+//! e.g. for a profiler).
 //!
 //! `cargo bench --no-default-features --bench dem -- write-states DIR` only writes the three
 //! states as timed here *before* the relaxation (`bench_<N>_packing.txt`: YADE packing text,
@@ -102,19 +103,25 @@ struct Timing {
     cpu_per_iter: f64,
     contacts_before: usize,
     contacts_after: usize,
+    candidates: usize,
+    rebuilds: u64,
     dt: f64,
 }
 
-fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> Timing {
+/// `parallel`: the two parallel passes whatever the size (`par_min_pairs` = 0).
+fn time_run(st: &DemState, threads: usize, parallel: bool, relax: u64, iters: u64) -> Timing {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("pool");
     pool.install(|| {
-        let p = ExplicitParams {
+        let mut p = ExplicitParams {
             max_vel: 10.0,
             ..Default::default()
         };
+        if parallel {
+            p.par_min_pairs = 0;
+        }
         let mut s = Explicit::new(st.clone(), p).expect("state");
         s.set_wall_control(3, WallControl::Stress(-1e5));
         s.run(relax).expect("relax");
@@ -131,6 +138,8 @@ fn time_run(st: &DemState, threads: usize, relax: u64, iters: u64) -> Timing {
             cpu_per_iter: cpu / iters as f64,
             contacts_before,
             contacts_after: s.n_contacts(),
+            candidates: s.n_candidates(),
+            rebuilds: s.rebuilds(),
             dt: s.dt(),
         }
     })
@@ -193,12 +202,24 @@ fn main() {
         .iter()
         .position(|a| a == "write-states")
         .map(|i| args.get(i + 1).expect("write-states DIR"));
-    let iters = if quick { 100 } else { 1000 };
-    let cases = [
+    let arg_after = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+    };
+    // `iters K`: timed iterations per case; `only N`: just the case with N spheres (profiling).
+    let iters = arg_after("iters")
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(if quick { 100 } else { 1000 });
+    let only = arg_after("only").and_then(|v| v.parse::<usize>().ok());
+    let mut cases = vec![
         ("1k YADE state", yade_1k(), 0u64),
         ("10k tiled", tiled(10_000, [3, 2, 2]), 2000),
         ("40k tiled", tiled(40_000, [4, 4, 3]), 2000),
     ];
+    if let Some(n) = only {
+        cases.retain(|c| c.1.spheres.len() == n);
+    }
     if let Some(dir) = write_dir {
         let dir = Path::new(dir);
         std::fs::create_dir_all(dir).expect("create the states directory");
@@ -214,17 +235,22 @@ fn main() {
         return;
     }
     println!(
-        "| state | N | contacts before / after timing | threads | dt (s) | ms/iter | CPU ms/iter | ns per sphere·iter |"
+        "| state | N | contacts before / after timing | candidates, rebuilds | threads | dt (s) | ms/iter | CPU ms/iter | ns per sphere·iter |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (name, st, relax) in &cases {
-        for threads in [1usize, 2] {
-            let t = time_run(st, threads, if quick { relax / 10 } else { *relax }, iters);
+        // 1 thread; 2 threads with the default size switch; 2 threads, parallel passes.
+        for (threads, parallel) in [(1usize, false), (2, false), (2, true)] {
+            let relax = if quick { relax / 10 } else { *relax };
+            let t = time_run(st, threads, parallel, relax, iters);
+            let mode = if parallel { " (parallel passes)" } else { "" };
             println!(
-                "| {name} | {} | {} / {} | {threads} | {:.4e} | {:.3} | {:.3} | {:.0} |",
+                "| {name} | {} | {} / {} | {}, {} | {threads}{mode} | {:.4e} | {:.3} | {:.3} | {:.0} |",
                 st.spheres.len(),
                 t.contacts_before,
                 t.contacts_after,
+                t.candidates,
+                t.rebuilds,
                 t.dt,
                 t.per_iter * 1e3,
                 t.cpu_per_iter * 1e3,

@@ -5,7 +5,9 @@ mod common;
 use porestudy::mechanics::dem::contact_law::{sphere_sphere_geom, wall_sphere_geom};
 use porestudy::mechanics::dem::quasi_static::QuasiStatic;
 use porestudy::mechanics::dem::stress::{applied_moment, contact_moment};
-use porestudy::mechanics::dem::{io, DemState, Explicit, ExplicitParams, WallControl, N_WALLS, V3};
+use porestudy::mechanics::dem::{
+    io, DemState, Explicit, ExplicitParams, InternalCompaction, WallControl, N_WALLS, V3,
+};
 
 /// meta.json `goal_top`: the top stress at the reference state (YADE, tension > 0).
 const GOAL_TOP: f64 = -99999.45200949117;
@@ -127,24 +129,57 @@ fn oedometric_modulus_matches_yade() {
     }
 }
 
-/// Bit-identical results for 1 and 2 threads (fixed-order force sums; dem.md §16.4).
+/// Bit-identical results for 1 and 2 threads (fixed-order force sums; dem.md §16.4), for the
+/// fused sequential pass and the two parallel passes, and for any Verlet skin (the skin only
+/// decides which pairs are tested). The run grows the radii for 150 iterations (YADE internal
+/// compaction toward 200 kPa) so that contacts are created and the list is rebuilt, then
+/// relaxes under the top servo.
 #[test]
-fn deterministic_across_threads() {
-    let run = |threads: usize| {
+fn deterministic_across_threads_passes_and_skins() {
+    let run = |threads: usize, par_min_pairs: usize, skin_factor: f64| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut s = oedometer(load());
+            let p = ExplicitParams {
+                max_vel: 10.0,
+                par_min_pairs,
+                skin_factor,
+                ..Default::default()
+            };
+            let mut s = Explicit::new(load(), p).unwrap();
+            let n0 = s.n_contacts();
+            s.set_internal_compaction(Some(InternalCompaction {
+                goal: [-2e5; 3],
+                ..Default::default()
+            }));
+            s.run(150).unwrap();
+            let n_grown = s.n_contacts();
+            s.set_internal_compaction(None);
             s.set_wall_control(3, WallControl::Stress(GOAL_TOP * 1.01));
-            s.run(300).unwrap();
-            io::to_string(&s.snapshot())
+            s.run(150).unwrap();
+            (io::to_string(&s.snapshot()), s.rebuilds(), n0, n_grown)
         })
     };
-    let a = run(1);
-    let b = run(2);
-    assert!(a == b, "1 and 2 threads differ");
+    let base = run(1, usize::MAX, 0.5);
+    let (rebuilds, n0, n1) = (base.1, base.2, base.3);
+    eprintln!("contacts {n0} → {n1} after growth, {rebuilds} rebuilds");
+    assert!(n1 > n0 + 50, "the growth must create contacts: {n0} → {n1}");
+    for (threads, par, skin) in [(2, usize::MAX, 0.5), (2, 0, 0.5), (1, usize::MAX, 0.1)] {
+        let r = run(threads, par, skin);
+        assert!(
+            r.0 == base.0,
+            "{threads} threads, par_min_pairs {par}, skin {skin} differ from 1 thread, fused, skin 0.5"
+        );
+        if skin < 0.5 {
+            assert!(
+                r.1 > rebuilds,
+                "a smaller skin rebuilds more often: {} vs {rebuilds}",
+                r.1
+            );
+        }
+    }
 }
 
 /// First-moment identity at equilibrium (dem.md §11.3): Σ_p S_p = Σ_wall f_{w→s} ⊗ x_c +

@@ -41,6 +41,7 @@ pub struct Kin {
 
 /// Sphere–sphere geometry, Ig2_Sphere_Sphere_ScGeom (dem.md §2.1):
 /// n = (x2 − x1)/l, δ = r1 + r2 − l, c = x1 + (r1 − δ/2)·n.
+#[inline]
 pub fn sphere_sphere_geom(x1: &V3, r1: f64, x2: &V3, r2: f64) -> Geom {
     let d = x2 - x1;
     let l = d.norm();
@@ -56,6 +57,7 @@ pub fn sphere_sphere_geom(x1: &V3, r1: f64, x2: &V3, r2: f64) -> Geom {
 }
 
 /// Overlap only (cheap pre-test for candidate pairs).
+#[inline]
 pub fn sphere_sphere_overlap(x1: &V3, r1: f64, x2: &V3, r2: f64) -> f64 {
     r1 + r2 - (x2 - x1).norm()
 }
@@ -63,6 +65,7 @@ pub fn sphere_sphere_overlap(x1: &V3, r1: f64, x2: &V3, r2: f64) -> f64 {
 /// Wall–sphere geometry, Ig2_Box_Sphere_ScGeom with a zero-thickness box (dem.md §2.2):
 /// p = projection of the centre on the plane, δ = r − dist, n = inward wall normal,
 /// c = ½(p + x − n·r); radius1 = radius2 = r.
+#[inline]
 pub fn wall_sphere_geom(w: &Wall, x: &V3, r: f64) -> Geom {
     let normal = w.inward_normal();
     let mut p = *x;
@@ -79,6 +82,7 @@ pub fn wall_sphere_geom(w: &Wall, x: &V3, r: f64) -> Geom {
 }
 
 /// Overlap of a sphere with a wall.
+#[inline]
 pub fn wall_sphere_overlap(w: &Wall, x: &V3, r: f64) -> f64 {
     let s = match w.side {
         super::state::Side::Min => 1.0,
@@ -89,6 +93,7 @@ pub fn wall_sphere_overlap(w: &Wall, x: &V3, r: f64) -> f64 {
 
 /// Relative velocity of 2 w.r.t. 1, sphere–sphere with `avoidGranularRatcheting`
 /// (dem.md §4.1): v = α·(v2 − v1) − (r2·ω2 + r1·ω1) × n, α = (r1 + r2)/(r1 + r2 − δ).
+#[inline]
 pub fn sphere_sphere_relvel(g: &Geom, r1: f64, k1: &Kin, r2: f64, k2: &Kin) -> V3 {
     let alpha = (r1 + r2) / (r1 + r2 - g.delta);
     (k2.vel - k1.vel) * alpha - (k2.angvel * r2 + k1.angvel * r1).cross(&g.normal)
@@ -96,6 +101,7 @@ pub fn sphere_sphere_relvel(g: &Geom, r1: f64, k1: &Kin, r2: f64, k2: &Kin) -> V
 
 /// Relative velocity, wall–sphere without the ratcheting correction (dem.md §4.2):
 /// v = (v_s + ω_s × (c − x_s)) − v_w (walls do not rotate).
+#[inline]
 pub fn wall_sphere_relvel(g: &Geom, w: &Wall, k2: &Kin) -> V3 {
     let mut vw = V3::zeros();
     vw[w.axis] = w.vel;
@@ -112,6 +118,7 @@ pub fn wall_sphere_relvel(g: &Geom, w: &Wall, k2: &Kin) -> V3 {
 /// * Coulomb cap |Fs| ≤ tan φ·|Fn| by radial return (eq. 3.30).
 ///
 /// Updates normal, overlap, point and forces of `c`.
+#[inline]
 pub fn cundall_strack(c: &mut Contact, g: &Geom, vrel: &V3, wsum: &V3, dt: f64, is_new: bool) {
     let mut fs = c.fs;
     if !is_new {

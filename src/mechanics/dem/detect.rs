@@ -3,10 +3,11 @@
 //! §15.1) and gives the same contacts as long as no body moves more than skin/2 between
 //! rebuilds.
 
-use super::contact_law::{sphere_sphere_overlap, wall_sphere_overlap};
+use super::contact_law::wall_sphere_overlap;
 use super::state::{Contact, Spheres, Wall, N_WALLS};
 use super::V3;
 use crate::packing::grid::Grid;
+use rayon::prelude::*;
 
 /// A candidate pair; `real` when it is a contact (YADE: real interaction), with its history.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,21 +61,44 @@ pub fn candidate_keys(walls: &[Wall; N_WALLS], s: &Spheres, skin: f64) -> Vec<(u
         }
     }
     let grid = Grid::new(&centers, lo, hi, (2.0 * rmax + skin).max(1e-300));
-    let mut near = Vec::new();
-    for (i, ci) in centers.iter().enumerate() {
-        near.clear();
-        grid.for_near(ci, |j| {
-            if j > i
-                && -sphere_sphere_overlap(&s.pos[i], s.radius[i], &s.pos[j], s.radius[j]) < skin
+    // Sphere blocks in parallel, concatenated in block order: the keys stay sorted and do not
+    // depend on the thread count. Gap < skin ⟺ |x_j − x_i|² < (r_i + r_j + skin)².
+    const BLOCK: usize = 256;
+    let n = centers.len();
+    let blocks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let mut out = Vec::new();
+            let mut near = Vec::new();
+            let lo = b * BLOCK;
+            for (i, ci) in centers
+                .iter()
+                .enumerate()
+                .take((lo + BLOCK).min(n))
+                .skip(lo)
             {
-                near.push(j);
+                near.clear();
+                let (xi, ri) = (&s.pos[i], s.radius[i]);
+                grid.for_near(ci, |j| {
+                    if j > i {
+                        let reach = ri + s.radius[j] + skin;
+                        if (s.pos[j] - xi).norm_squared() < reach * reach {
+                            near.push(j);
+                        }
+                    }
+                });
+                near.sort_unstable();
+                out.extend(
+                    near.iter()
+                        .map(|&j| ((i + N_WALLS) as u32, (j + N_WALLS) as u32)),
+                );
             }
-        });
-        near.sort_unstable();
-        keys.extend(
-            near.iter()
-                .map(|&j| ((i + N_WALLS) as u32, (j + N_WALLS) as u32)),
-        );
+            out
+        })
+        .collect();
+    keys.reserve(blocks.iter().map(Vec::len).sum());
+    for b in blocks {
+        keys.extend(b);
     }
     keys
 }

@@ -7,8 +7,8 @@
 //! minima or sequential sums. Results are bit-identical for any rayon thread count.
 
 use super::contact_law::{
-    cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_overlap, sphere_sphere_relvel,
-    wall_sphere_geom, wall_sphere_overlap, wall_sphere_relvel, Kin,
+    cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_relvel, wall_sphere_geom,
+    wall_sphere_overlap, wall_sphere_relvel, Kin,
 };
 use super::detect::{adjacency, candidate_keys, merge, Pair};
 use super::state::{Contact, DemState, Material, Spheres, Wall, WallControl, N_WALLS};
@@ -36,10 +36,18 @@ pub struct ExplicitParams {
     /// Iterations between wall-stiffness updates (stiffnessUpdateInterval; every iteration
     /// below 100 as in YADE).
     pub stiffness_interval: u64,
-    /// Verlet skin as a fraction of the smallest radius.
+    /// Verlet skin as a fraction of the smallest radius. Default 0.5, the length of YADE's
+    /// InsertionSortCollider.verletDist default (−0.5 = 0.5 × the smallest radius). The skin
+    /// only sets which pairs are tested: results do not depend on it (pairs are kept in
+    /// (id1, id2) order and only real contacts add forces); a larger skin means fewer rebuilds
+    /// and more candidates per step (BENCHMARKS.md "Explicit DEM, fused pass").
     pub skin_factor: f64,
     /// Blow-up threshold on the overlap δ / min(r1, r2).
     pub max_overlap: f64,
+    /// Candidate pairs from which, with more than one rayon thread, the contact law and the
+    /// force sums run as two parallel passes; below it (or on one thread) as one fused
+    /// sequential pass. Both give bit-identical results; default [`PAR_MIN_PAIRS`].
+    pub par_min_pairs: usize,
 }
 
 /// TriaxialStressController internal compaction (dem.md §8.4): every `interval` iterations the
@@ -81,21 +89,18 @@ impl Default for ExplicitParams {
             stress_damping: 0.25,
             max_vel: 1.0,
             stiffness_interval: 10,
-            skin_factor: 0.1,
+            skin_factor: 0.5,
             max_overlap: 0.2,
+            par_min_pairs: PAR_MIN_PAIRS,
         }
     }
 }
 
-/// YADE's Mathr::Sign: sign(0) = 0 (dem.md §5).
+/// YADE's Mathr::Sign: sign(0) = 0 (dem.md §5); sign(NaN) = 0. Branch-free: the sign of the
+/// damping term is data-dependent and a branch mispredicts about half the time.
+#[inline]
 fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    f64::from(u8::from(x > 0.0)) - f64::from(u8::from(x < 0.0))
 }
 
 /// The explicit solver; it owns the state while running ([`Explicit::snapshot`] returns it with
@@ -127,7 +132,20 @@ pub struct Explicit {
     bridges: Option<crate::pendular::bank::BridgeBank>,
     bridge_buf: Vec<[f64; 3]>,
     center_buf: Vec<[f64; 3]>,
+    /// max_k |x_k − x_k(rebuild)|² and max_k (r_k − r_k(rebuild)) as of the last Newton step
+    /// or radius growth (the Verlet test without a pass over the spheres); recomputed when
+    /// `moved` says the spheres were changed from outside.
+    max_disp2: f64,
+    max_dr: f64,
+    moved: bool,
+    /// First pair whose overlap exceeds `max_overlap` (found by the contact-law pass).
+    overlap_bad: Option<usize>,
+    /// First sphere whose step is a blow-up (found by the Newton pass).
+    step_bad: Option<usize>,
 }
+
+/// Default of [`ExplicitParams::par_min_pairs`] (BENCHMARKS.md "Explicit DEM, fused pass").
+pub const PAR_MIN_PAIRS: usize = 40_000;
 
 impl Explicit {
     /// Takes a state (its contacts keep their stiffness and shear history) and prepares the
@@ -172,6 +190,11 @@ impl Explicit {
             bridges: None,
             bridge_buf: Vec::new(),
             center_buf: Vec::new(),
+            max_disp2: 0.0,
+            max_dr: 0.0,
+            moved: false,
+            overlap_bad: None,
+            step_bad: None,
         };
         s.rebuild_from(contacts.into_iter());
         s.sum_forces();
@@ -191,6 +214,7 @@ impl Explicit {
     /// Mutable spheres (e.g. to block DOFs or set velocities); positions changed by more than
     /// the skin need [`Self::rebuild`].
     pub fn spheres_mut(&mut self) -> &mut Spheres {
+        self.moved = true;
         &mut self.st.spheres
     }
     /// The state with its real contacts (sorted by (id1, id2)).
@@ -202,6 +226,10 @@ impl Explicit {
     /// Real contacts in (id1, id2) order.
     pub fn contacts(&self) -> impl Iterator<Item = &Contact> {
         self.pairs.iter().filter(|p| p.real).map(|p| &p.c)
+    }
+    /// Candidate pairs of the Verlet list (real contacts included).
+    pub fn n_candidates(&self) -> usize {
+        self.pairs.len()
     }
     pub fn n_contacts(&self) -> usize {
         self.pairs.iter().filter(|p| p.real).count()
@@ -325,6 +353,7 @@ impl Explicit {
             p.c.kn *= m;
             p.c.ks *= m;
         }
+        self.max_dr = max_growth(&self.st.spheres.radius, &self.ref_radius);
     }
 
     /// One radius-control event of the internal compaction (dem.md §8.4).
@@ -360,33 +389,25 @@ impl Explicit {
         self.adj = l;
         self.ref_pos = self.st.spheres.pos.clone();
         self.ref_radius = self.st.spheres.radius.clone();
+        (self.max_disp2, self.max_dr, self.moved) = (0.0, 0.0, false);
         for w in 0..N_WALLS {
             self.ref_wall[w] = self.st.walls[w].pos;
         }
         self.rebuilds += 1;
     }
 
-    fn needs_rebuild(&self) -> bool {
-        let ds = self
-            .st
-            .spheres
-            .pos
-            .iter()
-            .zip(&self.ref_pos)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
+    /// Verlet test 2·max|Δx| + max|Δwall| + 2·max Δr > skin since the last rebuild.
+    fn needs_rebuild(&mut self) -> bool {
+        if self.moved {
+            self.max_disp2 = max_disp2(&self.st.spheres.pos, &self.ref_pos);
+            self.max_dr = max_growth(&self.st.spheres.radius, &self.ref_radius);
+            self.moved = false;
+        }
+        let ds = self.max_disp2.sqrt();
         let dw = (0..N_WALLS)
             .map(|w| (self.st.walls[w].pos - self.ref_wall[w]).abs())
             .fold(0.0, f64::max);
-        let dr = self
-            .st
-            .spheres
-            .radius
-            .iter()
-            .zip(&self.ref_radius)
-            .map(|(a, b)| a - b)
-            .fold(0.0, f64::max);
-        2.0 * ds + dw + 2.0 * dr > self.skin
+        2.0 * ds + dw + 2.0 * self.max_dr > self.skin
     }
 
     /// Runs `n` iterations.
@@ -418,8 +439,12 @@ impl Explicit {
         if self.needs_rebuild() {
             self.rebuild();
         }
-        self.contact_law();
-        self.sum_forces();
+        if rayon::current_num_threads() <= 1 || self.pairs.len() < self.params.par_min_pairs {
+            self.fused_forces();
+        } else {
+            self.contact_law();
+            self.sum_forces();
+        }
         self.add_bridge_forces();
         if self.params.fixed_dt.is_none()
             && (self.iter.is_multiple_of(self.params.dt_interval.max(1)) || self.iter < 2)
@@ -449,13 +474,73 @@ impl Explicit {
         self.check_blowup()
     }
 
-    /// Contact law on every candidate pair (parallel, each pair independent).
+    /// Contact law on every candidate pair (parallel, each pair independent); records the
+    /// first pair beyond `max_overlap`.
     fn contact_law(&mut self) {
         let dt = self.dt;
         let st = &self.st;
-        self.pairs
+        let lim = self.params.max_overlap;
+        let bad = self
+            .pairs
             .par_iter_mut()
-            .for_each(|p| pair_law(p, &st.walls, &st.spheres, &st.sphere_mat, &st.wall_mat, dt));
+            .enumerate()
+            .map(|(i, p)| {
+                pair_law(p, &st.walls, &st.spheres, &st.sphere_mat, &st.wall_mat, dt);
+                if overlap_beyond(p, &st.spheres, lim) {
+                    i
+                } else {
+                    usize::MAX
+                }
+            })
+            .min()
+            .unwrap_or(usize::MAX);
+        self.overlap_bad = (bad != usize::MAX).then_some(bad);
+    }
+
+    /// The contact law and the force sums in one sequential pass over the pairs: each real
+    /// pair adds its forces to both bodies right away. Every body receives its pairs in pair
+    /// order with the same operations as [`Self::sum_forces`], so the result is the same to
+    /// the bit.
+    fn fused_forces(&mut self) {
+        let dt = self.dt;
+        let lim = self.params.max_overlap;
+        let st = &self.st;
+        let sp = &st.spheres;
+        let (force, torque, wall_force) = (&mut self.force, &mut self.torque, &mut self.wall_force);
+        force.iter_mut().for_each(|f| *f = V3::zeros());
+        torque.iter_mut().for_each(|t| *t = V3::zeros());
+        *wall_force = [V3::zeros(); N_WALLS];
+        let mut bad = None;
+        for (i, p) in self.pairs.iter_mut().enumerate() {
+            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            if !p.real {
+                continue;
+            }
+            if bad.is_none() && overlap_beyond(p, sp, lim) {
+                bad = Some(i);
+            }
+            // As in sum_forces: f1 = −(Fn + Fs) on body 1, −f1 on body 2; T = (r − δ/2)·n × f1.
+            let f1 = -(p.c.fn_ + p.c.fs);
+            let (b1, b2) = (p.c.id1 as usize, p.c.id2 as usize);
+            let k2 = b2 - N_WALLS;
+            let nf = p.c.normal.cross(&f1);
+            if b1 < N_WALLS {
+                wall_force[b1] -= p.c.fn_ + p.c.fs;
+            } else {
+                let k1 = b1 - N_WALLS;
+                force[k1] += f1;
+                torque[k1] += nf * (sp.radius[k1] - 0.5 * p.c.delta);
+            }
+            force[k2] -= f1;
+            torque[k2] += nf * (sp.radius[k2] - 0.5 * p.c.delta);
+        }
+        for (f, pf) in force.iter_mut().zip(&sp.perm_force) {
+            *f += pf;
+        }
+        for (f, wall) in wall_force.iter_mut().zip(&st.walls) {
+            *f += wall.perm_force;
+        }
+        self.overlap_bad = bad;
     }
 
     /// Force and torque per body, summed in pair order (deterministic).
@@ -612,36 +697,65 @@ impl Explicit {
 
     /// Leap-frog with non-viscous damping (dem.md §5, thesis eqs. 3.23–3.24):
     /// a_i ← a_i·(1 − λ·sign(a_i·(v_i + a_i·dt/2))), v ← v + a·dt, x ← x + v·dt; same for
-    /// rotations with ε = T/I. Walls move by v·dt.
+    /// rotations with ε = T/I. Walls move by v·dt. The same pass gives the largest squared
+    /// displacement since the last rebuild (the Verlet test) and the first sphere whose step
+    /// is a blow-up (|v|·dt > r/2 or a non-finite position).
     fn newton(&mut self) {
         let dt = self.dt;
         let lam = self.params.damping;
-        let (force, torque) = (&self.force, &self.torque);
+        let (force, torque, ref_pos) = (&self.force, &self.torque, &self.ref_pos);
         let sp = &mut self.st.spheres;
-        let (mass, inertia, blocked) = (&sp.mass, &sp.inertia, &sp.blocked);
-        sp.pos
-            .par_iter_mut()
-            .zip(sp.vel.par_iter_mut())
-            .zip(sp.angvel.par_iter_mut())
-            .enumerate()
-            .for_each(|(k, ((x, v), w))| {
-                let bl = blocked[k];
-                let mut a = force[k] / mass[k];
-                let mut e = torque[k] / inertia[k];
-                for i in 0..3 {
-                    if bl & (1 << i) != 0 {
-                        a[i] = 0.0;
-                    }
-                    a[i] *= 1.0 - lam * sign(a[i] * (v[i] + 0.5 * dt * a[i]));
-                    if bl & (1 << (3 + i)) != 0 {
-                        e[i] = 0.0;
-                    }
-                    e[i] *= 1.0 - lam * sign(e[i] * (w[i] + 0.5 * dt * e[i]));
+        let (mass, inertia, blocked, radius) = (&sp.mass, &sp.inertia, &sp.blocked, &sp.radius);
+        let one = |k: usize, x: &mut V3, v: &mut V3, w: &mut V3| -> (f64, usize) {
+            let bl = blocked[k];
+            let mut a = force[k] / mass[k];
+            let mut e = torque[k] / inertia[k];
+            for i in 0..3 {
+                if bl & (1 << i) != 0 {
+                    a[i] = 0.0;
                 }
-                *v += a * dt;
-                *x += *v * dt;
-                *w += e * dt;
-            });
+                a[i] *= 1.0 - lam * sign(a[i] * (v[i] + 0.5 * dt * a[i]));
+                if bl & (1 << (3 + i)) != 0 {
+                    e[i] = 0.0;
+                }
+                e[i] *= 1.0 - lam * sign(e[i] * (w[i] + 0.5 * dt * e[i]));
+            }
+            *v += a * dt;
+            *x += *v * dt;
+            *w += e * dt;
+            // |v|·dt > r/2 without a square root (NaN counts as bad).
+            let step2 = v.norm_squared() * dt * dt;
+            let bad = step2.is_nan()
+                || step2 > 0.25 * radius[k] * radius[k]
+                || !x.iter().all(|c| c.is_finite());
+            let d2 = ref_pos.get(k).map_or(0.0, |r| (*x - r).norm_squared());
+            (d2, if bad { k } else { usize::MAX })
+        };
+        let fold = |a: (f64, usize), b: (f64, usize)| (a.0.max(b.0), a.1.min(b.1));
+        let (d2, bad) =
+            if rayon::current_num_threads() <= 1 || sp.len() * 8 < self.params.par_min_pairs {
+                let mut acc = (0.0, usize::MAX);
+                for (k, ((x, v), w)) in sp
+                    .pos
+                    .iter_mut()
+                    .zip(sp.vel.iter_mut())
+                    .zip(sp.angvel.iter_mut())
+                    .enumerate()
+                {
+                    acc = fold(acc, one(k, x, v, w));
+                }
+                acc
+            } else {
+                sp.pos
+                    .par_iter_mut()
+                    .zip(sp.vel.par_iter_mut())
+                    .zip(sp.angvel.par_iter_mut())
+                    .enumerate()
+                    .map(|(k, ((x, v), w))| one(k, x, v, w))
+                    .reduce(|| (0.0, usize::MAX), fold)
+            };
+        self.max_disp2 = d2;
+        self.step_bad = (bad != usize::MAX).then_some(bad);
         for wall in &mut self.st.walls {
             wall.pos += wall.vel * dt;
         }
@@ -651,48 +765,36 @@ impl Explicit {
         let sp = &self.st.spheres;
         let hint = "the time step is too large for the contact stiffness, or the load is \
                     beyond what the contacts carry (stiffer `young` or smaller forces)";
-        for k in 0..sp.len() {
+        if let Some(k) = self.step_bad {
             let step = sp.vel[k].norm() * self.dt;
-            if step.is_nan()
-                || step > 0.5 * sp.radius[k]
-                || !sp.pos[k].iter().all(|x| x.is_finite())
-            {
-                return Err(DemError::BlowUp {
-                    iter: self.iter,
-                    what: format!(
-                        "sphere {k} (body {}) moved {step:.3e} m in one step (radius {:.3e})",
-                        k + N_WALLS,
-                        sp.radius[k]
-                    ),
-                    parameter: "timestep_safety",
-                    value: self.params.timestep_safety,
-                    hint,
-                });
-            }
+            return Err(DemError::BlowUp {
+                iter: self.iter,
+                what: format!(
+                    "sphere {k} (body {}) moved {step:.3e} m in one step (radius {:.3e})",
+                    k + N_WALLS,
+                    sp.radius[k]
+                ),
+                parameter: "timestep_safety",
+                value: self.params.timestep_safety,
+                hint,
+            });
         }
-        for p in self.pairs.iter().filter(|p| p.real) {
-            let r1 = if (p.c.id1 as usize) < N_WALLS {
-                f64::INFINITY
-            } else {
-                sp.radius[p.c.id1 as usize - N_WALLS]
-            };
-            let r = r1.min(sp.radius[p.c.id2 as usize - N_WALLS]);
-            if p.c.delta > self.params.max_overlap * r {
-                return Err(DemError::BlowUp {
-                    iter: self.iter,
-                    what: format!(
-                        "overlap of bodies {} and {} is {:.3} of the smaller radius (limit \
-                         max_overlap = {})",
-                        p.c.id1,
-                        p.c.id2,
-                        p.c.delta / r,
-                        self.params.max_overlap
-                    ),
-                    parameter: "timestep_safety",
-                    value: self.params.timestep_safety,
-                    hint,
-                });
-            }
+        if let Some(i) = self.overlap_bad {
+            let p = &self.pairs[i];
+            return Err(DemError::BlowUp {
+                iter: self.iter,
+                what: format!(
+                    "overlap of bodies {} and {} is {:.3} of the smaller radius (limit \
+                     max_overlap = {})",
+                    p.c.id1,
+                    p.c.id2,
+                    p.c.delta / smaller_radius(p, sp),
+                    self.params.max_overlap
+                ),
+                parameter: "timestep_safety",
+                value: self.params.timestep_safety,
+                hint,
+            });
         }
         Ok(())
     }
@@ -780,7 +882,36 @@ fn check_params(p: &ExplicitParams) -> Result<(), DemError> {
     Ok(())
 }
 
+/// max_k |a_k − b_k|² (0 for none).
+fn max_disp2(a: &[V3], b: &[V3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).norm_squared())
+        .fold(0.0, f64::max)
+}
+
+/// max_k (a_k − b_k), at least 0.
+fn max_growth(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a - b).fold(0.0, f64::max)
+}
+
+/// The smaller radius of a pair (a wall counts as infinite).
+fn smaller_radius(p: &Pair, sp: &Spheres) -> f64 {
+    let r1 = if (p.c.id1 as usize) < N_WALLS {
+        f64::INFINITY
+    } else {
+        sp.radius[p.c.id1 as usize - N_WALLS]
+    };
+    r1.min(sp.radius[p.c.id2 as usize - N_WALLS])
+}
+
+/// A real pair whose overlap exceeds `lim` × the smaller radius (the blow-up test).
+fn overlap_beyond(p: &Pair, sp: &Spheres, lim: f64) -> bool {
+    p.real && p.c.delta > lim * smaller_radius(p, sp)
+}
+
 /// Geometry + creation/erasure + Cundall–Strack law of one candidate pair (dem.md §2–§4).
+#[inline]
 fn pair_law(
     p: &mut Pair,
     walls: &[Wall; N_WALLS],
@@ -816,7 +947,9 @@ fn pair_law(
         let k1 = i1 - N_WALLS;
         let (x1, r1) = (&sp.pos[k1], sp.radius[k1]);
         if !p.real {
-            if sphere_sphere_overlap(x1, r1, x2, r2) < 0.0 {
+            // Apart (δ = r1 + r2 − |x2 − x1| < 0) without a square root.
+            let reach = r1 + r2;
+            if (x2 - x1).norm_squared() > reach * reach {
                 return;
             }
             let (kn, ks, t) = ip2_stiffness(smat, r1, smat, r2);
