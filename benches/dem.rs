@@ -2,8 +2,8 @@
 //! (tests/fixtures/yade-mech) and on 10k and 40k states tiled from it (3×2×2 and 4×4×3 copies
 //! trimmed to 10,000 / 40,000 spheres along x, contacts rebuilt from the overlaps, relaxed 2000
 //! iterations first).
-//! `cargo bench --no-default-features --bench dem [-- quick] [iters K] [only N]` (`only 1000`: one case,
-//! e.g. for a profiler).
+//! `cargo bench --no-default-features --bench dem [-- quick] [iters K] [only N] [one-thread]` (`only 1000
+//! one-thread`: one case, one thread, e.g. for a profiler).
 //!
 //! `cargo bench --no-default-features --bench dem -- write-states DIR` only writes the three
 //! states as timed here *before* the relaxation (`bench_<N>_packing.txt`: YADE packing text,
@@ -212,6 +212,7 @@ fn main() {
         .and_then(|v| v.parse::<u64>().ok())
         .unwrap_or(if quick { 100 } else { 1000 });
     let only = arg_after("only").and_then(|v| v.parse::<usize>().ok());
+    let one_thread = args.iter().any(|a| a == "one-thread");
     let mut cases = vec![
         ("1k YADE state", yade_1k(), 0u64),
         ("10k tiled", tiled(10_000, [3, 2, 2]), 2000),
@@ -241,6 +242,9 @@ fn main() {
     for (name, st, relax) in &cases {
         // 1 thread; 2 threads with the default size switch; 2 threads, parallel passes.
         for (threads, parallel) in [(1usize, false), (2, false), (2, true)] {
+            if one_thread && threads > 1 {
+                continue;
+            }
             let relax = if quick { relax / 10 } else { *relax };
             let t = time_run(st, threads, parallel, relax, iters);
             let mode = if parallel { " (parallel passes)" } else { "" };

@@ -96,8 +96,7 @@ impl Default for ExplicitParams {
     }
 }
 
-/// YADE's Mathr::Sign: sign(0) = 0 (dem.md §5); sign(NaN) = 0. Branch-free: the sign of the
-/// damping term is data-dependent and a branch mispredicts about half the time.
+/// YADE's Mathr::Sign: sign(0) = 0 (dem.md §5); sign(NaN) = 0; branch-free.
 #[inline]
 fn sign(x: f64) -> f64 {
     f64::from(u8::from(x > 0.0)) - f64::from(u8::from(x < 0.0))
@@ -142,6 +141,16 @@ pub struct Explicit {
     overlap_bad: Option<usize>,
     /// First sphere whose step is a blow-up (found by the Newton pass).
     step_bad: Option<usize>,
+    /// The smallest radius (updated by radius growth).
+    rmin: f64,
+    /// The fused pass's split of `pairs` (indices in pair order): real contacts, and the
+    /// candidates that are not; `touching` holds this step's candidates that touch. Valid
+    /// while `split_valid`; any change of a pair's `real` flag outside the fused pass, or
+    /// of the list, clears it.
+    real_idx: Vec<u32>,
+    cand_idx: Vec<u32>,
+    touching: Vec<u32>,
+    split_valid: bool,
 }
 
 /// Default of [`ExplicitParams::par_min_pairs`] (BENCHMARKS.md "Explicit DEM, fused pass").
@@ -195,6 +204,11 @@ impl Explicit {
             moved: false,
             overlap_bad: None,
             step_bad: None,
+            rmin,
+            real_idx: Vec::new(),
+            cand_idx: Vec::new(),
+            touching: Vec::new(),
+            split_valid: false,
         };
         s.rebuild_from(contacts.into_iter());
         s.sum_forces();
@@ -354,6 +368,7 @@ impl Explicit {
             p.c.ks *= m;
         }
         self.max_dr = max_growth(&self.st.spheres.radius, &self.ref_radius);
+        self.rmin = min_radius(&self.st.spheres.radius);
     }
 
     /// One radius-control event of the internal compaction (dem.md §8.4).
@@ -390,6 +405,7 @@ impl Explicit {
         self.ref_pos = self.st.spheres.pos.clone();
         self.ref_radius = self.st.spheres.radius.clone();
         (self.max_disp2, self.max_dr, self.moved) = (0.0, 0.0, false);
+        self.split_valid = false;
         for w in 0..N_WALLS {
             self.ref_wall[w] = self.st.walls[w].pos;
         }
@@ -401,6 +417,7 @@ impl Explicit {
         if self.moved {
             self.max_disp2 = max_disp2(&self.st.spheres.pos, &self.ref_pos);
             self.max_dr = max_growth(&self.st.spheres.radius, &self.ref_radius);
+            self.rmin = min_radius(&self.st.spheres.radius);
             self.moved = false;
         }
         let ds = self.max_disp2.sqrt();
@@ -495,28 +512,73 @@ impl Explicit {
             .min()
             .unwrap_or(usize::MAX);
         self.overlap_bad = (bad != usize::MAX).then_some(bad);
+        self.split_valid = false;
     }
 
-    /// The contact law and the force sums in one sequential pass over the pairs: each real
-    /// pair adds its forces to both bodies right away. Every body receives its pairs in pair
-    /// order with the same operations as [`Self::sum_forces`], so the result is the same to
-    /// the bit.
+    /// The contact law and the force sums in one sequential pass: each real pair adds its
+    /// forces to both bodies right away. The candidates that are not contacts are tested
+    /// first (the creation test of the contact law); the real contacts and the candidates
+    /// that touch are then visited merged in pair order — the pairs that can carry a force,
+    /// in the order of [`Self::sum_forces`], with the same operations, so the result is the
+    /// same to the bit; the branch on `real` inside one mixed loop mispredicts about half
+    /// the time, two lists do not.
     fn fused_forces(&mut self) {
         let dt = self.dt;
         let lim = self.params.max_overlap;
+        let lim_rmin = lim * self.rmin;
+        if !self.split_valid {
+            self.real_idx.clear();
+            self.cand_idx.clear();
+            for (i, p) in self.pairs.iter().enumerate() {
+                if p.real {
+                    self.real_idx.push(i as u32);
+                } else {
+                    self.cand_idx.push(i as u32);
+                }
+            }
+            self.split_valid = true;
+        }
         let st = &self.st;
         let sp = &st.spheres;
+        let pairs = &mut self.pairs;
+        self.touching.clear();
+        for &i in &self.cand_idx {
+            if touches(&pairs[i as usize], &st.walls, sp) {
+                self.touching.push(i);
+            }
+        }
         let (force, torque, wall_force) = (&mut self.force, &mut self.torque, &mut self.wall_force);
         force.iter_mut().for_each(|f| *f = V3::zeros());
         torque.iter_mut().for_each(|t| *t = V3::zeros());
         *wall_force = [V3::zeros(); N_WALLS];
         let mut bad = None;
-        for (i, p) in self.pairs.iter_mut().enumerate() {
+        let mut changed = !self.touching.is_empty();
+        let (real, touching) = (&self.real_idx, &self.touching);
+        let (mut a, mut b) = (0, 0);
+        loop {
+            let i = match (real.get(a), touching.get(b)) {
+                (Some(&x), Some(&y)) if x < y => {
+                    a += 1;
+                    x
+                }
+                (_, Some(&y)) => {
+                    b += 1;
+                    y
+                }
+                (Some(&x), None) => {
+                    a += 1;
+                    x
+                }
+                (None, None) => break,
+            } as usize;
+            let p = &mut pairs[i];
             pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
             if !p.real {
+                changed = true;
                 continue;
             }
-            if bad.is_none() && overlap_beyond(p, sp, lim) {
+            // δ > lim·min(r1, r2) needs δ > lim·r_min: one comparison for almost every pair.
+            if p.c.delta > lim_rmin && bad.is_none() && overlap_beyond(p, sp, lim) {
                 bad = Some(i);
             }
             // As in sum_forces: f1 = −(Fn + Fs) on body 1, −f1 on body 2; T = (r − δ/2)·n × f1.
@@ -541,6 +603,9 @@ impl Explicit {
             *f += wall.perm_force;
         }
         self.overlap_bad = bad;
+        if changed {
+            self.split_valid = false;
+        }
     }
 
     /// Force and torque per body, summed in pair order (deterministic).
@@ -703,6 +768,13 @@ impl Explicit {
     fn newton(&mut self) {
         let dt = self.dt;
         let lam = self.params.damping;
+        // 1 − λ·sign(s) for s > 0, s < 0 and otherwise (0 or NaN), each exactly as that
+        // product rounds: λ·(±1) and λ·0 are exact.
+        let (f_pos, f_neg) = (1.0 - lam, 1.0 + lam);
+        // Looked up without a branch (the sign is data-dependent and a branch mispredicts
+        // about half the time): index 1 for s > 0, 2 for s < 0, 0 otherwise.
+        let table = [1.0, f_pos, f_neg, 1.0];
+        let damp = |s: f64| table[(usize::from(s > 0.0) | usize::from(s < 0.0) << 1) & 3];
         let (force, torque, ref_pos) = (&self.force, &self.torque, &self.ref_pos);
         let sp = &mut self.st.spheres;
         let (mass, inertia, blocked, radius) = (&sp.mass, &sp.inertia, &sp.blocked, &sp.radius);
@@ -714,11 +786,11 @@ impl Explicit {
                 if bl & (1 << i) != 0 {
                     a[i] = 0.0;
                 }
-                a[i] *= 1.0 - lam * sign(a[i] * (v[i] + 0.5 * dt * a[i]));
+                a[i] *= damp(a[i] * (v[i] + 0.5 * dt * a[i]));
                 if bl & (1 << (3 + i)) != 0 {
                     e[i] = 0.0;
                 }
-                e[i] *= 1.0 - lam * sign(e[i] * (w[i] + 0.5 * dt * e[i]));
+                e[i] *= damp(e[i] * (w[i] + 0.5 * dt * e[i]));
             }
             *v += a * dt;
             *x += *v * dt;
@@ -890,6 +962,11 @@ fn max_disp2(a: &[V3], b: &[V3]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The smallest radius (∞ for none).
+fn min_radius(r: &[f64]) -> f64 {
+    r.iter().cloned().fold(f64::INFINITY, f64::min)
+}
+
 /// max_k (a_k − b_k), at least 0.
 fn max_growth(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a - b).fold(0.0, f64::max)
@@ -910,8 +987,28 @@ fn overlap_beyond(p: &Pair, sp: &Spheres, lim: f64) -> bool {
     p.real && p.c.delta > lim * smaller_radius(p, sp)
 }
 
-/// Geometry + creation/erasure + Cundall–Strack law of one candidate pair (dem.md §2–§4).
+/// The creation test of a candidate that is not a contact: the wall overlap r − dist, or
+/// δ = r1 + r2 − |x2 − x1| (without a square root), is not negative. A NaN position counts
+/// as touching, so that the contact law sees it and the blow-up test reports it.
 #[inline]
+fn touches(p: &Pair, walls: &[Wall; N_WALLS], sp: &Spheres) -> bool {
+    let (i1, k2) = (p.c.id1 as usize, p.c.id2 as usize - N_WALLS);
+    let (x2, r2) = (&sp.pos[k2], sp.radius[k2]);
+    if i1 < N_WALLS {
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let t = !(wall_sphere_overlap(&walls[i1], x2, r2) < 0.0);
+        t
+    } else {
+        let k1 = i1 - N_WALLS;
+        let reach = sp.radius[k1] + r2;
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let t = !((x2 - sp.pos[k1]).norm_squared() > reach * reach);
+        t
+    }
+}
+
+/// Geometry + creation/erasure + Cundall–Strack law of one candidate pair (dem.md §2–§4).
+#[inline(always)]
 fn pair_law(
     p: &mut Pair,
     walls: &[Wall; N_WALLS],
@@ -928,13 +1025,13 @@ fn pair_law(
         vel: sp.vel[k2],
         angvel: sp.angvel[k2],
     };
+    if !p.real && !touches(p, walls, sp) {
+        return;
+    }
     let (g, vrel, wsum, is_new);
     if i1 < N_WALLS {
         let wall = &walls[i1];
         if !p.real {
-            if wall_sphere_overlap(wall, x2, r2) < 0.0 {
-                return;
-            }
             // Ip2 with refR1 = refR2 = r (dem.md §3).
             let (kn, ks, t) = ip2_stiffness(wmat, r2, smat, r2);
             (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
@@ -947,11 +1044,6 @@ fn pair_law(
         let k1 = i1 - N_WALLS;
         let (x1, r1) = (&sp.pos[k1], sp.radius[k1]);
         if !p.real {
-            // Apart (δ = r1 + r2 − |x2 − x1| < 0) without a square root.
-            let reach = r1 + r2;
-            if (x2 - x1).norm_squared() > reach * reach {
-                return;
-            }
             let (kn, ks, t) = ip2_stiffness(smat, r1, smat, r2);
             (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
         }
