@@ -2,8 +2,9 @@
 //! (tests/fixtures/yade-mech) and on 10k and 40k states tiled from it (3×2×2 and 4×4×3 copies
 //! trimmed to 10,000 / 40,000 spheres along x, contacts rebuilt from the overlaps, relaxed 2000
 //! iterations first).
-//! `cargo bench --no-default-features --bench dem [-- quick] [iters K] [only N] [one-thread]` (`only 1000
-//! one-thread`: one case, one thread, e.g. for a profiler).
+//! `cargo bench --no-default-features --bench dem [-- quick] [iters K] [only N] [one-thread] [morton]` (`only
+//! 1000 one-thread`: one case, one thread, e.g. for a profiler; `morton`: also the 40k state with
+//! its spheres in Morton order, a locality experiment).
 //!
 //! `cargo bench --no-default-features --bench dem -- write-states DIR` only writes the three
 //! states as timed here *before* the relaxation (`bench_<N>_packing.txt`: YADE packing text,
@@ -83,6 +84,26 @@ fn tiled(n: usize, t: [usize; 3]) -> DemState {
         st.spheres.push(p, r, sm.density);
     }
     st
+}
+
+/// `st` with its spheres in Morton (Z-order) order (`stiffness::morton_order`): the same
+/// packing with neighbours close in memory — the locality experiment of BENCHMARKS.md
+/// ("spatial renumbering"). The spheres carry no contacts (tiled states).
+fn morton_sorted(st: &DemState) -> DemState {
+    let order = porestudy::mechanics::dem::stiffness::morton_order(&st.spheres.pos);
+    let (sm, wm) = mats();
+    let w = &st.walls;
+    let mut out = DemState::new_box(
+        [w[0].pos, w[2].pos, w[4].pos],
+        [w[1].pos, w[3].pos, w[5].pos],
+        sm,
+        wm,
+    );
+    for k in order {
+        out.spheres
+            .push(st.spheres.pos[k], st.spheres.radius[k], sm.density);
+    }
+    out
 }
 
 /// CPU time of this process, all threads (s): the sum of the first field of
@@ -218,6 +239,11 @@ fn main() {
         ("10k tiled", tiled(10_000, [3, 2, 2]), 2000),
         ("40k tiled", tiled(40_000, [4, 4, 3]), 2000),
     ];
+    if args.iter().any(|a| a == "morton") {
+        // Same 40k packing, spheres renumbered in Morton order (only with `morton`).
+        let m = morton_sorted(&cases[2].1);
+        cases.push(("40k tiled, Morton order", m, 2000));
+    }
     if let Some(n) = only {
         cases.retain(|c| c.1.spheres.len() == n);
     }
