@@ -118,7 +118,7 @@ pub fn wall_sphere_relvel(g: &Geom, w: &Wall, k2: &Kin) -> V3 {
 /// * Coulomb cap |Fs| ≤ tan φ·|Fn| by radial return (eq. 3.30).
 ///
 /// Updates normal, overlap, point and forces of `c`.
-#[inline]
+#[inline(always)]
 pub fn cundall_strack(c: &mut Contact, g: &Geom, vrel: &V3, wsum: &V3, dt: f64, is_new: bool) {
     let mut fs = c.fs;
     if !is_new {
