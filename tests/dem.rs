@@ -344,3 +344,52 @@ fn blow_up_names_the_parameter() {
         "{err}"
     );
 }
+
+/// Both blow-up tests fire, in the fused sequential pass and in the parallel passes, and name
+/// what happened: an overlap beyond `max_overlap` (two spheres pressed together by permanent
+/// forces, stable time step), and a step longer than half a radius (a free sphere under a
+/// large force).
+#[test]
+fn blow_up_tests_fire_in_both_passes() {
+    for par_min_pairs in [usize::MAX, 0] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            // Overlap: δ grows under ±F until it passes 1 % of r (F/kn ≈ 4.7 % of r).
+            let mut st = DemState::new_box([-5.0; 3], [5.0; 3], mat(30.0), mat(0.0));
+            st.spheres.push(V3::new(0.0, 0.0, 0.0), 0.5, 2600.0);
+            st.spheres.push(V3::new(0.9995, 0.0, 0.0), 0.5, 2600.0);
+            let p = ExplicitParams {
+                max_overlap: 0.01,
+                par_min_pairs,
+                ..Default::default()
+            };
+            let mut s = Explicit::new(st, p).unwrap();
+            let f = 15e7 * 0.25 * 0.5 * 0.047;
+            s.set_perm_force(0, V3::new(f, 0.0, 0.0));
+            s.set_perm_force(1, V3::new(-f, 0.0, 0.0));
+            let err = s.run(100_000).unwrap_err().to_string();
+            assert!(
+                err.contains("overlap of bodies 6 and 7") && err.contains("max_overlap = 0.01"),
+                "par_min_pairs {par_min_pairs}: {err}"
+            );
+            // Step: a lone sphere, no contact, 1e12 N.
+            let mut st = DemState::new_box([-50.0; 3], [50.0; 3], mat(30.0), mat(0.0));
+            st.spheres.push(V3::new(0.0, 0.0, 0.0), 0.5, 2600.0);
+            st.spheres.push(V3::new(10.0, 0.0, 0.0), 0.5, 2600.0);
+            let p = ExplicitParams {
+                par_min_pairs,
+                ..Default::default()
+            };
+            let mut s = Explicit::new(st, p).unwrap();
+            s.set_perm_force(1, V3::new(0.0, 1e12, 0.0));
+            let err = s.run(1000).unwrap_err().to_string();
+            assert!(
+                err.contains("sphere 1 (body 7) moved") && err.contains("timestep_safety"),
+                "par_min_pairs {par_min_pairs}: {err}"
+            );
+        });
+    }
+}
