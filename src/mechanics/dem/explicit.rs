@@ -164,12 +164,7 @@ impl Explicit {
         check_params(&params)?;
         let contacts = std::mem::take(&mut state.contacts);
         let n = state.spheres.len();
-        let rmin = state
-            .spheres
-            .radius
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let rmin = min_radius(&state.spheres.radius);
         let skin = if n > 0 {
             params.skin_factor * rmin
         } else {
@@ -697,13 +692,7 @@ impl Explicit {
     /// 0.8 × the P-wave time step min r/sqrt(E/ρ) (YADE defaultDt), used before any contact.
     fn pwave_dt(&self) -> f64 {
         let c = (self.st.sphere_mat.young / self.st.sphere_mat.density.max(1e-300)).sqrt();
-        let rmin = self
-            .st
-            .spheres
-            .radius
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let rmin = min_radius(&self.st.spheres.radius);
         if rmin.is_finite() {
             0.8 * rmin / c
         } else {
