@@ -417,6 +417,54 @@ fn loaded_rattler_falls_back_to_explicit() {
     );
 }
 
+/// A rattler whose force is rounding (≤ `rattler_load_tol` = 1e-7 of the largest sphere force,
+/// e.g. the net fluid force on a grain inside one saturated region) stays free: the step is
+/// solved quasi-statically, the rattler does not move and its force is kept as a permanent
+/// force. Ten times above the tolerance the same rattler is a loaded one (the fallback).
+#[test]
+fn rounding_level_force_on_a_rattler_is_left_free() {
+    let st0 = yade_1k();
+    let mut count = vec![0usize; st0.spheres.len()];
+    for c in &st0.contacts {
+        count[c.id2 as usize - N_WALLS] += 1;
+        if c.id1 as usize >= N_WALLS {
+            count[c.id1 as usize - N_WALLS] += 1;
+        }
+    }
+    let k = count.iter().position(|&c| c == 0).expect("a rattler");
+    let j = count
+        .iter()
+        .position(|&c| c >= 6)
+        .expect("a well-connected sphere");
+    let params = ActiveSetParams {
+        settle_rattlers: false,
+        fallback: false,
+        ..Default::default()
+    };
+    // 1 N, as the rattler test above (a much smaller load meets the rounding floor of the
+    // residual, a difference of contact forces ~1e3 larger, before the 1e-8 tolerance).
+    let f = 1.0;
+    let mut load = Load::zeros(st0.spheres.len());
+    load.sphere_force[j] = V3::new(0.0, -f, 0.0);
+    load.sphere_force[k] = V3::new(0.0, -0.5e-7 * f, 0.0);
+    let mut st = st0.clone();
+    let mut qs = ActiveSet::new(&st, 3, params).unwrap();
+    let rep = qs.step(&mut st, &load).unwrap();
+    assert_eq!(rep.solver, SolverUsed::QuasiStatic, "{rep:?}");
+    assert_eq!(st.spheres.pos[k], st0.spheres.pos[k]);
+    assert_eq!(st.spheres.perm_force[k], load.sphere_force[k]);
+    assert!(st.spheres.pos[j].y < st0.spheres.pos[j].y);
+    // Above the tolerance: a loaded rattler (an error with the fallback off).
+    load.sphere_force[k] = V3::new(0.0, -1e-6 * f, 0.0);
+    let mut st = st0.clone();
+    let mut qs = ActiveSet::new(&st, 3, params).unwrap();
+    let err = qs.step(&mut st, &load).unwrap_err().to_string();
+    assert!(
+        err.contains(&format!("sphere {k} is loaded but has no contact")),
+        "{err}"
+    );
+}
+
 /// More status changes than `max_change_fraction` allows also fall back (here 0: any slip).
 #[test]
 fn too_many_changes_fall_back() {

@@ -22,6 +22,13 @@
 //! * `Explicit`: YADE parity — the fluid forces become permanent forces and the explicit
 //!   solver runs 1000-iteration rounds until the unbalanced force is below the tolerance
 //!   (YADE's "O.run(1000) until unbalancedForce() < 0.01", dem.md §7, §9).
+//! * `ActiveSet`: incremental quasi-static equilibrium that follows the contact network
+//!   (dem.md §15.3, [`super::dem::active_set`]): step k applies the increment F(k) − F(k−1)
+//!   to the state left by step k − 1; contacts open, slip (Coulomb, radial return) and form;
+//!   loaded rattlers are settled; a step where more than 5 % of the contacts change status (or
+//!   the iteration fails) is handed to the explicit solver, started from the quasi-static
+//!   state, and the step says so (`MechStep::fallback`). Path-dependent like YADE's run, so it
+//!   follows the slip of a loose packing after breakthrough that `QuasiStatic` cannot.
 //!
 //! Records per step (y is vertical, "11" = yy as in the thesis's ε11):
 //! * ε11 = −Δh/h0 (compression positive; h the wall gap, YADE's `eps_yy` of the fixtures);
@@ -35,8 +42,10 @@
 //!   Σ_p S_p = Σ_wall contacts f ⊗ x_c + Σ_p F_p ⊗ x_p, so Δσ^c follows from the fluid forces
 //!   and the wall reactions alone — the check of issue 14 (equal to 1e-6 in quasi-static mode).
 
+use super::dem::active_set::{ActiveSet, ActiveSetParams, Load, SolverUsed};
 use super::dem::quasi_static::{Increment, QuasiStatic};
 use super::dem::seat::{residuals, Seat, Seats};
+use super::dem::stiffness::FactorOrdering;
 use super::dem::stress::contact_moment;
 use super::dem::{DemError, DemState, Explicit, ExplicitParams, WallControl, N_WALLS, V3};
 use super::{for_each_step, ForceError, ForceOptions, ForceVectors};
@@ -68,6 +77,10 @@ pub enum MechSolver {
     QuasiStatic,
     /// YADE-parity explicit DEM, 1000-iteration rounds to the unbalanced-force tolerance.
     Explicit,
+    /// Incremental quasi-static steps with contact opening, Coulomb slip and new contacts
+    /// (`dem::active_set`), a step falling back to the explicit solver where the contact
+    /// network changes too much (issue 13 Deliver 3; the per-step solver is recorded).
+    ActiveSet,
 }
 
 impl MechSolver {
@@ -75,6 +88,7 @@ impl MechSolver {
         match self {
             MechSolver::QuasiStatic => "quasi-static",
             MechSolver::Explicit => "explicit",
+            MechSolver::ActiveSet => "active-set",
         }
     }
 }
@@ -147,6 +161,9 @@ pub struct MechStep {
     /// that could not be seated (their residual stays unbalanced).
     pub seated: usize,
     pub unseated: usize,
+    /// Active set: the step was handed to the explicit solver (too many contacts changed
+    /// status, a loaded rattler could not be settled, or the iteration did not converge).
+    pub fallback: bool,
     /// Total fluid force on the spheres (N).
     pub fluid_sum: V3,
     /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / Σ_{p in layer} V_p (Pa,
@@ -427,6 +444,7 @@ pub fn run_loaded(
     let grid = LayerGrid::new(network, state, opts.layers);
     let run = match opts.solver {
         MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc, grid),
+        MechSolver::ActiveSet => active_set(state, events, &fluid, opts, grid),
         MechSolver::Explicit => explicit(
             state,
             events,
@@ -543,6 +561,7 @@ fn quasi_static(
             iterations: seated.solves,
             seated: seated.seats.len() / 3,
             unseated: seated.unseated,
+            fallback: false,
             fluid_sum: sum_spheres(f),
             layer_dsig_yy,
         });
@@ -815,12 +834,149 @@ fn explicit(
             iterations: iters,
             seated: 0,
             unseated: 0,
+            fallback: false,
             fluid_sum: sum_spheres(f),
             layer_dsig_yy,
         });
     }
     Ok(OedometerRun {
         solver: MechSolver::Explicit,
+        e_oed,
+        sigma0: sig0,
+        h0,
+        volume,
+        sigma_c0,
+        layers: grid,
+        steps,
+    })
+}
+
+/// Force on the body from the step's fluid forces (vertex order: walls 0–5, then spheres).
+fn v3(v: &[f64; 3]) -> V3 {
+    V3::new(v[0], v[1], v[2])
+}
+
+/// [`MechSolver::ActiveSet`] (module docs): incremental quasi-static steps on a copy of the
+/// state (lateral walls and bottom fixed, the top wall servoed at its reference stress).
+fn active_set(
+    state: &DemState,
+    events: &Events,
+    fluid: &[Vec<[f64; 3]>],
+    o: &OedometerOptions,
+    grid: LayerGrid,
+) -> Result<OedometerRun, OedometerError> {
+    let n = state.spheres.len();
+    let mut s = state.clone();
+    let sig0 = top_stress_of(state);
+    for (w, wall) in s.walls.iter_mut().enumerate() {
+        wall.control = if w == TOP {
+            WallControl::Stress(sig0)
+        } else {
+            WallControl::Fixed
+        };
+        wall.vel = 0.0;
+    }
+    let params = ActiveSetParams {
+        explicit: o.explicit,
+        ordering: if n > 4000 {
+            FactorOrdering::NestedDissection
+        } else {
+            FactorOrdering::Amd
+        },
+        ..ActiveSetParams::default()
+    };
+    let mut qs = ActiveSet::new(&s, TOP, params)?;
+    let h0 = state.box_size()[Y];
+    let volume = state.box_volume();
+    let sigma_c0 = contact_moment(state.contacts.iter(), &state.spheres) / volume;
+    let ref_layers = grid.stress(
+        &moments_yy(
+            state.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
+            &state.spheres.pos,
+        ),
+        &state.spheres.pos,
+    );
+    // E on a copy: the top goal × (1 + increment) (compression > 0 in the strain).
+    let e_oed = {
+        let mut probe = s.clone();
+        let mut load = Load::zeros(n);
+        load.wall_goal = sig0 * o.modulus_increment;
+        let rep = qs.step(&mut probe, &load)?;
+        -load.wall_goal / rep.strain
+    };
+    let area = state.wall_area(TOP);
+    let n_top = state.walls[TOP].inward_normal();
+    let mut prev = vec![[0.0; 3]; N_WALLS + n];
+    let mut steps = Vec::with_capacity(fluid.len());
+    for (k, f) in fluid.iter().enumerate() {
+        let load = Load {
+            sphere_force: f[N_WALLS..]
+                .iter()
+                .zip(&prev[N_WALLS..])
+                .map(|(a, b)| v3(a) - v3(b))
+                .collect(),
+            wall_goal: 0.0,
+            wall_force: f[TOP][Y] - prev[TOP][Y],
+        };
+        prev.clone_from(f);
+        let rep = qs.step(&mut s, &load)?;
+        let (fallback, iterations, unbalanced) = match rep.solver {
+            SolverUsed::QuasiStatic => (false, rep.iterations as u64, rep.residual),
+            SolverUsed::ExplicitFallback {
+                iterations,
+                unbalanced,
+                ..
+            } => (true, rep.iterations as u64 + iterations, unbalanced),
+        };
+        let eps = -(s.box_size()[Y] - h0) / h0;
+        let sigma_c = contact_moment(s.contacts.iter(), &s.spheres) / volume;
+        let dsig_c = sigma_c - sigma_c0;
+        // Layers by the reference heights (as the network), moments at the current positions.
+        let now = moments_yy(s.contacts.iter().map(|c| (c, c.fn_ + c.fs)), &s.spheres.pos);
+        let layer_dsig_yy: Vec<f64> = grid
+            .stress(&now, &state.spheres.pos)
+            .iter()
+            .zip(&ref_layers)
+            .map(|(a, b)| a - b)
+            .collect();
+        // First-moment identity (dem.md §11.3) as a difference from the reference state.
+        let wall = |c: &&super::dem::Contact| (c.id1 as usize) < N_WALLS;
+        let walls_now = s
+            .contacts
+            .iter()
+            .filter(wall)
+            .map(|c| (c.fn_ + c.fs, c.point));
+        let walls_ref = state
+            .contacts
+            .iter()
+            .filter(wall)
+            .map(|c| (-(c.fn_ + c.fs), c.point));
+        let dsig_id = identity_moment(walls_now.chain(walls_ref), f, &s.spheres.pos) / volume;
+        let pc = events.schedule.pc[k];
+        let (chi_macro, chi_micro, chi_micro_identity) =
+            chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
+        steps.push(MechStep {
+            step: k,
+            pc,
+            pc_norm: events.schedule.pc_norm[k],
+            eps11: eps,
+            sigma_c,
+            // contact + fluid force on the wall (as `Explicit::wall_stress`)
+            top_stress: top_stress_of(&s) + n_top.dot(&v3(&f[TOP])) / area,
+            chi_macro,
+            chi_micro,
+            chi_micro_identity,
+            unbalanced,
+            iterations,
+            seated: rep.settled,
+            unseated: 0,
+            fallback,
+            fluid_sum: sum_spheres(f),
+            layer_dsig_yy,
+        });
+    }
+    Ok(OedometerRun {
+        solver: MechSolver::ActiveSet,
         e_oed,
         sigma0: sig0,
         h0,

@@ -121,7 +121,19 @@ pub fn curve_and_layer_batches(
             mc::UNSEATED,
             r.steps.iter().map(|m| m.unseated as u32).collect(),
         )
-        .set_str(mc::SOLVER, r.solver.name(), n)
+        .set(
+            mc::SOLVER,
+            r.steps
+                .iter()
+                .map(|m| {
+                    if m.fallback {
+                        "explicit-fallback".to_string()
+                    } else {
+                        r.solver.name().to_string()
+                    }
+                })
+                .collect(),
+        )
         .set(mc::E_OED, vec![r.e_oed; n])
         .set(mc::SIGMA0, vec![r.sigma0; n])
         .set(mc::POROSITY, vec![porosity; n])
@@ -158,6 +170,7 @@ fn runs_batch(
         .filter(|m| match r.solver {
             MechSolver::QuasiStatic => m.unseated > 0,
             MechSolver::Explicit => m.unbalanced > unb_tol,
+            MechSolver::ActiveSet => m.fallback,
         })
         .count() as u32;
     Batch::new(&mr::TABLE)

@@ -636,7 +636,8 @@ pub struct MechanicsSection {
     pub ks_kn: f64,
     /// Sphere density (kg/m³; explicit dynamics only).
     pub density: f64,
-    /// Equilibrium solver of each step: "quasi-static" (default) or "explicit" (YADE parity).
+    /// Equilibrium solver of each step: "quasi-static" (default), "explicit" (YADE parity) or
+    /// "active-set" (incremental quasi-static with slip, opening and an explicit fallback).
     pub solver: crate::mechanics::oedometer::MechSolver,
     /// Explicit solver: unbalanced-force tolerance of each step (YADE: 0.01).
     pub unb_tol: f64,

@@ -87,6 +87,11 @@ pub struct ActiveSetParams {
     /// Furthest a rattler may travel while settling, in units of its radius (beyond it the
     /// step falls back as a loaded rattler).
     pub settle_reach: f64,
+    /// A sphere without contacts whose total force is at most this fraction of the largest
+    /// sphere force counts as unloaded (its force is rounding, e.g. the net fluid force of a
+    /// rattler inside one saturated region): it stays free and its force is left unbalanced
+    /// (the quasi-static oedometer's seat tolerance, `oedometer::SEAT_TOL`).
+    pub rattler_load_tol: f64,
     /// Explicit fallback: parameters, unbalanced-force target, chunk and iteration cap.
     pub explicit: ExplicitParams,
     pub fallback_unb: f64,
@@ -110,6 +115,7 @@ impl Default for ActiveSetParams {
             fallback: true,
             settle_rattlers: true,
             settle_reach: 3.0,
+            rattler_load_tol: 1e-7,
             explicit: ExplicitParams {
                 max_vel: 10.0,
                 ..ExplicitParams::default()
@@ -802,11 +808,15 @@ impl ActiveSet {
         let total: Vec<V3> = (0..n)
             .map(|k| state.spheres.perm_force[k] + load.sphere_force[k])
             .collect();
+        let thr = self.params.rattler_load_tol * total.iter().map(|f| f.norm()).fold(0.0, f64::max);
         let loaded: Vec<usize> = (0..n)
-            .filter(|&k| ncont[k] == 0 && total[k] != V3::zeros())
+            .filter(|&k| ncont[k] == 0 && total[k].norm() > thr)
             .collect();
         let mut settled = 0;
         let mut early = None;
+        // The step's start: a fallback that cannot use the quasi-static displacements starts
+        // here, before any settling.
+        let pos_start = state.spheres.pos.clone();
         let mut was_rattler = vec![false; n];
         if !loaded.is_empty() {
             if self.params.settle_rattlers {
@@ -830,7 +840,7 @@ impl ActiveSet {
         // stay open, and after the step it is pushed out of any overlap (`push_out`).
         // Otherwise a neighbour touching it makes a one-contact sphere, singular under slip.
         let free: Vec<bool> = (0..n)
-            .map(|k| ncont[k] == 0 && total[k] == V3::zeros())
+            .map(|k| ncont[k] == 0 && total[k].norm() <= thr)
             .collect();
         if self.needs_rebuild(state) {
             self.rebuild(state)?;
@@ -843,7 +853,12 @@ impl ActiveSet {
             w.settled = !w.real && (is_settled(l.id1) || is_settled(l.id2));
         }
         let m = links.len();
-        let fext = self.load_vector(state, load);
+        let mut fext = self.load_vector(state, load);
+        // A free sphere's rounding-level force is left unbalanced (`rattler_load_tol`).
+        for k in (0..n).filter(|&k| free[k]) {
+            let d = self.map.dof(k);
+            fext[d..d + 3].fill(0.0);
+        }
         let fref = self.fnorm(&fext);
         let n_real = laws.iter().filter(|w| w.real).count();
         // Initial tangent: real contacts stick; candidates touching within 1e-3 of the skin
@@ -901,7 +916,9 @@ impl ActiveSet {
                 let nch = e.status.iter().zip(&status).filter(|(a, b)| a != b).count();
                 eprintln!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
             }
-            if let Some(f) = self.check_step(state, &links, &laws, &e, &dq, load, max_changes) {
+            if let Some(f) =
+                self.check_step(state, &links, &laws, &e, &dq, load, &free, max_changes)
+            {
                 failure = Some(f);
                 last = Some(e);
                 break;
@@ -953,6 +970,9 @@ impl ActiveSet {
                 reason: "the quasi-static increment failed and the explicit fallback is off".into(),
             }),
             Some(reason) => {
+                if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                    eprintln!("qs fallback: {reason}");
+                }
                 let usable = !matches!(
                     reason,
                     FallbackReason::LoadedRattler { .. }
@@ -973,6 +993,7 @@ impl ActiveSet {
                 if usable {
                     self.update_state(state, &links, &laws, &e, &dq, load, &free);
                 } else {
+                    state.spheres.pos.clone_from(&pos_start);
                     apply_load(state, self.wall, load);
                 }
                 let (iterations, unbalanced) = self.explicit(state, target)?;
@@ -1010,6 +1031,7 @@ impl ActiveSet {
         e: &Eval,
         dq: &[f64],
         load: &Load,
+        free: &[bool],
         max_changes: usize,
     ) -> Option<FallbackReason> {
         let (_, _, _, changed) = counts(laws, &e.status);
@@ -1030,7 +1052,7 @@ impl ActiveSet {
             }
         }
         for (k, f) in load.sphere_force.iter().enumerate() {
-            if !active[k] && *f != V3::zeros() {
+            if !active[k] && !free[k] && *f != V3::zeros() {
                 return Some(FallbackReason::LoadedRattler { sphere: k });
             }
         }
@@ -1147,8 +1169,10 @@ impl ActiveSet {
         // The unbalanced force (dem.md §7) is a mean over the packing: a loaded rattler still
         // falling barely moves it. Keep running until every sphere with a force has a contact
         // (and the target still holds), within the iteration cap.
+        let pf = &state.spheres.perm_force;
+        let thr = p.rattler_load_tol * pf.iter().map(|f| f.norm()).fold(0.0, f64::max);
         let loaded: Vec<u32> = (0..state.spheres.len())
-            .filter(|&k| state.spheres.perm_force[k] != V3::zeros())
+            .filter(|&k| pf[k].norm() > thr)
             .map(|k| (k + N_WALLS) as u32)
             .collect();
         while it < p.fallback_max_iter {
