@@ -137,7 +137,7 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
             m.iterations,
             m.seated,
             m.unseated,
-            r.solver.name()
+            m.solver_name(r.solver)
         )?;
     }
     let lc = porestudy::mechanics::local_chi::local_chi(&net, &ev, &r)?;
@@ -186,6 +186,13 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
         r.h0,
         t0.elapsed().as_secs_f64()
     );
+    let fallbacks = r.steps.iter().filter(|m| m.fallback).count();
+    if fallbacks > 0 {
+        eprintln!(
+            "  {fallbacks} of {} steps fell back to the explicit solver (column `solver`)",
+            r.steps.len()
+        );
+    }
     Ok(())
 }
 

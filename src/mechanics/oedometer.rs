@@ -171,6 +171,18 @@ pub struct MechStep {
     pub layer_dsig_yy: Vec<f64>,
 }
 
+impl MechStep {
+    /// The solver that produced this step: the run's, or "explicit-fallback" for an
+    /// active-set step handed to the explicit solver.
+    pub fn solver_name(&self, run: MechSolver) -> &'static str {
+        if self.fallback {
+            "explicit-fallback"
+        } else {
+            run.name()
+        }
+    }
+}
+
 /// A coupled run: the reference and one row per schedule step.
 #[derive(Debug, Clone)]
 pub struct OedometerRun {

@@ -125,13 +125,7 @@ pub fn curve_and_layer_batches(
             mc::SOLVER,
             r.steps
                 .iter()
-                .map(|m| {
-                    if m.fallback {
-                        "explicit-fallback".to_string()
-                    } else {
-                        r.solver.name().to_string()
-                    }
-                })
+                .map(|m| m.solver_name(r.solver).to_string())
                 .collect(),
         )
         .set(mc::E_OED, vec![r.e_oed; n])
