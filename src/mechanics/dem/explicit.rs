@@ -6,6 +6,7 @@
 //! in the fixed pair order of a CSR adjacency; reductions (time step, unbalanced force) are
 //! minima or sequential sums. Results are bit-identical for any rayon thread count.
 
+use super::contact_law::lanes::{self, LANES};
 use super::contact_law::{
     cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_relvel, wall_sphere_geom,
     wall_sphere_overlap, wall_sphere_relvel, Kin,
@@ -151,6 +152,10 @@ pub struct Explicit {
     cand_idx: Vec<u32>,
     touching: Vec<u32>,
     split_valid: bool,
+    /// The fused pass's pairs that can carry a force (real or touching), in pair order, and
+    /// the forces f1, T1, T2 of its sphere pairs on their bodies.
+    act: Vec<u32>,
+    lane_out: Vec<[V3; 3]>,
 }
 
 /// Default of [`ExplicitParams::par_min_pairs`] (BENCHMARKS.md "Explicit DEM, fused pass").
@@ -204,6 +209,8 @@ impl Explicit {
             cand_idx: Vec::new(),
             touching: Vec::new(),
             split_valid: false,
+            act: Vec::new(),
+            lane_out: Vec::new(),
         };
         s.rebuild_from(contacts.into_iter());
         s.sum_forces();
@@ -542,54 +549,111 @@ impl Explicit {
                 self.touching.push(i);
             }
         }
+        // The pairs that can carry a force: the real contacts and the touching candidates,
+        // merged in pair order (wall pairs first: pairs are sorted by (id1, id2)).
+        let act = &mut self.act;
+        act.clear();
+        {
+            let (real, touching) = (&self.real_idx, &self.touching);
+            let (mut a, mut b) = (0, 0);
+            loop {
+                let i = match (real.get(a), touching.get(b)) {
+                    (Some(&x), Some(&y)) if x < y => {
+                        a += 1;
+                        x
+                    }
+                    (_, Some(&y)) => {
+                        b += 1;
+                        y
+                    }
+                    (Some(&x), None) => {
+                        a += 1;
+                        x
+                    }
+                    (None, None) => break,
+                };
+                act.push(i);
+            }
+        }
+        let n_wall = act.partition_point(|&i| (pairs[i as usize].c.id1 as usize) < N_WALLS);
+        // The contact law of every such pair (each pair on its own, so in any order):
+        // wall pairs one by one, sphere pairs `LANES` at a time (bit-identical to one by one,
+        // see `contact_law::lanes`); each sphere pair's forces on its bodies go to `out`.
+        for &i in &act[..n_wall] {
+            pair_law(
+                &mut pairs[i as usize],
+                &st.walls,
+                sp,
+                &st.sphere_mat,
+                &st.wall_mat,
+                dt,
+            );
+        }
+        let ss = &act[n_wall..];
+        // Only grown: the entries of pairs that are not real after the law are not read.
+        if self.lane_out.len() < ss.len() {
+            self.lane_out.resize(ss.len(), [V3::zeros(); 3]);
+        }
+        let out = &mut self.lane_out[..ss.len()];
+        let mut chunks = ss.chunks_exact(LANES);
+        let mut outs = out.chunks_exact_mut(LANES);
+        for (c, o) in (&mut chunks).zip(&mut outs) {
+            lane_law(c, o, pairs, sp, &st.sphere_mat, dt);
+        }
+        for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
+            let p = &mut pairs[i as usize];
+            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            if p.real {
+                let f1 = -(p.c.fn_ + p.c.fs);
+                let nf = p.c.normal.cross(&f1);
+                let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
+                *o = [
+                    f1,
+                    nf * (sp.radius[k1] - 0.5 * p.c.delta),
+                    nf * (sp.radius[k2] - 0.5 * p.c.delta),
+                ];
+            }
+        }
+        // The force sums, in pair order: the order and operations of `sum_forces`.
         let (force, torque, wall_force) = (&mut self.force, &mut self.torque, &mut self.wall_force);
         force.iter_mut().for_each(|f| *f = V3::zeros());
         torque.iter_mut().for_each(|t| *t = V3::zeros());
         *wall_force = [V3::zeros(); N_WALLS];
         let mut bad = None;
         let mut changed = !self.touching.is_empty();
-        let (real, touching) = (&self.real_idx, &self.touching);
-        let (mut a, mut b) = (0, 0);
-        loop {
-            let i = match (real.get(a), touching.get(b)) {
-                (Some(&x), Some(&y)) if x < y => {
-                    a += 1;
-                    x
-                }
-                (_, Some(&y)) => {
-                    b += 1;
-                    y
-                }
-                (Some(&x), None) => {
-                    a += 1;
-                    x
-                }
-                (None, None) => break,
-            } as usize;
-            let p = &mut pairs[i];
-            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+        for &i in &act[..n_wall] {
+            let p = &pairs[i as usize];
             if !p.real {
                 changed = true;
                 continue;
             }
             // δ > lim·min(r1, r2) needs δ > lim·r_min: one comparison for almost every pair.
             if p.c.delta > lim_rmin && bad.is_none() && overlap_beyond(p, sp, lim) {
-                bad = Some(i);
+                bad = Some(i as usize);
             }
-            // As in sum_forces: f1 = −(Fn + Fs) on body 1, −f1 on body 2; T = (r − δ/2)·n × f1.
+            // As in sum_forces: −(Fn + Fs) on the wall, f1 = −(Fn + Fs) the other way on
+            // the sphere; T = (r − δ/2)·n × f1.
             let f1 = -(p.c.fn_ + p.c.fs);
-            let (b1, b2) = (p.c.id1 as usize, p.c.id2 as usize);
-            let k2 = b2 - N_WALLS;
+            let k2 = p.c.id2 as usize - N_WALLS;
             let nf = p.c.normal.cross(&f1);
-            if b1 < N_WALLS {
-                wall_force[b1] -= p.c.fn_ + p.c.fs;
-            } else {
-                let k1 = b1 - N_WALLS;
-                force[k1] += f1;
-                torque[k1] += nf * (sp.radius[k1] - 0.5 * p.c.delta);
-            }
+            wall_force[p.c.id1 as usize] -= p.c.fn_ + p.c.fs;
             force[k2] -= f1;
             torque[k2] += nf * (sp.radius[k2] - 0.5 * p.c.delta);
+        }
+        for (&i, o) in ss.iter().zip(out.iter()) {
+            let p = &pairs[i as usize];
+            if !p.real {
+                changed = true;
+                continue;
+            }
+            if p.c.delta > lim_rmin && bad.is_none() && overlap_beyond(p, sp, lim) {
+                bad = Some(i as usize);
+            }
+            let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
+            force[k1] += o[0];
+            torque[k1] += o[1];
+            force[k2] -= o[0];
+            torque[k2] += o[2];
         }
         for (f, pf) in force.iter_mut().zip(&sp.perm_force) {
             *f += pf;
@@ -1056,4 +1120,79 @@ fn pair_law(
     }
     p.real = true;
     cundall_strack(&mut p.c, &g, &vrel, &wsum, dt, is_new);
+}
+
+/// The contact law of `LANES` sphere–sphere pairs `idx` (the fused pass): a new contact gets
+/// its stiffnesses first, as in [`pair_law`]; then [`lanes::sphere_sphere_law`] on all
+/// lanes; a pair whose overlap is negative is erased (history lost, dem.md §2.3), any other
+/// becomes real with its new geometry and forces, and its forces on the bodies go to `out`.
+/// Each pair's result is the one of [`pair_law`] to the bit.
+#[inline(always)]
+fn lane_law(
+    idx: &[u32],
+    out: &mut [[V3; 3]],
+    pairs: &mut [Pair],
+    sp: &Spheres,
+    smat: &Material,
+    dt: f64,
+) {
+    let z = lanes::L::splat(0.0);
+    let mut i = lanes::In {
+        x1: lanes::V::ZERO,
+        x2: lanes::V::ZERO,
+        v1: lanes::V::ZERO,
+        v2: lanes::V::ZERO,
+        w1: lanes::V::ZERO,
+        w2: lanes::V::ZERO,
+        r1: z,
+        r2: z,
+        normal: lanes::V::ZERO,
+        fs: lanes::V::ZERO,
+        kn: z,
+        ks: z,
+        tan_phi: z,
+        is_new: [false; LANES],
+    };
+    for (j, &q) in idx.iter().enumerate() {
+        let p = &mut pairs[q as usize];
+        let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
+        let (r1, r2) = (sp.radius[k1], sp.radius[k2]);
+        if !p.real {
+            let (kn, ks, t) = ip2_stiffness(smat, r1, smat, r2);
+            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+            i.is_new[j] = true;
+        }
+        i.x1.set(j, &sp.pos[k1]);
+        i.x2.set(j, &sp.pos[k2]);
+        i.v1.set(j, &sp.vel[k1]);
+        i.v2.set(j, &sp.vel[k2]);
+        i.w1.set(j, &sp.angvel[k1]);
+        i.w2.set(j, &sp.angvel[k2]);
+        i.r1.set_lane(j, r1);
+        i.r2.set_lane(j, r2);
+        i.normal.set(j, &p.c.normal);
+        i.fs.set(j, &p.c.fs);
+        i.kn.set_lane(j, p.c.kn);
+        i.ks.set_lane(j, p.c.ks);
+        i.tan_phi.set_lane(j, p.c.tan_phi);
+    }
+    let r = lanes::sphere_sphere_law(&i, dt);
+    for (j, (&q, o)) in idx.iter().zip(out.iter_mut()).enumerate() {
+        let p = &mut pairs[q as usize];
+        let delta = r.delta.lane(j);
+        if delta < 0.0 {
+            p.real = false;
+            p.c.fn_ = V3::zeros();
+            p.c.fs = V3::zeros();
+            p.c.delta = delta;
+            continue;
+        }
+        p.real = true;
+        p.c.normal = r.normal.get(j);
+        p.c.delta = delta;
+        p.c.point = r.point.get(j);
+        p.c.fn_ = r.fn_.get(j);
+        p.c.fs = r.fs.get(j);
+        *o = [r.f1.get(j), r.t1.get(j), r.t2.get(j)];
+    }
 }
