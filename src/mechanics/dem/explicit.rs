@@ -145,11 +145,15 @@ pub struct Explicit {
     /// The smallest radius (updated by radius growth).
     rmin: f64,
     /// The fused pass's split of `pairs` (indices in pair order): real contacts, and the
-    /// candidates that are not; `touching` holds this step's candidates that touch. Valid
+    /// wall candidates that are not (the sphere ones: `cand_ss`); `touching` holds this step's candidates that touch. Valid
     /// while `split_valid`; any change of a pair's `real` flag outside the fused pass, or
     /// of the list, clears it.
     real_idx: Vec<u32>,
     cand_idx: Vec<u32>,
+    /// The sphere–sphere candidates that are not contacts: (pair index, k1, k2); `cand_idx`
+    /// holds the wall–sphere ones. `slots`: scratch of the touching test (only grown).
+    cand_ss: Vec<[u32; 3]>,
+    slots: Vec<u32>,
     touching: Vec<u32>,
     split_valid: bool,
     /// The fused pass's pairs that can carry a force (real or touching), in pair order, and
@@ -207,6 +211,8 @@ impl Explicit {
             rmin,
             real_idx: Vec::new(),
             cand_idx: Vec::new(),
+            cand_ss: Vec::new(),
+            slots: Vec::new(),
             touching: Vec::new(),
             split_valid: false,
             act: Vec::new(),
@@ -531,11 +537,16 @@ impl Explicit {
         if !self.split_valid {
             self.real_idx.clear();
             self.cand_idx.clear();
+            self.cand_ss.clear();
             for (i, p) in self.pairs.iter().enumerate() {
+                let (i1, i2) = (p.c.id1, p.c.id2);
                 if p.real {
                     self.real_idx.push(i as u32);
-                } else {
+                } else if (i1 as usize) < N_WALLS {
                     self.cand_idx.push(i as u32);
+                } else {
+                    let w = N_WALLS as u32;
+                    self.cand_ss.push([i as u32, i1 - w, i2 - w]);
                 }
             }
             self.split_valid = true;
@@ -548,6 +559,25 @@ impl Explicit {
             if touches(&pairs[i as usize], &st.walls, sp) {
                 self.touching.push(i);
             }
+        }
+        // Sphere candidates (after the wall ones in pair order): δ ≥ 0 without a square root,
+        // as `touches`, appended without a branch (a slot is written, kept if touching).
+        {
+            let b = Bodies::new(sp);
+            if self.slots.len() < self.cand_ss.len() {
+                self.slots.resize(self.cand_ss.len(), 0);
+            }
+            let slots = &mut self.slots[..];
+            let mut m = 0;
+            for &[i, k1, k2] in &self.cand_ss {
+                let (k1, k2) = (k1 as usize, k2 as usize);
+                let reach = b.radius[k1] + b.radius[k2];
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let touch = !((b.pos[k2] - b.pos[k1]).norm_squared() > reach * reach);
+                slots[m] = i;
+                m += usize::from(touch);
+            }
+            self.touching.extend_from_slice(&slots[..m]);
         }
         // The pairs that can carry a force: the real contacts and the touching candidates,
         // merged in pair order (wall pairs first: pairs are sorted by (id1, id2)).
@@ -597,8 +627,20 @@ impl Explicit {
         let out = &mut self.lane_out[..ss.len()];
         let mut chunks = ss.chunks_exact(LANES);
         let mut outs = out.chunks_exact_mut(LANES);
+        // Stiffnesses of the new sphere contacts first (as pair_law does before the
+        // geometry; they depend on the radii only): keeps the call to tan out of the lanes.
+        for &i in &self.touching {
+            let p = &mut pairs[i as usize];
+            if p.c.id1 as usize >= N_WALLS {
+                let r1 = sp.radius[p.c.id1 as usize - N_WALLS];
+                let r2 = sp.radius[p.c.id2 as usize - N_WALLS];
+                let (kn, ks, t) = ip2_stiffness(&st.sphere_mat, r1, &st.sphere_mat, r2);
+                (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+            }
+        }
+        let bodies = Bodies::new(sp);
         for (c, o) in (&mut chunks).zip(&mut outs) {
-            lane_law(c, o, pairs, sp, &st.sphere_mat, dt);
+            lane_law(c, o, pairs, &bodies, dt);
         }
         for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
             let p = &mut pairs[i as usize];
@@ -640,6 +682,8 @@ impl Explicit {
             force[k2] -= f1;
             torque[k2] += nf * (sp.radius[k2] - 0.5 * p.c.delta);
         }
+        let n = force.len();
+        let (force, torque) = (&mut force[..n], &mut torque[..n]);
         for (&i, o) in ss.iter().zip(out.iter()) {
             let p = &pairs[i as usize];
             if !p.real {
@@ -828,31 +872,42 @@ impl Explicit {
         // about half the time): index 1 for s > 0, 2 for s < 0, 0 otherwise.
         let table = [1.0, f_pos, f_neg, 1.0];
         let damp = |s: f64| table[(usize::from(s > 0.0) | usize::from(s < 0.0) << 1) & 3];
-        let (force, torque, ref_pos) = (&self.force, &self.torque, &self.ref_pos);
+        // (0.5·dt)·a as the left-to-right product 0.5 * dt * a rounds.
+        let hdt = 0.5 * dt;
         let sp = &mut self.st.spheres;
-        let (mass, inertia, blocked, radius) = (&sp.mass, &sp.inertia, &sp.blocked, &sp.radius);
+        // All arrays cut to one length: one bounds check per sphere.
+        let n = sp.pos.len();
+        let (force, torque) = (&self.force[..n], &self.torque[..n]);
+        let (mass, inertia) = (&sp.mass[..n], &sp.inertia[..n]);
+        let (blocked, radius) = (&sp.blocked[..n], &sp.radius[..n]);
+        let ref_pos = &self.ref_pos;
         let one = |k: usize, x: &mut V3, v: &mut V3, w: &mut V3| -> (f64, usize) {
             let bl = blocked[k];
             let mut a = force[k] / mass[k];
             let mut e = torque[k] / inertia[k];
+            if bl != 0 {
+                for i in 0..3 {
+                    if bl & (1 << i) != 0 {
+                        a[i] = 0.0;
+                    }
+                    if bl & (1 << (3 + i)) != 0 {
+                        e[i] = 0.0;
+                    }
+                }
+            }
             for i in 0..3 {
-                if bl & (1 << i) != 0 {
-                    a[i] = 0.0;
-                }
-                a[i] *= damp(a[i] * (v[i] + 0.5 * dt * a[i]));
-                if bl & (1 << (3 + i)) != 0 {
-                    e[i] = 0.0;
-                }
-                e[i] *= damp(e[i] * (w[i] + 0.5 * dt * e[i]));
+                a[i] *= damp(a[i] * (v[i] + hdt * a[i]));
+                e[i] *= damp(e[i] * (w[i] + hdt * e[i]));
             }
             *v += a * dt;
             *x += *v * dt;
             *w += e * dt;
-            // |v|·dt > r/2 without a square root (NaN counts as bad).
+            // |v|·dt > r/2 without a square root, NaN counting as bad; a non-finite position
+            // makes c − c NaN (it is +0 for finite c).
             let step2 = v.norm_squared() * dt * dt;
-            let bad = step2.is_nan()
-                || step2 > 0.25 * radius[k] * radius[k]
-                || !x.iter().all(|c| c.is_finite());
+            let fin = (x.x - x.x) + (x.y - x.y) + (x.z - x.z);
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let bad = !(step2 <= 0.25 * radius[k] * radius[k]) || fin.is_nan();
             let d2 = ref_pos.get(k).map_or(0.0, |r| (*x - r).norm_squared());
             (d2, if bad { k } else { usize::MAX })
         };
@@ -1122,20 +1177,13 @@ fn pair_law(
     cundall_strack(&mut p.c, &g, &vrel, &wsum, dt, is_new);
 }
 
-/// The contact law of `LANES` sphere–sphere pairs `idx` (the fused pass): a new contact gets
-/// its stiffnesses first, as in [`pair_law`]; then [`lanes::sphere_sphere_law`] on all
-/// lanes; a pair whose overlap is negative is erased (history lost, dem.md §2.3), any other
+/// The contact law of `LANES` sphere–sphere pairs `idx` (the fused pass; a new contact has
+/// been given its stiffnesses already, see [`Explicit::fused_forces`]):
+/// [`lanes::sphere_sphere_law`] on all lanes; a pair whose overlap is negative is erased (history lost, dem.md §2.3), any other
 /// becomes real with its new geometry and forces, and its forces on the bodies go to `out`.
 /// Each pair's result is the one of [`pair_law`] to the bit.
 #[inline(always)]
-fn lane_law(
-    idx: &[u32],
-    out: &mut [[V3; 3]],
-    pairs: &mut [Pair],
-    sp: &Spheres,
-    smat: &Material,
-    dt: f64,
-) {
+fn lane_law(idx: &[u32], out: &mut [[V3; 3]], pairs: &mut [Pair], b: &Bodies, dt: f64) {
     let z = lanes::L::splat(0.0);
     let mut i = lanes::In {
         x1: lanes::V::ZERO,
@@ -1154,22 +1202,17 @@ fn lane_law(
         is_new: [false; LANES],
     };
     for (j, &q) in idx.iter().enumerate() {
-        let p = &mut pairs[q as usize];
+        let p = &pairs[q as usize];
         let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
-        let (r1, r2) = (sp.radius[k1], sp.radius[k2]);
-        if !p.real {
-            let (kn, ks, t) = ip2_stiffness(smat, r1, smat, r2);
-            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
-            i.is_new[j] = true;
-        }
-        i.x1.set(j, &sp.pos[k1]);
-        i.x2.set(j, &sp.pos[k2]);
-        i.v1.set(j, &sp.vel[k1]);
-        i.v2.set(j, &sp.vel[k2]);
-        i.w1.set(j, &sp.angvel[k1]);
-        i.w2.set(j, &sp.angvel[k2]);
-        i.r1.set_lane(j, r1);
-        i.r2.set_lane(j, r2);
+        i.is_new[j] = !p.real;
+        i.x1.set(j, &b.pos[k1]);
+        i.x2.set(j, &b.pos[k2]);
+        i.v1.set(j, &b.vel[k1]);
+        i.v2.set(j, &b.vel[k2]);
+        i.w1.set(j, &b.angvel[k1]);
+        i.w2.set(j, &b.angvel[k2]);
+        i.r1.set_lane(j, b.radius[k1]);
+        i.r2.set_lane(j, b.radius[k2]);
         i.normal.set(j, &p.c.normal);
         i.fs.set(j, &p.c.fs);
         i.kn.set_lane(j, p.c.kn);
@@ -1194,5 +1237,25 @@ fn lane_law(
         p.c.fn_ = r.fn_.get(j);
         p.c.fs = r.fs.get(j);
         *o = [r.f1.get(j), r.t1.get(j), r.t2.get(j)];
+    }
+}
+
+/// The sphere arrays the fused pass reads, cut to one length (one bounds check per index).
+struct Bodies<'a> {
+    pos: &'a [V3],
+    vel: &'a [V3],
+    angvel: &'a [V3],
+    radius: &'a [f64],
+}
+
+impl<'a> Bodies<'a> {
+    fn new(sp: &'a Spheres) -> Self {
+        let n = sp.radius.len();
+        Bodies {
+            pos: &sp.pos[..n],
+            vel: &sp.vel[..n],
+            angvel: &sp.angvel[..n],
+            radius: &sp.radius[..n],
+        }
     }
 }
