@@ -196,6 +196,11 @@ pub mod lanes {
         pub fn gt(self, o: Self) -> f64x2 {
             self.0.simd_gt(o.0)
         }
+        /// Per-lane mask self < o.
+        #[inline(always)]
+        pub fn lt(self, o: Self) -> f64x2 {
+            self.0.simd_lt(o.0)
+        }
         /// The mask of the lanes where `m` holds.
         #[inline(always)]
         pub fn mask(m: [bool; LANES]) -> f64x2 {

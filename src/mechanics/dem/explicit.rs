@@ -911,18 +911,97 @@ impl Explicit {
             let d2 = ref_pos.get(k).map_or(0.0, |r| (*x - r).norm_squared());
             (d2, if bad { k } else { usize::MAX })
         };
+        // `one` on LANES spheres k, k+1, … without blocked DOFs, each lane the same IEEE
+        // operations in the same order (contact_law::lanes): the damping factor is picked
+        // by masks instead of the table, with the same three values.
+        let two = |k: usize, x: &mut [V3], v: &mut [V3], w: &mut [V3]| {
+            use lanes::{L, V};
+            let (mut a, mut e, mut xv, mut vv, mut wv, mut rp) =
+                (V::ZERO, V::ZERO, V::ZERO, V::ZERO, V::ZERO, V::ZERO);
+            let (mut m, mut inr, mut r) = (L::splat(0.0), L::splat(0.0), L::splat(0.0));
+            for j in 0..LANES {
+                a.set(j, &force[k + j]);
+                e.set(j, &torque[k + j]);
+                m.set_lane(j, mass[k + j]);
+                inr.set_lane(j, inertia[k + j]);
+                r.set_lane(j, radius[k + j]);
+                xv.set(j, &x[j]);
+                vv.set(j, &v[j]);
+                wv.set(j, &w[j]);
+                rp.set(j, &ref_pos[k + j]);
+            }
+            let (zero, one_l) = (L::splat(0.0), L::splat(1.0));
+            let (fp, fm, h, d) = (
+                L::splat(f_pos),
+                L::splat(f_neg),
+                L::splat(hdt),
+                L::splat(dt),
+            );
+            let damp = |a: L, v: L| {
+                let s = a * (v + h * a);
+                a * L::select(s.gt(zero), fp, L::select(s.lt(zero), fm, one_l))
+            };
+            let a = a.div(m);
+            let e = e.div(inr);
+            let a = V {
+                x: damp(a.x, vv.x),
+                y: damp(a.y, vv.y),
+                z: damp(a.z, vv.z),
+            };
+            let e = V {
+                x: damp(e.x, wv.x),
+                y: damp(e.y, wv.y),
+                z: damp(e.z, wv.z),
+            };
+            let vv = vv + a.scale(d);
+            let xv = xv + vv.scale(d);
+            let wv = wv + e.scale(d);
+            let step2 = vv.dot(&vv) * d * d;
+            let fin = (xv.x - xv.x) + (xv.y - xv.y) + (xv.z - xv.z);
+            let lim = L::splat(0.25) * r * r;
+            let dx = xv - rp;
+            let d2 = dx.dot(&dx);
+            let mut bad = [false; LANES];
+            for j in 0..LANES {
+                x[j] = xv.get(j);
+                v[j] = vv.get(j);
+                w[j] = wv.get(j);
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let b = !(step2.lane(j) <= lim.lane(j)) || fin.lane(j).is_nan();
+                bad[j] = b;
+            }
+            (std::array::from_fn::<f64, LANES, _>(|j| d2.lane(j)), bad)
+        };
         let fold = |a: (f64, usize), b: (f64, usize)| (a.0.max(b.0), a.1.min(b.1));
         let (d2, bad) =
             if rayon::current_num_threads() <= 1 || sp.len() * 8 < self.params.par_min_pairs {
                 let mut acc = (0.0, usize::MAX);
-                for (k, ((x, v), w)) in sp
-                    .pos
-                    .iter_mut()
-                    .zip(sp.vel.iter_mut())
-                    .zip(sp.angvel.iter_mut())
-                    .enumerate()
-                {
-                    acc = fold(acc, one(k, x, v, w));
+                let (pos, vel, angvel) = (&mut sp.pos[..n], &mut sp.vel[..n], &mut sp.angvel[..n]);
+                let mut k = 0;
+                if ref_pos.len() == n {
+                    // Two spheres at a time in SSE2 lanes when neither has a blocked DOF.
+                    while k + LANES <= n {
+                        let (x, v, w) = (
+                            &mut pos[k..k + LANES],
+                            &mut vel[k..k + LANES],
+                            &mut angvel[k..k + LANES],
+                        );
+                        if blocked[k..k + LANES].iter().all(|&b| b == 0) {
+                            let (d2, bad) = two(k, x, v, w);
+                            for j in 0..LANES {
+                                acc = fold(acc, (d2[j], if bad[j] { k + j } else { usize::MAX }));
+                            }
+                        } else {
+                            for j in 0..LANES {
+                                acc = fold(acc, one(k + j, &mut x[j], &mut v[j], &mut w[j]));
+                            }
+                        }
+                        k += LANES;
+                    }
+                }
+                while k < n {
+                    acc = fold(acc, one(k, &mut pos[k], &mut vel[k], &mut angvel[k]));
+                    k += 1;
                 }
                 acc
             } else {
