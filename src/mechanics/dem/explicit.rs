@@ -905,6 +905,7 @@ impl Explicit {
             // |v|·dt > r/2 without a square root, NaN counting as bad; a non-finite position
             // makes c − c NaN (it is +0 for finite c).
             let step2 = v.norm_squared() * dt * dt;
+            #[allow(clippy::eq_op)] // c − c on purpose: NaN exactly when c is not finite
             let fin = (x.x - x.x) + (x.y - x.y) + (x.z - x.z);
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let bad = !(step2 <= 0.25 * radius[k] * radius[k]) || fin.is_nan();
@@ -957,6 +958,7 @@ impl Explicit {
             let xv = xv + vv.scale(d);
             let wv = wv + e.scale(d);
             let step2 = vv.dot(&vv) * d * d;
+            #[allow(clippy::eq_op)] // as in `one`
             let fin = (xv.x - xv.x) + (xv.y - xv.y) + (xv.z - xv.z);
             let lim = L::splat(0.25) * r * r;
             let dx = xv - rp;
