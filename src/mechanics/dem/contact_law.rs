@@ -387,20 +387,19 @@ pub mod lanes {
         let alpha = rsum / (rsum - delta);
         let vrel = (i.v2 - i.v1).scale(alpha) - (i.w2.scale(i.r2) + i.w1.scale(i.r1)).cross(&n);
         let wsum = i.w1 + i.w2;
-        // cundall_strack.
-        let o = i.normal.cross(&n);
-        let t = i.normal.scale(L::splat(0.5 * dt) * i.normal.dot(&wsum));
-        let mut fs = i.fs;
-        fs = fs - fs.cross(&o);
-        fs = fs - fs.cross(&t);
-        fs = V::select(L::mask(i.is_new), &V::ZERO, &fs);
-        let fn_ = n.scale(i.kn * delta.max(L::splat(0.0)));
-        let vt = vrel - n.scale(n.dot(&vrel));
-        fs = fs - vt.scale(L::splat(dt) * i.ks);
-        let max_fs2 = fn_.dot(&fn_) * i.tan_phi * i.tan_phi;
-        let fs2 = fs.dot(&fs);
-        let slip = fs2.gt(max_fs2);
-        fs = V::select(slip, &fs.scale(max_fs2.sqrt() / fs2.sqrt()), &fs);
+        let t = Tail {
+            n,
+            delta,
+            vrel,
+            wsum,
+            old_normal: i.normal,
+            fs: i.fs,
+            kn: i.kn,
+            ks: i.ks,
+            tan_phi: i.tan_phi,
+            is_new: i.is_new,
+        };
+        let (fn_, fs) = cundall_strack(&t, dt);
         // Forces on the bodies (dem.md §4 item 6), as the fused pass adds them.
         let f1 = -(fn_ + fs);
         let nf = n.cross(&f1);
@@ -413,6 +412,104 @@ pub mod lanes {
             f1,
             t1: nf.scale(arm1),
             t2: nf.scale(arm2),
+        }
+    }
+
+    /// Inputs of [`cundall_strack`]: the new normal and overlap, relative velocity, spin
+    /// sum, and the stored state of the contacts.
+    struct Tail {
+        n: V,
+        delta: L,
+        vrel: V,
+        wsum: V,
+        old_normal: V,
+        fs: V,
+        kn: L,
+        ks: L,
+        tan_phi: L,
+        is_new: [bool; LANES],
+    }
+
+    /// [`super::cundall_strack`] per lane: returns (Fn, Fs).
+    #[inline(always)]
+    fn cundall_strack(i: &Tail, dt: f64) -> (V, V) {
+        let n = i.n;
+        let o = i.old_normal.cross(&n);
+        let t = i
+            .old_normal
+            .scale(L::splat(0.5 * dt) * i.old_normal.dot(&i.wsum));
+        let mut fs = i.fs;
+        fs = fs - fs.cross(&o);
+        fs = fs - fs.cross(&t);
+        fs = V::select(L::mask(i.is_new), &V::ZERO, &fs);
+        let fn_ = n.scale(i.kn * i.delta.max(L::splat(0.0)));
+        let vt = i.vrel - n.scale(n.dot(&i.vrel));
+        fs = fs - vt.scale(L::splat(dt) * i.ks);
+        let max_fs2 = fn_.dot(&fn_) * i.tan_phi * i.tan_phi;
+        let fs2 = fs.dot(&fs);
+        let slip = fs2.gt(max_fs2);
+        fs = V::select(slip, &fs.scale(max_fs2.sqrt() / fs2.sqrt()), &fs);
+        (fn_, fs)
+    }
+
+    /// Inputs of a batch of wall–sphere contacts: the sphere (x, v, ω, r), the wall's inward
+    /// normal, the centre projected on the wall plane `proj`, the wall velocity vector `vw`,
+    /// and the stored normal, shear force and stiffnesses.
+    #[derive(Debug, Clone, Copy)]
+    pub struct InWall {
+        pub x: V,
+        pub v: V,
+        pub w: V,
+        pub r: L,
+        pub wall_normal: V,
+        pub proj: V,
+        pub vw: V,
+        pub normal: V,
+        pub fs: V,
+        pub kn: L,
+        pub ks: L,
+        pub tan_phi: L,
+        pub is_new: [bool; LANES],
+    }
+
+    /// [`super::wall_sphere_geom`], [`super::wall_sphere_relvel`] (no ratcheting
+    /// correction, spin sum = the sphere's ω) and the Cundall–Strack step per lane, each
+    /// exactly as the scalar functions. `f1` is −(Fn + Fs) (on the wall; −f1 on the
+    /// sphere), `t2` the torque (r − δ/2)·n × f1 on the sphere, `t1` is Fn + Fs.
+    #[inline(always)]
+    pub fn wall_sphere_law(i: &InWall, dt: f64) -> Out {
+        let half = L::splat(0.5);
+        let n = i.wall_normal;
+        let dist = n.dot(&(i.x - i.proj));
+        let delta = i.r - dist;
+        let point = (i.proj + i.x - n.scale(i.r)).scale(half);
+        let arm = i.r - half * delta;
+        let vrel = i.v + i.w.cross(&(point - i.x)) - i.vw;
+        let t = Tail {
+            n,
+            delta,
+            vrel,
+            wsum: i.w,
+            old_normal: i.normal,
+            fs: i.fs,
+            kn: i.kn,
+            ks: i.ks,
+            tan_phi: i.tan_phi,
+            is_new: i.is_new,
+        };
+        let (fn_, fs) = cundall_strack(&t, dt);
+        let fnfs = fn_ + fs;
+        let f1 = -fnfs;
+        let nf = n.cross(&f1);
+        Out {
+            normal: n,
+            delta,
+            point,
+            fn_,
+            fs,
+            f1,
+            t1: fnfs,
+            t2: nf.scale(arm),
         }
     }
 }
@@ -607,5 +704,124 @@ mod tests {
             erased > 0 && slid > 0 && slid < 50 && new_ok > 0,
             "{erased} {slid} {new_ok}"
         );
+    }
+
+    /// The wall lane law gives the bits of wall_sphere_geom + wall_sphere_relvel +
+    /// cundall_strack on every lane (all six walls, moving, new and erased contacts).
+    #[test]
+    fn wall_lanes_are_bit_identical_to_scalar() {
+        use super::super::state::{Side, WallControl};
+        use lanes::{InWall, L, LANES, V};
+        let dt = 1.1e-6;
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut erased = 0;
+        let mut slid = 0;
+        for c in 0..48 {
+            let mut i = InWall {
+                x: V::ZERO,
+                v: V::ZERO,
+                w: V::ZERO,
+                r: L::splat(0.0),
+                wall_normal: V::ZERO,
+                proj: V::ZERO,
+                vw: V::ZERO,
+                normal: V::ZERO,
+                fs: V::ZERO,
+                kn: L::splat(0.0),
+                ks: L::splat(0.0),
+                tan_phi: L::splat(0.0),
+                is_new: [false; LANES],
+            };
+            let mut cases = Vec::new();
+            for j in 0..LANES {
+                let k = (c * LANES + j) % 6;
+                let wall = Wall {
+                    axis: k / 2,
+                    side: if k.is_multiple_of(2) {
+                        Side::Min
+                    } else {
+                        Side::Max
+                    },
+                    pos: 1e-3 * u(),
+                    vel: 1e-2 * u(),
+                    control: WallControl::Fixed,
+                    perm_force: V3::zeros(),
+                };
+                let r = 3e-4 * (1.0 + u());
+                let n = wall.inward_normal();
+                let gap = if (c + j) % 5 == 0 {
+                    -0.01
+                } else {
+                    0.01 * (0.5 + u())
+                };
+                let mut x = V3::new(u(), u(), u()) * 1e-2;
+                x[wall.axis] = wall.pos + n[wall.axis] * r * (1.0 - gap);
+                let k2 = Kin {
+                    pos: x,
+                    vel: V3::new(u(), u(), u()) * 1e-2,
+                    angvel: V3::new(u(), u(), u()) * 0.1,
+                };
+                let contact = Contact {
+                    id1: k as u32,
+                    id2: 7,
+                    kn: 1e5 * (1.0 + u()),
+                    ks: 4e4 * (1.0 + u()),
+                    tan_phi: 0.3 * (1.0 + u()),
+                    normal: (n + V3::new(u(), u(), u()) * 1e-3).normalize(),
+                    delta: 0.0,
+                    point: V3::zeros(),
+                    fn_: V3::zeros(),
+                    fs: V3::new(u(), u(), u()) * if c % 3 == 0 { 10.0 } else { 1e-3 },
+                };
+                let new = (c + j) % 4 == 0;
+                let mut proj = x;
+                proj[wall.axis] = wall.pos;
+                let mut vw = V3::zeros();
+                vw[wall.axis] = wall.vel;
+                i.x.set(j, &x);
+                i.v.set(j, &k2.vel);
+                i.w.set(j, &k2.angvel);
+                i.r.set_lane(j, r);
+                i.wall_normal.set(j, &n);
+                i.proj.set(j, &proj);
+                i.vw.set(j, &vw);
+                i.normal.set(j, &contact.normal);
+                i.fs.set(j, &contact.fs);
+                i.kn.set_lane(j, contact.kn);
+                i.ks.set_lane(j, contact.ks);
+                i.tan_phi.set_lane(j, contact.tan_phi);
+                i.is_new[j] = new;
+                cases.push((wall, r, k2, contact, new));
+            }
+            let out = lanes::wall_sphere_law(&i, dt);
+            let bits = |v: V3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+            for (j, (wall, r, k2, contact, new)) in cases.iter().enumerate() {
+                let g = wall_sphere_geom(wall, &k2.pos, *r);
+                assert_eq!(out.delta.lane(j).to_bits(), g.delta.to_bits());
+                assert_eq!(bits(out.point.get(j)), bits(g.point));
+                if g.delta < 0.0 {
+                    erased += 1;
+                    continue;
+                }
+                let vrel = wall_sphere_relvel(&g, wall, k2);
+                let mut cs = *contact;
+                cundall_strack(&mut cs, &g, &vrel, &k2.angvel, dt, *new);
+                slid += usize::from(cs.is_sliding(1e-12));
+                assert_eq!(bits(out.fn_.get(j)), bits(cs.fn_));
+                assert_eq!(bits(out.fs.get(j)), bits(cs.fs));
+                let f1 = -(cs.fn_ + cs.fs);
+                assert_eq!(bits(out.f1.get(j)), bits(f1));
+                assert_eq!(bits(out.t1.get(j)), bits(cs.fn_ + cs.fs));
+                let t = cs.normal.cross(&f1) * (r - 0.5 * cs.delta);
+                assert_eq!(bits(out.t2.get(j)), bits(t));
+            }
+        }
+        assert!(erased > 0 && slid > 0, "{erased} {slid}");
     }
 }

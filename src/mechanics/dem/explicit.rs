@@ -607,38 +607,49 @@ impl Explicit {
         }
         let n_wall = act.partition_point(|&i| (pairs[i as usize].c.id1 as usize) < N_WALLS);
         // The contact law of every such pair (each pair on its own, so in any order):
-        // wall pairs one by one, sphere pairs `LANES` at a time (bit-identical to one by one,
-        // see `contact_law::lanes`); each sphere pair's forces on its bodies go to `out`.
-        for &i in &act[..n_wall] {
-            pair_law(
-                &mut pairs[i as usize],
-                &st.walls,
-                sp,
-                &st.sphere_mat,
-                &st.wall_mat,
-                dt,
-            );
-        }
-        let ss = &act[n_wall..];
-        // Only grown: the entries of pairs that are not real after the law are not read.
-        if self.lane_out.len() < ss.len() {
-            self.lane_out.resize(ss.len(), [V3::zeros(); 3]);
-        }
-        let out = &mut self.lane_out[..ss.len()];
-        let mut chunks = ss.chunks_exact(LANES);
-        let mut outs = out.chunks_exact_mut(LANES);
-        // Stiffnesses of the new sphere contacts first (as pair_law does before the
-        // geometry; they depend on the radii only): keeps the call to tan out of the lanes.
+        // `LANES` pairs at a time (bit-identical to one by one, see `contact_law::lanes`),
+        // the odd one with `pair_law`; each pair's forces on its bodies go to `out`.
+        // Stiffnesses of the new contacts first (as pair_law does before the geometry; they
+        // depend on the radii only): keeps the call to tan out of the lanes.
         for &i in &self.touching {
             let p = &mut pairs[i as usize];
-            if p.c.id1 as usize >= N_WALLS {
+            let r2 = sp.radius[p.c.id2 as usize - N_WALLS];
+            let (kn, ks, t) = if (p.c.id1 as usize) < N_WALLS {
+                // Ip2 with refR1 = refR2 = r (dem.md §3).
+                ip2_stiffness(&st.wall_mat, r2, &st.sphere_mat, r2)
+            } else {
                 let r1 = sp.radius[p.c.id1 as usize - N_WALLS];
-                let r2 = sp.radius[p.c.id2 as usize - N_WALLS];
-                let (kn, ks, t) = ip2_stiffness(&st.sphere_mat, r1, &st.sphere_mat, r2);
-                (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+                ip2_stiffness(&st.sphere_mat, r1, &st.sphere_mat, r2)
+            };
+            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+        }
+        // Only grown: the entries of pairs that are not real after the law are not read.
+        if self.lane_out.len() < act.len() {
+            self.lane_out.resize(act.len(), [V3::zeros(); 3]);
+        }
+        let (out_w, out) = self.lane_out[..act.len()].split_at_mut(n_wall);
+        let bodies = Bodies::new(sp);
+        // Wall pairs: [f1, Fn + Fs, torque on the sphere].
+        let mut chunks = act[..n_wall].chunks_exact(LANES);
+        let mut outs = out_w.chunks_exact_mut(LANES);
+        for (c, o) in (&mut chunks).zip(&mut outs) {
+            lane_wall(c, o, pairs, &bodies, &st.walls, dt);
+        }
+        for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
+            let p = &mut pairs[i as usize];
+            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            if p.real {
+                let fnfs = p.c.fn_ + p.c.fs;
+                let f1 = -fnfs;
+                let nf = p.c.normal.cross(&f1);
+                let k2 = p.c.id2 as usize - N_WALLS;
+                *o = [f1, fnfs, nf * (sp.radius[k2] - 0.5 * p.c.delta)];
             }
         }
-        let bodies = Bodies::new(sp);
+        // Sphere pairs: [f1, torque on body 1, torque on body 2].
+        let ss = &act[n_wall..];
+        let mut chunks = ss.chunks_exact(LANES);
+        let mut outs = out.chunks_exact_mut(LANES);
         for (c, o) in (&mut chunks).zip(&mut outs) {
             lane_law(c, o, pairs, &bodies, dt);
         }
@@ -663,7 +674,7 @@ impl Explicit {
         *wall_force = [V3::zeros(); N_WALLS];
         let mut bad = None;
         let mut changed = !self.touching.is_empty();
-        for &i in &act[..n_wall] {
+        for (&i, o) in act[..n_wall].iter().zip(out_w.iter()) {
             let p = &pairs[i as usize];
             if !p.real {
                 changed = true;
@@ -674,13 +685,11 @@ impl Explicit {
                 bad = Some(i as usize);
             }
             // As in sum_forces: −(Fn + Fs) on the wall, f1 = −(Fn + Fs) the other way on
-            // the sphere; T = (r − δ/2)·n × f1.
-            let f1 = -(p.c.fn_ + p.c.fs);
+            // the sphere, T = (r − δ/2)·n × f1 (computed by the law pass).
             let k2 = p.c.id2 as usize - N_WALLS;
-            let nf = p.c.normal.cross(&f1);
-            wall_force[p.c.id1 as usize] -= p.c.fn_ + p.c.fs;
-            force[k2] -= f1;
-            torque[k2] += nf * (sp.radius[k2] - 0.5 * p.c.delta);
+            wall_force[p.c.id1 as usize] -= o[1];
+            force[k2] -= o[0];
+            torque[k2] += o[2];
         }
         let n = force.len();
         let (force, torque) = (&mut force[..n], &mut torque[..n]);
@@ -1301,24 +1310,7 @@ fn lane_law(idx: &[u32], out: &mut [[V3; 3]], pairs: &mut [Pair], b: &Bodies, dt
         i.tan_phi.set_lane(j, p.c.tan_phi);
     }
     let r = lanes::sphere_sphere_law(&i, dt);
-    for (j, (&q, o)) in idx.iter().zip(out.iter_mut()).enumerate() {
-        let p = &mut pairs[q as usize];
-        let delta = r.delta.lane(j);
-        if delta < 0.0 {
-            p.real = false;
-            p.c.fn_ = V3::zeros();
-            p.c.fs = V3::zeros();
-            p.c.delta = delta;
-            continue;
-        }
-        p.real = true;
-        p.c.normal = r.normal.get(j);
-        p.c.delta = delta;
-        p.c.point = r.point.get(j);
-        p.c.fn_ = r.fn_.get(j);
-        p.c.fs = r.fs.get(j);
-        *o = [r.f1.get(j), r.t1.get(j), r.t2.get(j)];
-    }
+    store_lanes(idx, out, pairs, &r);
 }
 
 /// The sphere arrays the fused pass reads, cut to one length (one bounds check per index).
@@ -1338,5 +1330,85 @@ impl<'a> Bodies<'a> {
             angvel: &sp.angvel[..n],
             radius: &sp.radius[..n],
         }
+    }
+}
+
+/// [`lane_law`] for `LANES` wall–sphere pairs (contact_law::lanes::wall_sphere_law); `out`
+/// gets [f1, Fn + Fs, torque on the sphere]. Each pair's result is the one of [`pair_law`].
+#[inline(always)]
+fn lane_wall(
+    idx: &[u32],
+    out: &mut [[V3; 3]],
+    pairs: &mut [Pair],
+    b: &Bodies,
+    walls: &[Wall; N_WALLS],
+    dt: f64,
+) {
+    let z = lanes::L::splat(0.0);
+    let mut i = lanes::InWall {
+        x: lanes::V::ZERO,
+        v: lanes::V::ZERO,
+        w: lanes::V::ZERO,
+        r: z,
+        wall_normal: lanes::V::ZERO,
+        proj: lanes::V::ZERO,
+        vw: lanes::V::ZERO,
+        normal: lanes::V::ZERO,
+        fs: lanes::V::ZERO,
+        kn: z,
+        ks: z,
+        tan_phi: z,
+        is_new: [false; LANES],
+    };
+    for (j, &q) in idx.iter().enumerate() {
+        let p = &pairs[q as usize];
+        let wall = &walls[p.c.id1 as usize];
+        let k2 = p.c.id2 as usize - N_WALLS;
+        i.is_new[j] = !p.real;
+        let x = b.pos[k2];
+        // As wall_sphere_geom and wall_sphere_relvel build them.
+        let mut proj = x;
+        proj[wall.axis] = wall.pos;
+        let mut vw = V3::zeros();
+        vw[wall.axis] = wall.vel;
+        i.x.set(j, &x);
+        i.v.set(j, &b.vel[k2]);
+        i.w.set(j, &b.angvel[k2]);
+        i.r.set_lane(j, b.radius[k2]);
+        i.wall_normal.set(j, &wall.inward_normal());
+        i.proj.set(j, &proj);
+        i.vw.set(j, &vw);
+        i.normal.set(j, &p.c.normal);
+        i.fs.set(j, &p.c.fs);
+        i.kn.set_lane(j, p.c.kn);
+        i.ks.set_lane(j, p.c.ks);
+        i.tan_phi.set_lane(j, p.c.tan_phi);
+    }
+    let r = lanes::wall_sphere_law(&i, dt);
+    store_lanes(idx, out, pairs, &r);
+}
+
+/// Writes the lane results back: a pair with a negative overlap is erased (history lost,
+/// dem.md §2.3), any other becomes real with its new geometry and forces, and its forces on
+/// the bodies go to `out`.
+#[inline(always)]
+fn store_lanes(idx: &[u32], out: &mut [[V3; 3]], pairs: &mut [Pair], r: &lanes::Out) {
+    for (j, (&q, o)) in idx.iter().zip(out.iter_mut()).enumerate() {
+        let p = &mut pairs[q as usize];
+        let delta = r.delta.lane(j);
+        if delta < 0.0 {
+            p.real = false;
+            p.c.fn_ = V3::zeros();
+            p.c.fs = V3::zeros();
+            p.c.delta = delta;
+            continue;
+        }
+        p.real = true;
+        p.c.normal = r.normal.get(j);
+        p.c.delta = delta;
+        p.c.point = r.point.get(j);
+        p.c.fn_ = r.fn_.get(j);
+        p.c.fs = r.fs.get(j);
+        *o = [r.f1.get(j), r.t1.get(j), r.t2.get(j)];
     }
 }
