@@ -523,13 +523,14 @@ impl Explicit {
         self.split_valid = false;
     }
 
-    /// The contact law and the force sums in one sequential pass: each real pair adds its
-    /// forces to both bodies right away. The candidates that are not contacts are tested
-    /// first (the creation test of the contact law); the real contacts and the candidates
-    /// that touch are then visited merged in pair order — the pairs that can carry a force,
-    /// in the order of [`Self::sum_forces`], with the same operations, so the result is the
-    /// same to the bit; the branch on `real` inside one mixed loop mispredicts about half
-    /// the time, two lists do not.
+    /// The contact law and the force sums, sequential. The candidates that are not contacts
+    /// are tested first (the creation test of the contact law); the real contacts and the
+    /// candidates that touch — the pairs that can carry a force — are merged in pair order
+    /// (two lists: a branch on `real` inside one mixed loop mispredicts about half the
+    /// time). The law runs on them two pairs at a time in SSE2 lanes (bit-identical to
+    /// [`pair_law`], `contact_law::lanes`) and stores each pair's body forces; a second loop
+    /// adds those in pair order, the order and operations of [`Self::sum_forces`], so the
+    /// result is the same to the bit.
     fn fused_forces(&mut self) {
         let dt = self.dt;
         let lim = self.params.max_overlap;
