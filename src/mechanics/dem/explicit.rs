@@ -6,6 +6,7 @@
 //! in the fixed pair order of a CSR adjacency; reductions (time step, unbalanced force) are
 //! minima or sequential sums. Results are bit-identical for any rayon thread count.
 
+use super::contact_law::lanes::{self, LANES};
 use super::contact_law::{
     cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_relvel, wall_sphere_geom,
     wall_sphere_overlap, wall_sphere_relvel, Kin,
@@ -144,13 +145,21 @@ pub struct Explicit {
     /// The smallest radius (updated by radius growth).
     rmin: f64,
     /// The fused pass's split of `pairs` (indices in pair order): real contacts, and the
-    /// candidates that are not; `touching` holds this step's candidates that touch. Valid
+    /// wall candidates that are not (the sphere ones: `cand_ss`); `touching` holds this step's candidates that touch. Valid
     /// while `split_valid`; any change of a pair's `real` flag outside the fused pass, or
     /// of the list, clears it.
     real_idx: Vec<u32>,
     cand_idx: Vec<u32>,
+    /// The sphere–sphere candidates that are not contacts: (pair index, k1, k2); `cand_idx`
+    /// holds the wall–sphere ones. `slots`: scratch of the touching test (only grown).
+    cand_ss: Vec<[u32; 3]>,
+    slots: Vec<u32>,
     touching: Vec<u32>,
     split_valid: bool,
+    /// The fused pass's pairs that can carry a force (real or touching), in pair order, and
+    /// the forces f1, T1, T2 of its sphere pairs on their bodies.
+    act: Vec<u32>,
+    lane_out: Vec<[V3; 3]>,
 }
 
 /// Default of [`ExplicitParams::par_min_pairs`] (BENCHMARKS.md "Explicit DEM, fused pass").
@@ -202,8 +211,12 @@ impl Explicit {
             rmin,
             real_idx: Vec::new(),
             cand_idx: Vec::new(),
+            cand_ss: Vec::new(),
+            slots: Vec::new(),
             touching: Vec::new(),
             split_valid: false,
+            act: Vec::new(),
+            lane_out: Vec::new(),
         };
         s.rebuild_from(contacts.into_iter());
         s.sum_forces();
@@ -510,13 +523,14 @@ impl Explicit {
         self.split_valid = false;
     }
 
-    /// The contact law and the force sums in one sequential pass: each real pair adds its
-    /// forces to both bodies right away. The candidates that are not contacts are tested
-    /// first (the creation test of the contact law); the real contacts and the candidates
-    /// that touch are then visited merged in pair order — the pairs that can carry a force,
-    /// in the order of [`Self::sum_forces`], with the same operations, so the result is the
-    /// same to the bit; the branch on `real` inside one mixed loop mispredicts about half
-    /// the time, two lists do not.
+    /// The contact law and the force sums, sequential. The candidates that are not contacts
+    /// are tested first (the creation test of the contact law); the real contacts and the
+    /// candidates that touch — the pairs that can carry a force — are merged in pair order
+    /// (two lists: a branch on `real` inside one mixed loop mispredicts about half the
+    /// time). The law runs on them two pairs at a time in SSE2 lanes (bit-identical to
+    /// [`pair_law`], `contact_law::lanes`) and stores each pair's body forces; a second loop
+    /// adds those in pair order, the order and operations of [`Self::sum_forces`], so the
+    /// result is the same to the bit.
     fn fused_forces(&mut self) {
         let dt = self.dt;
         let lim = self.params.max_overlap;
@@ -524,11 +538,16 @@ impl Explicit {
         if !self.split_valid {
             self.real_idx.clear();
             self.cand_idx.clear();
+            self.cand_ss.clear();
             for (i, p) in self.pairs.iter().enumerate() {
+                let (i1, i2) = (p.c.id1, p.c.id2);
                 if p.real {
                     self.real_idx.push(i as u32);
-                } else {
+                } else if (i1 as usize) < N_WALLS {
                     self.cand_idx.push(i as u32);
+                } else {
+                    let w = N_WALLS as u32;
+                    self.cand_ss.push([i as u32, i1 - w, i2 - w]);
                 }
             }
             self.split_valid = true;
@@ -542,54 +561,153 @@ impl Explicit {
                 self.touching.push(i);
             }
         }
+        // Sphere candidates (after the wall ones in pair order): δ ≥ 0 without a square root,
+        // as `touches`, appended without a branch (a slot is written, kept if touching).
+        {
+            let b = Bodies::new(sp);
+            if self.slots.len() < self.cand_ss.len() {
+                self.slots.resize(self.cand_ss.len(), 0);
+            }
+            let slots = &mut self.slots[..];
+            let mut m = 0;
+            for &[i, k1, k2] in &self.cand_ss {
+                let (k1, k2) = (k1 as usize, k2 as usize);
+                let reach = b.radius[k1] + b.radius[k2];
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let touch = !((b.pos[k2] - b.pos[k1]).norm_squared() > reach * reach);
+                slots[m] = i;
+                m += usize::from(touch);
+            }
+            self.touching.extend_from_slice(&slots[..m]);
+        }
+        // The pairs that can carry a force: the real contacts and the touching candidates,
+        // merged in pair order (wall pairs first: pairs are sorted by (id1, id2)).
+        let act = &mut self.act;
+        act.clear();
+        {
+            let (real, touching) = (&self.real_idx, &self.touching);
+            let (mut a, mut b) = (0, 0);
+            loop {
+                let i = match (real.get(a), touching.get(b)) {
+                    (Some(&x), Some(&y)) if x < y => {
+                        a += 1;
+                        x
+                    }
+                    (_, Some(&y)) => {
+                        b += 1;
+                        y
+                    }
+                    (Some(&x), None) => {
+                        a += 1;
+                        x
+                    }
+                    (None, None) => break,
+                };
+                act.push(i);
+            }
+        }
+        let n_wall = act.partition_point(|&i| (pairs[i as usize].c.id1 as usize) < N_WALLS);
+        // The contact law of every such pair (each pair on its own, so in any order):
+        // `LANES` pairs at a time (bit-identical to one by one, see `contact_law::lanes`),
+        // the odd one with `pair_law`; each pair's forces on its bodies go to `out`.
+        // Stiffnesses of the new contacts first (as pair_law does before the geometry; they
+        // depend on the radii only): keeps the call to tan out of the lanes.
+        for &i in &self.touching {
+            let p = &mut pairs[i as usize];
+            let r2 = sp.radius[p.c.id2 as usize - N_WALLS];
+            let (kn, ks, t) = if (p.c.id1 as usize) < N_WALLS {
+                // Ip2 with refR1 = refR2 = r (dem.md §3).
+                ip2_stiffness(&st.wall_mat, r2, &st.sphere_mat, r2)
+            } else {
+                let r1 = sp.radius[p.c.id1 as usize - N_WALLS];
+                ip2_stiffness(&st.sphere_mat, r1, &st.sphere_mat, r2)
+            };
+            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+        }
+        // Only grown: the entries of pairs that are not real after the law are not read.
+        if self.lane_out.len() < act.len() {
+            self.lane_out.resize(act.len(), [V3::zeros(); 3]);
+        }
+        let (out_w, out) = self.lane_out[..act.len()].split_at_mut(n_wall);
+        let bodies = Bodies::new(sp);
+        // Wall pairs: [f1, Fn + Fs, torque on the sphere].
+        let mut chunks = act[..n_wall].chunks_exact(LANES);
+        let mut outs = out_w.chunks_exact_mut(LANES);
+        for (c, o) in (&mut chunks).zip(&mut outs) {
+            lane_wall(c, o, pairs, &bodies, &st.walls, dt);
+        }
+        for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
+            let p = &mut pairs[i as usize];
+            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            if p.real {
+                let fnfs = p.c.fn_ + p.c.fs;
+                let f1 = -fnfs;
+                let nf = p.c.normal.cross(&f1);
+                let k2 = p.c.id2 as usize - N_WALLS;
+                *o = [f1, fnfs, nf * (sp.radius[k2] - 0.5 * p.c.delta)];
+            }
+        }
+        // Sphere pairs: [f1, torque on body 1, torque on body 2].
+        let ss = &act[n_wall..];
+        let mut chunks = ss.chunks_exact(LANES);
+        let mut outs = out.chunks_exact_mut(LANES);
+        for (c, o) in (&mut chunks).zip(&mut outs) {
+            lane_law(c, o, pairs, &bodies, dt);
+        }
+        for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
+            let p = &mut pairs[i as usize];
+            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            if p.real {
+                let f1 = -(p.c.fn_ + p.c.fs);
+                let nf = p.c.normal.cross(&f1);
+                let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
+                *o = [
+                    f1,
+                    nf * (sp.radius[k1] - 0.5 * p.c.delta),
+                    nf * (sp.radius[k2] - 0.5 * p.c.delta),
+                ];
+            }
+        }
+        // The force sums, in pair order: the order and operations of `sum_forces`.
         let (force, torque, wall_force) = (&mut self.force, &mut self.torque, &mut self.wall_force);
         force.iter_mut().for_each(|f| *f = V3::zeros());
         torque.iter_mut().for_each(|t| *t = V3::zeros());
         *wall_force = [V3::zeros(); N_WALLS];
         let mut bad = None;
         let mut changed = !self.touching.is_empty();
-        let (real, touching) = (&self.real_idx, &self.touching);
-        let (mut a, mut b) = (0, 0);
-        loop {
-            let i = match (real.get(a), touching.get(b)) {
-                (Some(&x), Some(&y)) if x < y => {
-                    a += 1;
-                    x
-                }
-                (_, Some(&y)) => {
-                    b += 1;
-                    y
-                }
-                (Some(&x), None) => {
-                    a += 1;
-                    x
-                }
-                (None, None) => break,
-            } as usize;
-            let p = &mut pairs[i];
-            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+        for (&i, o) in act[..n_wall].iter().zip(out_w.iter()) {
+            let p = &pairs[i as usize];
             if !p.real {
                 changed = true;
                 continue;
             }
             // δ > lim·min(r1, r2) needs δ > lim·r_min: one comparison for almost every pair.
             if p.c.delta > lim_rmin && bad.is_none() && overlap_beyond(p, sp, lim) {
-                bad = Some(i);
+                bad = Some(i as usize);
             }
-            // As in sum_forces: f1 = −(Fn + Fs) on body 1, −f1 on body 2; T = (r − δ/2)·n × f1.
-            let f1 = -(p.c.fn_ + p.c.fs);
-            let (b1, b2) = (p.c.id1 as usize, p.c.id2 as usize);
-            let k2 = b2 - N_WALLS;
-            let nf = p.c.normal.cross(&f1);
-            if b1 < N_WALLS {
-                wall_force[b1] -= p.c.fn_ + p.c.fs;
-            } else {
-                let k1 = b1 - N_WALLS;
-                force[k1] += f1;
-                torque[k1] += nf * (sp.radius[k1] - 0.5 * p.c.delta);
+            // As in sum_forces: −(Fn + Fs) on the wall, f1 = −(Fn + Fs) the other way on
+            // the sphere, T = (r − δ/2)·n × f1 (computed by the law pass).
+            let k2 = p.c.id2 as usize - N_WALLS;
+            wall_force[p.c.id1 as usize] -= o[1];
+            force[k2] -= o[0];
+            torque[k2] += o[2];
+        }
+        let n = force.len();
+        let (force, torque) = (&mut force[..n], &mut torque[..n]);
+        for (&i, o) in ss.iter().zip(out.iter()) {
+            let p = &pairs[i as usize];
+            if !p.real {
+                changed = true;
+                continue;
             }
-            force[k2] -= f1;
-            torque[k2] += nf * (sp.radius[k2] - 0.5 * p.c.delta);
+            if p.c.delta > lim_rmin && bad.is_none() && overlap_beyond(p, sp, lim) {
+                bad = Some(i as usize);
+            }
+            let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
+            force[k1] += o[0];
+            torque[k1] += o[1];
+            force[k2] -= o[0];
+            torque[k2] += o[2];
         }
         for (f, pf) in force.iter_mut().zip(&sp.perm_force) {
             *f += pf;
@@ -764,46 +882,138 @@ impl Explicit {
         // about half the time): index 1 for s > 0, 2 for s < 0, 0 otherwise.
         let table = [1.0, f_pos, f_neg, 1.0];
         let damp = |s: f64| table[(usize::from(s > 0.0) | usize::from(s < 0.0) << 1) & 3];
-        let (force, torque, ref_pos) = (&self.force, &self.torque, &self.ref_pos);
+        // (0.5·dt)·a as the left-to-right product 0.5 * dt * a rounds.
+        let hdt = 0.5 * dt;
         let sp = &mut self.st.spheres;
-        let (mass, inertia, blocked, radius) = (&sp.mass, &sp.inertia, &sp.blocked, &sp.radius);
+        // All arrays cut to one length: one bounds check per sphere.
+        let n = sp.pos.len();
+        let (force, torque) = (&self.force[..n], &self.torque[..n]);
+        let (mass, inertia) = (&sp.mass[..n], &sp.inertia[..n]);
+        let (blocked, radius) = (&sp.blocked[..n], &sp.radius[..n]);
+        let ref_pos = &self.ref_pos;
         let one = |k: usize, x: &mut V3, v: &mut V3, w: &mut V3| -> (f64, usize) {
             let bl = blocked[k];
             let mut a = force[k] / mass[k];
             let mut e = torque[k] / inertia[k];
+            if bl != 0 {
+                for i in 0..3 {
+                    if bl & (1 << i) != 0 {
+                        a[i] = 0.0;
+                    }
+                    if bl & (1 << (3 + i)) != 0 {
+                        e[i] = 0.0;
+                    }
+                }
+            }
             for i in 0..3 {
-                if bl & (1 << i) != 0 {
-                    a[i] = 0.0;
-                }
-                a[i] *= damp(a[i] * (v[i] + 0.5 * dt * a[i]));
-                if bl & (1 << (3 + i)) != 0 {
-                    e[i] = 0.0;
-                }
-                e[i] *= damp(e[i] * (w[i] + 0.5 * dt * e[i]));
+                a[i] *= damp(a[i] * (v[i] + hdt * a[i]));
+                e[i] *= damp(e[i] * (w[i] + hdt * e[i]));
             }
             *v += a * dt;
             *x += *v * dt;
             *w += e * dt;
-            // |v|·dt > r/2 without a square root (NaN counts as bad).
+            // |v|·dt > r/2 without a square root, NaN counting as bad; a non-finite position
+            // makes c − c NaN (it is +0 for finite c).
             let step2 = v.norm_squared() * dt * dt;
-            let bad = step2.is_nan()
-                || step2 > 0.25 * radius[k] * radius[k]
-                || !x.iter().all(|c| c.is_finite());
+            #[allow(clippy::eq_op)] // c − c on purpose: NaN exactly when c is not finite
+            let fin = (x.x - x.x) + (x.y - x.y) + (x.z - x.z);
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let bad = !(step2 <= 0.25 * radius[k] * radius[k]) || fin.is_nan();
             let d2 = ref_pos.get(k).map_or(0.0, |r| (*x - r).norm_squared());
             (d2, if bad { k } else { usize::MAX })
+        };
+        // `one` on LANES spheres k, k+1, … without blocked DOFs, each lane the same IEEE
+        // operations in the same order (contact_law::lanes): the damping factor is picked
+        // by masks instead of the table, with the same three values.
+        let two = |k: usize, x: &mut [V3], v: &mut [V3], w: &mut [V3]| {
+            use lanes::{L, V};
+            let (mut a, mut e, mut xv, mut vv, mut wv, mut rp) =
+                (V::ZERO, V::ZERO, V::ZERO, V::ZERO, V::ZERO, V::ZERO);
+            let (mut m, mut inr, mut r) = (L::splat(0.0), L::splat(0.0), L::splat(0.0));
+            for j in 0..LANES {
+                a.set(j, &force[k + j]);
+                e.set(j, &torque[k + j]);
+                m.set_lane(j, mass[k + j]);
+                inr.set_lane(j, inertia[k + j]);
+                r.set_lane(j, radius[k + j]);
+                xv.set(j, &x[j]);
+                vv.set(j, &v[j]);
+                wv.set(j, &w[j]);
+                rp.set(j, &ref_pos[k + j]);
+            }
+            let (zero, one_l) = (L::splat(0.0), L::splat(1.0));
+            let (fp, fm, h, d) = (
+                L::splat(f_pos),
+                L::splat(f_neg),
+                L::splat(hdt),
+                L::splat(dt),
+            );
+            let damp = |a: L, v: L| {
+                let s = a * (v + h * a);
+                a * L::select(s.gt(zero), fp, L::select(s.lt(zero), fm, one_l))
+            };
+            let a = a.div(m);
+            let e = e.div(inr);
+            let a = V {
+                x: damp(a.x, vv.x),
+                y: damp(a.y, vv.y),
+                z: damp(a.z, vv.z),
+            };
+            let e = V {
+                x: damp(e.x, wv.x),
+                y: damp(e.y, wv.y),
+                z: damp(e.z, wv.z),
+            };
+            let vv = vv + a.scale(d);
+            let xv = xv + vv.scale(d);
+            let wv = wv + e.scale(d);
+            let step2 = vv.dot(&vv) * d * d;
+            #[allow(clippy::eq_op)] // as in `one`
+            let fin = (xv.x - xv.x) + (xv.y - xv.y) + (xv.z - xv.z);
+            let lim = L::splat(0.25) * r * r;
+            let dx = xv - rp;
+            let d2 = dx.dot(&dx);
+            let mut bad = [false; LANES];
+            for j in 0..LANES {
+                x[j] = xv.get(j);
+                v[j] = vv.get(j);
+                w[j] = wv.get(j);
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let b = !(step2.lane(j) <= lim.lane(j)) || fin.lane(j).is_nan();
+                bad[j] = b;
+            }
+            (std::array::from_fn::<f64, LANES, _>(|j| d2.lane(j)), bad)
         };
         let fold = |a: (f64, usize), b: (f64, usize)| (a.0.max(b.0), a.1.min(b.1));
         let (d2, bad) =
             if rayon::current_num_threads() <= 1 || sp.len() * 8 < self.params.par_min_pairs {
                 let mut acc = (0.0, usize::MAX);
-                for (k, ((x, v), w)) in sp
-                    .pos
-                    .iter_mut()
-                    .zip(sp.vel.iter_mut())
-                    .zip(sp.angvel.iter_mut())
-                    .enumerate()
-                {
-                    acc = fold(acc, one(k, x, v, w));
+                let (pos, vel, angvel) = (&mut sp.pos[..n], &mut sp.vel[..n], &mut sp.angvel[..n]);
+                let mut k = 0;
+                if ref_pos.len() == n {
+                    // Two spheres at a time in SSE2 lanes when neither has a blocked DOF.
+                    while k + LANES <= n {
+                        let (x, v, w) = (
+                            &mut pos[k..k + LANES],
+                            &mut vel[k..k + LANES],
+                            &mut angvel[k..k + LANES],
+                        );
+                        if blocked[k..k + LANES].iter().all(|&b| b == 0) {
+                            let (d2, bad) = two(k, x, v, w);
+                            for j in 0..LANES {
+                                acc = fold(acc, (d2[j], if bad[j] { k + j } else { usize::MAX }));
+                            }
+                        } else {
+                            for j in 0..LANES {
+                                acc = fold(acc, one(k + j, &mut x[j], &mut v[j], &mut w[j]));
+                            }
+                        }
+                        k += LANES;
+                    }
+                }
+                while k < n {
+                    acc = fold(acc, one(k, &mut pos[k], &mut vel[k], &mut angvel[k]));
+                    k += 1;
                 }
                 acc
             } else {
@@ -1056,4 +1266,150 @@ fn pair_law(
     }
     p.real = true;
     cundall_strack(&mut p.c, &g, &vrel, &wsum, dt, is_new);
+}
+
+/// The contact law of `LANES` sphere–sphere pairs `idx` (the fused pass; a new contact has
+/// been given its stiffnesses already, see [`Explicit::fused_forces`]):
+/// [`lanes::sphere_sphere_law`] on all lanes; a pair whose overlap is negative is erased (history lost, dem.md §2.3), any other
+/// becomes real with its new geometry and forces, and its forces on the bodies go to `out`.
+/// Each pair's result is the one of [`pair_law`] to the bit.
+#[inline(always)]
+fn lane_law(idx: &[u32], out: &mut [[V3; 3]], pairs: &mut [Pair], b: &Bodies, dt: f64) {
+    let z = lanes::L::splat(0.0);
+    let mut i = lanes::In {
+        x1: lanes::V::ZERO,
+        x2: lanes::V::ZERO,
+        v1: lanes::V::ZERO,
+        v2: lanes::V::ZERO,
+        w1: lanes::V::ZERO,
+        w2: lanes::V::ZERO,
+        r1: z,
+        r2: z,
+        normal: lanes::V::ZERO,
+        fs: lanes::V::ZERO,
+        kn: z,
+        ks: z,
+        tan_phi: z,
+        is_new: [false; LANES],
+    };
+    for (j, &q) in idx.iter().enumerate() {
+        let p = &pairs[q as usize];
+        let (k1, k2) = (p.c.id1 as usize - N_WALLS, p.c.id2 as usize - N_WALLS);
+        i.is_new[j] = !p.real;
+        i.x1.set(j, &b.pos[k1]);
+        i.x2.set(j, &b.pos[k2]);
+        i.v1.set(j, &b.vel[k1]);
+        i.v2.set(j, &b.vel[k2]);
+        i.w1.set(j, &b.angvel[k1]);
+        i.w2.set(j, &b.angvel[k2]);
+        i.r1.set_lane(j, b.radius[k1]);
+        i.r2.set_lane(j, b.radius[k2]);
+        i.normal.set(j, &p.c.normal);
+        i.fs.set(j, &p.c.fs);
+        i.kn.set_lane(j, p.c.kn);
+        i.ks.set_lane(j, p.c.ks);
+        i.tan_phi.set_lane(j, p.c.tan_phi);
+    }
+    let r = lanes::sphere_sphere_law(&i, dt);
+    store_lanes(idx, out, pairs, &r);
+}
+
+/// The sphere arrays the fused pass reads, cut to one length (one bounds check per index).
+struct Bodies<'a> {
+    pos: &'a [V3],
+    vel: &'a [V3],
+    angvel: &'a [V3],
+    radius: &'a [f64],
+}
+
+impl<'a> Bodies<'a> {
+    fn new(sp: &'a Spheres) -> Self {
+        let n = sp.radius.len();
+        Bodies {
+            pos: &sp.pos[..n],
+            vel: &sp.vel[..n],
+            angvel: &sp.angvel[..n],
+            radius: &sp.radius[..n],
+        }
+    }
+}
+
+/// [`lane_law`] for `LANES` wall–sphere pairs (contact_law::lanes::wall_sphere_law); `out`
+/// gets [f1, Fn + Fs, torque on the sphere]. Each pair's result is the one of [`pair_law`].
+#[inline(always)]
+fn lane_wall(
+    idx: &[u32],
+    out: &mut [[V3; 3]],
+    pairs: &mut [Pair],
+    b: &Bodies,
+    walls: &[Wall; N_WALLS],
+    dt: f64,
+) {
+    let z = lanes::L::splat(0.0);
+    let mut i = lanes::InWall {
+        x: lanes::V::ZERO,
+        v: lanes::V::ZERO,
+        w: lanes::V::ZERO,
+        r: z,
+        wall_normal: lanes::V::ZERO,
+        proj: lanes::V::ZERO,
+        vw: lanes::V::ZERO,
+        normal: lanes::V::ZERO,
+        fs: lanes::V::ZERO,
+        kn: z,
+        ks: z,
+        tan_phi: z,
+        is_new: [false; LANES],
+    };
+    for (j, &q) in idx.iter().enumerate() {
+        let p = &pairs[q as usize];
+        let wall = &walls[p.c.id1 as usize];
+        let k2 = p.c.id2 as usize - N_WALLS;
+        i.is_new[j] = !p.real;
+        let x = b.pos[k2];
+        // As wall_sphere_geom and wall_sphere_relvel build them.
+        let mut proj = x;
+        proj[wall.axis] = wall.pos;
+        let mut vw = V3::zeros();
+        vw[wall.axis] = wall.vel;
+        i.x.set(j, &x);
+        i.v.set(j, &b.vel[k2]);
+        i.w.set(j, &b.angvel[k2]);
+        i.r.set_lane(j, b.radius[k2]);
+        i.wall_normal.set(j, &wall.inward_normal());
+        i.proj.set(j, &proj);
+        i.vw.set(j, &vw);
+        i.normal.set(j, &p.c.normal);
+        i.fs.set(j, &p.c.fs);
+        i.kn.set_lane(j, p.c.kn);
+        i.ks.set_lane(j, p.c.ks);
+        i.tan_phi.set_lane(j, p.c.tan_phi);
+    }
+    let r = lanes::wall_sphere_law(&i, dt);
+    store_lanes(idx, out, pairs, &r);
+}
+
+/// Writes the lane results back: a pair with a negative overlap is erased (history lost,
+/// dem.md §2.3), any other becomes real with its new geometry and forces, and its forces on
+/// the bodies go to `out`.
+#[inline(always)]
+fn store_lanes(idx: &[u32], out: &mut [[V3; 3]], pairs: &mut [Pair], r: &lanes::Out) {
+    for (j, (&q, o)) in idx.iter().zip(out.iter_mut()).enumerate() {
+        let p = &mut pairs[q as usize];
+        let delta = r.delta.lane(j);
+        if delta < 0.0 {
+            p.real = false;
+            p.c.fn_ = V3::zeros();
+            p.c.fs = V3::zeros();
+            p.c.delta = delta;
+            continue;
+        }
+        p.real = true;
+        p.c.normal = r.normal.get(j);
+        p.c.delta = delta;
+        p.c.point = r.point.get(j);
+        p.c.fn_ = r.fn_.get(j);
+        p.c.fs = r.fs.get(j);
+        *o = [r.f1.get(j), r.t1.get(j), r.t2.get(j)];
+    }
 }
