@@ -230,6 +230,17 @@ fn quasi_static_run_matches_yade_and_the_identities() {
     // the swelling needs slip and rearrangement, which the explicit mode reproduces
     // (`explicit_run_matches_yade_at_every_step`). χ^m stays within 0.05 at every step.
     compare(&y, &sw, &r, 0.6);
+    // The elastic solution never leaves the Coulomb cone nor pulls a contact into tension on
+    // this state (measured: 0 at every step; the reference's most loaded contact is at 0.969
+    // of its limit and the fluid-force increments are ~1e-3 of the contact forces): what the
+    // quasi-static mode misses after breakthrough is not slip of the loaded contacts.
+    let worst = r
+        .steps
+        .iter()
+        .map(|m| m.over_coulomb + m.in_tension)
+        .max()
+        .unwrap();
+    assert_eq!(worst, 0, "contacts beyond Coulomb or in tension");
 }
 
 /// Compares a run with YADE: s_w within 0.002 at every step; ε_yy within 10 % of YADE's

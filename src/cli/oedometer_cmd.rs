@@ -111,13 +111,13 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
     };
     let r = oedometer::run(&st, &net, &ev, &opts)?;
     let mut out = String::from(
-        "step,pc,pc_norm,sw,eps11,sigma_c_xx,sigma_c_yy,sigma_c_zz,sigma_c_xy,sigma_c_xz,sigma_c_yz,top_stress,chi_macro,chi_micro,chi_micro_identity,unbalanced,iterations,seated,unseated,solver\n",
+        "step,pc,pc_norm,sw,eps11,sigma_c_xx,sigma_c_yy,sigma_c_zz,sigma_c_xy,sigma_c_xz,sigma_c_yz,top_stress,chi_macro,chi_micro,chi_micro_identity,unbalanced,iterations,seated,unseated,solver,over_coulomb,in_tension\n",
     );
     for (m, sw) in r.steps.iter().zip(&curve.sw) {
         let s = &m.sigma_c;
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             m.step,
             m.pc,
             m.pc_norm,
@@ -137,7 +137,9 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
             m.iterations,
             m.seated,
             m.unseated,
-            m.solver_name(r.solver)
+            m.solver_name(r.solver),
+            m.over_coulomb,
+            m.in_tension
         )?;
     }
     let lc = porestudy::mechanics::local_chi::local_chi(&net, &ev, &r)?;
@@ -186,6 +188,19 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
         r.h0,
         t0.elapsed().as_secs_f64()
     );
+    let checked = r
+        .steps
+        .iter()
+        .filter(|m| m.over_coulomb + m.in_tension > 0)
+        .count();
+    if checked > 0 {
+        eprintln!(
+            "  {checked} of {} steps have contacts beyond the Coulomb limit or in tension in the elastic solution (columns over_coulomb, in_tension; most {} / {})",
+            r.steps.len(),
+            r.steps.iter().map(|m| m.over_coulomb).max().unwrap_or(0),
+            r.steps.iter().map(|m| m.in_tension).max().unwrap_or(0)
+        );
+    }
     let fallbacks = r.steps.iter().filter(|m| m.fallback).count();
     if fallbacks > 0 {
         eprintln!(

@@ -16,7 +16,10 @@
 //!   factor built once (nested-dissection ordering; steps solved 32 at a time as one block of
 //!   right-hand sides); no error accumulates between steps. Loads on rattlers and on spheres
 //!   whose contacts leave a mechanism are seated on three neighbours ([`super::dem::seat`];
-//!   further solves of the steps that need them, again in blocks). Slip and opening are not followed: the response is elastic and
+//!   further solves of the steps that need them, again in blocks). After each solve the
+//!   contacts the elastic solution puts beyond the Coulomb limit or into tension are counted
+//!   (`MechStep::over_coulomb`, `in_tension`; CLI columns) — checked, not corrected: slip and
+//!   opening are not followed: the response is elastic and
 //!   reversible — valid in the small-strain dense regime the thesis assumes; on the loose
 //!   YADE fixture it misses the swelling after breakthrough (tests/oedometer_yade.rs).
 //! * `Explicit`: YADE parity — the fluid forces become permanent forces and the explicit
@@ -164,6 +167,13 @@ pub struct MechStep {
     /// Active set: the step was handed to the explicit solver (too many contacts changed
     /// status, a loaded rattler could not be settled, or the iteration did not converge).
     pub fallback: bool,
+    /// Quasi-static (elastic) solution checked after the solve (issue 13 Deliver 3): contacts
+    /// whose shear force exceeds the Coulomb limit tan φ·Fn (thesis eq. 3.30) and contacts
+    /// pulled into tension (Fn < 0), which the elastic response does not correct; where these
+    /// are many the `active-set` or `explicit` solver is the one to use. 0 for those solvers
+    /// (they satisfy both by construction).
+    pub over_coulomb: usize,
+    pub in_tension: usize,
     /// Total fluid force on the spheres (N).
     pub fluid_sum: V3,
     /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / Σ_{p in layer} V_p (Pa,
@@ -517,6 +527,7 @@ fn quasi_static(
         let seated = solved.pop().expect("a solution per step of the batch");
         let sol = &seated.sol;
         let eps = -sol.du_wall / h0;
+        let (over_coulomb, in_tension) = elastic_violations(&state.contacts, &sol.dforce);
         // Δσ^c from the contact force changes on the reference geometry (eqs. 6.5–6.6 summed:
         // Σ f ⊗ (x_c − x_p)), seat contacts included.
         let mut dm = Matrix3::zeros();
@@ -574,6 +585,8 @@ fn quasi_static(
             seated: seated.seats.len() / 3,
             unseated: seated.unseated,
             fallback: false,
+            over_coulomb,
+            in_tension,
             fluid_sum: sum_spheres(f),
             layer_dsig_yy,
         });
@@ -588,6 +601,23 @@ fn quasi_static(
         layers: grid,
         steps,
     })
+}
+
+/// Contacts of the elastic solution beyond the Coulomb limit (|Fs| > tan φ·Fn, thesis eq.
+/// 3.30, relative slack 1e-9 for contacts sliding at the reference) and in tension (Fn < 0):
+/// reference force plus increment, split along the reference normal.
+fn elastic_violations(contacts: &[super::dem::Contact], dforce: &[V3]) -> (usize, usize) {
+    let (mut over, mut tension) = (0, 0);
+    for (c, d) in contacts.iter().zip(dforce) {
+        let f = c.fn_ + c.fs + d;
+        let fnorm = c.normal.dot(&f);
+        if fnorm < 0.0 {
+            tension += 1;
+        } else if (f - fnorm * c.normal).norm() > c.tan_phi * fnorm * (1.0 + 1e-9) {
+            over += 1;
+        }
+    }
+    (over, tension)
 }
 
 /// Relative net force below which a sphere counts as carried by the network.
@@ -847,6 +877,8 @@ fn explicit(
             seated: 0,
             unseated: 0,
             fallback: false,
+            over_coulomb: 0,
+            in_tension: 0,
             fluid_sum: sum_spheres(f),
             layer_dsig_yy,
         });
@@ -983,6 +1015,8 @@ fn active_set(
             seated: rep.settled,
             unseated: 0,
             fallback,
+            over_coulomb: 0,
+            in_tension: 0,
             fluid_sum: sum_spheres(f),
             layer_dsig_yy,
         });
@@ -1066,4 +1100,41 @@ pub fn script_schedule(radii: &[f64], gamma: f64, steps: usize) -> Vec<f64> {
     (0..steps)
         .map(|k| (1e-5 + 0.1 * k as f64) * gamma / d)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanics::dem::Contact;
+
+    /// A contact along y carrying Fn = 100 N and Fs = 50 N (tan 30° · 100 = 57.7 N limit).
+    fn contact() -> Contact {
+        Contact {
+            id1: 6,
+            id2: 7,
+            kn: 1e6,
+            ks: 4e5,
+            tan_phi: 30f64.to_radians().tan(),
+            normal: V3::y(),
+            delta: 1e-4,
+            point: V3::zeros(),
+            fn_: V3::new(0.0, 100.0, 0.0),
+            fs: V3::new(50.0, 0.0, 0.0),
+        }
+    }
+
+    #[test]
+    fn elastic_violations_count_coulomb_excess_and_tension() {
+        let c = [contact()];
+        // Within the limit: 55 N of shear on 100 N normal.
+        assert_eq!(elastic_violations(&c, &[V3::new(5.0, 0.0, 0.0)]), (0, 0));
+        // Beyond it: 60 N > 57.7 N.
+        assert_eq!(elastic_violations(&c, &[V3::new(10.0, 0.0, 0.0)]), (1, 0));
+        // Less normal force lowers the limit: 50 N of shear on 80 N (limit 46.2 N).
+        assert_eq!(elastic_violations(&c, &[V3::new(0.0, -20.0, 0.0)]), (1, 0));
+        // Pulled apart: tension, counted once.
+        assert_eq!(elastic_violations(&c, &[V3::new(0.0, -150.0, 0.0)]), (0, 1));
+        // The shear direction does not matter (|Fs| is compared).
+        assert_eq!(elastic_violations(&c, &[V3::new(-110.0, 0.0, 0.0)]), (1, 0));
+    }
 }
