@@ -233,7 +233,11 @@ fn quasi_static_run_matches_yade_and_the_identities() {
     // The elastic solution never leaves the Coulomb cone nor pulls a contact into tension on
     // this state (measured: 0 at every step; the reference's most loaded contact is at 0.969
     // of its limit and the fluid-force increments are ~1e-3 of the contact forces): what the
-    // quasi-static mode misses after breakthrough is not slip of the loaded contacts.
+    // quasi-static mode misses after breakthrough is not slip of the loaded contacts. Measured
+    // beside it (session 9): χ^m of both modes agree to the end (0.107 / 0.107 at step 149)
+    // while ε11 parts from step 48, when ≈ 160 loaded rattlers are seated in place here but
+    // move in the explicit run; the explicit run without fluid forces (γ = 1e-6) drifts by
+    // 1e-10 only, so the swelling is not creep of the reference state.
     let worst = r
         .steps
         .iter()
