@@ -789,13 +789,7 @@ fn explicit(
     let h0 = reference.box_size()[Y];
     let volume = reference.box_volume();
     let sigma_c0 = contact_moment(reference.contacts.iter(), &reference.spheres) / volume;
-    let ref_layers = grid.stress(
-        &moments_yy(
-            reference.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
-            &reference.spheres.pos,
-        ),
-        &reference.spheres.pos,
-    );
+    let ref_layers = contact_layers(&grid, &reference, &reference.spheres.pos);
     let sig0 = s.wall_stress(TOP);
     // E on a copy: top goal × (1 + increment), the same number of iterations as one round.
     let e_oed = {
@@ -832,33 +826,12 @@ fn explicit(
         let snap = s.snapshot();
         let h = snap.box_size()[Y];
         let eps = -(h - h0) / h0;
-        let sigma_c = contact_moment(snap.contacts.iter(), &snap.spheres) / volume;
-        let dsig_c = sigma_c - sigma_c0;
-        // Layers by the reference heights (as the network), moments at the current positions.
-        let now = moments_yy(
-            snap.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
-            &snap.spheres.pos,
-        );
-        let layer_dsig_yy: Vec<f64> = grid
-            .stress(&now, &reference.spheres.pos)
-            .iter()
-            .zip(&ref_layers)
-            .map(|(a, b)| a - b)
-            .collect();
-        // identity (dem.md §11.3) as a difference from the reference (no permanent forces
-        // there): Δ Σ_wall contacts f_{w→s} ⊗ x_c + Σ_p F_p ⊗ x_p.
-        let wall = |c: &&super::dem::Contact| (c.id1 as usize) < N_WALLS;
-        let walls_now = snap
-            .contacts
-            .iter()
-            .filter(wall)
-            .map(|c| (c.fn_ + c.fs, c.point));
-        let walls_ref = reference
-            .contacts
-            .iter()
-            .filter(wall)
-            .map(|c| (-(c.fn_ + c.fs), c.point));
-        let dsig_id = identity_moment(walls_now.chain(walls_ref), f, &snap.spheres.pos) / volume;
+        let StateChange {
+            sigma_c,
+            dsig_c,
+            layer_dsig_yy,
+            dsig_id,
+        } = state_change(&reference, &ref_layers, &snap, f, &grid, &sigma_c0, volume);
         let pc = events.schedule.pc[k];
         let (chi_macro, chi_micro, chi_micro_identity) =
             chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
@@ -933,13 +906,7 @@ fn active_set(
     let h0 = state.box_size()[Y];
     let volume = state.box_volume();
     let sigma_c0 = contact_moment(state.contacts.iter(), &state.spheres) / volume;
-    let ref_layers = grid.stress(
-        &moments_yy(
-            state.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
-            &state.spheres.pos,
-        ),
-        &state.spheres.pos,
-    );
+    let ref_layers = contact_layers(&grid, state, &state.spheres.pos);
     // E on a copy: the top goal × (1 + increment) (compression > 0 in the strain).
     let e_oed = {
         let mut probe = s.clone();
@@ -973,29 +940,12 @@ fn active_set(
             } => (true, rep.iterations as u64 + iterations, unbalanced),
         };
         let eps = -(s.box_size()[Y] - h0) / h0;
-        let sigma_c = contact_moment(s.contacts.iter(), &s.spheres) / volume;
-        let dsig_c = sigma_c - sigma_c0;
-        // Layers by the reference heights (as the network), moments at the current positions.
-        let now = moments_yy(s.contacts.iter().map(|c| (c, c.fn_ + c.fs)), &s.spheres.pos);
-        let layer_dsig_yy: Vec<f64> = grid
-            .stress(&now, &state.spheres.pos)
-            .iter()
-            .zip(&ref_layers)
-            .map(|(a, b)| a - b)
-            .collect();
-        // First-moment identity (dem.md §11.3) as a difference from the reference state.
-        let wall = |c: &&super::dem::Contact| (c.id1 as usize) < N_WALLS;
-        let walls_now = s
-            .contacts
-            .iter()
-            .filter(wall)
-            .map(|c| (c.fn_ + c.fs, c.point));
-        let walls_ref = state
-            .contacts
-            .iter()
-            .filter(wall)
-            .map(|c| (-(c.fn_ + c.fs), c.point));
-        let dsig_id = identity_moment(walls_now.chain(walls_ref), f, &s.spheres.pos) / volume;
+        let StateChange {
+            sigma_c,
+            dsig_c,
+            layer_dsig_yy,
+            dsig_id,
+        } = state_change(state, &ref_layers, &s, f, &grid, &sigma_c0, volume);
         let pc = events.schedule.pc[k];
         let (chi_macro, chi_micro, chi_micro_identity) =
             chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
@@ -1031,6 +981,65 @@ fn active_set(
         layers: grid,
         steps,
     })
+}
+
+/// Per-layer contact stress σ^c_11 of `st` (moments at its positions, layers by `layer_pos`).
+fn contact_layers(grid: &LayerGrid, st: &DemState, layer_pos: &[V3]) -> Vec<f64> {
+    grid.stress(
+        &moments_yy(
+            st.contacts.iter().map(|c| (c, c.fn_ + c.fs)),
+            &st.spheres.pos,
+        ),
+        layer_pos,
+    )
+}
+
+/// A path-following step's stresses against the reference (explicit and active-set modes).
+struct StateChange {
+    sigma_c: Matrix3<f64>,
+    dsig_c: Matrix3<f64>,
+    layer_dsig_yy: Vec<f64>,
+    dsig_id: Matrix3<f64>,
+}
+
+/// Love–Weber σ^c of `now` and its change from the reference (eqs. 6.5–6.6); per layer by the
+/// reference heights (as the network) with the moments at the current positions; and Δσ^c
+/// from the first-moment identity (dem.md §11.3) as a difference from the reference (no
+/// permanent forces there): Δ Σ_wall contacts f_{w→s} ⊗ x_c + Σ_p F_p ⊗ x_p.
+fn state_change(
+    reference: &DemState,
+    ref_layers: &[f64],
+    now: &DemState,
+    f: &[[f64; 3]],
+    grid: &LayerGrid,
+    sigma_c0: &Matrix3<f64>,
+    volume: f64,
+) -> StateChange {
+    let sigma_c = contact_moment(now.contacts.iter(), &now.spheres) / volume;
+    let dsig_c = sigma_c - sigma_c0;
+    let layer_dsig_yy = contact_layers(grid, now, &reference.spheres.pos)
+        .iter()
+        .zip(ref_layers)
+        .map(|(a, b)| a - b)
+        .collect();
+    let wall = |c: &&super::dem::Contact| (c.id1 as usize) < N_WALLS;
+    let walls_now = now
+        .contacts
+        .iter()
+        .filter(wall)
+        .map(|c| (c.fn_ + c.fs, c.point));
+    let walls_ref = reference
+        .contacts
+        .iter()
+        .filter(wall)
+        .map(|c| (-(c.fn_ + c.fs), c.point));
+    let dsig_id = identity_moment(walls_now.chain(walls_ref), f, &now.spheres.pos) / volume;
+    StateChange {
+        sigma_c,
+        dsig_c,
+        layer_dsig_yy,
+        dsig_id,
+    }
 }
 
 /// The bank of step `k`'s bridges for the explicit solver; bridges without a table curve add
