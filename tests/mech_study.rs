@@ -76,7 +76,7 @@ fn state_file_study_equals_the_library_run() {
     let input = tempfile::tempdir().unwrap();
     let st = yade_oedometer_state();
     porestudy::mechanics::dem::io::write(&st, &input.path().join("yade1000.state")).unwrap();
-    let text = "name = \"mst\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\ntrapping = [\"with\", \"without\"]\nschedule = { pc_norm_max = 16, steps = 40 }\n[observe]\nlayers = 0\n[mechanics]\nlayers = 5\n";
+    let text = "name = \"mst\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\ntrapping = [\"with\", \"without\"]\nschedule = { pc_norm_max = 16, steps = 40 }\n[observe]\nlayers = 0\n[mechanics]\nlayers = 5\nsolver = \"quasi-static\"\n";
     let s = parse(text, input.path()).unwrap();
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     runner::run_study(&s, &opts(a.path(), 1)).unwrap();
@@ -171,7 +171,7 @@ fn state_file_study_equals_the_library_run() {
 fn consolidated_study_writes_mech_tables() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     let s = parse(
-        "name = \"mc\"\nseeds = 2\n[packing]\nbox_mm = [4.0, 4.5, 4.0]\nporosity = { consolidate = \"fixed\" }\n[drainage]\nschedule = { pc_norm_max = 20, steps = 30 }\n[mechanics]\n",
+        "name = \"mc\"\nseeds = 2\n[packing]\nbox_mm = [4.0, 4.5, 4.0]\nporosity = { consolidate = \"fixed\" }\n[drainage]\nschedule = { pc_norm_max = 20, steps = 30 }\n[mechanics]\nsolver = \"quasi-static\"\n",
         dir,
     )
     .unwrap();
@@ -225,7 +225,7 @@ fn bishop_stage_and_report_of_a_mechanics_dataset() {
         "[[mechanics]]\nquantity = \"saturated_gap\"\nvalue = 0.5\ntext = \"within 50 %\"\nsource = \"test\"\n\n[[mechanics]]\nquantity = \"saturated_chi\"\nvalue = 1.0\ndirection = \"above\"\ntext = \"≥ 1\"\nsource = \"test\"\n",
     )
     .unwrap();
-    let text = "name = \"msa\"\n[packing]\nfiles = [\"*.dem\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\nschedule = { pc_norm_max = 16, steps = 40 }\n[mechanics]\nlayers = 4\n";
+    let text = "name = \"msa\"\n[packing]\nfiles = [\"*.dem\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\nschedule = { pc_norm_max = 16, steps = 40 }\n[mechanics]\nlayers = 4\nsolver = \"quasi-static\"\n";
     let s = parse(text, input.path()).unwrap();
     let out = tempfile::tempdir().unwrap();
     runner::run_study(&s, &opts(out.path(), 2)).unwrap();

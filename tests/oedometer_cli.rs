@@ -46,9 +46,27 @@ fn oedometer_writes_csv_layers_and_parquet() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // The default solver (auto) runs this loose state explicitly: 23 of its 1000 spheres are
+    // loaded chain spheres (one or two contacts), above the 1 % limit (oedometer docs).
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("auto chose explicit: 23 loaded chain spheres"),
+        "{err}"
+    );
     let csv = std::fs::read_to_string(t.path().join("c.csv")).unwrap();
     assert_eq!(csv.lines().count(), 151);
     assert!(csv.starts_with("step,pc,pc_norm,sw,eps11,"));
+    let solver_col = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "solver")
+        .unwrap();
+    assert!(csv
+        .lines()
+        .skip(1)
+        .all(|l| l.split(',').nth(solver_col) == Some("explicit")));
     let layers = std::fs::read_to_string(t.path().join("l.csv")).unwrap();
     assert_eq!(layers.lines().count(), 1 + 150 * 10);
     let rows = |name: &str| -> (usize, Vec<String>) {

@@ -8,7 +8,8 @@
 //! every step in explicit mode, while YADE's s_w ≥ 0.6 in quasi-static mode, whose elastic
 //! response misses what follows (the swelling); χ^m within 0.05 at every step in both. The
 //! incremental active-set mode (slip, opening, explicit fallback) is checked while YADE's
-//! s_w ≥ 0.8: it swells earlier than YADE (test docs).
+//! s_w ≥ 0.8: it swells earlier than YADE (test docs). The default solver (auto) runs this
+//! state explicitly (23 loaded chain spheres, above its 1 % limit) and is checked at every step.
 
 mod common;
 use porestudy::drainage::{self, Cascade, DrainageSpec, Events, Schedule, Side, Trapping};
@@ -245,6 +246,11 @@ fn quasi_static_run_matches_yade_and_the_identities() {
         .max()
         .unwrap();
     assert_eq!(worst, 0, "contacts beyond Coulomb or in tension");
+    // What it misses is flagged: the run's loaded chain spheres, above auto's 1 % limit.
+    assert_eq!(
+        (r.requested, r.loaded_chains),
+        (MechSolver::QuasiStatic, 23)
+    );
 }
 
 /// Compares a run with YADE: s_w within 0.002 at every step; ε_yy within 10 % of YADE's
@@ -330,6 +336,27 @@ fn explicit_run_matches_yade_at_every_step() {
         assert!(m.unbalanced < 0.01, "step {} unb {}", m.step, m.unbalanced);
     }
     check_layers_add_up(&r);
+    compare(&y, &sw, &r, 0.0);
+}
+
+/// The default solver (`Auto`) on this loose state: 23 of its 1000 spheres are loaded chain
+/// spheres (one or two contacts in the reference state, a fluid load at some step), above the
+/// 1 % limit, so the run is explicit — and matches YADE at every step, as
+/// `explicit_run_matches_yade_at_every_step`. Why: the swelling after breakthrough that the
+/// elastic response misses is driven by the fluid forces on these spheres (measured in
+/// session 10 with a temporary build that left out loads by contact count: without the loads
+/// on the 23 two-contact spheres the explicit ε11 at step 60 is +5.8e-7 against −3.2e-7 with
+/// them, the quasi-static +6.3e-7; without those on the 158 rattlers or the 76 three-contact
+/// spheres it still swells). Dense REFD states have 0–0.4 % (ARCHITECTURE.md §11) and run
+/// quasi-statically.
+#[test]
+fn default_solver_runs_the_loose_state_explicitly() {
+    let y = Yade::read();
+    let (sw, r) = run(MechSolver::default());
+    assert_eq!(
+        (r.requested, r.solver, r.loaded_chains),
+        (MechSolver::Auto, MechSolver::Explicit, 23)
+    );
     compare(&y, &sw, &r, 0.0);
 }
 

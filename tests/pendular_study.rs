@@ -79,7 +79,7 @@ fn bridge_models_on_the_yade_state() {
     let input = tempfile::tempdir().unwrap();
     let st = yade_oedometer_state();
     porestudy::mechanics::dem::io::write(&st, &input.path().join("yade1000.state")).unwrap();
-    let text = "name = \"pst\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\ntrapping = [\"with\", \"without\"]\nschedule = { pc_norm_max = 16, steps = 40 }\n[observe]\nlayers = 0\n[mechanics]\nlayers = 5\n[pendular]\nmodels = [\"fun\", \"pen\", \"fun+pen\"]\n";
+    let text = "name = \"pst\"\n[packing]\nfiles = [\"*.state\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\ntrapping = [\"with\", \"without\"]\nschedule = { pc_norm_max = 16, steps = 40 }\n[observe]\nlayers = 0\n[mechanics]\nlayers = 5\nsolver = \"quasi-static\"\n[pendular]\nmodels = [\"fun\", \"pen\", \"fun+pen\"]\n";
     let s = parse(text, input.path()).unwrap();
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     runner::run_study(&s, &common::run_options(a.path(), 2)).unwrap();

@@ -36,8 +36,9 @@ pub struct OedometerArgs {
     /// … or the thesis script's 150 steps pg = 1e-5 + 0.1·k, pc = pg·γ/((r_max + r_min)/2).
     #[arg(long)]
     pub script_schedule: bool,
-    /// Equilibrium solver of each step.
-    #[arg(long, value_enum, default_value_t = MechSolver::QuasiStatic)]
+    /// Equilibrium solver of each step (auto: quasi-static unless more than 1 % of the spheres
+    /// are loaded chain spheres, then explicit; the run says which).
+    #[arg(long, value_enum, default_value_t = MechSolver::Auto)]
     pub solver: MechSolver,
     /// Explicit solver: unbalanced-force tolerance of each step (YADE's 0.01).
     #[arg(long, default_value_t = 0.01)]
@@ -188,6 +189,21 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
         r.h0,
         t0.elapsed().as_secs_f64()
     );
+    let chains = format!(
+        "{} loaded chain spheres (one or two contacts; {:.2} % of the spheres, auto's limit {} %)",
+        r.loaded_chains,
+        100.0 * r.loaded_chains as f64 / st.spheres.len().max(1) as f64,
+        100.0 * opts.auto_chain_fraction
+    );
+    if r.requested == MechSolver::Auto {
+        eprintln!("  auto chose {}: {chains}", r.solver.name());
+    } else if r.solver == MechSolver::QuasiStatic
+        && r.loaded_chains as f64 > opts.auto_chain_fraction * st.spheres.len() as f64
+    {
+        eprintln!(
+            "  warning: {chains}: the elastic response misses the rearrangement they drive (the loose-state swelling after breakthrough); --solver explicit or auto follows it"
+        );
+    }
     let checked = r
         .steps
         .iter()

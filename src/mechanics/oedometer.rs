@@ -10,7 +10,14 @@
 //! while the grains move (strains ~1e-6; YADE does the same, fixtures/yade-mech README §3.4).
 //!
 //! Solvers ([`MechSolver`]):
-//! * `QuasiStatic` (default): the linear elastic response of the reference contact network
+//! * `Auto` (default): `QuasiStatic` where it holds, else `Explicit`, decided before the run
+//!   from the loads: where more than 1 % of the spheres are *loaded chain spheres* (one or two
+//!   contacts in the reference state, a fluid or bridge load above rounding at some step;
+//!   [`loaded_chain_spheres`]) the elastic response misses the rearrangement they drive
+//!   (measured on YADE's loose 1000-sphere state: they cause its swelling after
+//!   breakthrough), so the run is explicit. Dense consolidated states have 0–0.4 % and run
+//!   quasi-statically; the run records the solver used and the count.
+//! * `QuasiStatic`: the linear elastic response of the reference contact network
 //!   (dem.md §15.3, [`super::dem::quasi_static`]). The load of step k is the whole fluid force
 //!   field F(k) (the reference state carries none), so each step is a solve against the
 //!   factor built once (nested-dissection ordering; steps solved 32 at a time as one block of
@@ -75,8 +82,13 @@ const Y: usize = 1;
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum MechSolver {
-    /// Linear elastic response of the frozen contact network (sparse Cholesky).
+    /// Quasi-static unless the fluid loads fall on more than `auto_chain_fraction` of the
+    /// spheres as loaded chain spheres (one or two contacts; [`loaded_chain_spheres`]), where
+    /// the elastic response is known to miss the rearrangement: then explicit. The run records
+    /// the solver used.
     #[default]
+    Auto,
+    /// Linear elastic response of the frozen contact network (sparse Cholesky).
     QuasiStatic,
     /// YADE-parity explicit DEM, 1000-iteration rounds to the unbalanced-force tolerance.
     Explicit,
@@ -89,6 +101,7 @@ pub enum MechSolver {
 impl MechSolver {
     pub fn name(self) -> &'static str {
         match self {
+            MechSolver::Auto => "auto",
             MechSolver::QuasiStatic => "quasi-static",
             MechSolver::Explicit => "explicit",
             MechSolver::ActiveSet => "active-set",
@@ -115,12 +128,19 @@ pub struct OedometerOptions {
     pub settle: u64,
     /// Layers along y for the local stresses (thesis §6.4: 10), over the network's box.
     pub layers: usize,
+    /// `Auto`: the largest fraction of the spheres that may be loaded chain spheres for the
+    /// quasi-static solver to be used (above it: explicit). 1 %, set after seeing the data
+    /// (session 10; ARCHITECTURE.md §11): loose states have 1.9–2.3 % (YADE's 1000-sphere
+    /// state 23, its quasi-static ε11 off the explicit one by 0.49 of max ε11 after
+    /// breakthrough; two of ours 19 and 22, off by 0.057 and 0.097); dense REFD states 0–0.4 %
+    /// at 1000–40,000 spheres, off by 0.009–0.036 where measured.
+    pub auto_chain_fraction: f64,
 }
 
 impl Default for OedometerOptions {
     fn default() -> Self {
         Self {
-            solver: MechSolver::QuasiStatic,
+            solver: MechSolver::Auto,
             forces: ForceOptions::default(),
             p_n: 0.0,
             modulus_increment: 0.01,
@@ -133,6 +153,7 @@ impl Default for OedometerOptions {
             max_iter: 100_000,
             settle: 1000,
             layers: 10,
+            auto_chain_fraction: 0.01,
         }
     }
 }
@@ -196,7 +217,12 @@ impl MechStep {
 /// A coupled run: the reference and one row per schedule step.
 #[derive(Debug, Clone)]
 pub struct OedometerRun {
+    /// The solver that ran (never `Auto`) and the one asked for.
     pub solver: MechSolver,
+    pub requested: MechSolver,
+    /// Loaded chain spheres of the run ([`loaded_chain_spheres`]): the diagnostic of `Auto`,
+    /// computed for every solver.
+    pub loaded_chains: usize,
     /// Oedometric modulus measured on the reference state (Pa), as `modulus_increment`
     /// describes: E = Δσ_11/Δε_11 for a small increase of the top compression.
     pub e_oed: f64,
@@ -444,10 +470,17 @@ pub fn run_loaded(
             });
         }
     }
-    // The explicit solver evaluates the bridges itself when it has their curves.
-    let in_solver =
-        opts.solver == MechSolver::Explicit && bridges.is_some_and(|b| b.tables.is_some());
     let packing = packing_of(state);
+    let loaded_chains = loaded_chain_spheres(state, &load_maxima(&fluid, &packing, extra));
+    let solver = match opts.solver {
+        MechSolver::Auto if loaded_chains as f64 > opts.auto_chain_fraction * n as f64 => {
+            MechSolver::Explicit
+        }
+        MechSolver::Auto => MechSolver::QuasiStatic,
+        s => s,
+    };
+    // The explicit solver evaluates the bridges itself when it has their curves.
+    let in_solver = solver == MechSolver::Explicit && bridges.is_some_and(|b| b.tables.is_some());
     let mut sigma_fun = Vec::with_capacity(n_steps);
     for (k, f) in fluid.iter_mut().enumerate() {
         if extra.no_funicular {
@@ -464,8 +497,10 @@ pub fn run_loaded(
         }
     }
     let grid = LayerGrid::new(network, state, opts.layers);
-    let run = match opts.solver {
-        MechSolver::QuasiStatic => quasi_static(state, events, &fluid, inc, grid),
+    let mut run = match solver {
+        MechSolver::QuasiStatic | MechSolver::Auto => {
+            quasi_static(state, events, &fluid, inc, grid)
+        }
         MechSolver::ActiveSet => active_set(state, events, &fluid, opts, grid),
         MechSolver::Explicit => explicit(
             state,
@@ -476,7 +511,70 @@ pub fn run_loaded(
             bridges.filter(|_| in_solver),
         ),
     }?;
+    run.requested = opts.solver;
+    run.loaded_chains = loaded_chains;
     Ok(LoadedRun { run, sigma_fun })
+}
+
+/// Largest load on each sphere over the steps: the funicular forces (unless left out) plus the
+/// bridge forces at the reference gaps — what either solver applies.
+fn load_maxima(
+    fluid: &[Vec<[f64; 3]>],
+    packing: &crate::packing::Packing,
+    extra: &ExtraLoads,
+) -> Vec<f64> {
+    let n = packing.len();
+    let mut max = vec![0.0f64; n];
+    for (k, f) in fluid.iter().enumerate() {
+        let b = extra
+            .bridges
+            .as_ref()
+            .map(|b| crate::pendular::cycle::sphere_forces(packing, &b.steps[k]));
+        for (j, m) in max.iter_mut().enumerate() {
+            let mut v = if extra.no_funicular {
+                V3::zeros()
+            } else {
+                v3(&f[N_WALLS + j])
+            };
+            if let Some(b) = &b {
+                v += v3(&b[j]);
+            }
+            *m = m.max(v.norm());
+        }
+    }
+    max
+}
+
+/// Relative load below which a sphere counts as unloaded (rounding-level forces inside one
+/// saturated region; as `ActiveSetParams::rattler_load_tol`).
+const CHAIN_LOAD_TOL: f64 = 1e-7;
+
+/// Loaded chain spheres: spheres with one or two contacts in the reference state (links of a
+/// force chain, or dangling) whose largest load over the steps exceeds `CHAIN_LOAD_TOL` of the
+/// largest sphere load. On such spheres the elastic response of the frozen network does not
+/// hold. Measured on YADE's loose 1000-sphere state (tests/oedometer_yade.rs, session 10): its
+/// 23 two-contact spheres (all loaded at some step) carry chain forces of 1e3–3e5 N, move by up to
+/// 0.35·r in the explicit run, and drive the swelling after breakthrough: the explicit run
+/// without their fluid forces follows the elastic curve (ε11 +5.8e-7 against −3.2e-7 at
+/// step 60; the quasi-static +6.3e-7), while leaving out the loads on the 158 rattlers or the
+/// 76 three-contact spheres does not remove it. Rattlers (no contact) are not counted: their
+/// load is seated ([`super::dem::seat`]) as in the explicit run.
+pub fn loaded_chain_spheres(state: &DemState, load_max: &[f64]) -> usize {
+    let n = state.spheres.len();
+    let mut contacts = vec![0u32; n];
+    for c in &state.contacts {
+        for id in [c.id1, c.id2] {
+            if let Some(k) = (id as usize).checked_sub(N_WALLS) {
+                contacts[k] += 1;
+            }
+        }
+    }
+    let top = load_max.iter().copied().fold(0.0, f64::max);
+    contacts
+        .iter()
+        .zip(load_max)
+        .filter(|(&c, &f)| (1..=2).contains(&c) && f > CHAIN_LOAD_TOL * top)
+        .count()
 }
 
 fn chi(pc: f64, e_oed: f64, eps: f64, dsig_c: f64, dsig_id: f64) -> (f64, f64, f64) {
@@ -593,6 +691,8 @@ fn quasi_static(
     }
     Ok(OedometerRun {
         solver: MechSolver::QuasiStatic,
+        requested: MechSolver::QuasiStatic,
+        loaded_chains: 0,
         e_oed,
         sigma0: sig0,
         h0,
@@ -858,6 +958,8 @@ fn explicit(
     }
     Ok(OedometerRun {
         solver: MechSolver::Explicit,
+        requested: MechSolver::Explicit,
+        loaded_chains: 0,
         e_oed,
         sigma0: sig0,
         h0,
@@ -973,6 +1075,8 @@ fn active_set(
     }
     Ok(OedometerRun {
         solver: MechSolver::ActiveSet,
+        requested: MechSolver::ActiveSet,
+        loaded_chains: 0,
         e_oed,
         sigma0: sig0,
         h0,
@@ -1145,5 +1249,43 @@ mod tests {
         assert_eq!(elastic_violations(&c, &[V3::new(0.0, -150.0, 0.0)]), (0, 1));
         // The shear direction does not matter (|Fs| is compared).
         assert_eq!(elastic_violations(&c, &[V3::new(-110.0, 0.0, 0.0)]), (1, 0));
+    }
+
+    /// Sphere k of a 5-sphere state with contacts (a, b) between body ids.
+    fn state_with(contacts: &[(u32, u32)]) -> DemState {
+        let m = crate::mechanics::dem::Material {
+            young: 1e8,
+            ks_kn: 0.4,
+            friction_deg: 30.0,
+            density: 2600.0,
+        };
+        let mut st = DemState::new_box([0.0; 3], [10.0; 3], m, m);
+        for k in 0..5 {
+            st.spheres
+                .push(V3::new(1.0 + 2.0 * k as f64, 5.0, 5.0), 1.0, 2600.0);
+        }
+        st.contacts = contacts
+            .iter()
+            .map(|&(id1, id2)| Contact {
+                id1,
+                id2,
+                ..contact()
+            })
+            .collect();
+        st
+    }
+
+    #[test]
+    fn loaded_chain_spheres_count_one_and_two_contact_spheres_with_a_load() {
+        // Sphere 0 (id 6): wall 0 + sphere 1 → 2 contacts; sphere 1: 2 (0, 2); sphere 2: 3
+        // (1, 3, wall 2); sphere 3: 1 (2); sphere 4: none (a rattler).
+        let st = state_with(&[(0, 6), (6, 7), (7, 8), (2, 8), (8, 9)]);
+        let all = [1.0; 5];
+        // Chains 0, 1 and 3; not the three-contact sphere 2, not the rattler 4.
+        assert_eq!(loaded_chain_spheres(&st, &all), 3);
+        // An unloaded chain sphere does not count, nor one at rounding level (1e-9 < 1e-7).
+        assert_eq!(loaded_chain_spheres(&st, &[1.0, 0.0, 1.0, 1e-9, 1.0]), 1);
+        // No load at all: nothing to count.
+        assert_eq!(loaded_chain_spheres(&st, &[0.0; 5]), 0);
     }
 }

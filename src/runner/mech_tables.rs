@@ -162,7 +162,7 @@ fn runs_batch(
         .steps
         .iter()
         .filter(|m| match r.solver {
-            MechSolver::QuasiStatic => m.unseated > 0,
+            MechSolver::QuasiStatic | MechSolver::Auto => m.unseated > 0,
             MechSolver::Explicit => m.unbalanced > unb_tol,
             MechSolver::ActiveSet => m.fallback,
         })

@@ -636,8 +636,10 @@ pub struct MechanicsSection {
     pub ks_kn: f64,
     /// Sphere density (kg/m³; explicit dynamics only).
     pub density: f64,
-    /// Equilibrium solver of each step: "quasi-static" (default), "explicit" (YADE parity) or
-    /// "active-set" (incremental quasi-static with slip, opening and an explicit fallback).
+    /// Equilibrium solver of each step: "auto" (default: quasi-static unless more than 1 % of
+    /// the spheres are loaded chain spheres, then explicit; `oedometer::loaded_chain_spheres`),
+    /// "quasi-static", "explicit" (YADE parity) or "active-set" (incremental quasi-static with
+    /// slip, opening and an explicit fallback).
     pub solver: crate::mechanics::oedometer::MechSolver,
     /// Explicit solver: unbalanced-force tolerance of each step (YADE: 0.01).
     pub unb_tol: f64,
