@@ -21,6 +21,11 @@ use porestudy::network::{self, NetworkOptions, PoreNetwork, WallPlacement, WallT
 use std::path::Path;
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade-mech");
+/// This project's reruns of the same YADE script, with and without trapping (README there).
+const RERUN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/fixtures/yade-mech-rerun"
+);
 /// The script's surface tension in its metre-sized box (README §2).
 const GAMMA: f64 = 10.0;
 
@@ -36,8 +41,10 @@ struct Yade {
 
 impl Yade {
     fn read() -> Self {
-        let text =
-            std::fs::read_to_string(Path::new(DIR).join("oed_N1000_s1_trap_steps.csv")).unwrap();
+        Self::read_file(&Path::new(DIR).join("oed_N1000_s1_trap_steps.csv"))
+    }
+    fn read_file(path: &Path) -> Self {
+        let text = std::fs::read_to_string(path).unwrap();
         let mut lines = text.lines();
         let head = lines
             .next()
@@ -57,7 +64,7 @@ impl Yade {
     }
 }
 
-fn drained(st: &DemState) -> (PoreNetwork, Events) {
+fn drained(st: &DemState, trapping: Trapping) -> (PoreNetwork, Events) {
     let p = oedometer::packing_of(st);
     let net = network::build(
         &p,
@@ -70,7 +77,7 @@ fn drained(st: &DemState) -> (PoreNetwork, Events) {
     )
     .unwrap();
     let spec = DrainageSpec {
-        trapping: Trapping::With,
+        trapping,
         cascade: Cascade::PerStep,
         side: Side::Open,
         schedule: Schedule::Pascal(oedometer::script_schedule(&p.radii, GAMMA, 150)),
@@ -83,13 +90,16 @@ fn drained(st: &DemState) -> (PoreNetwork, Events) {
 }
 
 fn run(solver: MechSolver) -> (Vec<f64>, OedometerRun) {
-    let (sw, r, _, _) = run_full(solver);
+    let (sw, r, _, _) = run_full(solver, Trapping::With);
     (sw, r)
 }
 
-fn run_full(solver: MechSolver) -> (Vec<f64>, OedometerRun, PoreNetwork, Events) {
+fn run_full(
+    solver: MechSolver,
+    trapping: Trapping,
+) -> (Vec<f64>, OedometerRun, PoreNetwork, Events) {
     let st = load();
-    let (net, ev) = drained(&st);
+    let (net, ev) = drained(&st, trapping);
     let sw = porestudy::observe::curve::curve(&net, &ev).unwrap().sw;
     let opts = OedometerOptions {
         solver,
@@ -132,7 +142,7 @@ fn check_layers_add_up(r: &OedometerRun) {
 #[test]
 fn quasi_static_run_matches_yade_and_the_identities() {
     let y = Yade::read();
-    let (sw, r, net, ev) = run_full(MechSolver::QuasiStatic);
+    let (sw, r, net, ev) = run_full(MechSolver::QuasiStatic, Trapping::With);
     // The layers' power-cell volumes (V_σ*, eq. 6.5) tile the network box.
     let b = net.bbox.size();
     let tot: f64 = r.layers.volumes.iter().sum();
@@ -230,7 +240,7 @@ fn quasi_static_run_matches_yade_and_the_identities() {
     // does not (+6.6e-7 against −3.5e-7); the bound 0.6 was set after seeing the data:
     // the swelling needs slip and rearrangement, which the explicit mode reproduces
     // (`explicit_run_matches_yade_at_every_step`). χ^m stays within 0.05 at every step.
-    compare(&y, &sw, &r, 0.6);
+    compare(&y, &sw, &r, 0.6, true);
     // The elastic solution never leaves the Coulomb cone nor pulls a contact into tension on
     // this state (measured: 0 at every step; the reference's most loaded contact is at 0.969
     // of its limit and the fluid-force increments are ~1e-3 of the contact forces): what the
@@ -256,8 +266,8 @@ fn quasi_static_run_matches_yade_and_the_identities() {
 /// Compares a run with YADE: s_w within 0.002 at every step; ε_yy within 10 % of YADE's
 /// largest |ε_yy| and χ^M within 0.05 at the steps where YADE's s_w ≥ `sw_min`; χ^m within 0.05
 /// at every step. χ are compared where YADE's strain noise (1e-7, README "Reproducibility")
-/// is below 0.05 in χ^M: E·1e-7/pc < 0.05, with χ^M to 0.05 + E·1e-7/pc.
-fn compare(y: &Yade, sw: &[f64], r: &OedometerRun, sw_min: f64) {
+/// is below 0.05 in χ^M: E·1e-7/pc < 0.05, with χ^M to 0.05 + E·1e-7/pc (`widen`) or to 0.05.
+fn compare(y: &Yade, sw: &[f64], r: &OedometerRun, sw_min: f64, widen: bool) {
     let (y_pc, y_sw, y_eps, cs) = (y.col("pc"), y.col("sw"), y.col("eps_yy"), y.col("cs_yy"));
     let e_yade = 25.50e6;
     let emax = y_eps.iter().map(|e| e.abs()).fold(0.0, f64::max);
@@ -295,7 +305,8 @@ fn compare(y: &Yade, sw: &[f64], r: &OedometerRun, sw_min: f64) {
                 // E·1e-7/pc (the raw worst is printed too).
                 let d = (m.chi_macro - e_yade * y_eps[k] / y_pc[k]).abs();
                 w_chimac = w_chimac.max(d);
-                w_chimac_rel = w_chimac_rel.max(d / (0.05 + e_yade * 1e-7 / y_pc[k]));
+                let noise = if widen { e_yade * 1e-7 / y_pc[k] } else { 0.0 };
+                w_chimac_rel = w_chimac_rel.max(d / (0.05 + noise));
             }
         }
     }
@@ -312,11 +323,13 @@ fn compare(y: &Yade, sw: &[f64], r: &OedometerRun, sw_min: f64) {
         w_eps / emax
     );
     assert!(w_chim < 0.05, "χ^m off YADE by {w_chim}");
-    // The issue's 0.05 is missed by the explicit run at step 49 (0.056, ε 9.30e-7 against
-    // 1.087e-6: 1.6e-7, YADE's noise level); the bound adds that noise (set after the data).
+    // The issue's 0.05 is missed by the explicit run at step 49 of the fixture (0.056, ε
+    // 9.30e-7 against 1.087e-6: 1.6e-7, YADE's noise level) and at step 48 of the without-trap
+    // rerun (0.052); `widen` adds that noise (set after the data). Against the with-trap rerun
+    // the plain 0.05 holds (0.046).
     assert!(
         w_chimac_rel < 1.0,
-        "χ^M off YADE by {w_chimac} ({w_chimac_rel} of 0.05 + E·1e-7/pc)"
+        "χ^M off YADE by {w_chimac} ({w_chimac_rel} of the bound; widened: {widen})"
     );
 }
 
@@ -336,7 +349,11 @@ fn explicit_run_matches_yade_at_every_step() {
         assert!(m.unbalanced < 0.01, "step {} unb {}", m.step, m.unbalanced);
     }
     check_layers_add_up(&r);
-    compare(&y, &sw, &r, 0.0);
+    compare(&y, &sw, &r, 0.0, true);
+    // This machine's rerun of the same YADE script (a state 1 contact apart: README there):
+    // every tolerance of the issue, χ^M to the plain 0.05.
+    let rerun = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_trap_rerun_steps.csv"));
+    compare(&rerun, &sw, &r, 0.0, false);
 }
 
 /// The default solver (`Auto`) on this loose state: 23 of its 1000 spheres are loaded chain
@@ -357,7 +374,24 @@ fn default_solver_runs_the_loose_state_explicitly() {
         (r.requested, r.solver, r.loaded_chains),
         (MechSolver::Auto, MechSolver::Explicit, 23)
     );
-    compare(&y, &sw, &r, 0.0);
+    compare(&y, &sw, &r, 0.0, true);
+}
+
+/// Without trapping (YADE `isPhaseTrapped = False`), against this project's YADE 2023.02a rerun
+/// of the script (tests/fixtures/yade-mech-rerun; its state is 1 contact apart from the
+/// fixture's, which this test loads): the default (auto → explicit, 23 loaded chain spheres)
+/// within the issue's tolerances at every step (measured: s_w 4e-4, ε_yy 0.071 of max |ε_yy|,
+/// χ^m 0.031, χ^M 0.052 at step 48 within the widened bound). The elastic quasi-static
+/// response misses the swelling here too (0.47 of max |ε_yy| at step 61, measured; not asserted).
+#[test]
+fn default_solver_matches_yade_without_trapping() {
+    let y = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_notrap_rerun_steps.csv"));
+    let (sw, r, _, _) = run_full(MechSolver::default(), Trapping::Without);
+    assert_eq!((r.solver, r.loaded_chains), (MechSolver::Explicit, 23));
+    assert_eq!(r.steps.len(), 150);
+    // Without trapping the sample drains completely (YADE: s_w 5e-4 at the end).
+    assert!(sw[149] < 0.002, "final s_w {}", sw[149]);
+    compare(&y, &sw, &r, 0.0, true);
 }
 
 /// Incremental quasi-static mode with contact opening, Coulomb slip, new contacts and the
@@ -387,5 +421,5 @@ fn active_set_run_matches_yade_before_breakthrough() {
         r.e_oed
     );
     check_layers_add_up(&r);
-    compare(&y, &sw, &r, 0.8);
+    compare(&y, &sw, &r, 0.8, true);
 }

@@ -12,7 +12,15 @@
 #
 #   yade -j1 -n -x benches/yade/oedometer_drainage.py
 # prints the consolidation and drainage wall times, iterations, and a check line.
+#
+#   TRAP=0 OUT=steps.csv yade -j1 -n -x benches/yade/oedometer_drainage.py
+# also writes one row per step (step, pg, pc, sw, eps_yy, cs_yy, unb; the columns of the
+# fixture's steps file: cs_yy = Σ f_y·(contact point − centre)_y / V_box over the spheres, V_box
+# the reference wall box) — the data of tests/fixtures/yade-mech-rerun (TRAP=0: without-trap,
+# isPhaseTrapped = False; default 1). Writing the rows adds a Python loop per step: time the
+# run without OUT.
 import math
+import os
 import time
 
 from yade import pack, utils
@@ -64,7 +72,10 @@ unsat = UnsaturatedEngine()
 meanDiameter = (O.bodies[-1].shape.radius + O.bodies[6].shape.radius) / 2.
 unsat.bndCondIsPressure = [0, 0, 1, 1, 0, 0]
 unsat.bndCondValue = [0, 0, -1e8, 0, 0, 0]
-unsat.isPhaseTrapped = True
+unsat.isPhaseTrapped = os.environ.get('TRAP', '1') == '1'
+out_path = os.environ.get('OUT')
+rows = []
+V_box = triax.width * triax.height * triax.depth
 unsat.initialization()
 unsat.surfaceTension = 10
 t0 = time.time()
@@ -83,6 +94,19 @@ for k, pg in enumerate(numpy.arange(1.0e-5, 15.0, 0.1)):
             break
     t_dem += time.time() - td
     eps = -(triax.strain[1] + ei1)  # eps_yy of the fixture's steps file (compression > 0)
+    if out_path:
+        cs = 0.0
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            f = i.phys.normalForce + i.phys.shearForce  # on id2; −f on id1
+            cp = i.geom.contactPoint
+            for bid, sgn in ((i.id1, -1.0), (i.id2, 1.0)):
+                b = O.bodies[bid]
+                if isinstance(b.shape, Sphere):
+                    cs += sgn * f[1] * (cp[1] - b.state.pos[1])
+        rows.append((k, pg, -unsat.bndCondValue[2], unsat.getSaturation(False), eps, cs / V_box,
+                     utils.unbalancedForce()))
     if eps > eps_peak:
         eps_peak, step_peak = eps, k
 t_drainage = time.time() - t0
@@ -91,3 +115,8 @@ print("| YADE 2023.02a | %d | consolidation %.1f s (%d it.) | drainage %.1f s (%
       (O.numThreads, t_consolidation, iter_consolidation, t_drainage, it_drainage, t_dem, t_dem / it_drainage * 1e3, time.time() - t_start))
 print("check: contacts at the reference state %d (fixture 2250), final s_w %.4f (fixture 0.1613), peak eps_yy %.4e at step %d (fixture 2.054e-6 at 43)" %
       (n_contacts_ref, unsat.getSaturation(False), eps_peak, step_peak))
+if out_path:
+    with open(out_path, 'w') as fh:
+        fh.write('step,pg,pc,sw,eps_yy,cs_yy,unb\n')
+        for r in rows:
+            fh.write('%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g\n' % r)
