@@ -37,6 +37,9 @@ fn load() -> DemState {
 struct Yade {
     head: Vec<String>,
     rows: Vec<Vec<f64>>,
+    /// YADE's oedometric modulus of the state (Pa) for its χ^M = E·ε_yy/pc: 25.50 MPa for
+    /// the thesis script's state (fixture README §2).
+    e_oed: f64,
 }
 
 impl Yade {
@@ -56,7 +59,11 @@ impl Yade {
             .filter(|l| !l.trim().is_empty())
             .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
             .collect();
-        Self { head, rows }
+        Self {
+            head,
+            rows,
+            e_oed: 25.50e6,
+        }
     }
     fn col(&self, name: &str) -> Vec<f64> {
         let j = self.head.iter().position(|h| h == name).unwrap();
@@ -98,7 +105,15 @@ fn run_full(
     solver: MechSolver,
     trapping: Trapping,
 ) -> (Vec<f64>, OedometerRun, PoreNetwork, Events) {
-    let st = load();
+    run_state(&load(), solver, trapping)
+}
+
+fn run_state(
+    st: &DemState,
+    solver: MechSolver,
+    trapping: Trapping,
+) -> (Vec<f64>, OedometerRun, PoreNetwork, Events) {
+    let st = st.clone();
     let (net, ev) = drained(&st, trapping);
     let sw = porestudy::observe::curve::curve(&net, &ev).unwrap().sw;
     let opts = OedometerOptions {
@@ -269,7 +284,7 @@ fn quasi_static_run_matches_yade_and_the_identities() {
 /// is below 0.05 in χ^M: E·1e-7/pc < 0.05, with χ^M to 0.05 + E·1e-7/pc (`widen`) or to 0.05.
 fn compare(y: &Yade, sw: &[f64], r: &OedometerRun, sw_min: f64, widen: bool) {
     let (y_pc, y_sw, y_eps, cs) = (y.col("pc"), y.col("sw"), y.col("eps_yy"), y.col("cs_yy"));
-    let e_yade = 25.50e6;
+    let e_yade = y.e_oed;
     let emax = y_eps.iter().map(|e| e.abs()).fold(0.0, f64::max);
     let (mut w_sw, mut w_eps, mut w_chim, mut w_chimac) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut w_chimac_rel = 0.0f64;
@@ -350,8 +365,9 @@ fn explicit_run_matches_yade_at_every_step() {
     }
     check_layers_add_up(&r);
     compare(&y, &sw, &r, 0.0, true);
-    // This machine's rerun of the same YADE script (a state 1 contact apart: README there):
-    // every tolerance of the issue, χ^M to the plain 0.05.
+    // This machine's rerun of the same YADE script from the same state (README there; it
+    // differs from the fixture by up to 0.024 in χ^M): every tolerance of the issue, χ^M to
+    // the plain 0.05.
     let rerun = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_trap_rerun_steps.csv"));
     compare(&rerun, &sw, &r, 0.0, false);
 }
@@ -378,8 +394,7 @@ fn default_solver_runs_the_loose_state_explicitly() {
 }
 
 /// Without trapping (YADE `isPhaseTrapped = False`), against this project's YADE 2023.02a rerun
-/// of the script (tests/fixtures/yade-mech-rerun; its state is 1 contact apart from the
-/// fixture's, which this test loads): the default (auto → explicit, 23 loaded chain spheres)
+/// of the script from the same state (tests/fixtures/yade-mech-rerun): the default (auto → explicit, 23 loaded chain spheres)
 /// within the issue's tolerances at every step (measured: s_w 4e-4, ε_yy 0.071 of max |ε_yy|,
 /// χ^m 0.031, χ^M 0.052 at step 48 within the widened bound). The elastic quasi-static
 /// response misses the swelling here too (0.47 of max |ε_yy| at step 61, measured; not asserted).
@@ -392,6 +407,35 @@ fn default_solver_matches_yade_without_trapping() {
     // Without trapping the sample drains completely (YADE: s_w 5e-4 at the end).
     assert!(sw[149] < 0.002, "final s_w {}", sw[149]);
     compare(&y, &sw, &r, 0.0, true);
+}
+
+/// A dense YADE state: the same script with 0° compaction friction (3045 contacts, box porosity
+/// 0.393 against 0.433; tests/fixtures/yade-mech-rerun, `COMP=0`), drained with trapping by YADE's explicit
+/// DEM. No sphere has one or two contacts, so the default runs quasi-statically — and matches
+/// YADE at every step with the plain tolerances (measured: s_w 2e-4, ε_yy 0.033 of max |ε_yy|,
+/// χ^M 0.017, χ^m 0.003); the explicit mode too (ε_yy 0.014, χ^M 0.002, χ^m 0.001). E_oed:
+/// YADE 45.54 MPa (the script with `EOED=0.01`), ours within 0.2 %.
+#[test]
+fn default_solver_on_a_dense_yade_state_is_quasi_static_and_matches_yade() {
+    let dir = Path::new(RERUN);
+    let st = common::yade_state(dir, "oed_N1000_s1_c0");
+    let mut y = Yade::read_file(&dir.join("oed_N1000_s1_c0_trap_steps.csv"));
+    y.e_oed = 45.5416e6;
+    for solver in [MechSolver::default(), MechSolver::Explicit] {
+        let (sw, r, _, _) = run_state(&st, solver, Trapping::With);
+        if solver == MechSolver::Auto {
+            assert_eq!((r.solver, r.loaded_chains), (MechSolver::QuasiStatic, 0));
+        }
+        assert!(
+            (r.e_oed / y.e_oed - 1.0).abs() < 0.002,
+            "{}: E_oed {} vs YADE {}",
+            r.solver.name(),
+            r.e_oed,
+            y.e_oed
+        );
+        check_layers_add_up(&r);
+        compare(&y, &sw, &r, 0.0, false);
+    }
 }
 
 /// Incremental quasi-static mode with contact opening, Coulomb slip, new contacts and the

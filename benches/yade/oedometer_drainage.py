@@ -18,7 +18,11 @@
 # fixture's steps file: cs_yy = Σ f_y·(contact point − centre)_y / V_box over the spheres, V_box
 # the reference wall box) — the data of tests/fixtures/yade-mech-rerun (TRAP=0: without-trap,
 # isPhaseTrapped = False; default 1). Writing the rows adds a Python loop per step: time the
-# run without OUT.
+# run without OUT. COMP=deg sets the compaction friction (default the script's 15°; 0 gives a
+# dense packing); STATE=prefix writes the reference state as prefix_packing.txt (`# xmin=..`
+# header of the wall faces, `x y z r` lines) and prefix_contacts.csv (the fixture's formats,
+# for `porestudy dem import`). EOED=0.01 measures the oedometric modulus (top stress +1 %)
+# instead of the drainage.
 import math
 import os
 import time
@@ -29,7 +33,7 @@ from yade.minieigenHP import Vector3
 import numpy
 
 t_start = time.time()
-seed, num_spheres, compFricDegree, confiningS = 1, 1000, 15.0, -1e5
+seed, num_spheres, compFricDegree, confiningS = 1, 1000, float(os.environ.get('COMP', '15')), -1e5
 psdSizes, psdCumm = [.599, 0.6, 0.849, 0.85, 1.0, 1.40], [0., 0.35, 0.35, 0.70, .70, 1.]
 sp = pack.SpherePack()
 mn, mx = Vector3(0, 0, 0), Vector3(10, 10, 10)
@@ -61,6 +65,24 @@ triax.depth0, triax.height0, triax.width0 = triax.depth, triax.height, triax.wid
 n_contacts_ref = O.interactions.countReal()
 O.run(1000, True)
 ei1 = -triax.strain[1]
+if os.environ.get('STATE'):
+    pre = os.environ['STATE']
+    w = [O.bodies[k].state.pos[k // 2] for k in range(6)]
+    sph = [b for b in O.bodies if isinstance(b.shape, Sphere)]
+    with open(pre + '_packing.txt', 'w') as fh:
+        fh.write('# xmin=%.12g ymin=%.12g zmin=%.12g xmax=%.12g ymax=%.12g zmax=%.12g n=%d seed=%d comp_fric_deg=%g\n'
+                 % (w[0], w[2], w[4], w[1], w[3], w[5], len(sph), seed, compFricDegree))
+        for b in sph:
+            fh.write('%.12e %.12e %.12e %.12e\n' % (b.state.pos[0], b.state.pos[1], b.state.pos[2], b.shape.radius))
+    with open(pre + '_contacts.csv', 'w') as fh:
+        fh.write('id1,id2,fn_x,fn_y,fn_z,fs_x,fs_y,fs_z,cp_x,cp_y,cp_z,penetration_depth,kn,ks\n')
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            fn, fs, cp = i.phys.normalForce, i.phys.shearForce, i.geom.contactPoint
+            fh.write('%d,%d,%.10e,%.10e,%.10e,%.10e,%.10e,%.10e,%.12e,%.12e,%.12e,%.10e,%.10e,%.10e\n'
+                     % (i.id1, i.id2, fn[0], fn[1], fn[2], fs[0], fs[1], fs[2], cp[0], cp[1], cp[2],
+                        i.geom.penetrationDepth, i.phys.kn, i.phys.ks))
 t_consolidation = time.time() - t_start
 iter_consolidation = O.iter
 
@@ -68,6 +90,21 @@ triax.stressMask = 2
 triax.goal1 = triax.goal3 = 0
 triax.goal2 = triax.stress(3)[1]
 triax.wall_bottom_activated = 0
+if os.environ.get('EOED'):
+    # Oedometric modulus instead of the drainage (the fixture's test, README §2): top goal
+    # ×(1 + EOED) (e.g. 0.01), 1000-iteration rounds to unbalancedForce < 0.01, E = −Δσ_top/Δε_yy
+    # (stress negative in compression, eps_yy positive).
+    f = float(os.environ['EOED'])
+    s0, e0 = triax.stress(3)[1], -triax.strain[1]
+    triax.goal2 = s0 * (1.0 + f)
+    while 1:
+        O.run(1000, True)
+        if utils.unbalancedForce() < 0.01:
+            break
+    print("eoed: E = %.6e Pa (top stress %.6e -> %.6e Pa, d eps_yy %.6e, %d iterations)" %
+          (-(triax.stress(3)[1] - s0) / (-triax.strain[1] - e0), s0, triax.stress(3)[1], -triax.strain[1] - e0, O.iter - iter_consolidation))
+    import sys
+    sys.exit(0)
 unsat = UnsaturatedEngine()
 meanDiameter = (O.bodies[-1].shape.radius + O.bodies[6].shape.radius) / 2.
 unsat.bndCondIsPressure = [0, 0, 1, 1, 0, 0]

@@ -47,8 +47,15 @@ pub fn temporaries(dir: &Path) -> Vec<String> {
 /// E = 15e7 Pa, ks/kn 0.4, 30°, 2600 kg/m³; walls frictionless — all walls as read (fixed).
 #[allow(dead_code)]
 pub fn yade_oedometer_state() -> porestudy::mechanics::dem::DemState {
-    use porestudy::mechanics::dem::{io, Material};
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/yade-mech");
+    yade_state(&dir, "oed_N1000_s1_trap")
+}
+
+/// A YADE state `prefix_packing.txt` + `prefix_contacts.csv` of `dir` with the thesis script's
+/// materials (E 150 MPa, ks/kn 0.4, 30° spheres, frictionless walls, 2600 kg/m³).
+#[allow(dead_code)]
+pub fn yade_state(dir: &Path, prefix: &str) -> porestudy::mechanics::dem::DemState {
+    use porestudy::mechanics::dem::{io, Material};
     let sphere = Material {
         young: 15e7,
         ks_kn: 0.4,
@@ -60,8 +67,8 @@ pub fn yade_oedometer_state() -> porestudy::mechanics::dem::DemState {
         ..sphere
     };
     io::read_yade(
-        &dir.join("oed_N1000_s1_trap_packing.txt"),
-        &dir.join("oed_N1000_s1_trap_contacts.csv"),
+        &dir.join(format!("{prefix}_packing.txt")),
+        &dir.join(format!("{prefix}_contacts.csv")),
         sphere,
         wall,
     )
