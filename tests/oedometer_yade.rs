@@ -10,6 +10,13 @@
 //! incremental active-set mode (slip, opening, explicit fallback) is checked while YADE's
 //! s_w ≥ 0.8: it swells earlier than YADE (test docs). The default solver (auto) runs this
 //! state explicitly (23 loaded chain spheres, above its 1 % limit) and is checked at every step.
+//!
+//! Beside the fixture, this project's YADE 2023.02a runs of the same script
+//! (tests/fixtures/yade-mech-rerun, README there): a rerun; runs from the same state at rest —
+//! the state as the files hold it, no velocities: the fixture's reference state was still
+//! moving, and at rest YADE's curve is ours within the plain tolerances (χ^M 0.011, where the
+//! fixture is 0.056 away at step 49) —, with and without trapping; and a dense state (0°
+//! compaction) where the default runs quasi-statically.
 
 mod common;
 use porestudy::drainage::{self, Cascade, DrainageSpec, Events, Schedule, Side, Trapping};
@@ -370,6 +377,13 @@ fn explicit_run_matches_yade_at_every_step() {
     // the plain 0.05.
     let rerun = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_trap_rerun_steps.csv"));
     compare(&rerun, &sw, &r, 0.0, false);
+    // YADE's run from the same state at rest (`ZEROVEL=1`: the state as the fixture's files
+    // hold it — positions and contacts, no velocities): the fixture's reference state was
+    // still moving (its ε_yy is 5.8e-8 at step 0, at pc 1.5e-4 Pa; 3.1e-9 at rest), and at rest
+    // YADE's curve is ours: ε_yy within 0.014 of max |ε_yy|, χ^M within 0.011 (0.329 against
+    // our 0.331 at step 49, where the fixture has 0.387), χ^m within 0.025 (measured).
+    let at_rest = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_trap_atrest_steps.csv"));
+    compare(&at_rest, &sw, &r, 0.0, false);
 }
 
 /// The default solver (`Auto`) on this loose state: 23 of its 1000 spheres are loaded chain
@@ -391,6 +405,10 @@ fn default_solver_runs_the_loose_state_explicitly() {
         (MechSolver::Auto, MechSolver::Explicit, 23)
     );
     compare(&y, &sw, &r, 0.0, true);
+    // YADE from the same state at rest (see `explicit_run_matches_yade_at_every_step`): the
+    // plain tolerances.
+    let at_rest = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_trap_atrest_steps.csv"));
+    compare(&at_rest, &sw, &r, 0.0, false);
 }
 
 /// Without trapping (YADE `isPhaseTrapped = False`), against this project's YADE 2023.02a rerun
@@ -407,6 +425,10 @@ fn default_solver_matches_yade_without_trapping() {
     // Without trapping the sample drains completely (YADE: s_w 5e-4 at the end).
     assert!(sw[149] < 0.002, "final s_w {}", sw[149]);
     compare(&y, &sw, &r, 0.0, true);
+    // From the state at rest (`ZEROVEL=1`, as the files hold it): the plain tolerances
+    // (measured: ε_yy 0.018 of max |ε_yy|, χ^M 0.013, χ^m 0.031).
+    let at_rest = Yade::read_file(&Path::new(RERUN).join("oed_N1000_s1_notrap_atrest_steps.csv"));
+    compare(&at_rest, &sw, &r, 0.0, false);
 }
 
 /// A dense YADE state: the same script with 0° compaction friction (3045 contacts, box porosity
@@ -423,8 +445,16 @@ fn default_solver_on_a_dense_yade_state_is_quasi_static_and_matches_yade() {
     y.e_oed = 45.5416e6;
     for solver in [MechSolver::default(), MechSolver::Explicit] {
         let (sw, r, _, _) = run_state(&st, solver, Trapping::With);
+        compare(&y, &sw, &r, 0.0, false);
         if solver == MechSolver::Auto {
             assert_eq!((r.solver, r.loaded_chains), (MechSolver::QuasiStatic, 0));
+            // Without trapping too (YADE's explicit run of the same state, `TRAP=0`; measured:
+            // s_w 2e-4, ε_yy 0.035 of max |ε_yy|, χ^M 0.018, χ^m 0.005).
+            let mut yn = Yade::read_file(&dir.join("oed_N1000_s1_c0_notrap_steps.csv"));
+            yn.e_oed = y.e_oed;
+            let (sw, r, _, _) = run_state(&st, solver, Trapping::Without);
+            assert_eq!(r.solver, MechSolver::QuasiStatic);
+            compare(&yn, &sw, &r, 0.0, false);
         }
         assert!(
             (r.e_oed / y.e_oed - 1.0).abs() < 0.002,
@@ -434,7 +464,6 @@ fn default_solver_on_a_dense_yade_state_is_quasi_static_and_matches_yade() {
             y.e_oed
         );
         check_layers_add_up(&r);
-        compare(&y, &sw, &r, 0.0, false);
     }
 }
 

@@ -22,7 +22,8 @@
 # dense packing); STATE=prefix writes the reference state as prefix_packing.txt (`# xmin=..`
 # header of the wall faces, `x y z r` lines) and prefix_contacts.csv (the fixture's formats,
 # for `porestudy dem import`). EOED=0.01 measures the oedometric modulus (top stress +1 %)
-# instead of the drainage.
+# instead of the drainage. ZEROVEL=1 sets every velocity to zero at the reference state (as a
+# state read from the files, which hold none).
 import math
 import os
 import time
@@ -86,6 +87,12 @@ if os.environ.get('STATE'):
 t_consolidation = time.time() - t_start
 iter_consolidation = O.iter
 
+if os.environ.get('ZEROVEL'):
+    # Start the drainage at rest, as a state read from the packing and contacts files (they
+    # hold no velocities): a check of what the files leave out.
+    for b in O.bodies:
+        b.state.vel = Vector3(0, 0, 0)
+        b.state.angVel = Vector3(0, 0, 0)
 triax.stressMask = 2
 triax.goal1 = triax.goal3 = 0
 triax.goal2 = triax.stress(3)[1]
