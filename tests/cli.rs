@@ -176,3 +176,30 @@ fn changed_spec_is_refused_by_run_and_analyze_and_force_moves_aside() {
         .exists());
     assert!(String::from_utf8_lossy(&o.stdout).contains(&aside[0]));
 }
+
+/// `-o /dev/null`, `-o /dev/stdout` or a named pipe: an output path that exists and is not a
+/// regular file is written in place, not replaced by a regular file (the temporary-file rename
+/// of every other output would turn the device or pipe into a file).
+#[cfg(unix)]
+#[test]
+fn output_to_a_pipe_is_written_in_place() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = fifo.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(std::fs::read_to_string(&reader).unwrap_or_default());
+    });
+    porestudy::store::write_atomic(&fifo, b"step,pc\n").unwrap();
+    let got = rx
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("nothing reached the pipe's reader: the pipe was replaced");
+    assert_eq!(got, "step,pc\n");
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+}
