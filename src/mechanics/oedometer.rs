@@ -925,36 +925,22 @@ fn explicit(
         let iters = s.relax(o.unb_tol, o.chunk, o.max_iter)?;
         let snap = s.snapshot();
         let h = snap.box_size()[Y];
-        let eps = -(h - h0) / h0;
-        let StateChange {
-            sigma_c,
-            dsig_c,
-            layer_dsig_yy,
-            dsig_id,
-        } = state_change(&reference, &ref_layers, &snap, f, &grid, &sigma_c0, volume);
-        let pc = events.schedule.pc[k];
-        let (chi_macro, chi_micro, chi_micro_identity) =
-            chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
-        steps.push(MechStep {
-            step: k,
-            pc,
-            pc_norm: events.schedule.pc_norm[k],
-            eps11: eps,
-            sigma_c,
-            top_stress: s.wall_stress(TOP),
-            chi_macro,
-            chi_micro,
-            chi_micro_identity,
-            unbalanced: s.unbalanced_force(),
-            iterations: iters,
-            seated: 0,
-            unseated: 0,
-            fallback: false,
-            over_coulomb: 0,
-            in_tension: 0,
-            fluid_sum: sum_spheres(f),
-            layer_dsig_yy,
-        });
+        let change = state_change(&reference, &ref_layers, &snap, f, &grid, &sigma_c0, volume);
+        steps.push(path_step(
+            events,
+            e_oed,
+            change,
+            f,
+            PathStep {
+                k,
+                eps: -(h - h0) / h0,
+                top_stress: s.wall_stress(TOP),
+                unbalanced: s.unbalanced_force(),
+                iterations: iters,
+                seated: 0,
+                fallback: false,
+            },
+        ));
     }
     Ok(OedometerRun {
         solver: MechSolver::Explicit,
@@ -1041,37 +1027,23 @@ fn active_set(
                 ..
             } => (true, rep.iterations as u64 + iterations, unbalanced),
         };
-        let eps = -(s.box_size()[Y] - h0) / h0;
-        let StateChange {
-            sigma_c,
-            dsig_c,
-            layer_dsig_yy,
-            dsig_id,
-        } = state_change(state, &ref_layers, &s, f, &grid, &sigma_c0, volume);
-        let pc = events.schedule.pc[k];
-        let (chi_macro, chi_micro, chi_micro_identity) =
-            chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
-        steps.push(MechStep {
-            step: k,
-            pc,
-            pc_norm: events.schedule.pc_norm[k],
-            eps11: eps,
-            sigma_c,
-            // contact + fluid force on the wall (as `Explicit::wall_stress`)
-            top_stress: top_stress_of(&s) + n_top.dot(&v3(&f[TOP])) / area,
-            chi_macro,
-            chi_micro,
-            chi_micro_identity,
-            unbalanced,
-            iterations,
-            seated: rep.settled,
-            unseated: 0,
-            fallback,
-            over_coulomb: 0,
-            in_tension: 0,
-            fluid_sum: sum_spheres(f),
-            layer_dsig_yy,
-        });
+        let change = state_change(state, &ref_layers, &s, f, &grid, &sigma_c0, volume);
+        steps.push(path_step(
+            events,
+            e_oed,
+            change,
+            f,
+            PathStep {
+                k,
+                eps: -(s.box_size()[Y] - h0) / h0,
+                // contact + fluid force on the wall (as `Explicit::wall_stress`)
+                top_stress: top_stress_of(&s) + n_top.dot(&v3(&f[TOP])) / area,
+                unbalanced,
+                iterations,
+                seated: rep.settled,
+                fallback,
+            },
+        ));
     }
     Ok(OedometerRun {
         solver: MechSolver::ActiveSet,
@@ -1104,6 +1076,56 @@ struct StateChange {
     dsig_c: Matrix3<f64>,
     layer_dsig_yy: Vec<f64>,
     dsig_id: Matrix3<f64>,
+}
+
+/// What a path-following step (explicit, active set) measured besides its stresses.
+struct PathStep {
+    k: usize,
+    eps: f64,
+    top_stress: f64,
+    unbalanced: f64,
+    iterations: u64,
+    seated: usize,
+    fallback: bool,
+}
+
+/// The record of a path-following step: χ^M and χ^m (eqs. 6.4, 6.7) from its strain and
+/// stress change.
+fn path_step(
+    events: &Events,
+    e_oed: f64,
+    change: StateChange,
+    f: &[[f64; 3]],
+    p: PathStep,
+) -> MechStep {
+    let pc = events.schedule.pc[p.k];
+    let (chi_macro, chi_micro, chi_micro_identity) = chi(
+        pc,
+        e_oed,
+        p.eps,
+        change.dsig_c[(Y, Y)],
+        change.dsig_id[(Y, Y)],
+    );
+    MechStep {
+        step: p.k,
+        pc,
+        pc_norm: events.schedule.pc_norm[p.k],
+        eps11: p.eps,
+        sigma_c: change.sigma_c,
+        top_stress: p.top_stress,
+        chi_macro,
+        chi_micro,
+        chi_micro_identity,
+        unbalanced: p.unbalanced,
+        iterations: p.iterations,
+        seated: p.seated,
+        unseated: 0,
+        fallback: p.fallback,
+        over_coulomb: 0,
+        in_tension: 0,
+        fluid_sum: sum_spheres(f),
+        layer_dsig_yy: change.layer_dsig_yy,
+    }
 }
 
 /// Love–Weber σ^c of `now` and its change from the reference (eqs. 6.5–6.6); per layer by the
