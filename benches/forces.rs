@@ -62,7 +62,7 @@ fn main() {
     );
     for target in [10_000usize, 64_000] {
         let p = tiled(&base, target);
-        let net = network::build(&p, &NetworkOptions::default()).expect("network");
+        let (net, _) = network::build_checked(&p, &NetworkOptions::default()).expect("network");
         let d = p.mean_diameter();
         let ev = solve(&net, &DrainageSpec::yade(Trapping::With, Side::Open, d)).expect("drain");
         let opts = ForceOptions::default();

@@ -61,7 +61,7 @@ fn main() {
                     network::build_from_triangulation(&p.centers, &p.radii, &p.bbox, &tri, &opts)
                         .expect("network")
                 });
-                let (t_all, c_all, _) = time(reps, || network::build(&p, &opts).expect("build"));
+                let (t_all, c_all, _) = time(reps, || network::build_checked(&p, &opts).expect("build").0);
                 if threads == 1 {
                     // phases, serial
                     use porestudy::network::walls::{vertex, Walls};

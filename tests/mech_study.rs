@@ -107,7 +107,7 @@ fn state_file_study_equals_the_library_run() {
                 &porestudy::runner::pipeline::network_options(&run.config),
             )
             .unwrap();
-            porestudy::runner::pipeline::checked(&p, &mut n).unwrap();
+            porestudy::network::check_built(&p, &mut n).unwrap();
             n
         };
         let spec = porestudy::runner::pipeline::drainage_spec(

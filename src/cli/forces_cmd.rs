@@ -68,7 +68,7 @@ pub fn forces_cmd(a: &ForcesArgs) -> Result<()> {
     );
     anyhow::ensure!(a.p_n.is_finite(), "--p-n {} must be finite", a.p_n);
     let p = io::read(&a.net.packing)?;
-    let net = network::build(&p, &net_options(&a.net))
+    let (net, _hygiene) = network::build_checked(&p, &net_options(&a.net))
         .with_context(|| format!("building the network of {}", a.net.packing.display()))?;
     let spec = DrainageSpec {
         trapping: a.trapping,

@@ -102,8 +102,17 @@ pub struct UsageError(pub String);
 #[error("{0}")]
 pub struct InputError(pub String);
 
+/// A DEM error caused by its input (a state or contacts file that does not parse, a value out of
+/// range, a wall that cuts the packing), not by the run.
+fn dem_input(d: &porestudy::mechanics::dem::DemError) -> bool {
+    use porestudy::mechanics::dem::DemError;
+    matches!(d, DemError::Parse { .. } | DemError::Invalid { .. })
+}
+
 /// The exit code of an error: input errors are recognised by their type anywhere in the chain.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
+    use porestudy::mechanics::dem::DemError;
+    use porestudy::mechanics::oedometer::OedometerError;
     use porestudy::packing::PackingError;
     use porestudy::store::StoreError;
     for c in e.chain() {
@@ -112,6 +121,30 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         }
         if c.is::<InputError>() || c.is::<porestudy::study::StudyError>() {
             return EXIT_INPUT;
+        }
+        if let Some(d) = c.downcast_ref::<DemError>() {
+            if dem_input(d) {
+                return EXIT_INPUT;
+            }
+        }
+        // `OedometerError::Dem` is transparent: the DEM error itself is not in the chain.
+        if let Some(OedometerError::Dem(d)) = c.downcast_ref::<OedometerError>() {
+            if dem_input(d) {
+                return EXIT_INPUT;
+            }
+        }
+        // A packing the network cannot be built on (a sphere through a wall, strongly
+        // overlapping spheres) is bad input; a violated network invariant is our bug.
+        if let Some(n) = c.downcast_ref::<porestudy::network::NetworkError>() {
+            use porestudy::network::NetworkError;
+            if matches!(
+                n,
+                NetworkError::Packing(_)
+                    | NetworkError::WallCrossing { .. }
+                    | NetworkError::NegativeVoidVolume { .. }
+            ) {
+                return EXIT_INPUT;
+            }
         }
         if let Some(p) = c.downcast_ref::<PackingError>() {
             if matches!(

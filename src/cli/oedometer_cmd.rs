@@ -72,7 +72,7 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
     let t0 = Instant::now();
     let st = io::read(&a.state)?;
     let p = oedometer::packing_of(&st);
-    let net = network::build(
+    let (net, _hygiene) = network::build_checked(
         &p,
         &NetworkOptions {
             wall_throat: WallThroat::Inscribed,

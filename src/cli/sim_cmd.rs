@@ -60,7 +60,7 @@ fn build(a: &NetArgs) -> Result<(porestudy::packing::Packing, network::PoreNetwo
     }
     let p = io::read(&a.packing)?;
     let t = Instant::now();
-    let net = network::build(&p, &a.options())
+    let (net, _hygiene) = network::build_checked(&p, &a.options())
         .with_context(|| format!("building the network of {}", a.packing.display()))?;
     Ok((p, net, t.elapsed().as_secs_f64()))
 }

@@ -29,6 +29,7 @@
 
 mod build;
 pub mod cell;
+mod checked;
 pub mod csv;
 pub mod facet;
 pub mod hygiene;
@@ -41,6 +42,7 @@ pub(crate) mod vec3;
 pub mod walls;
 
 pub use build::{build, build_from_triangulation, classify, wall_box, FACET_VERTICES};
+pub use checked::{build_checked, check_built};
 pub use msp::MspSolver;
 pub use summary::NetworkSummary;
 pub use validate::{validate, violations};

@@ -8,7 +8,7 @@
 
 use crate::drainage::{self, DrainageSpec, Schedule};
 use crate::mechanics::dem::DemState;
-use crate::network::hygiene::{self, Hygiene};
+use crate::network::hygiene::Hygiene;
 use crate::network::{self, NetworkOptions, PoreClass, PoreNetwork};
 use crate::observe::{self, layers::LayerOptions, subdomains::Shape, subdomains::Subdomain};
 use crate::packing::{self, info, Packing};
@@ -231,19 +231,7 @@ fn source_name(run: &RunSpec) -> String {
 /// crossings, void volumes). Errors name the packing file (or generator seed).
 pub fn network_stage(packing: &Packing, run: &RunSpec) -> Result<(PoreNetwork, Hygiene), String> {
     let at = |e: network::NetworkError| format!("network of {}: {e}", source_name(run));
-    let mut net = network::build(packing, &network_options(&run.config)).map_err(at)?;
-    let h = checked(packing, &mut net).map_err(at)?;
-    Ok((net, h))
-}
-
-/// The invariants and hygiene checks of a network (see [`network_stage`]); sliver pores are
-/// clamped to zero void first (`hygiene::clamp_slivers`).
-pub fn checked(packing: &Packing, net: &mut PoreNetwork) -> Result<Hygiene, network::NetworkError> {
-    let clamped = hygiene::clamp_slivers(packing, net);
-    let mut h = hygiene::check(packing, net)?;
-    h.min_void_volume = h.min_void_volume.min(clamped.raw_min_void_volume);
-    network::validate(net)?;
-    Ok(h)
+    network::build_checked(packing, &network_options(&run.config)).map_err(at)
 }
 
 /// Family key: the configuration key without the sample size (configurations of one family

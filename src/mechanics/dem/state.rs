@@ -291,6 +291,7 @@ impl DemState {
                 reason: "box edges from wall positions must be > 0".into(),
             });
         }
+        self.check_walls_enclose()?;
         let nb = (n + N_WALLS) as u32;
         for (i, c) in self.contacts.iter().enumerate() {
             if c.id1 >= c.id2 || c.id2 >= nb || (c.id2 as usize) < N_WALLS {
@@ -320,6 +321,34 @@ impl DemState {
                     field: format!("contact ({}, {})", c.id1, c.id2),
                     value: format!("kn {} ks {} tan_phi {}", c.kn, c.ks, c.tan_phi),
                     reason: "needs finite values, kn > 0, ks ≥ 0, tan_phi ≥ 0".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Every sphere centre must lie inside the box of the six walls: a wall whose plane cuts the
+    /// packing (a centre beyond it) is an input error, named before any solve — otherwise the
+    /// first DEM step would push the sphere through the wall and report a blow-up.
+    fn check_walls_enclose(&self) -> Result<(), DemError> {
+        for (w, wall) in self.walls.iter().enumerate() {
+            let axis = wall.axis;
+            let outside = |p: &V3| match wall.side {
+                Side::Min => p[axis] < wall.pos,
+                Side::Max => p[axis] > wall.pos,
+            };
+            if let Some((k, p)) = self.spheres.pos.iter().enumerate().find(|(_, p)| outside(p)) {
+                let count = self.spheres.pos.iter().filter(|p| outside(p)).count();
+                return Err(DemError::Invalid {
+                    field: format!("wall {w} ({})", crate::network::hygiene::wall_name(w)),
+                    value: format!("{}", wall.pos),
+                    reason: format!(
+                        "the wall cuts the packing: {count} sphere centre(s) lie beyond it, \
+                         the first sphere {k} (body {}) at {} = {}",
+                        k + N_WALLS,
+                        ["x", "y", "z"][axis],
+                        p[axis]
+                    ),
                 });
             }
         }
