@@ -107,7 +107,11 @@ fn strip(src: &str) -> String {
     let ident = |ch: char| ch.is_alphanumeric() || ch == '_';
     let mut i = 0;
     while i < c.len() {
-        let prev_ident = i > 0 && ident(c[i - 1]);
+        // an `r` that starts a raw string follows no identifier character, or a lone `b`/`c`
+        // prefix (`br"…"`, `cr"…"`)
+        let prev_ident = i > 0
+            && ident(c[i - 1])
+            && !(matches!(c[i - 1], 'b' | 'c') && (i < 2 || !ident(c[i - 2])));
         let start = i;
         if c[i] == '/' && c.get(i + 1) == Some(&'/') {
             while i < c.len() && c[i] != '\n' {
@@ -586,6 +590,7 @@ fn checker_fails_on_a_synthetic_upward_import() {
 fn checker_ignores_comments_strings_and_inner_modules() {
     let src = "//! see [`crate::high`]\n/* crate::high /* nested */ crate::high */\n\
                const S: &str = \"crate::high\"; const R: &str = r#\"crate::high\"#;\n\
+               const B: &[u8] = br\"\\\"; const D: &str = \"crate::high\";\n\
                const C: char = '\"'; fn f<'a>(x: &'a str) {}\n\
                mod tests { use super::*; use super::helper; }\nuse super::other::Ok;\n";
     assert!(errors(MAP, &[("low/c.rs", src)]).is_empty());
