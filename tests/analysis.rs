@@ -214,7 +214,7 @@ fn figures_and_report() {
         analysis_revision: "abc".into(),
         date: "2026-01-01 00:00 UTC".into(),
     };
-    let refs = porestudy::report::compare::parse(
+    let refs = porestudy::report::claim::parse(
         r#"
 note = "test references"
 [[reference]]

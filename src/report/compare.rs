@@ -1,72 +1,23 @@
-//! Our numbers beside the thesis's, as data: each study has a list of thesis reference numbers
-//! (`studies/references/<study>.toml`, `[[reference]]` rows with quantity, value, N, protocol
+//! Our numbers beside the thesis's: the hydraulic claims of a study (`[[reference]]` rows of
+//! `studies/references/<study>.toml`, parsed by `report::claim`: quantity, value, N, protocol
 //! and thesis source). A reference row is compared only with the measured row of the same
 //! quantity, sample size N and protocol (side, trapping, cascade, aspect); without one the
 //! report says "not measured", and a measured row that cannot give a number (one seed) says so.
 
+use super::claim::{Claim, Expected, References, Target};
 use super::drop_span;
 use crate::analysis::stages::{ConfigCurves, MeanCurve, Summary};
 use crate::analysis::AnalysisOptions;
-use serde::de::Error as _;
-use serde::{Deserialize, Deserializer};
-
-/// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
-/// embedded quickstart and installed binaries carry them).
-pub const BUILTIN: [(&str, &str); 11] = [
-    (
-        "bishop-40k",
-        include_str!("../../studies/references/bishop-40k.toml"),
-    ),
-    (
-        "pendular",
-        include_str!("../../studies/references/pendular.toml"),
-    ),
-    (
-        "bishop",
-        include_str!("../../studies/references/bishop.toml"),
-    ),
-    (
-        "bishop-large",
-        include_str!("../../studies/references/bishop-large.toml"),
-    ),
-    (
-        "bishop-loose",
-        include_str!("../../studies/references/bishop-loose.toml"),
-    ),
-    (
-        "quickstart",
-        include_str!("../../studies/references/quickstart.toml"),
-    ),
-    (
-        "model-test",
-        include_str!("../../studies/references/model-test.toml"),
-    ),
-    (
-        "culligan",
-        include_str!("../../studies/references/culligan.toml"),
-    ),
-    (
-        "rev-size",
-        include_str!("../../studies/references/rev-size.toml"),
-    ),
-    (
-        "rev-subsampling",
-        include_str!("../../studies/references/rev-subsampling.toml"),
-    ),
-    (
-        "rev-boundaries",
-        include_str!("../../studies/references/rev-boundaries.toml"),
-    ),
-];
+use serde::Deserialize;
 
 /// Two N agree when they differ by at most this fraction (box- and file-based studies have a
 /// mean N that is not an integer; count-based studies match exactly).
 pub const N_TOLERANCE: f64 = 0.02;
 
-/// What a reference number measures.
+/// What a hydraulic reference number (`[[reference]]` row) measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Quantity {
+pub enum HydQuantity {
     /// α of σ(s_w) = α/√N at a target (thesis eqs. 5.1, 5.2).
     Alpha,
     /// Mean residual s_w (last step) at N.
@@ -83,170 +34,6 @@ pub enum Quantity {
     SubAlpha,
 }
 
-/// One thesis number.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Reference {
-    pub quantity: Quantity,
-    /// Mean saturation of the σ/bias/α evaluation (`0.4`) or `"residual"`.
-    #[serde(default, deserialize_with = "de_target")]
-    pub target: Option<Target>,
-    /// Sample size N at which the thesis quotes the number.
-    #[serde(default)]
-    pub n: Option<f64>,
-    /// Reference size of a bias.
-    #[serde(default)]
-    pub n_ref: Option<f64>,
-    #[serde(default = "default_side")]
-    pub side: String,
-    #[serde(default = "default_trapping")]
-    pub trapping: String,
-    #[serde(default = "default_cascade")]
-    pub cascade: String,
-    #[serde(default = "default_aspect")]
-    pub aspect: f64,
-    /// Bias threshold of a representative N (compared only when the study uses the same).
-    #[serde(default)]
-    pub threshold: Option<f64>,
-    /// `porosity` or `saturation` (sub_alpha).
-    #[serde(default)]
-    pub what: Option<String>,
-    /// Global mean s_w of a sub_alpha.
-    #[serde(default)]
-    pub at: Option<f64>,
-    pub value: f64,
-    #[serde(default)]
-    pub value_hi: Option<f64>,
-    /// How the thesis states it (default: the value).
-    #[serde(default)]
-    pub text: Option<String>,
-    /// Thesis equation, section or figure.
-    pub source: String,
-}
-
-/// A σ/bias target: a mean saturation or the residual (last step).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Target {
-    Sw(f64),
-    Residual,
-}
-
-impl Target {
-    /// The label the analysis uses (`sw=0.4`, `residual`).
-    pub fn label(&self) -> String {
-        match self {
-            Target::Sw(v) => format!("sw={v}"),
-            Target::Residual => "residual".into(),
-        }
-    }
-    fn text(&self) -> String {
-        match self {
-            Target::Sw(v) => format!("s_w = {v}"),
-            Target::Residual => "residual".into(),
-        }
-    }
-}
-
-fn de_target<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Target>, D::Error> {
-    let v = toml::Value::deserialize(d)?;
-    match (
-        v.as_float().or(v.as_integer().map(|i| i as f64)),
-        v.as_str(),
-    ) {
-        (Some(f), _) if f > 0.0 && f < 1.0 => Ok(Some(Target::Sw(f))),
-        (_, Some("residual")) => Ok(Some(Target::Residual)),
-        _ => Err(D::Error::custom(format!(
-            "target = {v}: a mean saturation in (0, 1) or \"residual\""
-        ))),
-    }
-}
-fn default_side() -> String {
-    "open".into()
-}
-fn default_trapping() -> String {
-    "with".into()
-}
-fn default_cascade() -> String {
-    "per-step".into()
-}
-fn default_aspect() -> f64 {
-    1.0
-}
-
-/// A study's reference file: a note printed above the table and the rows.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct References {
-    #[serde(default)]
-    pub note: Option<String>,
-    #[serde(default)]
-    pub reference: Vec<Reference>,
-    /// Thesis claims about the mechanics (`[[mechanics]]`; report::mech).
-    #[serde(default)]
-    pub mechanics: Vec<super::mech::MechClaim>,
-    /// Thesis claims about the pendular bridges (`[[pendular]]`; report::pendular).
-    #[serde(default)]
-    pub pendular: Vec<super::pendular::PenClaim>,
-}
-
-/// Parses a reference file (`what` names it in errors).
-pub fn parse(text: &str, what: &str) -> Result<References, String> {
-    let f: References = toml::from_str(text).map_err(|e| format!("{what}: {e}"))?;
-    for (i, r) in f.reference.iter().enumerate() {
-        let need = |ok: bool, key: &str| {
-            if ok {
-                Ok(())
-            } else {
-                Err(format!(
-                    "{what}: reference {} ({:?}) needs `{key}`",
-                    i + 1,
-                    r.quantity
-                ))
-            }
-        };
-        match r.quantity {
-            Quantity::Alpha => need(r.target.is_some(), "target")?,
-            Quantity::ResidualSw => need(r.n.is_some(), "n")?,
-            Quantity::DropSpan => {
-                need(r.n.is_some(), "n")?;
-                need(r.value_hi.is_some(), "value_hi")?
-            }
-            Quantity::Sigma => {
-                need(r.n.is_some(), "n")?;
-                need(r.target.is_some(), "target")?
-            }
-            Quantity::Bias => {
-                need(r.n.is_some() && r.n_ref.is_some(), "n and n_ref")?;
-                need(r.target.is_some(), "target")?
-            }
-            Quantity::RepresentativeN => {
-                need(r.target.is_some(), "target")?;
-                need(r.threshold.is_some(), "threshold")?
-            }
-            Quantity::SubAlpha => need(r.what.is_some() && r.at.is_some(), "what and at")?,
-        }
-    }
-    Ok(f)
-}
-
-/// The reference numbers of a study: `references/<name>.toml` beside the study file if it
-/// exists, else the built-in list of a shipped study, else none.
-pub fn for_study(study: &crate::study::Study) -> Result<References, String> {
-    let local = study
-        .base_dir
-        .join("references")
-        .join(format!("{}.toml", study.name()));
-    if local.is_file() {
-        let text =
-            std::fs::read_to_string(&local).map_err(|e| format!("{}: {e}", local.display()))?;
-        return parse(&text, &local.display().to_string());
-    }
-    match BUILTIN.iter().find(|(n, _)| *n == study.name()) {
-        Some((n, text)) => parse(text, &format!("built-in references of {n}")),
-        None => Ok(References::default()),
-    }
-}
-
 /// One row of the comparison table.
 #[derive(Debug, Clone)]
 pub struct Row {
@@ -260,34 +47,8 @@ pub struct Row {
     pub measured: bool,
 }
 
-fn family_get<'a>(fam: &'a str, key: &str) -> Option<&'a str> {
-    fam.split(';')
-        .find_map(|kv| kv.strip_prefix(key).and_then(|r| r.strip_prefix('=')))
-}
-
-/// Does a family key (configuration key without N) have the reference's protocol?
-fn protocol_matches(fam: &str, r: &Reference) -> bool {
-    family_get(fam, "side") == Some(r.side.as_str())
-        && family_get(fam, "trapping") == Some(r.trapping.as_str())
-        && family_get(fam, "cascade").is_none_or(|c| c == r.cascade)
-        && family_get(fam, "aspect")
-            .and_then(|a| a.parse::<f64>().ok())
-            .is_none_or(|a| a == r.aspect)
-}
-
 fn same_n(a: f64, b: f64) -> bool {
     (a - b).abs() <= N_TOLERANCE * b.abs()
-}
-
-fn protocol_text(r: &Reference) -> String {
-    let mut s = format!("{}-side {}-trap", r.side, r.trapping);
-    if r.cascade != "per-step" {
-        s += &format!(" {}", r.cascade);
-    }
-    if r.aspect != 1.0 {
-        s += &format!(" H/L = {}", r.aspect);
-    }
-    s
 }
 
 fn fmt_n(n: f64) -> String {
@@ -302,25 +63,25 @@ fn mean_of(s: &Summary, id: u64) -> Option<&MeanCurve> {
     s.mean.iter().find(|m| m.config_id == id)
 }
 
-fn configs_at<'a>(s: &'a Summary, r: &Reference, n: f64) -> Vec<&'a ConfigCurves> {
+fn configs_at<'a>(s: &'a Summary, r: &Claim, n: f64) -> Vec<&'a ConfigCurves> {
     s.configs
         .iter()
-        .filter(|c| protocol_matches(&c.family, r) && same_n(c.n, n))
+        .filter(|c| r.protocol.matches_family(&c.family) && same_n(c.n, n))
         .collect()
 }
 
 /// Labels of the N present for the protocol (for "not measured" rows).
-fn sizes_for(s: &Summary, r: &Reference) -> String {
+fn sizes_for(s: &Summary, r: &Claim) -> String {
     let mut ns: Vec<f64> = s
         .configs
         .iter()
-        .filter(|c| protocol_matches(&c.family, r))
+        .filter(|c| r.protocol.matches_family(&c.family))
         .map(|c| c.n)
         .collect();
     ns.sort_by(f64::total_cmp);
     ns.dedup();
     if ns.is_empty() {
-        format!("no {} configuration", protocol_text(r))
+        format!("no {} configuration", r.protocol.text())
     } else {
         format!(
             "this study has N = {}",
@@ -329,20 +90,15 @@ fn sizes_for(s: &Summary, r: &Reference) -> String {
     }
 }
 
-fn thesis_text(r: &Reference) -> String {
-    r.text.clone().unwrap_or_else(|| match r.value_hi {
-        Some(hi) => format!("{} – {}", r.value, hi),
-        None => format!("{}", r.value),
-    })
-}
-
 /// A row from a reference and (label, ours text, our value).
-fn row(r: &Reference, quantity: String, ours: String, value: Option<f64>) -> Row {
+fn row(r: &Claim, quantity: String, ours: String, value: Option<f64>) -> Row {
     Row {
         quantity,
-        thesis: thesis_text(r),
+        thesis: r.thesis_text(),
         source: r.source.clone(),
-        difference: value.filter(|v| v.is_finite()).map(|v| v - r.value),
+        difference: value
+            .filter(|v| v.is_finite())
+            .map(|v| v - r.expected.value()),
         measured: value.is_some_and(f64::is_finite),
         ours,
     }
@@ -358,18 +114,18 @@ fn interval(v: f64, lo: f64, hi: f64) -> String {
 
 /// Compares every reference row with the summary; rows in reference order (a reference that
 /// matches several families, e.g. two wall-throat modes, gives one row per family).
-pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<Row> {
+pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &References) -> Vec<Row> {
     let mut out = Vec::new();
-    for r in refs {
-        let proto = protocol_text(r);
-        match r.quantity {
-            Quantity::Alpha => {
+    for (q, r) in refs.hydraulic() {
+        let proto = r.protocol.text();
+        match q {
+            HydQuantity::Alpha => {
                 let t = r.target.unwrap_or(Target::Residual);
                 let label = format!("α of σ(s_w) = α/√N at {}, {proto}", t.text());
                 let fits: Vec<_> = s
                     .alpha
                     .iter()
-                    .filter(|a| protocol_matches(&a.family, r) && a.target == t.label())
+                    .filter(|a| r.protocol.matches_family(&a.family) && a.target == t.label())
                     .collect();
                 if fits.is_empty() {
                     out.push(row(
@@ -428,11 +184,11 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     });
                 }
             }
-            Quantity::ResidualSw | Quantity::DropSpan | Quantity::Sigma => {
+            HydQuantity::ResidualSw | HydQuantity::DropSpan | HydQuantity::Sigma => {
                 let n = r.n.unwrap_or(f64::NAN);
-                let what = match r.quantity {
-                    Quantity::ResidualSw => "mean residual s_w (last step)".to_string(),
-                    Quantity::DropSpan => format!(
+                let what = match q {
+                    HydQuantity::ResidualSw => "mean residual s_w (last step)".to_string(),
+                    HydQuantity::DropSpan => format!(
                         "p̄c span of the sharp drop (mean s_w {} → residual + {})",
                         super::DROP_START,
                         super::DROP_END_ABOVE_RESIDUAL
@@ -458,8 +214,8 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     };
                     let seeds = c.sw.len();
                     let label = format!("{label} (c{:03}, {seeds} seeds)", c.config_id);
-                    match r.quantity {
-                        Quantity::ResidualSw => {
+                    match q {
+                        HydQuantity::ResidualSw => {
                             let v = m.sw_mean.last().copied().unwrap_or(f64::NAN);
                             let sd = m.sw_std.last().copied().unwrap_or(f64::NAN);
                             let ours = if seeds >= 2 {
@@ -469,19 +225,23 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                             };
                             out.push(row(r, label, ours, Some(v)));
                         }
-                        Quantity::DropSpan => match drop_span(m) {
+                        HydQuantity::DropSpan => match drop_span(m) {
                             Some((a, b)) => {
+                                let (lo, hi) = match r.expected {
+                                    Expected::Interval(lo, hi) => (lo, hi),
+                                    Expected::Value(v) => (v, f64::NAN),
+                                };
                                 let mut rw = row(
                                     r,
                                     label,
                                     format!(
                                         "{a:.2} – {b:.2} (differences {:+.2} / {:+.2})",
-                                        a - r.value,
-                                        b - r.value_hi.unwrap_or(f64::NAN)
+                                        a - lo,
+                                        b - hi
                                     ),
                                     Some(a),
                                 );
-                                rw.difference = Some(a - r.value);
+                                rw.difference = Some(a - lo);
                                 out.push(rw);
                             }
                             None => out.push(row(
@@ -519,7 +279,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     }
                 }
             }
-            Quantity::Bias => {
+            HydQuantity::Bias => {
                 let (n, n_ref) = (r.n.unwrap_or(f64::NAN), r.n_ref.unwrap_or(f64::NAN));
                 let t = r.target.unwrap_or(Target::Residual);
                 let label = format!(
@@ -532,7 +292,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     .bias
                     .iter()
                     .filter(|b| {
-                        protocol_matches(&b.family, r)
+                        r.protocol.matches_family(&b.family)
                             && b.target == t.label()
                             && same_n(b.n, n)
                             && same_n(b.n_ref, n_ref)
@@ -570,7 +330,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     }
                 }
             }
-            Quantity::RepresentativeN => {
+            HydQuantity::RepresentativeN => {
                 let t = r.target.unwrap_or(Target::Residual);
                 let thr = r.threshold.unwrap_or(f64::NAN);
                 let label = format!(
@@ -585,7 +345,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                 let reps: Vec<_> = s
                     .representative_n
                     .iter()
-                    .filter(|(fam, tgt, _)| protocol_matches(fam, r) && *tgt == t.label())
+                    .filter(|(fam, tgt, _)| r.protocol.matches_family(fam) && *tgt == t.label())
                     .collect();
                 if reps.is_empty() {
                     out.push(row(
@@ -614,8 +374,8 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                     out.push(row(r, label.clone(), ours, n.filter(|_| sizes >= 2)));
                 }
             }
-            Quantity::SubAlpha => {
-                let what = r.what.clone().unwrap_or_default();
+            HydQuantity::SubAlpha => {
+                let what = r.what.map_or("", |w| w.label());
                 let at = r.at.unwrap_or(f64::NAN);
                 let label = format!(
                     "α of σ({what} of subdomains) = α/√N_sub at global s_w ≈ {at}, {proto}"
@@ -627,7 +387,7 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
                         *w == what
                             && (a - at).abs() < 1e-9
                             && s.config(*id)
-                                .is_some_and(|c| protocol_matches(&c.family, r))
+                                .is_some_and(|c| r.protocol.matches_family(&c.family))
                     })
                     .collect();
                 if fits.is_empty() {
@@ -650,21 +410,4 @@ pub fn compare(s: &Summary, opts: &AnalysisOptions, refs: &[Reference]) -> Vec<R
         }
     }
     out
-}
-
-#[cfg(test)]
-mod builtin_tests {
-    use super::{parse, BUILTIN};
-
-    /// Every shipped reference file parses, and names a study that exists in studies/.
-    #[test]
-    fn every_builtin_reference_file_parses() {
-        for (name, text) in BUILTIN {
-            parse(text, name).unwrap_or_else(|e| panic!("{name}: {e}"));
-            let study = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("studies")
-                .join(format!("{name}.toml"));
-            assert!(study.exists(), "{name}: no study file {}", study.display());
-        }
-    }
 }

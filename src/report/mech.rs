@@ -3,15 +3,18 @@
 //! the thesis claims of `studies/references/<study>.toml` (`[[mechanics]]` rows) evaluated at
 //! every sample size of the dataset.
 
-use super::{Figure, ReportError};
+use super::claim::{self, Domain, Measured, Quantity};
+use super::md::{figure_list, Table};
+use super::{Context, Figure, ReportError};
 use crate::analysis::mech::{MechConfig, Stat};
 use crate::analysis::stages::Summary;
 use crate::figures::{self, Series};
+use crate::study::StableKey;
 use serde::Deserialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// What a mechanics claim measures.
+/// What a mechanics claim (`[[mechanics]]` row, a `claim::Claim`) measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MechQuantity {
@@ -32,38 +35,6 @@ pub enum MechQuantity {
     /// Swelling after the peak of the mean ε11: (max ε11 − final ε11)/max ε11 (figs. 4.8, 6.1:
     /// "the sample first shrinks, then swells").
     Swelling,
-}
-
-/// One thesis claim about the mechanics (a `[[mechanics]]` row of the reference file).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MechClaim {
-    pub quantity: MechQuantity,
-    /// Trapping of the configurations it applies to ("with" | "without").
-    #[serde(default = "with")]
-    pub trapping: String,
-    /// Sample size at which the thesis states it (display only: every N is evaluated).
-    #[serde(default)]
-    pub n: Option<f64>,
-    /// Lower s_w bound of the bins considered.
-    #[serde(default)]
-    pub at: Option<f64>,
-    /// Upper s_w bound of the bins considered (default 1).
-    #[serde(default)]
-    pub sw_max: Option<f64>,
-    pub value: f64,
-    /// "below" (ours ≤ value is a hit), "above" (ours ≥ value) or "near" (report the difference).
-    #[serde(default = "below")]
-    pub direction: String,
-    pub text: String,
-    pub source: String,
-}
-
-pub(crate) fn with() -> String {
-    "with".into()
-}
-pub(crate) fn below() -> String {
-    "below".into()
 }
 
 pub(crate) fn pm(s: &Stat) -> String {
@@ -176,23 +147,12 @@ fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>, sw_max: Option<f64>
     }
 }
 
-/// Verdict of our value `v` against a claim's `value`: "above" (hit when v ≥ value), "near"
-/// (the signed difference) or "below" (hit when v ≤ value); "not measurable" for a non-finite v.
-pub(crate) fn verdict(v: f64, value: f64, direction: &str) -> String {
-    if !v.is_finite() {
-        return "not measurable".into();
-    }
-    match direction {
-        "above" if v >= value => "hit".into(),
-        "above" => "**miss**".into(),
-        "near" => format!("{:+.3}", v - value),
-        _ if v <= value => "hit".into(),
-        _ => "**miss**".into(),
-    }
-}
+/// Heading of the section (also the name its figures are registered under).
+pub const SECTION: &str = "mechanics";
 
 /// The mechanics section of the report (empty without mechanics).
-pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
+pub fn section(ctx: &Context, figs: &[Figure]) -> String {
+    let s = ctx.summary;
     let mut m = String::new();
     if s.mech.is_empty() {
         return m;
@@ -213,69 +173,66 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
          is taken over the bins that at least half of the runs reach (a rule set after seeing \
          the first data, where the worst bin held 3 of 19 runs).\n"
     );
+    let claims = ctx.refs.of(Domain::Mechanics);
     if !claims.is_empty() {
         let _ = writeln!(m, "### Thesis claims, evaluated at every N of this study\n");
-        let _ = writeln!(
-            m,
-            "| claim | thesis | source | config | N | trapping | ours | verdict |"
-        );
-        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
-        for cl in claims {
-            let cs: Vec<&MechConfig> = s
-                .mech
+        m += &claim::verdict_table(&claims, "", |cl| {
+            let Quantity::Mechanics(q) = cl.quantity else {
+                return Vec::new();
+            };
+            s.mech
                 .iter()
-                .filter(|c| c.trapping == cl.trapping)
-                .collect();
-            if cs.is_empty() {
-                let _ = writeln!(
-                    m,
-                    "| {:?} | {} | {} | – | – | {} | not measured (no {}-trap configuration) | – |",
-                    cl.quantity, cl.text, cl.source, cl.trapping, cl.trapping
-                );
-            }
-            for c in cs {
-                let (v, text) = measure(c, cl.quantity, cl.at, cl.sw_max);
-                let verdict = verdict(v, cl.value, &cl.direction);
-                let _ = writeln!(
-                    m,
-                    "| {:?} | {}{} | {} | c{:03} | {:.0} | {} | {} | {} |",
-                    cl.quantity,
-                    cl.text,
-                    cl.n.map(|n| format!(" (N = {n:.0})")).unwrap_or_default(),
-                    cl.source,
-                    c.config_id,
-                    c.n,
-                    c.trapping,
-                    text.replace('|', "\\|"),
-                    verdict
-                );
-            }
-        }
-        let _ = writeln!(m);
+                .filter(|c| c.trapping == cl.protocol.trapping.key())
+                .map(|c| {
+                    let (value, text) = measure(c, q, cl.at, cl.sw_max);
+                    Measured {
+                        config_id: c.config_id,
+                        n: c.n,
+                        trapping: c.trapping.clone(),
+                        value,
+                        text,
+                    }
+                })
+                .collect()
+        });
     }
     let _ = writeln!(m, "### Configurations (mechanics)\n");
-    let _ = writeln!(
-        m,
-        "| config | N | trapping | runs | solver | E_oed (MPa) | box porosity | Z | Z_m | rattlers | saturated χ^M | saturated χ^m | saturated (χ^M − χ^m)/χ^M | R² strain–stress (min) | hysteresis (mean) | steps unseated | s per run: packing / network + drainage / observables + mechanics |"
-    );
-    let _ = writeln!(
-        m,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    );
+    let mut t = Table::new(&[
+        "config",
+        "N",
+        "trapping",
+        "runs",
+        "solver",
+        "E_oed (MPa)",
+        "box porosity",
+        "Z",
+        "Z_m",
+        "rattlers",
+        "saturated χ^M",
+        "saturated χ^m",
+        "saturated (χ^M − χ^m)/χ^M",
+        "R² strain–stress (min)",
+        "hysteresis (mean)",
+        "steps unseated",
+        "s per run: packing / network + drainage / observables + mechanics",
+    ]);
     for c in &s.mech {
         let mpa = Stat {
             mean: c.e_oed.mean / 1e6,
             ci95: c.e_oed.ci95 / 1e6,
             n: c.e_oed.n,
         };
-        let _ = writeln!(
-            m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {} / {:.2} / {:.2} |",
-            c.config_id,
-            c.n,
-            c.trapping,
-            c.n_runs,
-            c.solver,
+        let packing = if c.seconds[0].is_finite() {
+            format!("{:.1}", c.seconds[0])
+        } else {
+            "(shared)".into()
+        };
+        t.row([
+            format!("c{:03}", c.config_id),
+            format!("{:.0}", c.n),
+            c.trapping.clone(),
+            c.n_runs.to_string(),
+            c.solver.to_string(),
             pm(&mpa),
             pm(&c.porosity),
             pm(&c.z),
@@ -284,52 +241,50 @@ pub fn section(s: &Summary, claims: &[MechClaim], figs: &[Figure]) -> String {
             pm(&c.sat_chi_macro),
             pm(&c.sat_chi_micro),
             pm(&c.sat_gap),
-            c.r2_min,
+            format!("{:.4}", c.r2_min),
             pm(&c.hysteresis),
-            c.steps_unseated,
-            if c.seconds[0].is_finite() {
-                format!("{:.1}", c.seconds[0])
-            } else {
-                "(shared)".into()
-            },
-            c.seconds[1],
-            c.seconds[2]
-        );
+            c.steps_unseated.to_string(),
+            format!("{packing} / {:.2} / {:.2}", c.seconds[1], c.seconds[2]),
+        ]);
     }
+    m += &t.finish();
     let _ = writeln!(m, "\n### χ by saturation\n");
     let _ = writeln!(
         m,
         "Bins of width {:.2} in s_w; runs = runs with a step in the bin.\n",
         crate::analysis::mech::SW_BIN
     );
-    let _ = writeln!(
-        m,
-        "| config | N | trapping | s_w bin | runs | s_w | χ^M | χ^m | (χ^M − χ^m)/χ^M | (χ^M − s_w)/χ^M |"
-    );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "config",
+        "N",
+        "trapping",
+        "s_w bin",
+        "runs",
+        "s_w",
+        "χ^M",
+        "χ^m",
+        "(χ^M − χ^m)/χ^M",
+        "(χ^M − s_w)/χ^M",
+    ]);
     for c in &s.mech {
         for b in c.bins.iter().rev() {
-            let _ = writeln!(
-                m,
-                "| c{:03} | {:.0} | {} | {:.2}–{:.2} | {} | {:.3} | {} | {} | {} | {} |",
-                c.config_id,
-                c.n,
-                c.trapping,
-                b.sw_lo,
-                b.sw_hi,
-                b.sw.n,
-                b.sw.mean,
+            t.row([
+                format!("c{:03}", c.config_id),
+                format!("{:.0}", c.n),
+                c.trapping.clone(),
+                format!("{:.2}–{:.2}", b.sw_lo, b.sw_hi),
+                b.sw.n.to_string(),
+                format!("{:.3}", b.sw.mean),
                 pm(&b.chi_macro),
                 pm(&b.chi_micro),
                 pm(&b.gap),
-                pm(&b.above_sw)
-            );
+                pm(&b.above_sw),
+            ]);
         }
     }
+    m += &t.finish();
     let _ = writeln!(m, "\n### Figures (mechanics)\n");
-    for f in figs {
-        let _ = writeln!(m, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
-    }
+    m += &figure_list(figs);
     m
 }
 

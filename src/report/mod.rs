@@ -18,6 +18,9 @@ pub enum ReportError {
     Io(String),
     #[error(transparent)]
     Store(#[from] crate::store::StoreError),
+    /// A reference file (`studies/references/<study>.toml`) that cannot be read or parsed.
+    #[error(transparent)]
+    References(#[from] claim::ReferenceError),
     /// The dataset was written for a different simulation specification.
     #[error(
         "dataset {dataset} was written for simulation spec hash {found}, but {study_file} has spec \
@@ -109,7 +112,9 @@ pub fn check_dataset(study: &Study, dataset: &Path) -> Result<Provenance, Report
     })
 }
 
+pub mod claim;
 pub mod compare;
+pub mod md;
 pub mod mech;
 pub mod pendular;
 
@@ -331,6 +336,80 @@ pub fn render_figures(s: &Summary, dir: &Path) -> Result<Vec<Figure>, ReportErro
     Ok(figs)
 }
 
+/// Everything a report section reads.
+pub struct Context<'a> {
+    pub study: &'a Study,
+    pub summary: &'a Summary,
+    pub prov: &'a Provenance,
+    pub refs: &'a claim::References,
+    pub opts: AnalysisOptions,
+}
+
+/// Renders a section's figures into the report folder.
+pub type RenderFn = fn(&Summary, &Path) -> Result<Vec<Figure>, ReportError>;
+/// Writes a section's text, given its rendered figures (empty when it has none).
+pub type TextFn = fn(&Context, &[Figure]) -> String;
+
+/// A report section: its figures and its text. A new section is one function (or two) and one
+/// line of [`SECTIONS`].
+pub struct Section {
+    pub name: &'static str,
+    pub figures: Option<RenderFn>,
+    pub text: TextFn,
+}
+
+/// Name of the drainage figures' section.
+pub const FIGURES: &str = "figures";
+
+/// The sections of a report, in order. Sections without data write nothing.
+pub const SECTIONS: &[Section] = &[
+    Section {
+        name: "header",
+        figures: None,
+        text: header,
+    },
+    Section {
+        name: "thesis",
+        figures: None,
+        text: thesis_numbers,
+    },
+    Section {
+        name: "configurations",
+        figures: None,
+        text: configurations,
+    },
+    Section {
+        name: FIGURES,
+        figures: Some(render_figures),
+        text: drainage_figures,
+    },
+    Section {
+        name: mech::SECTION,
+        figures: Some(mech::render),
+        text: mech::section,
+    },
+    Section {
+        name: pendular::SECTION,
+        figures: Some(pendular::render),
+        text: pendular::section,
+    },
+    Section {
+        name: "specification",
+        figures: None,
+        text: specification,
+    },
+];
+
+/// The report text: every section of [`SECTIONS`] in order, each with its figures
+/// (`figures[k]` for section k; missing entries mean none).
+pub fn compose(ctx: &Context, figures: &[Vec<Figure>]) -> String {
+    SECTIONS
+        .iter()
+        .enumerate()
+        .map(|(k, sec)| (sec.text)(ctx, figures.get(k).map_or(&[][..], |f| f.as_slice())))
+        .collect()
+}
+
 /// Runs the analysis of an existing dataset and writes `reports/<study>/report.md` + SVGs.
 pub fn build(study: &Study, dataset: &Path, reports_root: &Path) -> Result<PathBuf, ReportError> {
     let prov = check_dataset(study, dataset)?;
@@ -339,31 +418,55 @@ pub fn build(study: &Study, dataset: &Path, reports_root: &Path) -> Result<PathB
     let dir = reports_root.join(study.name());
     std::fs::create_dir_all(&dir)
         .map_err(|e| ReportError::Io(format!("{}: {e}", dir.display())))?;
-    let refs = compare::for_study(study).map_err(ReportError::Io)?;
-    let figs = render_figures(&summary, &dir)?;
-    let mech_figs = mech::render(&summary, &dir)?;
-    let pen_figs = pendular::render(&summary, &dir)?;
-    let mut md = markdown(study, &summary, &figs, &prov, &refs);
-    let spec_at = md.rfind("## Study specification").unwrap_or(md.len());
-    md.insert_str(
-        spec_at,
-        &(mech::section(&summary, &refs.mechanics, &mech_figs)
-            + &pendular::section(&summary, &refs.pendular, &pen_figs)),
-    );
+    let refs = claim::for_study(study)?;
+    let figures = SECTIONS
+        .iter()
+        .map(|sec| sec.figures.map_or(Ok(Vec::new()), |r| r(&summary, &dir)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let ctx = Context {
+        study,
+        summary: &summary,
+        prov: &prov,
+        refs: &refs,
+        opts,
+    };
+    let md = compose(&ctx, &figures);
     let path = dir.join("report.md");
     crate::store::write_atomic(&path, md.as_bytes()).map_err(|e| ReportError::Io(e.to_string()))?;
     Ok(path)
 }
 
-/// The report text.
+/// The report text with the drainage figures `figs` (and no mechanics or pendular figures).
 pub fn markdown(
     study: &Study,
     s: &Summary,
     figs: &[Figure],
     prov: &Provenance,
-    refs: &compare::References,
+    refs: &claim::References,
 ) -> String {
-    let opts = study.file.analysis.clone().unwrap_or_default();
+    let ctx = Context {
+        study,
+        summary: s,
+        prov,
+        refs,
+        opts: study.file.analysis.clone().unwrap_or_default(),
+    };
+    let figures: Vec<Vec<Figure>> = SECTIONS
+        .iter()
+        .map(|sec| {
+            if sec.name == FIGURES {
+                figs.to_vec()
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    compose(&ctx, &figures)
+}
+
+/// Title and provenance.
+fn header(ctx: &Context, _: &[Figure]) -> String {
+    let (study, s, prov) = (ctx.study, ctx.summary, ctx.prov);
     let mut m = String::new();
     let _ = writeln!(
         m,
@@ -412,8 +515,46 @@ pub fn markdown(
         );
     }
     let _ = writeln!(m, "Pressures are normalised as p̄c = pc·D̄/γ (thesis eq. 4.1) with D̄ the number-mean sphere diameter of each packing.\n");
+    m
+}
+
+/// The line that stands in for an empty hydraulic table: no thesis numbers at all, or a
+/// pointer to the sections below that evaluate this study's mechanics or pendular claims.
+fn no_hydraulic_rows(ctx: &Context) -> String {
+    let shown: Vec<&str> = [
+        (
+            claim::Domain::Mechanics,
+            !ctx.summary.mech.is_empty(),
+            "the mechanics",
+        ),
+        (
+            claim::Domain::Pendular,
+            !ctx.summary.pendular.is_empty(),
+            "the pendular bridges",
+        ),
+    ]
+    .into_iter()
+    .filter(|(d, data, _)| *data && !ctx.refs.of(*d).is_empty())
+    .map(|(.., what)| what)
+    .collect();
+    if ctx.refs.claims.is_empty() {
+        "(no thesis reference numbers for this study)".into()
+    } else if shown.is_empty() {
+        "(no thesis reference numbers that this dataset measures)".into()
+    } else {
+        format!(
+            "(no thesis numbers on the drainage curves for this study; its thesis claims on {} \
+             are evaluated in their sections below)",
+            shown.join(" and ")
+        )
+    }
+}
+
+/// Our hydraulic numbers beside the thesis's (`report::compare`).
+fn thesis_numbers(ctx: &Context, _: &[Figure]) -> String {
+    let mut m = String::new();
     let _ = writeln!(m, "## Our numbers beside the thesis\n");
-    if let Some(n) = &refs.note {
+    if let Some(n) = &ctx.refs.note {
         let _ = writeln!(m, "{n}\n");
     }
     let _ = writeln!(
@@ -425,38 +566,39 @@ pub fn markdown(
          exponent and Welch t for biases. Thesis numbers and sources: \
          `studies/references/{}.toml`.\n",
         compare::N_TOLERANCE * 100.0,
-        study.name()
+        ctx.study.name()
     );
-    let rows = compare::compare(s, &opts, &refs.reference);
+    let rows = compare::compare(ctx.summary, &ctx.opts, ctx.refs);
     if rows.is_empty() {
-        let _ = writeln!(m, "(no thesis reference numbers for this study)\n");
+        let _ = writeln!(m, "{}\n", no_hydraulic_rows(ctx));
     } else {
-        let _ = writeln!(m, "| quantity | thesis | source | ours | ours − thesis |");
-        let _ = writeln!(m, "|---|---|---|---|---|");
-        // A `|` inside a cell would end it (GitHub-flavoured Markdown tables).
-        let cell = |t: &str| t.replace('|', "\\|");
+        let mut t = md::Table::new(&["quantity", "thesis", "source", "ours", "ours − thesis"]);
         for c in &rows {
             let d = c
                 .difference
                 .map(|d| format!("{d:+.3}"))
                 .unwrap_or_else(|| "–".into());
-            let _ = writeln!(
-                m,
-                "| {} | {} | {} | {} | {} |",
-                cell(&c.quantity),
-                cell(&c.thesis),
-                cell(&c.source),
-                cell(&c.ours),
-                d
-            );
+            t.row([&c.quantity, &c.thesis, &c.source, &c.ours, &d]);
         }
+        m += &t.finish();
     }
+    m
+}
+
+/// The drainage configurations with their residual s_w.
+fn configurations(ctx: &Context, _: &[Figure]) -> String {
+    let s = ctx.summary;
+    let mut m = String::new();
     let _ = writeln!(m, "\n## Configurations\n");
-    let _ = writeln!(
-        m,
-        "| config | N | side | trapping | aspect | seeds | residual s_w (mean ± σ) |"
-    );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|");
+    let mut t = md::Table::new(&[
+        "config",
+        "N",
+        "side",
+        "trapping",
+        "aspect",
+        "seeds",
+        "residual s_w (mean ± σ)",
+    ]);
     for c in &s.configs {
         let resid = mean_of(s, c.config_id)
             .map(|m| {
@@ -468,26 +610,32 @@ pub fn markdown(
                 }
             })
             .unwrap_or_else(|| "–".into());
-        let _ = writeln!(
-            m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {} |",
-            c.config_id,
-            c.n,
-            c.side,
-            c.trapping,
-            c.aspect,
-            c.sw.len(),
-            resid
-        );
+        t.row([
+            format!("c{:03}", c.config_id),
+            format!("{:.0}", c.n),
+            c.side.clone(),
+            c.trapping.clone(),
+            c.aspect.to_string(),
+            c.sw.len().to_string(),
+            resid,
+        ]);
     }
-    let _ = writeln!(m, "\n## Figures\n");
-    for f in figs {
-        let _ = writeln!(m, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
-    }
-    let _ = writeln!(
-        m,
-        "## Study specification\n\n```toml\n{}```",
-        study.canonical
-    );
+    m += &t.finish();
     m
 }
+
+/// The drainage figures.
+fn drainage_figures(_: &Context, figs: &[Figure]) -> String {
+    format!("\n## Figures\n\n{}", md::figure_list(figs))
+}
+
+/// The study file as the dataset's manifest records it.
+fn specification(ctx: &Context, _: &[Figure]) -> String {
+    format!(
+        "## Study specification\n\n```toml\n{}```\n",
+        ctx.study.canonical
+    )
+}
+
+#[cfg(test)]
+mod tests;

@@ -3,16 +3,19 @@
 //! claims of `studies/references/<study>.toml` (`[[pendular]]` rows) evaluated per
 //! configuration.
 
-use super::{Figure, ReportError};
+use super::claim::{self, Domain, Measured, Quantity};
+use super::md::{figure_list, Table};
+use super::{Context, Figure, ReportError};
 use crate::analysis::mech::Stat;
 use crate::analysis::pendular::PenConfig;
 use crate::analysis::stages::Summary;
 use crate::figures::{self, Series};
+use crate::study::StableKey;
 use serde::Deserialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// What a pendular claim measures (thesis §7.4; research/pendular.md §9).
+/// What a pendular claim (`[[pendular]]` row, a `claim::Claim`) measures (thesis §7.4; research/pendular.md §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PenQuantity {
@@ -39,26 +42,6 @@ pub enum PenQuantity {
     /// s_w at which Fun+Pen's N̄_m first exceeds half its maximum (thesis fig. 7.6: it
     /// rises when s_w < 0.2).
     MenisciRise,
-}
-
-/// One thesis claim (a `[[pendular]]` row).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PenClaim {
-    pub quantity: PenQuantity,
-    #[serde(default = "super::mech::with")]
-    pub trapping: String,
-    #[serde(default)]
-    pub at: Option<f64>,
-    /// Interval [lo, hi] for a hit (`value` alone: ours ≤ value for "below", ≥ for "above").
-    #[serde(default)]
-    pub range: Option<[f64; 2]>,
-    #[serde(default)]
-    pub value: Option<f64>,
-    #[serde(default = "super::mech::below")]
-    pub direction: String,
-    pub text: String,
-    pub source: String,
 }
 
 /// [`super::mech::pm`], with values that print as zero shown as zero (no "-0.000" from
@@ -204,8 +187,12 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
     }
 }
 
+/// Heading of the section (also the name its figures are registered under).
+pub const SECTION: &str = "pendular";
+
 /// The pendular section of the report (empty without pendular data).
-pub fn section(s: &Summary, claims: &[PenClaim], figs: &[Figure]) -> String {
+pub fn section(ctx: &Context, figs: &[Figure]) -> String {
+    let s = ctx.summary;
     let mut m = String::new();
     if s.pendular.is_empty() {
         return m;
@@ -225,59 +212,43 @@ pub fn section(s: &Summary, claims: &[PenClaim], figs: &[Figure]) -> String {
          σ̄^pen are normalised by D̄/γ (eq. 7.8, D̄ the number-mean diameter). Intervals: 95 % \
          Student t over runs.\n"
     );
+    let claims = ctx.refs.of(Domain::Pendular);
     if !claims.is_empty() {
         let _ = writeln!(m, "### Thesis claims (chapter 7), per configuration\n");
-        let _ = writeln!(
-            m,
-            "| claim | thesis | source | config | N | trapping | ours | verdict |"
-        );
-        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
-        for cl in claims {
-            let cs: Vec<&PenConfig> = s
-                .pendular
+        m += &claim::verdict_table(&claims, "Fun+Pen ", |cl| {
+            let Quantity::Pendular(q) = cl.quantity else {
+                return Vec::new();
+            };
+            s.pendular
                 .iter()
-                .filter(|c| c.model == "fun+pen" && c.trapping == cl.trapping)
-                .collect();
-            if cs.is_empty() {
-                let _ = writeln!(
-                    m,
-                    "| {:?} | {} | {} | – | – | {} | not measured (no Fun+Pen {}-trap configuration) | – |",
-                    cl.quantity, cl.text, cl.source, cl.trapping, cl.trapping
-                );
-            }
-            for c in cs {
-                let (v, text) = measure(s, c, cl.quantity, cl.at);
-                let verdict = match cl.range {
-                    Some([lo, hi]) if v.is_finite() => if (lo..=hi).contains(&v) {
-                        "hit"
-                    } else {
-                        "**miss**"
+                .filter(|c| c.model == "fun+pen" && c.trapping == cl.protocol.trapping.key())
+                .map(|c| {
+                    let (value, text) = measure(s, c, q, cl.at);
+                    Measured {
+                        config_id: c.config_id,
+                        n: c.n,
+                        trapping: c.trapping.clone(),
+                        value,
+                        text,
                     }
-                    .to_string(),
-                    _ => super::mech::verdict(v, cl.value.unwrap_or(f64::NAN), &cl.direction),
-                };
-                let _ = writeln!(
-                    m,
-                    "| {:?} | {} | {} | c{:03} | {:.0} | {} | {} | {} |",
-                    cl.quantity,
-                    cl.text,
-                    cl.source,
-                    c.config_id,
-                    c.n,
-                    c.trapping,
-                    text.replace('|', "\\|"),
-                    verdict
-                );
-            }
-        }
-        let _ = writeln!(m);
+                })
+                .collect()
+        });
     }
     let _ = writeln!(m, "### Models at the end of drainage\n");
-    let _ = writeln!(
-        m,
-        "| config | N | trapping | model | runs | s_w | s_pen | N̄_m | ε11 (10⁻⁶) | σ̄^fun_11 | σ̄^pen_11 |"
-    );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "config",
+        "N",
+        "trapping",
+        "model",
+        "runs",
+        "s_w",
+        "s_pen",
+        "N̄_m",
+        "ε11 (10⁻⁶)",
+        "σ̄^fun_11",
+        "σ̄^pen_11",
+    ]);
     for c in &s.pendular {
         let l = |v: &[Stat]| v.last().copied().unwrap_or_default();
         let e = l(&c.eps11);
@@ -286,26 +257,23 @@ pub fn section(s: &Summary, claims: &[PenClaim], figs: &[Figure]) -> String {
             ci95: e.ci95 * 1e6,
             n: e.n,
         };
-        let _ = writeln!(
-            m,
-            "| c{:03} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.config_id,
-            c.n,
-            c.trapping,
-            c.model,
-            c.n_runs,
+        t.row([
+            format!("c{:03}", c.config_id),
+            format!("{:.0}", c.n),
+            c.trapping.clone(),
+            c.model.clone(),
+            c.n_runs.to_string(),
             pm(&l(&c.sw)),
             pm(&l(&c.sw_pendular)),
             pm(&l(&c.menisci)),
             pm(&e6),
             pm(&l(&c.sigma_fun)),
-            pm(&l(&c.sigma_pen))
-        );
+            pm(&l(&c.sigma_pen)),
+        ]);
     }
+    m += &t.finish();
     let _ = writeln!(m, "\n### Figures (pendular)\n");
-    for f in figs {
-        let _ = writeln!(m, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
-    }
+    m += &figure_list(figs);
     m
 }
 

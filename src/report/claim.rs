@@ -1,0 +1,661 @@
+//! Thesis claims: one type for every comparison of a report with the thesis (Yuan 2016). A
+//! study's reference file `studies/references/<study>.toml` holds `[[reference]]` rows
+//! (hydraulic numbers, compared in `report::compare`), `[[mechanics]]` rows (chapter 6,
+//! `report::mech`) and `[[pendular]]` rows (chapter 7, `report::pendular`); each parses into
+//! one [`Claim`] with a typed quantity, protocol, expectation and direction. An unknown
+//! quantity, direction or protocol value, a key that does not apply to its section and a
+//! missing key are errors naming the file, the line and the value.
+
+use super::compare::HydQuantity;
+use super::mech::MechQuantity;
+use super::pendular::PenQuantity;
+use crate::drainage::{Cascade, Side, Trapping};
+use crate::study::StableKey;
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer};
+use std::fmt::Write as _;
+use toml::Spanned;
+
+/// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
+/// embedded quickstart and installed binaries carry them).
+pub const BUILTIN: [(&str, &str); 11] = [
+    (
+        "bishop-40k",
+        include_str!("../../studies/references/bishop-40k.toml"),
+    ),
+    (
+        "pendular",
+        include_str!("../../studies/references/pendular.toml"),
+    ),
+    (
+        "bishop",
+        include_str!("../../studies/references/bishop.toml"),
+    ),
+    (
+        "bishop-large",
+        include_str!("../../studies/references/bishop-large.toml"),
+    ),
+    (
+        "bishop-loose",
+        include_str!("../../studies/references/bishop-loose.toml"),
+    ),
+    (
+        "quickstart",
+        include_str!("../../studies/references/quickstart.toml"),
+    ),
+    (
+        "model-test",
+        include_str!("../../studies/references/model-test.toml"),
+    ),
+    (
+        "culligan",
+        include_str!("../../studies/references/culligan.toml"),
+    ),
+    (
+        "rev-size",
+        include_str!("../../studies/references/rev-size.toml"),
+    ),
+    (
+        "rev-subsampling",
+        include_str!("../../studies/references/rev-subsampling.toml"),
+    ),
+    (
+        "rev-boundaries",
+        include_str!("../../studies/references/rev-boundaries.toml"),
+    ),
+];
+
+/// A reference file that cannot be read or does not describe valid claims.
+#[derive(Debug, thiserror::Error)]
+pub enum ReferenceError {
+    #[error("{file}: {source}")]
+    Read {
+        file: String,
+        source: std::io::Error,
+    },
+    /// `line` is 1-based; `None` when the TOML error carries no position.
+    #[error("{file}{}: {message}", .line.map(|l| format!(", line {l}")).unwrap_or_default())]
+    Invalid {
+        file: String,
+        line: Option<usize>,
+        message: String,
+    },
+}
+
+/// How our value is judged against the thesis's `value` (mechanics and pendular claims).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// A hit when ours ≤ value (the default of mechanics and pendular claims).
+    Below,
+    /// A hit when ours ≥ value.
+    Above,
+    /// No hit or miss: the signed difference ours − value (hydraulic numbers always).
+    Near,
+}
+
+impl Direction {
+    /// Verdict of our value `v` against `value`; "not measurable" for a non-finite `v`.
+    pub fn verdict(self, v: f64, value: f64) -> String {
+        if !v.is_finite() {
+            return "not measurable".into();
+        }
+        let hit = match self {
+            Direction::Below => v <= value,
+            Direction::Above => v >= value,
+            Direction::Near => return format!("{:+.3}", v - value),
+        };
+        String::from(if hit { "hit" } else { "**miss**" })
+    }
+}
+
+/// What the thesis states: one number, or an interval (a drop span `value` – `value_hi`; a
+/// pendular `range = [lo, hi]`, a hit inside).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Expected {
+    Value(f64),
+    Interval(f64, f64),
+}
+
+impl Expected {
+    /// The number differences are taken from (the lower end of an interval).
+    pub fn value(&self) -> f64 {
+        match *self {
+            Expected::Value(v) | Expected::Interval(v, _) => v,
+        }
+    }
+}
+
+/// A σ/bias target: a mean saturation or the residual (last step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    Sw(f64),
+    Residual,
+}
+
+impl Target {
+    /// The label the analysis uses (`sw=0.4`, `residual`).
+    pub fn label(&self) -> String {
+        match self {
+            Target::Sw(v) => format!("sw={v}"),
+            Target::Residual => "residual".into(),
+        }
+    }
+    pub(crate) fn text(&self) -> String {
+        match self {
+            Target::Sw(v) => format!("s_w = {v}"),
+            Target::Residual => "residual".into(),
+        }
+    }
+}
+
+fn de_target<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Target>, D::Error> {
+    let v = toml::Value::deserialize(d)?;
+    match (
+        v.as_float().or(v.as_integer().map(|i| i as f64)),
+        v.as_str(),
+    ) {
+        (Some(f), _) if f > 0.0 && f < 1.0 => Ok(Some(Target::Sw(f))),
+        (_, Some("residual")) => Ok(Some(Target::Residual)),
+        _ => Err(D::Error::custom(format!(
+            "target = {v}: a mean saturation in (0, 1) or \"residual\""
+        ))),
+    }
+}
+
+/// Subdomain statistic of a `sub_alpha` number (thesis eqs. 5.3–5.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SubWhat {
+    Porosity,
+    Saturation,
+}
+
+impl SubWhat {
+    /// The label the analysis uses.
+    pub fn label(&self) -> &'static str {
+        match self {
+            SubWhat::Porosity => "porosity",
+            SubWhat::Saturation => "saturation",
+        }
+    }
+}
+
+/// The drainage protocol a claim applies to (defaults: open side, with-trap, per-step cascade,
+/// H/L = 1). Mechanics and pendular claims use only `trapping`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Protocol {
+    pub side: Side,
+    pub trapping: Trapping,
+    pub cascade: Cascade,
+    pub aspect: f64,
+}
+
+/// A variant of a study enum from its stable key (the text `study::expand` writes into the
+/// configuration key).
+fn from_key<T: clap::ValueEnum + StableKey + Copy>(k: &str) -> Option<T> {
+    T::value_variants().iter().copied().find(|v| v.key() == k)
+}
+
+impl Protocol {
+    /// Does a family key (configuration key without N, `runner::pipeline::family`) have this
+    /// protocol? Datasets written before `cascade` (or `aspect`) entered the key match any.
+    pub fn matches_family(&self, family: &str) -> bool {
+        let get = |key: &str| {
+            family
+                .split(';')
+                .find_map(|kv| kv.strip_prefix(key).and_then(|r| r.strip_prefix('=')))
+        };
+        get("side").and_then(from_key::<Side>) == Some(self.side)
+            && get("trapping").and_then(from_key::<Trapping>) == Some(self.trapping)
+            && get("cascade").is_none_or(|c| from_key::<Cascade>(c) == Some(self.cascade))
+            && get("aspect")
+                .and_then(|a| a.parse::<f64>().ok())
+                .is_none_or(|a| a == self.aspect)
+    }
+
+    /// "open-side with-trap", with the cascade and H/L when they are not the defaults.
+    pub fn text(&self) -> String {
+        let mut s = format!("{}-side {}-trap", self.side.key(), self.trapping.key());
+        if self.cascade != Cascade::PerStep {
+            s += &format!(" {}", self.cascade.key());
+        }
+        if self.aspect != 1.0 {
+            s += &format!(" H/L = {}", self.aspect);
+        }
+        s
+    }
+}
+
+/// Which part of the report a claim belongs to (its section in the reference file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Domain {
+    /// `[[reference]]`: drainage curves, σ, α, bias (thesis ch. 4–5).
+    Hydraulic,
+    /// `[[mechanics]]`: oedometer drainage and Bishop's χ (ch. 6).
+    Mechanics,
+    /// `[[pendular]]`: liquid bridges (ch. 7).
+    Pendular,
+}
+
+impl Domain {
+    /// The reference-file section.
+    pub fn section(self) -> &'static str {
+        match self {
+            Domain::Hydraulic => "reference",
+            Domain::Mechanics => "mechanics",
+            Domain::Pendular => "pendular",
+        }
+    }
+}
+
+/// What a claim measures, by domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    Hydraulic(HydQuantity),
+    Mechanics(MechQuantity),
+    Pendular(PenQuantity),
+}
+
+impl Quantity {
+    pub fn domain(&self) -> Domain {
+        match self {
+            Quantity::Hydraulic(_) => Domain::Hydraulic,
+            Quantity::Mechanics(_) => Domain::Mechanics,
+            Quantity::Pendular(_) => Domain::Pendular,
+        }
+    }
+    /// The name printed in the claim tables (`SaturatedGap`).
+    pub fn name(&self) -> String {
+        match self {
+            Quantity::Hydraulic(q) => format!("{q:?}"),
+            Quantity::Mechanics(q) => format!("{q:?}"),
+            Quantity::Pendular(q) => format!("{q:?}"),
+        }
+    }
+}
+
+/// One thesis comparison (any row of a reference file).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    pub quantity: Quantity,
+    /// Line of its `quantity` in the reference file (1-based).
+    pub line: usize,
+    pub protocol: Protocol,
+    /// Sample size N at which the thesis quotes it (hydraulic: compared; mechanics: display).
+    pub n: Option<f64>,
+    /// Reference size of a bias.
+    pub n_ref: Option<f64>,
+    /// Mean saturation of a σ/bias/α evaluation, or the residual.
+    pub target: Option<Target>,
+    /// Bias threshold of a representative N (compared only when the study uses the same).
+    pub threshold: Option<f64>,
+    /// Subdomain statistic of a sub_alpha.
+    pub what: Option<SubWhat>,
+    /// Hydraulic sub_alpha: global mean s_w; mechanics/pendular: lower s_w bound of the bins.
+    pub at: Option<f64>,
+    /// Upper s_w bound of the bins (mechanics; default 1).
+    pub sw_max: Option<f64>,
+    pub expected: Expected,
+    pub direction: Direction,
+    /// How the thesis states it (hydraulic default: the value).
+    pub text: Option<String>,
+    /// Thesis equation, section or figure.
+    pub source: String,
+}
+
+impl Claim {
+    /// Verdict of our value `v`: inside the interval, or against the value in the claim's
+    /// direction; "not measurable" for a non-finite `v`.
+    pub fn verdict(&self, v: f64) -> String {
+        match self.expected {
+            Expected::Interval(lo, hi) if v.is_finite() => {
+                String::from(if (lo..=hi).contains(&v) {
+                    "hit"
+                } else {
+                    "**miss**"
+                })
+            }
+            e => self.direction.verdict(v, e.value()),
+        }
+    }
+    /// The thesis's statement (its text, else the number or the interval).
+    pub fn thesis_text(&self) -> String {
+        self.text.clone().unwrap_or_else(|| match self.expected {
+            Expected::Interval(lo, hi) => format!("{lo} – {hi}"),
+            Expected::Value(v) => format!("{v}"),
+        })
+    }
+}
+
+/// One row of a reference file as written (every key of every section; the section's
+/// quantity type decides which names are valid, [`Row::into_claim`] which keys apply).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Row<Q> {
+    quantity: Spanned<Q>,
+    #[serde(default, deserialize_with = "de_target")]
+    target: Option<Target>,
+    #[serde(default)]
+    n: Option<f64>,
+    #[serde(default)]
+    n_ref: Option<f64>,
+    #[serde(default)]
+    side: Option<Side>,
+    #[serde(default)]
+    trapping: Option<Trapping>,
+    #[serde(default)]
+    cascade: Option<Cascade>,
+    #[serde(default)]
+    aspect: Option<f64>,
+    #[serde(default)]
+    threshold: Option<f64>,
+    #[serde(default)]
+    what: Option<SubWhat>,
+    #[serde(default)]
+    at: Option<f64>,
+    #[serde(default)]
+    sw_max: Option<f64>,
+    #[serde(default)]
+    value: Option<f64>,
+    #[serde(default)]
+    value_hi: Option<f64>,
+    #[serde(default)]
+    range: Option<[f64; 2]>,
+    #[serde(default)]
+    direction: Option<Direction>,
+    #[serde(default)]
+    text: Option<String>,
+    source: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    #[serde(default)]
+    note: Option<String>,
+    #[serde(default)]
+    reference: Vec<Row<HydQuantity>>,
+    #[serde(default)]
+    mechanics: Vec<Row<MechQuantity>>,
+    #[serde(default)]
+    pendular: Vec<Row<PenQuantity>>,
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, at: usize) -> usize {
+    text.as_bytes()[..at.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+impl<Q: Copy> Row<Q> {
+    /// Checks the keys against the claim's quantity and builds it; `Err` is the message.
+    fn into_claim(self, quantity: Quantity, line: usize) -> Result<Claim, String> {
+        let domain = quantity.domain();
+        let present = [
+            ("target", self.target.is_some()),
+            ("n", self.n.is_some()),
+            ("n_ref", self.n_ref.is_some()),
+            ("side", self.side.is_some()),
+            ("trapping", self.trapping.is_some()),
+            ("cascade", self.cascade.is_some()),
+            ("aspect", self.aspect.is_some()),
+            ("threshold", self.threshold.is_some()),
+            ("what", self.what.is_some()),
+            ("at", self.at.is_some()),
+            ("sw_max", self.sw_max.is_some()),
+            ("value", self.value.is_some()),
+            ("value_hi", self.value_hi.is_some()),
+            ("range", self.range.is_some()),
+            ("direction", self.direction.is_some()),
+            ("text", self.text.is_some()),
+        ];
+        let allowed: &[&str] = match domain {
+            Domain::Hydraulic => &[
+                "target",
+                "n",
+                "n_ref",
+                "side",
+                "trapping",
+                "cascade",
+                "aspect",
+                "threshold",
+                "what",
+                "at",
+                "value",
+                "value_hi",
+                "text",
+            ],
+            Domain::Mechanics => &[
+                "trapping",
+                "n",
+                "at",
+                "sw_max",
+                "value",
+                "direction",
+                "text",
+            ],
+            Domain::Pendular => &["trapping", "at", "range", "value", "direction", "text"],
+        };
+        let name = quantity.name();
+        if let Some((key, _)) = present.iter().find(|(k, is)| *is && !allowed.contains(k)) {
+            return Err(format!(
+                "`{key}` does not apply to a [[{}]] claim ({name})",
+                domain.section()
+            ));
+        }
+        let need = |ok: bool, key: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(format!("{name} needs `{key}`"))
+            }
+        };
+        if domain != Domain::Hydraulic {
+            need(self.text.is_some(), "text")?;
+        }
+        if let Quantity::Hydraulic(q) = quantity {
+            need(self.value.is_some(), "value")?;
+            match q {
+                HydQuantity::Alpha => need(self.target.is_some(), "target")?,
+                HydQuantity::ResidualSw => need(self.n.is_some(), "n")?,
+                HydQuantity::DropSpan => {
+                    need(self.n.is_some(), "n")?;
+                    need(self.value_hi.is_some(), "value_hi")?
+                }
+                HydQuantity::Sigma => {
+                    need(self.n.is_some(), "n")?;
+                    need(self.target.is_some(), "target")?
+                }
+                HydQuantity::Bias => {
+                    need(self.n.is_some() && self.n_ref.is_some(), "n and n_ref")?;
+                    need(self.target.is_some(), "target")?
+                }
+                HydQuantity::RepresentativeN => {
+                    need(self.target.is_some(), "target")?;
+                    need(self.threshold.is_some(), "threshold")?
+                }
+                HydQuantity::SubAlpha => {
+                    need(self.what.is_some() && self.at.is_some(), "what and at")?
+                }
+            }
+        }
+        let expected = match (self.value, self.value_hi, self.range) {
+            (Some(v), None, None) => Expected::Value(v),
+            (Some(v), Some(hi), None) => Expected::Interval(v, hi),
+            (None, None, Some([lo, hi])) => {
+                if self.direction.is_some() {
+                    return Err(format!(
+                        "{name}: `direction` applies to a `value`, not to a `range`"
+                    ));
+                }
+                Expected::Interval(lo, hi)
+            }
+            (None, _, None) => return Err(format!("{name} needs `value` (or `range`)")),
+            _ => return Err(format!("{name}: give `value` or `range`, not both")),
+        };
+        Ok(Claim {
+            quantity,
+            line,
+            protocol: Protocol {
+                side: self.side.unwrap_or(Side::Open),
+                trapping: self.trapping.unwrap_or(Trapping::With),
+                cascade: self.cascade.unwrap_or(Cascade::PerStep),
+                aspect: self.aspect.unwrap_or(1.0),
+            },
+            n: self.n,
+            n_ref: self.n_ref,
+            target: self.target,
+            threshold: self.threshold,
+            what: self.what,
+            at: self.at,
+            sw_max: self.sw_max,
+            expected,
+            direction: self.direction.unwrap_or(match domain {
+                Domain::Hydraulic => Direction::Near,
+                _ => Direction::Below,
+            }),
+            text: self.text,
+            source: self.source,
+        })
+    }
+}
+
+/// A study's reference file: a note printed above the thesis table and the claims in file
+/// order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct References {
+    pub note: Option<String>,
+    pub claims: Vec<Claim>,
+}
+
+impl References {
+    /// The claims of one domain, in file order.
+    pub fn of(&self, d: Domain) -> Vec<&Claim> {
+        self.claims
+            .iter()
+            .filter(|c| c.quantity.domain() == d)
+            .collect()
+    }
+    /// The hydraulic claims with their quantity.
+    pub fn hydraulic(&self) -> impl Iterator<Item = (HydQuantity, &Claim)> {
+        self.claims.iter().filter_map(|c| match c.quantity {
+            Quantity::Hydraulic(q) => Some((q, c)),
+            _ => None,
+        })
+    }
+}
+
+/// Parses a reference file (`file` names it in errors).
+pub fn parse(text: &str, file: &str) -> Result<References, ReferenceError> {
+    let invalid = |line: Option<usize>, message: String| ReferenceError::Invalid {
+        file: file.to_string(),
+        line,
+        message,
+    };
+    let raw: RawFile = toml::from_str(text).map_err(|e| {
+        invalid(
+            e.span().map(|s| line_of(text, s.start)),
+            e.message().trim_end().to_string(),
+        )
+    })?;
+    let mut claims = Vec::new();
+    macro_rules! take {
+        ($rows:expr, $wrap:expr) => {
+            for r in $rows {
+                let line = line_of(text, r.quantity.span().start);
+                let q = $wrap(*r.quantity.get_ref());
+                claims.push(r.into_claim(q, line).map_err(|m| invalid(Some(line), m))?);
+            }
+        };
+    }
+    take!(raw.reference, Quantity::Hydraulic);
+    take!(raw.mechanics, Quantity::Mechanics);
+    take!(raw.pendular, Quantity::Pendular);
+    Ok(References {
+        note: raw.note,
+        claims,
+    })
+}
+
+/// The reference numbers of a study: `references/<name>.toml` beside the study file if it
+/// exists, else the built-in list of a shipped study, else none.
+pub fn for_study(study: &crate::study::Study) -> Result<References, ReferenceError> {
+    let local = study
+        .base_dir
+        .join("references")
+        .join(format!("{}.toml", study.name()));
+    if local.is_file() {
+        let file = local.display().to_string();
+        let text = std::fs::read_to_string(&local).map_err(|source| ReferenceError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        return parse(&text, &file);
+    }
+    match BUILTIN.iter().find(|(n, _)| *n == study.name()) {
+        Some((n, text)) => parse(text, &format!("built-in references of {n}")),
+        None => Ok(References::default()),
+    }
+}
+
+/// Our value of a mechanics or pendular claim on one configuration.
+pub(crate) struct Measured {
+    pub config_id: u64,
+    pub n: f64,
+    pub trapping: String,
+    pub value: f64,
+    pub text: String,
+}
+
+/// The verdict table of mechanics or pendular claims: one row per claim and configuration
+/// that `measure` returns, or a "not measured (no {what} {trapping}-trap configuration)" row.
+pub(crate) fn verdict_table(
+    claims: &[&Claim],
+    what: &str,
+    measure: impl Fn(&Claim) -> Vec<Measured>,
+) -> String {
+    let mut t = super::md::Table::new(&[
+        "claim", "thesis", "source", "config", "N", "trapping", "ours", "verdict",
+    ]);
+    for cl in claims {
+        let text = cl.text.clone().unwrap_or_default();
+        let trap = cl.protocol.trapping.key();
+        let rows = measure(cl);
+        if rows.is_empty() {
+            let none = format!("not measured (no {what}{trap}-trap configuration)");
+            t.row([
+                cl.quantity.name(),
+                text.clone(),
+                cl.source.clone(),
+                "–".into(),
+                "–".into(),
+                trap.into(),
+                none,
+                "–".into(),
+            ]);
+        }
+        for r in rows {
+            let at_n = cl.n.map(|n| format!(" (N = {n:.0})")).unwrap_or_default();
+            t.row([
+                cl.quantity.name(),
+                format!("{text}{at_n}"),
+                cl.source.clone(),
+                format!("c{:03}", r.config_id),
+                format!("{:.0}", r.n),
+                r.trapping,
+                r.text,
+                cl.verdict(r.value),
+            ]);
+        }
+    }
+    let mut m = t.finish();
+    let _ = writeln!(m);
+    m
+}
+
+#[cfg(test)]
+mod tests;
