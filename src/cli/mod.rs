@@ -186,6 +186,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                 r,
                 porestudy::report::ReportError::SpecMismatch { .. }
                     | porestudy::report::ReportError::MixedParts { .. }
+                    | porestudy::report::ReportError::References(_)
             ) {
                 return EXIT_INPUT;
             }
