@@ -1,9 +1,42 @@
 //! Analysis stages, figures and report on synthetic datasets with known answers.
 #![cfg(feature = "analysis")]
+use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
 use porestudy::analysis::{self, AnalysisOptions};
-use porestudy::store::tables::Columns;
+use porestudy::runner::tables::{curves, runs};
 use porestudy::store::Dataset;
 use std::path::Path;
+use std::sync::Arc;
+
+/// A `runs` part with only the run keys that analysis joins on (`analysis::load::RUN_KEYS`):
+/// the synthetic runs have no packing or network to describe.
+fn run_keys(rid: &str, config_id: u32, n: u64) -> RecordBatch {
+    let c = runs::COL;
+    let s = |v: &str| Arc::new(StringArray::from(vec![v.to_string()])) as ArrayRef;
+    RecordBatch::try_from_iter([
+        (c.run_id.name, s(rid)),
+        (
+            c.config_id.name,
+            Arc::new(UInt32Array::from(vec![config_id])) as ArrayRef,
+        ),
+        (c.family.name, s("side=open;trapping=with")),
+        (c.n_target.name, s(&n.to_string())),
+        (
+            c.n_spheres.name,
+            Arc::new(UInt64Array::from(vec![n])) as ArrayRef,
+        ),
+        (c.side.name, s("open")),
+        (c.trapping.name, s("with")),
+        (
+            c.aspect.name,
+            Arc::new(Float64Array::from(vec![1.0])) as ArrayRef,
+        ),
+        (
+            c.d_mean.name,
+            Arc::new(Float64Array::from(vec![7e-4])) as ArrayRef,
+        ),
+    ])
+    .unwrap()
+}
 
 /// Standardised offsets: mean 0, sample standard deviation exactly 1.
 fn z(n: usize) -> Vec<f64> {
@@ -35,35 +68,21 @@ fn synthetic(dir: &Path, seeds: usize, bias_of: impl Fn(u64) -> f64) {
                 .iter()
                 .map(|&p| base(p) + bias_of(n) + sigma * zk)
                 .collect();
-            let curves = Columns::new()
-                .str_const("run_id", &rid, steps)
-                .u32("step", (0..steps as u32).collect())
-                .f64("pc", pc.clone())
-                .f64("pc_norm", pc.clone())
-                .f64("sw", sw.clone())
-                .f64_or_null("sw_with_side", sw.clone())
-                .f64(
-                    "depth_norm",
-                    pc.iter().map(|p| (p / 25.0).min(1.0)).collect(),
-                )
-                .u32("n_invaded", vec![0; steps])
-                .u32("n_trapped", vec![0; steps])
-                .finish()
-                .unwrap();
-            ds.write_part("curves", &rid, &curves).unwrap();
-            let runs = Columns::new()
-                .str_const("run_id", &rid, 1)
-                .u32("config_id", vec![ci as u32])
-                .str_const("family", "side=open;trapping=with", 1)
-                .str_const("n_target", &n.to_string(), 1)
-                .u64("n_spheres", vec![n])
-                .str_const("side", "open", 1)
-                .str_const("trapping", "with", 1)
-                .f64("aspect", vec![1.0])
-                .f64("d_mean", vec![7e-4])
-                .finish()
-                .unwrap();
-            ds.write_part("runs", &rid, &runs).unwrap();
+            let curves = curves::Columns {
+                step: (0..steps as u32).collect(),
+                pc: pc.clone(),
+                pc_norm: pc.clone(),
+                sw: sw.clone(),
+                sw_with_side: sw.clone(),
+                depth_norm: pc.iter().map(|p| (p / 25.0).min(1.0)).collect(),
+                n_invaded: vec![0; steps],
+                n_trapped: vec![0; steps],
+            }
+            .batch(&rid)
+            .unwrap();
+            ds.write_part(curves::TABLE.name, &rid, &curves).unwrap();
+            let runs = run_keys(&rid, ci as u32, n);
+            ds.write_part(runs::TABLE.name, &rid, &runs).unwrap();
         }
     }
 }

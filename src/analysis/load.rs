@@ -2,23 +2,45 @@
 //! count (a killed run may leave complete parts of other tables without its `runs` part).
 
 use super::AnalysisError;
-use crate::store::schema::runs;
+use crate::runner::tables::runs;
+use crate::store::schema::{Col, TableDef};
 use polars::prelude::*;
 use std::path::Path;
 
-/// Columns of `runs` carried into every joined table (names from `store::schema`, the
-/// definition the runner writes with).
+/// Columns of `runs` carried into every joined table (handles of the table's declaration,
+/// `runner::run_tables`, which the runner writes with).
 pub const RUN_KEYS: [&str; 9] = [
-    runs::RUN_ID.name,
-    runs::CONFIG_ID.name,
-    runs::FAMILY.name,
-    runs::N_TARGET.name,
-    runs::N_SPHERES.name,
-    runs::SIDE.name,
-    runs::TRAPPING.name,
-    runs::ASPECT.name,
-    runs::D_MEAN.name,
+    runs::COL.run_id.name,
+    runs::COL.config_id.name,
+    runs::COL.family.name,
+    runs::COL.n_target.name,
+    runs::COL.n_spheres.name,
+    runs::COL.side.name,
+    runs::COL.trapping.name,
+    runs::COL.aspect.name,
+    runs::COL.d_mean.name,
 ];
+
+/// A column of a frame: a dataset column (its declaration's typed handle) or a column the
+/// analysis made itself (an aggregate's alias).
+pub trait ColName {
+    fn col_name(&self) -> &str;
+}
+impl<K> ColName for Col<K> {
+    fn col_name(&self) -> &str {
+        self.name
+    }
+}
+impl ColName for &str {
+    fn col_name(&self) -> &str {
+        self
+    }
+}
+
+/// The polars expression of a dataset column.
+pub fn c<K>(column: Col<K>) -> Expr {
+    col(column.name)
+}
 
 fn scan(dir: &Path, table: &str) -> Result<Option<LazyFrame>, AnalysisError> {
     let tdir = dir.join(table);
@@ -46,12 +68,14 @@ pub fn runs(dir: &Path) -> Result<DataFrame, AnalysisError> {
             dir.display()
         ))
     })?;
-    Ok(lf.sort([runs::RUN_ID.name], Default::default()).collect()?)
+    Ok(lf
+        .sort([runs::COL.run_id.name], Default::default())
+        .collect()?)
 }
 
 /// A table joined with the run keys, or None when the table has no parts.
-pub fn table(dir: &Path, name: &str) -> Result<Option<DataFrame>, AnalysisError> {
-    let Some(lf) = scan(dir, name)? else {
+pub fn table(dir: &Path, table: &TableDef) -> Result<Option<DataFrame>, AnalysisError> {
+    let Some(lf) = scan(dir, table.name)? else {
         return Ok(None);
     };
     let runs = scan(dir, runs::TABLE.name)?
@@ -60,8 +84,8 @@ pub fn table(dir: &Path, name: &str) -> Result<Option<DataFrame>, AnalysisError>
     let joined = lf
         .join(
             runs.select(keys),
-            [col(runs::RUN_ID.name)],
-            [col(runs::RUN_ID.name)],
+            [c(runs::COL.run_id)],
+            [c(runs::COL.run_id)],
             JoinArgs::new(JoinType::Inner),
         )
         .collect()?;
@@ -69,21 +93,21 @@ pub fn table(dir: &Path, name: &str) -> Result<Option<DataFrame>, AnalysisError>
 }
 
 /// A float column as a Vec.
-pub fn f64s(df: &DataFrame, name: &str) -> Result<Vec<f64>, AnalysisError> {
-    let c = df.column(name)?.cast(&DataType::Float64)?;
+pub fn f64s(df: &DataFrame, name: impl ColName) -> Result<Vec<f64>, AnalysisError> {
+    let c = df.column(name.col_name())?.cast(&DataType::Float64)?;
     Ok(c.f64()?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 /// An unsigned column as a Vec<u64>.
-pub fn u64s(df: &DataFrame, name: &str) -> Result<Vec<u64>, AnalysisError> {
-    let c = df.column(name)?.cast(&DataType::UInt64)?;
+pub fn u64s(df: &DataFrame, name: impl ColName) -> Result<Vec<u64>, AnalysisError> {
+    let c = df.column(name.col_name())?.cast(&DataType::UInt64)?;
     Ok(c.u64()?.iter().map(|v| v.unwrap_or(0)).collect())
 }
 
 /// A string column as a Vec.
-pub fn strs(df: &DataFrame, name: &str) -> Result<Vec<String>, AnalysisError> {
+pub fn strs(df: &DataFrame, name: impl ColName) -> Result<Vec<String>, AnalysisError> {
     Ok(df
-        .column(name)?
+        .column(name.col_name())?
         .str()?
         .iter()
         .map(|v| v.unwrap_or("").to_string())

@@ -11,6 +11,7 @@
 use super::load::{self, f64s, strs, u64s};
 use super::stats::{ci95_half, mean_std};
 use super::AnalysisError;
+use crate::runner::tables::{mech_curves, mech_layers, mech_runs, runs, timings};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -243,25 +244,32 @@ pub(crate) fn chi_bins(runs: &[[&[f64]; 4]]) -> Vec<ChiBin> {
 
 /// The `bishop` stage: empty when the dataset has no `mech_curves`.
 pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
-    let Some(df) = load::table(dataset, "mech_curves")? else {
+    let Some(df) = load::table(dataset, &mech_curves::TABLE)? else {
         return Ok(Vec::new());
     };
-    let df = df.sort(["config_id", "run_id", "step"], Default::default())?;
+    let df = df.sort(
+        [
+            runs::COL.config_id.name,
+            runs::COL.run_id.name,
+            mech_curves::COL.step.name,
+        ],
+        Default::default(),
+    )?;
     let (cfg, run, pcn, sw, eps, sig, chim, chimu) = (
-        u64s(&df, "config_id")?,
-        strs(&df, "run_id")?,
-        f64s(&df, "pc_norm")?,
-        f64s(&df, "sw")?,
-        f64s(&df, "eps11")?,
-        f64s(&df, "sigma_c_yy")?,
-        f64s(&df, "chi_macro")?,
-        f64s(&df, "chi_micro")?,
+        u64s(&df, runs::COL.config_id)?,
+        strs(&df, runs::COL.run_id)?,
+        f64s(&df, mech_curves::COL.pc_norm)?,
+        f64s(&df, mech_curves::COL.sw)?,
+        f64s(&df, mech_curves::COL.eps11)?,
+        f64s(&df, mech_curves::COL.sigma_c_yy)?,
+        f64s(&df, mech_curves::COL.chi_macro)?,
+        f64s(&df, mech_curves::COL.chi_micro)?,
     );
     let (family, trapping, n_sph, solver) = (
-        strs(&df, "family")?,
-        strs(&df, "trapping")?,
-        f64s(&df, "n_spheres")?,
-        strs(&df, "solver")?,
+        strs(&df, runs::COL.family)?,
+        strs(&df, runs::COL.trapping)?,
+        f64s(&df, runs::COL.n_spheres)?,
+        strs(&df, mech_curves::COL.solver)?,
     );
     // Per-run curves, in (config, run, step) order.
     let mut runs: Vec<RunCurve> = Vec::new();
@@ -388,15 +396,15 @@ pub fn mechanics(dataset: &Path) -> Result<Vec<MechConfig>, AnalysisError> {
 /// Per configuration: mean seconds per run of [packing, network + drainage, observe].
 fn seconds(dataset: &Path) -> Result<BTreeMap<u64, [f64; 3]>, AnalysisError> {
     let mut out = BTreeMap::new();
-    let Some(df) = load::table(dataset, "timings")? else {
+    let Some(df) = load::table(dataset, &timings::TABLE)? else {
         return Ok(out);
     };
-    let cfg = u64s(&df, "config_id")?;
+    let cfg = u64s(&df, runs::COL.config_id)?;
     let (pk, nw, dr, ob) = (
-        f64s(&df, "packing_s")?,
-        f64s(&df, "network_s")?,
-        f64s(&df, "drainage_s")?,
-        f64s(&df, "observe_s")?,
+        f64s(&df, timings::COL.packing_s)?,
+        f64s(&df, timings::COL.network_s)?,
+        f64s(&df, timings::COL.drainage_s)?,
+        f64s(&df, timings::COL.observe_s)?,
     );
     // (Σ packing, runs with packing > 0, Σ network + drainage, Σ observe, runs)
     let mut acc: BTreeMap<u64, [f64; 5]> = BTreeMap::new();
@@ -426,17 +434,17 @@ fn seconds(dataset: &Path) -> Result<BTreeMap<u64, [f64; 3]>, AnalysisError> {
 /// Per configuration, per run: [E_oed, porosity, Z, Z_m, rattler fraction, steps unseated].
 fn per_run_table(dataset: &Path) -> Result<BTreeMap<u64, [Vec<f64>; 6]>, AnalysisError> {
     let mut out: BTreeMap<u64, [Vec<f64>; 6]> = BTreeMap::new();
-    let Some(df) = load::table(dataset, "mech_runs")? else {
+    let Some(df) = load::table(dataset, &mech_runs::TABLE)? else {
         return Ok(out);
     };
-    let cfg = u64s(&df, "config_id")?;
+    let cfg = u64s(&df, runs::COL.config_id)?;
     let cols = [
-        f64s(&df, "e_oed")?,
-        f64s(&df, "porosity")?,
-        f64s(&df, "z")?,
-        f64s(&df, "z_mechanical")?,
-        f64s(&df, "rattler_fraction")?,
-        f64s(&df, "steps_unseated")?,
+        f64s(&df, mech_runs::COL.e_oed)?,
+        f64s(&df, mech_runs::COL.porosity)?,
+        f64s(&df, mech_runs::COL.z)?,
+        f64s(&df, mech_runs::COL.z_mechanical)?,
+        f64s(&df, mech_runs::COL.rattler_fraction)?,
+        f64s(&df, mech_runs::COL.steps_unseated)?,
     ];
     for (i, c) in cfg.iter().enumerate() {
         let e = out.entry(*c).or_default();
@@ -451,16 +459,16 @@ fn per_run_table(dataset: &Path) -> Result<BTreeMap<u64, [Vec<f64>; 6]>, Analysi
 /// the bin with pc > 0; then over runs).
 fn local_bins(dataset: &Path) -> Result<BTreeMap<u64, Vec<LocalBin>>, AnalysisError> {
     let mut out = BTreeMap::new();
-    let Some(df) = load::table(dataset, "mech_layers")? else {
+    let Some(df) = load::table(dataset, &mech_layers::TABLE)? else {
         return Ok(out);
     };
     let (cfg, run, sw, pc, a, b) = (
-        u64s(&df, "config_id")?,
-        strs(&df, "run_id")?,
-        f64s(&df, "sw")?,
-        f64s(&df, "pc")?,
-        f64s(&df, "chi_pc")?,
-        f64s(&df, "chi_pc_local")?,
+        u64s(&df, runs::COL.config_id)?,
+        strs(&df, runs::COL.run_id)?,
+        f64s(&df, mech_layers::COL.sw)?,
+        f64s(&df, mech_layers::COL.pc)?,
+        f64s(&df, mech_layers::COL.chi_pc)?,
+        f64s(&df, mech_layers::COL.chi_pc_local)?,
     );
     let n_bins = (1.0 / SW_BIN).round() as usize;
     // (config, bin) → run → sums (sw, χ6.8, n6.8, χ6.9, n6.9, n).

@@ -1,13 +1,15 @@
 //! Analysis stages over a study dataset (polars lazy scans; statistics with statrs). Each stage
 //! writes `data/<study>/analysis/<stage>.parquet`, which the figures read.
 //!
-//! Stages: `mean-curves`, `sigma-vs-n`, `bias-vs-n`, `layers`, `depth` (in mean-curves),
-//! `subsampling`, `clusters` (see the functions' docs), and `bishop` for `[mechanics]` datasets
-//! ([`mech`]: χ^M, χ^m, strain, local χ).
+//! Stages (registered in [`registry::STAGES`]): `curves`, `mean-curves` (also `depth`),
+//! `sigma-vs-n`, `bias-vs-n`, `layers`, `subsampling`, `clusters` (see the functions' docs),
+//! `bishop` for `[mechanics]` datasets ([`mech`]: χ^M, χ^m, strain, local χ), `pendular`
+//! ([`pendular`]) and `runs`.
 
 pub mod load;
 pub mod mech;
 pub mod pendular;
+pub mod registry;
 pub mod stages;
 pub mod stats;
 
@@ -31,7 +33,8 @@ pub fn analysis_dir(dataset: &Path) -> PathBuf {
     dataset.join("analysis")
 }
 
-/// Runs every stage whose input tables exist; returns the summary used by figures and report.
+/// Runs every stage of the registry ([`registry::STAGES`]); returns the summary used by
+/// figures and report.
 pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<stages::Summary, AnalysisError> {
-    stages::run_all(dataset, opts)
+    registry::run_all(dataset, opts)
 }

@@ -7,6 +7,8 @@
 use super::load::{self, f64s, strs, u64s};
 use super::mech::{chi_bins, ChiBin, Stat};
 use super::AnalysisError;
+use crate::runner::tables::{bridges, capillary_stress, runs};
+use crate::store::schema::{Col, Utf8};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -59,34 +61,43 @@ struct Keys {
     nsph: Vec<f64>,
 }
 
-fn keys(df: &polars::prelude::DataFrame) -> Result<Keys, AnalysisError> {
+/// The run keys of a per-(model, step) frame (`model`: the frame's model column).
+fn keys(df: &polars::prelude::DataFrame, model: Col<Utf8>) -> Result<Keys, AnalysisError> {
     Ok(Keys {
-        cfg: u64s(df, "config_id")?,
-        model: strs(df, "model")?,
-        run: strs(df, "run_id")?,
-        trap: strs(df, "trapping")?,
-        nsph: f64s(df, "n_spheres")?,
+        cfg: u64s(df, runs::COL.config_id)?,
+        model: strs(df, model)?,
+        run: strs(df, runs::COL.run_id)?,
+        trap: strs(df, runs::COL.trapping)?,
+        nsph: f64s(df, runs::COL.n_spheres)?,
     })
 }
 
 /// The `pendular` stage: empty when the dataset has no `bridges` table.
 pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
-    let Some(df) = load::table(dataset, "bridges")? else {
+    let Some(df) = load::table(dataset, &bridges::TABLE)? else {
         return Ok(Vec::new());
     };
-    let df = df.sort(["config_id", "model", "run_id", "step"], Default::default())?;
+    let df = df.sort(
+        [
+            runs::COL.config_id.name,
+            bridges::COL.model.name,
+            runs::COL.run_id.name,
+            bridges::COL.step.name,
+        ],
+        Default::default(),
+    )?;
     let Keys {
         cfg,
         model,
         run,
         trap,
         nsph,
-    } = keys(&df)?;
+    } = keys(&df, bridges::COL.model)?;
     let (pcn, sw, spen, nm) = (
-        f64s(&df, "pc_norm")?,
-        f64s(&df, "sw_total")?,
-        f64s(&df, "sw_pendular")?,
-        f64s(&df, "menisci_per_particle")?,
+        f64s(&df, bridges::COL.pc_norm)?,
+        f64s(&df, bridges::COL.sw_total)?,
+        f64s(&df, bridges::COL.sw_pendular)?,
+        f64s(&df, bridges::COL.menisci_per_particle)?,
     );
     let mut runs: BTreeMap<Key, BTreeMap<String, Run>> = BTreeMap::new();
     let mut meta: BTreeMap<Key, (String, Vec<f64>)> = BTreeMap::new();
@@ -108,21 +119,29 @@ pub fn pendular(dataset: &Path) -> Result<Vec<PenConfig>, AnalysisError> {
         r.spen.push(spen[i]);
         r.nm.push(nm[i]);
     }
-    if let Some(cs) = load::table(dataset, "capillary_stress")? {
-        let cs = cs.sort(["config_id", "model", "run_id", "step"], Default::default())?;
+    if let Some(cs) = load::table(dataset, &capillary_stress::TABLE)? {
+        let cs = cs.sort(
+            [
+                runs::COL.config_id.name,
+                capillary_stress::COL.model.name,
+                runs::COL.run_id.name,
+                capillary_stress::COL.step.name,
+            ],
+            Default::default(),
+        )?;
         let Keys {
             cfg, model, run, ..
-        } = keys(&cs)?;
+        } = keys(&cs, capillary_stress::COL.model)?;
         let (pc, pcn, sw, eps, dsig, sf, sp, cm, cmu) = (
-            f64s(&cs, "pc")?,
-            f64s(&cs, "pc_norm")?,
-            f64s(&cs, "sw")?,
-            f64s(&cs, "eps11")?,
-            f64s(&cs, "dsig_c_yy")?,
-            f64s(&cs, "sigma_fun_yy")?,
-            f64s(&cs, "sigma_pen_yy")?,
-            f64s(&cs, "chi_macro")?,
-            f64s(&cs, "chi_micro")?,
+            f64s(&cs, capillary_stress::COL.pc)?,
+            f64s(&cs, capillary_stress::COL.pc_norm)?,
+            f64s(&cs, capillary_stress::COL.sw)?,
+            f64s(&cs, capillary_stress::COL.eps11)?,
+            f64s(&cs, capillary_stress::COL.dsig_c_yy)?,
+            f64s(&cs, capillary_stress::COL.sigma_fun_yy)?,
+            f64s(&cs, capillary_stress::COL.sigma_pen_yy)?,
+            f64s(&cs, capillary_stress::COL.chi_macro)?,
+            f64s(&cs, capillary_stress::COL.chi_micro)?,
         );
         for i in 0..cfg.len() {
             // Only models with a bridges table (every [pendular] model; "fun" of a

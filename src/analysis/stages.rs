@@ -1,11 +1,12 @@
 //! The analysis stages. Inputs are the dataset tables joined with `runs`; outputs are plain
 //! structs (for figures and the report) and Parquet files in `analysis/`.
 
-use super::load::{self, f64s, strs, u64s};
+use super::load::{self, c, f64s, strs, u64s};
 use super::stats::{
     ci95_half, crossing, fit_alpha_bootstrap, fit_power_law, interp, mean_std, welch_ci95,
 };
-use super::{analysis_dir, AnalysisError, AnalysisOptions};
+use super::AnalysisError;
+use crate::runner::tables::{clusters, curves, layers, runs, subdomains};
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -168,27 +169,34 @@ fn target_label(t: Option<f64>) -> String {
 
 /// Loads per-run curves grouped by configuration.
 pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
-    let Some(df) = load::table(dataset, "curves")? else {
+    let Some(df) = load::table(dataset, &curves::TABLE)? else {
         return Err(AnalysisError::Empty(format!(
             "{}: no curves",
             dataset.display()
         )));
     };
-    let df = df.sort(["config_id", "run_id", "step"], Default::default())?;
+    let df = df.sort(
+        [
+            runs::COL.config_id.name,
+            runs::COL.run_id.name,
+            curves::COL.step.name,
+        ],
+        Default::default(),
+    )?;
     let (cfg, run, pc, sw, sws, depth) = (
-        u64s(&df, "config_id")?,
-        strs(&df, "run_id")?,
-        f64s(&df, "pc_norm")?,
-        f64s(&df, "sw")?,
-        f64s(&df, "sw_with_side")?,
-        f64s(&df, "depth_norm")?,
+        u64s(&df, runs::COL.config_id)?,
+        strs(&df, runs::COL.run_id)?,
+        f64s(&df, curves::COL.pc_norm)?,
+        f64s(&df, curves::COL.sw)?,
+        f64s(&df, curves::COL.sw_with_side)?,
+        f64s(&df, curves::COL.depth_norm)?,
     );
     let (family, side, trapping, aspect, n_sph) = (
-        strs(&df, "family")?,
-        strs(&df, "side")?,
-        strs(&df, "trapping")?,
-        f64s(&df, "aspect")?,
-        f64s(&df, "n_spheres")?,
+        strs(&df, runs::COL.family)?,
+        strs(&df, runs::COL.side)?,
+        strs(&df, runs::COL.trapping)?,
+        f64s(&df, runs::COL.aspect)?,
+        f64s(&df, runs::COL.n_spheres)?,
     );
     let mut out: Vec<ConfigCurves> = Vec::new();
     let mut n_sum: Vec<(f64, usize)> = Vec::new();
@@ -238,20 +246,20 @@ pub fn load_curves(dataset: &Path) -> Result<Vec<ConfigCurves>, AnalysisError> {
 /// Stage `mean-curves` (and `depth`): per configuration and step, mean, σ, n and 95 % interval
 /// of s_w, sw_with_side and D*, computed by a polars group-by over the dataset.
 pub fn mean_curves(dataset: &Path) -> Result<(Vec<MeanCurve>, DataFrame), AnalysisError> {
-    let df =
-        load::table(dataset, "curves")?.ok_or_else(|| AnalysisError::Empty("no curves".into()))?;
+    let df = load::table(dataset, &curves::TABLE)?
+        .ok_or_else(|| AnalysisError::Empty("no curves".into()))?;
     let mut agg = df
         .lazy()
-        .group_by([col("config_id"), col("step")])
+        .group_by([c(runs::COL.config_id), c(curves::COL.step)])
         .agg([
-            col("pc_norm").mean().alias("pc_norm"),
+            c(curves::COL.pc_norm).mean().alias("pc_norm"),
             len().alias("n_runs"),
-            col("sw").mean().alias("sw_mean"),
-            col("sw").std(1).alias("sw_std"),
-            col("sw_with_side").mean().alias("sws_mean"),
-            col("sw_with_side").std(1).alias("sws_std"),
-            col("depth_norm").mean().alias("depth_mean"),
-            col("depth_norm").std(1).alias("depth_std"),
+            c(curves::COL.sw).mean().alias("sw_mean"),
+            c(curves::COL.sw).std(1).alias("sw_std"),
+            c(curves::COL.sw_with_side).mean().alias("sws_mean"),
+            c(curves::COL.sw_with_side).std(1).alias("sws_std"),
+            c(curves::COL.depth_norm).mean().alias("depth_mean"),
+            c(curves::COL.depth_norm).std(1).alias("depth_std"),
         ])
         .sort(["config_id", "step"], Default::default())
         .collect()?;
@@ -462,19 +470,23 @@ pub fn bias_vs_n(
 /// Stage `layers`: mean layer saturation per configuration at the recorded step nearest to
 /// each requested p̄c.
 pub fn layers(dataset: &Path, at: &[f64]) -> Result<Vec<LayerProfile>, AnalysisError> {
-    let Some(df) = load::table(dataset, "layers")? else {
+    let Some(df) = load::table(dataset, &layers::TABLE)? else {
         return Ok(Vec::new());
     };
     let agg = df
         .lazy()
-        .group_by([col("config_id"), col("step"), col("layer")])
+        .group_by([
+            c(runs::COL.config_id),
+            c(layers::COL.step),
+            c(layers::COL.layer),
+        ])
         .agg([
-            col("pc_norm").mean().alias("pc_norm"),
-            ((col("y_lo_norm") + col("y_hi_norm")) / lit(2.0))
+            c(layers::COL.pc_norm).mean().alias("pc_norm"),
+            ((c(layers::COL.y_lo_norm) + c(layers::COL.y_hi_norm)) / lit(2.0))
                 .mean()
                 .alias("y_mid"),
-            col("sw").mean().alias("sw_mean"),
-            col("sw").std(1).alias("sw_std"),
+            c(layers::COL.sw).mean().alias("sw_mean"),
+            c(layers::COL.sw).std(1).alias("sw_std"),
         ])
         .sort(["config_id", "step", "layer"], Default::default())
         .collect()?;
@@ -543,20 +555,26 @@ pub fn subsampling(
     at_sw: &[f64],
     bootstrap: usize,
 ) -> Result<(Vec<SubPoint>, Vec<(u64, f64, String, f64, f64, f64)>), AnalysisError> {
-    let Some(df) = load::table(dataset, "subdomains")? else {
+    let Some(df) = load::table(dataset, &subdomains::TABLE)? else {
         return Ok((Vec::new(), Vec::new()));
     };
     let df = df.sort(
-        ["config_id", "step", "size", "run_id", "center_id"],
+        [
+            runs::COL.config_id.name,
+            subdomains::COL.step.name,
+            subdomains::COL.size.name,
+            runs::COL.run_id.name,
+            subdomains::COL.center_id.name,
+        ],
         Default::default(),
     )?;
     let (cfg, step, size, nsp, phi, sw) = (
-        u64s(&df, "config_id")?,
-        u64s(&df, "step")?,
-        f64s(&df, "size")?,
-        f64s(&df, "n_spheres")?,
-        f64s(&df, "porosity")?,
-        f64s(&df, "sw")?,
+        u64s(&df, runs::COL.config_id)?,
+        u64s(&df, subdomains::COL.step)?,
+        f64s(&df, subdomains::COL.size)?,
+        f64s(&df, subdomains::COL.n_spheres)?,
+        f64s(&df, subdomains::COL.porosity)?,
+        f64s(&df, subdomains::COL.sw)?,
     );
     let mut out = Vec::new();
     let mut fits = Vec::new();
@@ -651,15 +669,22 @@ pub fn subsampling(
 
 /// Stage `clusters`: trapped-cluster local capillary pressures and sizes per configuration.
 pub fn clusters(dataset: &Path) -> Result<Vec<ClusterStats>, AnalysisError> {
-    let Some(df) = load::table(dataset, "clusters")? else {
+    let Some(df) = load::table(dataset, &clusters::TABLE)? else {
         return Ok(Vec::new());
     };
-    let df = df.sort(["config_id", "run_id", "cluster_id"], Default::default())?;
+    let df = df.sort(
+        [
+            runs::COL.config_id.name,
+            runs::COL.run_id.name,
+            clusters::COL.cluster_id.name,
+        ],
+        Default::default(),
+    )?;
     let (cfg, pc, np, vf) = (
-        u64s(&df, "config_id")?,
-        f64s(&df, "trapped_at_norm")?,
-        f64s(&df, "n_pores")?,
-        f64s(&df, "volume_fraction")?,
+        u64s(&df, runs::COL.config_id)?,
+        f64s(&df, clusters::COL.trapped_at_norm)?,
+        f64s(&df, clusters::COL.n_pores)?,
+        f64s(&df, clusters::COL.volume_fraction)?,
     );
     let mut out: Vec<ClusterStats> = Vec::new();
     for i in 0..cfg.len() {
@@ -677,317 +702,4 @@ pub fn clusters(dataset: &Path) -> Result<Vec<ClusterStats>, AnalysisError> {
         c.volume_fraction.push(vf[i]);
     }
     Ok(out)
-}
-
-fn frame(cols: Vec<Column>) -> Result<DataFrame, AnalysisError> {
-    Ok(DataFrame::new_infer_height(cols)?)
-}
-
-/// Runs every stage and writes `analysis/*.parquet`.
-pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, AnalysisError> {
-    let out_dir = analysis_dir(dataset);
-    let configs = load_curves(dataset)?;
-    let (mean, mut mean_df) = mean_curves(dataset)?;
-    load::write(&mut mean_df, &out_dir.join("mean_curves.parquet"))?;
-    let sigma = sigma_vs_n(&configs, &mean, &opts.sigma_targets);
-    let alpha = alpha_fits(&sigma, opts.fit_min_n, opts.bootstrap);
-    let (bias, representative_n) = bias_vs_n(&configs, &sigma, opts.bias_threshold);
-    let mut df = frame(vec![
-        Column::new(
-            "family".into(),
-            sigma.iter().map(|s| s.family.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "config_id".into(),
-            sigma.iter().map(|s| s.config_id).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "target".into(),
-            sigma.iter().map(|s| s.target.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new("n".into(), sigma.iter().map(|s| s.n).collect::<Vec<_>>()),
-        Column::new(
-            "pc_norm_at".into(),
-            sigma.iter().map(|s| s.pc_norm_at).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "sw_mean".into(),
-            sigma.iter().map(|s| s.sw_mean).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "sigma".into(),
-            sigma.iter().map(|s| s.sigma).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "n_seeds".into(),
-            sigma.iter().map(|s| s.n_seeds as u64).collect::<Vec<_>>(),
-        ),
-    ])?;
-    load::write(&mut df, &out_dir.join("sigma_vs_n.parquet"))?;
-    let mut df = frame(vec![
-        Column::new(
-            "family".into(),
-            alpha.iter().map(|a| a.family.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "target".into(),
-            alpha.iter().map(|a| a.target.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "alpha".into(),
-            alpha.iter().map(|a| a.alpha).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "alpha_lo".into(),
-            alpha.iter().map(|a| a.lo).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "alpha_hi".into(),
-            alpha.iter().map(|a| a.hi).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "n_sizes".into(),
-            alpha
-                .iter()
-                .map(|a| a.sizes.len() as u64)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "exponent_b".into(),
-            alpha.iter().map(|a| a.b).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "exponent_b_lo".into(),
-            alpha.iter().map(|a| a.b_lo).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "exponent_b_hi".into(),
-            alpha.iter().map(|a| a.b_hi).collect::<Vec<_>>(),
-        ),
-    ])?;
-    load::write(&mut df, &out_dir.join("alpha_fits.parquet"))?;
-    let mut df = frame(vec![
-        Column::new(
-            "family".into(),
-            bias.iter().map(|a| a.family.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "target".into(),
-            bias.iter().map(|a| a.target.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new("n".into(), bias.iter().map(|a| a.n).collect::<Vec<_>>()),
-        Column::new(
-            "pc_norm_at".into(),
-            bias.iter().map(|a| a.pc_norm_at).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "bias".into(),
-            bias.iter().map(|a| a.bias).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "bias_ci95".into(),
-            bias.iter().map(|a| a.ci95).collect::<Vec<_>>(),
-        ),
-    ])?;
-    load::write(&mut df, &out_dir.join("bias_vs_n.parquet"))?;
-    let layers = layers(dataset, &opts.layers_at)?;
-    if !layers.is_empty() {
-        let mut df = frame(vec![
-            Column::new(
-                "config_id".into(),
-                layers
-                    .iter()
-                    .flat_map(|l| vec![l.config_id; l.y_mid.len()])
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "pc_norm".into(),
-                layers
-                    .iter()
-                    .flat_map(|l| vec![l.pc_norm; l.y_mid.len()])
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "y_mid".into(),
-                layers
-                    .iter()
-                    .flat_map(|l| l.y_mid.clone())
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "sw_mean".into(),
-                layers
-                    .iter()
-                    .flat_map(|l| l.sw_mean.clone())
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "sw_std".into(),
-                layers
-                    .iter()
-                    .flat_map(|l| l.sw_std.clone())
-                    .collect::<Vec<_>>(),
-            ),
-        ])?;
-        load::write(&mut df, &out_dir.join("layers.parquet"))?;
-    }
-    let (subsampling, sub_alpha) =
-        subsampling(dataset, &mean, &opts.subsampling_at, opts.bootstrap)?;
-    if !subsampling.is_empty() {
-        let mut df = frame(vec![
-            Column::new(
-                "config_id".into(),
-                subsampling.iter().map(|s| s.config_id).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "at_sw".into(),
-                subsampling.iter().map(|s| s.at_sw).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "size".into(),
-                subsampling.iter().map(|s| s.size).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "n_spheres".into(),
-                subsampling.iter().map(|s| s.n_spheres).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "phi_mean".into(),
-                subsampling.iter().map(|s| s.phi_mean).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "phi_std".into(),
-                subsampling.iter().map(|s| s.phi_std).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "sw_mean".into(),
-                subsampling.iter().map(|s| s.sw_mean).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "sw_std".into(),
-                subsampling.iter().map(|s| s.sw_std).collect::<Vec<_>>(),
-            ),
-        ])?;
-        load::write(&mut df, &out_dir.join("subsampling.parquet"))?;
-    }
-    let clusters = clusters(dataset)?;
-    if !clusters.is_empty() {
-        let mut df = frame(vec![
-            Column::new(
-                "config_id".into(),
-                clusters
-                    .iter()
-                    .flat_map(|c| vec![c.config_id; c.n_pores.len()])
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "trapped_at_norm".into(),
-                clusters
-                    .iter()
-                    .flat_map(|c| c.trapped_at_norm.clone())
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "n_pores".into(),
-                clusters
-                    .iter()
-                    .flat_map(|c| c.n_pores.clone())
-                    .collect::<Vec<_>>(),
-            ),
-        ])?;
-        load::write(&mut df, &out_dir.join("clusters.parquet"))?;
-    }
-    let mech = super::mech::mechanics(dataset)?;
-    if !mech.is_empty() {
-        write_mech(&mech, &out_dir)?;
-    }
-    let pendular = super::pendular::pendular(dataset)?;
-    let runs = load::runs(dataset)?;
-    let total_seconds = load::table(dataset, "timings")?
-        .map(|t| -> Result<f64, AnalysisError> {
-            let cols = ["packing_s", "network_s", "drainage_s", "observe_s"];
-            let mut s = 0.0;
-            for c in cols {
-                s += f64s(&t, c)?.iter().sum::<f64>();
-            }
-            Ok(s)
-        })
-        .transpose()?
-        .unwrap_or(0.0);
-    Ok(Summary {
-        n_runs: runs.height(),
-        configs,
-        mean,
-        sigma,
-        alpha,
-        bias,
-        representative_n,
-        layers,
-        subsampling,
-        sub_alpha,
-        clusters,
-        mech,
-        pendular,
-        total_seconds,
-    })
-}
-
-/// `analysis/mech_steps.parquet` (config × step: mean and 95 % half-interval over runs) and
-/// `analysis/mech_bins.parquet` (config × s_w bin).
-fn write_mech(mech: &[super::mech::MechConfig], out_dir: &Path) -> Result<(), AnalysisError> {
-    use super::mech::Stat;
-    let flat = |f: &dyn Fn(&super::mech::MechConfig) -> Vec<f64>| -> Vec<f64> {
-        mech.iter().flat_map(f).collect()
-    };
-    let stat_cols = |name: &str, f: &dyn Fn(&super::mech::MechConfig) -> &Vec<Stat>| {
-        vec![
-            Column::new(
-                name.into(),
-                flat(&|c| f(c).iter().map(|s| s.mean).collect()),
-            ),
-            Column::new(
-                format!("{name}_ci95").into(),
-                flat(&|c| f(c).iter().map(|s| s.ci95).collect()),
-            ),
-        ]
-    };
-    let mut cols = vec![
-        Column::new(
-            "config_id".into(),
-            mech.iter()
-                .flat_map(|c| vec![c.config_id; c.pc_norm.len()])
-                .collect::<Vec<_>>(),
-        ),
-        Column::new("pc_norm".into(), flat(&|c| c.pc_norm.clone())),
-    ];
-    cols.extend(stat_cols("sw", &|c| &c.sw));
-    cols.extend(stat_cols("eps11", &|c| &c.eps11));
-    cols.extend(stat_cols("dsig_c11", &|c| &c.dsig_c));
-    cols.extend(stat_cols("chi_macro", &|c| &c.chi_macro));
-    cols.extend(stat_cols("chi_micro", &|c| &c.chi_micro));
-    load::write(&mut frame(cols)?, &out_dir.join("mech_steps.parquet"))?;
-    let bflat = |f: &dyn Fn(&super::mech::ChiBin) -> f64| -> Vec<f64> {
-        mech.iter().flat_map(|c| c.bins.iter().map(f)).collect()
-    };
-    let cols = vec![
-        Column::new(
-            "config_id".into(),
-            mech.iter()
-                .flat_map(|c| vec![c.config_id; c.bins.len()])
-                .collect::<Vec<_>>(),
-        ),
-        Column::new("sw_lo".into(), bflat(&|b| b.sw_lo)),
-        Column::new("sw_mean".into(), bflat(&|b| b.sw.mean)),
-        Column::new("runs".into(), bflat(&|b| b.sw.n as f64)),
-        Column::new("chi_macro".into(), bflat(&|b| b.chi_macro.mean)),
-        Column::new("chi_macro_ci95".into(), bflat(&|b| b.chi_macro.ci95)),
-        Column::new("chi_micro".into(), bflat(&|b| b.chi_micro.mean)),
-        Column::new("chi_micro_ci95".into(), bflat(&|b| b.chi_micro.ci95)),
-        Column::new("gap".into(), bflat(&|b| b.gap.mean)),
-        Column::new("gap_ci95".into(), bflat(&|b| b.gap.ci95)),
-        Column::new("above_sw".into(), bflat(&|b| b.above_sw.mean)),
-        Column::new("above_sw_ci95".into(), bflat(&|b| b.above_sw.ci95)),
-    ];
-    load::write(&mut frame(cols)?, &out_dir.join("mech_bins.parquet"))?;
-    Ok(())
 }

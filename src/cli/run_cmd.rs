@@ -85,13 +85,13 @@ pub fn run(a: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Rough cost model (this machine, one core): seconds per sphere of each stage, bytes per row.
+/// Rough cost model (this machine, one core): seconds per sphere of each stage. The Parquet
+/// size comes from the table registry (`runner::tables::estimate_bytes`).
 const SECONDS_PER_SPHERE: f64 = 4e-4;
 /// DEM consolidation (BENCHMARKS.md "Consolidation", one thread): REFD ≈ 10 ms per sphere
 /// (408 spheres 3.5–4.3 s, 1000 spheres 10–28 s), fixed friction ≈ 3 ms.
 const SECONDS_PER_SPHERE_REFD: f64 = 1e-2;
 const SECONDS_PER_SPHERE_FIXED: f64 = 3e-3;
-const BYTES_PER_CURVE_ROW: f64 = 40.0;
 
 pub fn check(file: &std::path::Path) -> Result<()> {
     // Loading runs every check a run would make on its inputs (schema, packing specs, PSD and
@@ -124,8 +124,8 @@ pub fn check(file: &std::path::Path) -> Result<()> {
             c.cascade.key()
         );
     }
-    let steps = study.file.drainage.schedule.len() as f64;
     let mut spheres = 0.0;
+    let mut bytes = 0.0;
     let mut dem_seconds = 0.0;
     for r in &runs {
         let n = match &r.config.packing {
@@ -138,14 +138,14 @@ pub fn check(file: &std::path::Path) -> Result<()> {
             porestudy::study::PackingSource::Files(_) => 1000.0,
         };
         spheres += n;
+        bytes +=
+            porestudy::runner::tables::estimate_bytes(&porestudy::runner::tables::shape(&study, n));
         dem_seconds += match r.config.consolidate {
             Some(c) if c.refd => n * SECONDS_PER_SPHERE_REFD,
             Some(_) => n * SECONDS_PER_SPHERE_FIXED,
             None => 0.0,
         };
     }
-    let layers = study.file.observe.layers as f64;
-    let bytes = runs.len() as f64 * steps * BYTES_PER_CURVE_ROW * (1.0 + layers);
     println!(
         "runs       {} ({} configurations × {} samples)",
         runs.len(),

@@ -13,8 +13,51 @@ use crate::geometry::WALLS;
 use crate::mechanics::{pore_pressures, step_summaries, ForceOptions, ForceVectors};
 use crate::network::PoreNetwork;
 use crate::packing::Packing;
-use crate::store::schema::{self as tab, Batch, TableDef};
-use arrow_array::RecordBatch;
+use crate::store::schema::define_table;
+
+define_table!(
+    /// Fluid force on every body (6 walls, then the spheres) at each `[observe] forces_at`
+    /// p̄c (issue 12; thesis §3.3, eqs. 3.11–3.19): F = F^c + F^t* in N, p_n = 0.
+    grain_forces, "grain_forces", rows = |s| s.force_steps * (s.spheres + 6.0),
+    {
+        step: U32,
+        pc_norm: F64,
+        body_id: U32,
+        /// "wall" or "sphere".
+        kind: Utf8,
+        x: F64,
+        y: F64,
+        z: F64,
+        /// Sphere radius (0 for walls, whose position is the face centre).
+        r: F64,
+        fx: F64,
+        fy: F64,
+        fz: F64,
+        /// Pressure part F^c (eq. 3.12).
+        fcx: F64,
+        fcy: F64,
+        fcz: F64,
+        /// Interfacial part F^t* (eqs. 3.16–3.18).
+        ftx: F64,
+        fty: F64,
+        ftz: F64,
+    }
+);
+
+define_table!(
+    /// Per-step sums of the fluid forces (written with `grain_forces`): net vertical force on
+    /// the bottom (y_min) and top (y_max) walls, Σ F_y and Σ |F| over the spheres (N).
+    force_sums, "force_sums", rows = |s| s.steps * s.force_steps.min(1.0),
+    {
+        step: U32,
+        pc: F64,
+        pc_norm: F64,
+        f_bottom_y: F64,
+        f_top_y: F64,
+        spheres_fy: F64,
+        spheres_abs_sum: F64,
+    }
+);
 
 /// Schedule step of each requested p̄c (must be a schedule value to 1e-9 relative).
 pub(crate) fn force_steps(events: &Events, forces_at: &[f64]) -> Result<Vec<usize>, String> {
@@ -30,14 +73,23 @@ pub(crate) fn force_steps(events: &Events, forces_at: &[f64]) -> Result<Vec<usiz
         .collect()
 }
 
+/// Producer of the `grain_forces` and `force_sums` batches of a run (`[observe] forces_at`).
+pub(crate) fn force_parts(d: &super::tables::RunData) -> Result<super::tables::Parts, String> {
+    let forces_at = &d.study.file.observe.forces_at;
+    if forces_at.is_empty() {
+        return Ok(Vec::new());
+    }
+    force_tables(d.rid, d.packing, d.net, d.events, forces_at)
+}
+
 /// The `grain_forces` and `force_sums` batches of a run.
-pub(crate) fn force_tables(
+fn force_tables(
     rid: &str,
     p: &Packing,
     net: &PoreNetwork,
     events: &Events,
     forces_at: &[f64],
-) -> Result<Vec<(&'static TableDef, RecordBatch)>, String> {
+) -> Result<super::tables::Parts, String> {
     let steps = force_steps(events, forces_at)?;
     let fv = ForceVectors::new(net, &p.centers, &p.radii, ForceOptions::default())
         .map_err(|e| format!("forces: {e}"))?;
@@ -77,53 +129,41 @@ pub(crate) fn force_tables(
         }
     }
     let [x, y, z, r, fx, fy, fz, fcx, fcy, fcz, ftx, fty, ftz] = cols;
-    let grain = {
-        use tab::grain_forces as t;
-        Batch::new(&t::TABLE)
-            .set_str(t::RUN_ID, rid, body.len())
-            .set(t::STEP, step_c)
-            .set(t::PC_NORM, pcn)
-            .set(t::BODY_ID, body)
-            .set(t::KIND, kind)
-            .set(t::X, x)
-            .set(t::Y, y)
-            .set(t::Z, z)
-            .set(t::R, r)
-            .set(t::FX, fx)
-            .set(t::FY, fy)
-            .set(t::FZ, fz)
-            .set(t::FCX, fcx)
-            .set(t::FCY, fcy)
-            .set(t::FCZ, fcz)
-            .set(t::FTX, ftx)
-            .set(t::FTY, fty)
-            .set(t::FTZ, ftz)
-            .finish()
-            .map_err(|e| format!("grain_forces table: {e}"))?
-    };
+    let grain = grain_forces::Columns {
+        step: step_c,
+        pc_norm: pcn,
+        body_id: body,
+        kind,
+        x,
+        y,
+        z,
+        r,
+        fx,
+        fy,
+        fz,
+        fcx,
+        fcy,
+        fcz,
+        ftx,
+        fty,
+        ftz,
+    }
+    .batch(rid)
+    .map_err(|e| format!("grain_forces table: {e}"))?;
     let sums = step_summaries(&fv, net, events, 0.0).map_err(|e| format!("forces: {e}"))?;
-    let sums = {
-        use tab::force_sums as t;
-        Batch::new(&t::TABLE)
-            .set_str(t::RUN_ID, rid, sums.len())
-            .set(t::STEP, sums.iter().map(|s| s.step as u32).collect())
-            .set(t::PC, sums.iter().map(|s| s.pc).collect())
-            .set(t::PC_NORM, events.schedule.pc_norm.clone())
-            .set(t::F_BOTTOM_Y, sums.iter().map(|s| s.wall[2][1]).collect())
-            .set(t::F_TOP_Y, sums.iter().map(|s| s.wall[3][1]).collect())
-            .set(
-                t::SPHERES_FY,
-                sums.iter().map(|s| s.spheres_sum[1]).collect(),
-            )
-            .set(
-                t::SPHERES_ABS_SUM,
-                sums.iter().map(|s| s.spheres_abs_sum).collect(),
-            )
-            .finish()
-            .map_err(|e| format!("force_sums table: {e}"))?
-    };
+    let sums = force_sums::Columns {
+        step: sums.iter().map(|s| s.step as u32).collect(),
+        pc: sums.iter().map(|s| s.pc).collect(),
+        pc_norm: events.schedule.pc_norm.clone(),
+        f_bottom_y: sums.iter().map(|s| s.wall[2][1]).collect(),
+        f_top_y: sums.iter().map(|s| s.wall[3][1]).collect(),
+        spheres_fy: sums.iter().map(|s| s.spheres_sum[1]).collect(),
+        spheres_abs_sum: sums.iter().map(|s| s.spheres_abs_sum).collect(),
+    }
+    .batch(rid)
+    .map_err(|e| format!("force_sums table: {e}"))?;
     Ok(vec![
-        (&tab::grain_forces::TABLE, grain),
-        (&tab::force_sums::TABLE, sums),
+        (&grain_forces::TABLE, grain),
+        (&force_sums::TABLE, sums),
     ])
 }

@@ -5,12 +5,15 @@
 //! one network per network configuration. Groups run in parallel; every output depends only on
 //! the run's spec, never on the order, the shard or the thread count.
 
-mod force_tables;
+pub mod force_tables;
 pub mod mech_tables;
+pub mod observe_tables;
 pub mod pendular_tables;
 pub mod pipeline;
 mod progress;
+pub mod run_tables;
 pub mod slurm;
+pub mod tables;
 
 use crate::store::{Dataset, StoreError};
 use crate::study::{expand, RunSpec, Study, StudyError};

@@ -20,9 +20,78 @@ use crate::network::PoreNetwork;
 use crate::packing::Packing;
 use crate::pendular::cycle::{self, BridgeSteps, Model};
 use crate::pendular::table::{BridgeTables, TableSpec};
-use crate::store::schema::{bridges as br, capillary_stress as cs, Batch, TableDef};
+use crate::store::schema::define_table;
 use crate::study::schema::{MechanicsSection, PendularSection};
 use arrow_array::RecordBatch;
+use bridges as br;
+use capillary_stress as cs;
+
+define_table!(
+    /// Pendular bridges (issue 15; thesis ch. 7), one row per (model, step): the bridge life
+    /// cycle on the run's drainage (`pendular::cycle`).
+    bridges, "bridges", rows = |s| s.models * s.steps,
+    {
+        /// "fun", "pen" or "fun+pen" (research/pendular.md §4).
+        model: Utf8,
+        step: U32,
+        pc: F64,
+        pc_norm: F64,
+        n_bridges: U32,
+        formed: U32,
+        ruptured: U32,
+        /// N̄_m = 2·N_bridges/N_spheres.
+        menisci_per_particle: F64,
+        /// Σ V_b (m³).
+        volume: F64,
+        /// s_fun with side pores unless closed (`curves.sw_with_side`; thesis Listing 7.1).
+        sw_funicular: F64,
+        sw_pendular: F64,
+        /// s_w = s_fun + s_pen (Pen: s_pen).
+        sw_total: F64,
+        mean_force: F64,
+        /// σ^pen (eq. 7.8) over the box volume, Pa, > 0 for attraction.
+        sigma_pen_xx: F64,
+        sigma_pen_yy: F64,
+        sigma_pen_zz: F64,
+    }
+);
+
+define_table!(
+    /// Coupled oedometer drainage split by the source of the capillary forces (issue 14
+    /// Deliver 2's fluid-stress tensor; issue 15 Deliver 4), one row per (model, step): with
+    /// `[mechanics]` always model "fun" (the `mech_curves` run), and every `[pendular]` model.
+    capillary_stress, "capillary_stress", rows = |s| s.mechanics * (1.0 + s.models) * s.steps,
+    {
+        model: Utf8,
+        step: U32,
+        pc: F64,
+        pc_norm: F64,
+        /// Total W saturation of the model (s_fun + s_pen), side pores counted unless closed
+        /// (thesis Listing 7.1, as `bridges.sw_total`; `mech_curves.sw` counts interior pores).
+        sw: F64,
+        eps11: F64,
+        /// Δσ^c (Love–Weber contact stress change from the reference, Pa, tension positive).
+        dsig_c_xx: F64,
+        dsig_c_yy: F64,
+        dsig_c_zz: F64,
+        /// σ^fun = −(1/V)(Σ_p x_p ⊗ F_p + Σ_w x_w ⊗ F_w) of the funicular fluid forces
+        /// (research/dem.md §12.5, D13; Pa, = pc at saturation up to boundary effects).
+        sigma_fun_xx: F64,
+        sigma_fun_yy: F64,
+        sigma_fun_zz: F64,
+        sigma_fun_xy: F64,
+        sigma_fun_xz: F64,
+        sigma_fun_yz: F64,
+        /// σ^pen (eq. 7.8, Pa).
+        sigma_pen_xx: F64,
+        sigma_pen_yy: F64,
+        sigma_pen_zz: F64,
+        chi_macro: F64OrNull,
+        chi_micro: F64OrNull,
+        unbalanced: F64,
+        n_bridges: U32,
+    }
+);
 use std::sync::{Arc, Mutex};
 
 /// Bridge tables of a contact angle, built once per process.
@@ -94,30 +163,26 @@ fn bridges_batch(
         .iter()
         .flat_map(|(m, b)| std::iter::repeat_n(m.name().to_string(), b.step.len()))
         .collect();
-    let n = model.len();
-    Batch::new(&br::TABLE)
-        .set_str(br::RUN_ID, rid, n)
-        .set(br::MODEL, model)
-        .set(br::STEP, cat_u(&|b| &b.step))
-        .set(br::PC, cat(&|b| b.pc.clone()))
-        .set(br::PC_NORM, cat(&|b| pc_norm[..b.step.len()].to_vec()))
-        .set(br::N_BRIDGES, cat_u(&|b| &b.n_bridges))
-        .set(br::FORMED, cat_u(&|b| &b.formed))
-        .set(br::RUPTURED, cat_u(&|b| &b.ruptured))
-        .set(
-            br::MENISCI_PER_PARTICLE,
-            cat(&|b| b.menisci_per_particle.clone()),
-        )
-        .set(br::VOLUME, cat(&|b| b.volume.clone()))
-        .set(br::SW_FUNICULAR, cat(&|b| b.sw_funicular.clone()))
-        .set(br::SW_PENDULAR, cat(&|b| b.sw_pendular.clone()))
-        .set(br::SW_TOTAL, cat(&|b| b.sw_total.clone()))
-        .set(br::MEAN_FORCE, cat(&|b| b.mean_force.clone()))
-        .set(br::SIGMA_PEN_XX, comp(0))
-        .set(br::SIGMA_PEN_YY, comp(1))
-        .set(br::SIGMA_PEN_ZZ, comp(2))
-        .finish()
-        .map_err(|e| format!("bridges: {e}"))
+    br::Columns {
+        model,
+        step: cat_u(&|b| &b.step),
+        pc: cat(&|b| b.pc.clone()),
+        pc_norm: cat(&|b| pc_norm[..b.step.len()].to_vec()),
+        n_bridges: cat_u(&|b| &b.n_bridges),
+        formed: cat_u(&|b| &b.formed),
+        ruptured: cat_u(&|b| &b.ruptured),
+        menisci_per_particle: cat(&|b| b.menisci_per_particle.clone()),
+        volume: cat(&|b| b.volume.clone()),
+        sw_funicular: cat(&|b| b.sw_funicular.clone()),
+        sw_pendular: cat(&|b| b.sw_pendular.clone()),
+        sw_total: cat(&|b| b.sw_total.clone()),
+        mean_force: cat(&|b| b.mean_force.clone()),
+        sigma_pen_xx: comp(0),
+        sigma_pen_yy: comp(1),
+        sigma_pen_zz: comp(2),
+    }
+    .batch(rid)
+    .map_err(|e| format!("bridges: {e}"))
 }
 
 /// Rows of `capillary_stress`, filled model by model.
@@ -169,44 +234,85 @@ impl CapRows {
     }
 
     fn finish(self, rid: &str) -> Result<RecordBatch, String> {
-        let n = self.step.len();
         let [fxx, fyy, fzz, fxy, fxz, fyz] = self.sig_fun;
         let [dxx, dyy, dzz] = self.dsig_c;
         let [pxx, pyy, pzz] = self.sig_pen;
-        Batch::new(&cs::TABLE)
-            .set_str(cs::RUN_ID, rid, n)
-            .set(cs::MODEL, self.model)
-            .set(cs::STEP, self.step)
-            .set(cs::PC, self.pc)
-            .set(cs::PC_NORM, self.pc_norm)
-            .set(cs::SW, self.sw)
-            .set(cs::EPS11, self.eps11)
-            .set(cs::DSIG_C_XX, dxx)
-            .set(cs::DSIG_C_YY, dyy)
-            .set(cs::DSIG_C_ZZ, dzz)
-            .set(cs::SIGMA_FUN_XX, fxx)
-            .set(cs::SIGMA_FUN_YY, fyy)
-            .set(cs::SIGMA_FUN_ZZ, fzz)
-            .set(cs::SIGMA_FUN_XY, fxy)
-            .set(cs::SIGMA_FUN_XZ, fxz)
-            .set(cs::SIGMA_FUN_YZ, fyz)
-            .set(cs::SIGMA_PEN_XX, pxx)
-            .set(cs::SIGMA_PEN_YY, pyy)
-            .set(cs::SIGMA_PEN_ZZ, pzz)
-            .set(cs::CHI_MACRO, self.chi_macro)
-            .set(cs::CHI_MICRO, self.chi_micro)
-            .set(cs::UNBALANCED, self.unbalanced)
-            .set(cs::N_BRIDGES, self.n_bridges)
-            .finish()
-            .map_err(|e| format!("capillary_stress: {e}"))
+        cs::Columns {
+            model: self.model,
+            step: self.step,
+            pc: self.pc,
+            pc_norm: self.pc_norm,
+            sw: self.sw,
+            eps11: self.eps11,
+            dsig_c_xx: dxx,
+            dsig_c_yy: dyy,
+            dsig_c_zz: dzz,
+            sigma_fun_xx: fxx,
+            sigma_fun_yy: fyy,
+            sigma_fun_zz: fzz,
+            sigma_fun_xy: fxy,
+            sigma_fun_xz: fxz,
+            sigma_fun_yz: fyz,
+            sigma_pen_xx: pxx,
+            sigma_pen_yy: pyy,
+            sigma_pen_zz: pzz,
+            chi_macro: self.chi_macro,
+            chi_micro: self.chi_micro,
+            unbalanced: self.unbalanced,
+            n_bridges: self.n_bridges,
+        }
+        .batch(rid)
+        .map_err(|e| format!("capillary_stress: {e}"))
     }
+}
+
+/// Producer of the coupled tables: with `[mechanics]` the oedometer run on the drainage
+/// (`mech_curves`, `mech_layers`, `mech_runs`), then with `[mechanics]` and/or `[pendular]`
+/// `bridges` and `capillary_stress` ([`pendular_tables`]).
+pub(crate) fn coupled_parts(d: &super::tables::RunData) -> Result<super::tables::Parts, String> {
+    let f = &d.study.file;
+    let mut parts = Vec::new();
+    let mut fun_run = None;
+    if let Some(m) = &f.mechanics {
+        // study::expand::validate guarantees a state; a missing one is a runner bug.
+        let st = d.state.ok_or_else(|| {
+            format!(
+                "mechanics: {} has no DEM state",
+                super::pipeline::source_name(d.run)
+            )
+        })?;
+        let (tables, lr) =
+            super::mech_tables::mech_tables(d.rid, st, d.net, d.events, &d.curve.sw, m)?;
+        parts.extend(tables);
+        fun_run = Some((m, lr));
+    }
+    if fun_run.is_some() || f.pendular.is_some() {
+        // The pendular saturations count side pores unless they are closed (thesis Listing
+        // 7.1: getSaturation(True); pendular::cycle), unlike `curves.sw` (interior pores).
+        let sw_fun = if d.events.side == crate::drainage::Side::Closed {
+            &d.curve.sw
+        } else {
+            &d.curve.sw_with_side
+        };
+        parts.extend(pendular_tables(
+            d.rid,
+            d.packing,
+            d.state,
+            d.net,
+            d.events,
+            sw_fun,
+            f.pendular.as_ref(),
+            fun_run.as_ref().map(|(m, lr)| (*m, lr)),
+        )?);
+    }
+    Ok(parts)
 }
 
 /// What a run with `[mechanics]` and/or `[pendular]` adds: `bridges` (every pendular model)
 /// and `capillary_stress` ("fun" from `fun_run`, the `mech_curves` run, then every other
 /// model). `sw`: the drainage curve's s_w per step.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn pendular_tables(
+fn pendular_tables(
     rid: &str,
     p: &Packing,
     state: Option<&DemState>,
@@ -215,7 +321,7 @@ pub(crate) fn pendular_tables(
     sw: &[f64],
     pen: Option<&PendularSection>,
     mech: Option<(&MechanicsSection, &LoadedRun)>,
-) -> Result<Vec<(&'static TableDef, RecordBatch)>, String> {
+) -> Result<super::tables::Parts, String> {
     let mut out = Vec::new();
     let mut cap = CapRows::default();
     if let Some((_, fun)) = mech {

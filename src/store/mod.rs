@@ -7,7 +7,6 @@
 //! and the rerun overwrites them with identical content (runs are deterministic).
 
 pub mod schema;
-pub mod tables;
 
 use arrow_array::RecordBatch;
 use parquet::arrow::ArrowWriter;

@@ -1,11 +1,14 @@
-//! The dataset tables, defined once (ARCHITECTURE.md §6): one module per table with a typed
-//! constant per column and the table's column list ([`TableDef`]). The runner writes every
-//! table through [`Batch`], which accepts only that table's columns with their declared types
-//! and builds the Arrow schema from the definition; readers (`analysis::load`) name columns
-//! through the same constants.
-//!
-//! Adding a table: a module here (columns + `TABLE`), an entry in [`ALL`], and one compute
-//! stage in `runner::pipeline` that returns its batch.
+//! The machinery of the dataset tables (ARCHITECTURE.md §6). A table is declared once, by
+//! [`define_table!`], beside the code that builds it from its domain result (`runner::*_tables`,
+//! registered in `runner::tables`). The declaration generates the table's module:
+//! * `TABLE`: its [`TableDef`] (folder name, documentation, columns with types, a row-count
+//!   estimate) — the Arrow schema of its part files, the docs table list and `study check`'s
+//!   size estimate come from it;
+//! * `COL`: a typed handle per column ([`Col`]), through which analysis reads the column;
+//! * `Columns`: one `Vec` per column (all but `run_id`), filled by the runner from the domain
+//!   result — the compiler checks that every column is given once with its declared type —
+//!   and turned into the part file's batch by `Columns::batch(run_id)` (through [`Batch`]:
+//!   equal lengths, finite floats).
 //!
 //! Column types: `F64` (finite, non-null: a non-finite value is an error), `F64OrNull`
 //! (NaN/±∞ become nulls: "never", or undefined in a mode), `U32`, `U64`, `Utf8` (non-null).
@@ -41,13 +44,43 @@ pub struct ColDef {
     pub name: &'static str,
     pub ty: Ty,
     pub nullable: bool,
+    /// Documentation (the declaration's doc comment; may be empty).
+    pub doc: &'static str,
 }
 
-/// A table: its folder name under the dataset and its columns, in file order.
+/// What a run's tables hold, roughly, for the size estimate of `study check`
+/// ([`TableDef::rows`]): zero counts for what the study does not ask for.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Shape {
+    /// Schedule steps.
+    pub steps: f64,
+    /// `[observe] layers` (0: no `layers` table).
+    pub layers: f64,
+    /// Subdomains per step (0: no `subdomains` table).
+    pub subdomains: f64,
+    pub spheres: f64,
+    /// Pores of the network (0 unless `[observe] pores`).
+    pub pores: f64,
+    /// Trapped clusters.
+    pub clusters: f64,
+    /// `[observe] forces_at` values.
+    pub force_steps: f64,
+    /// 1 with `[mechanics]`, else 0.
+    pub mechanics: f64,
+    /// Layers of the oedometer's local χ (`[mechanics] layers`).
+    pub mech_layers: f64,
+    /// `[pendular]` models.
+    pub models: f64,
+}
+
+/// A table: its folder name under the dataset, documentation, columns in file order, and
+/// its rows per run for a study of a given [`Shape`] (an estimate).
 #[derive(Debug, Clone, Copy)]
 pub struct TableDef {
     pub name: &'static str,
+    pub doc: &'static str,
     pub columns: &'static [ColDef],
+    pub rows: fn(&Shape) -> f64,
 }
 
 impl TableDef {
@@ -62,6 +95,17 @@ impl TableDef {
     }
     pub fn column(&self, name: &str) -> Option<&ColDef> {
         self.columns.iter().find(|c| c.name == name)
+    }
+    /// Bytes of one row before compression (strings counted as 8 bytes: they are short and
+    /// dictionary-encoded).
+    pub fn row_bytes(&self) -> f64 {
+        self.columns
+            .iter()
+            .map(|c| match c.ty {
+                Ty::Float64 | Ty::UInt64 | Ty::Utf8 => 8.0,
+                Ty::UInt32 => 4.0,
+            })
+            .sum()
     }
 }
 
@@ -146,10 +190,14 @@ impl<K: Kind> Col<K> {
         }
     }
     pub const fn def(self) -> ColDef {
+        self.def_doc("")
+    }
+    pub const fn def_doc(self, doc: &'static str) -> ColDef {
         ColDef {
             name: self.name,
             ty: K::TY,
             nullable: K::NULLABLE,
+            doc,
         }
     }
 }
@@ -184,7 +232,8 @@ impl Batch {
             self.fail(format!("column {} is not part of the table", col.name));
             return self;
         };
-        if self.table.columns[i] != col.def() {
+        let d = self.table.columns[i];
+        if (d.ty, d.nullable) != (K::TY, K::NULLABLE) {
             self.fail(format!("column {} is defined with another type", col.name));
             return self;
         }
@@ -229,455 +278,113 @@ impl Batch {
     }
 }
 
-macro_rules! table {
-    ($(#[$m:meta])* $modname:ident, $tname:literal, { $($(#[$cm:meta])* $c:ident : $k:ident = $n:literal),* $(,)? }) => {
-        $(#[$m])*
+/// Declares a dataset table (see the module documentation): doc comment, module name, folder
+/// name, the rows-per-run estimate, then the columns after the implicit first column `run_id`
+/// (`Utf8`), each `name: Kind` with an optional doc comment. The column's name in the files is
+/// its identifier.
+macro_rules! define_table {
+    (
+        $(#[doc = $tdoc:literal])*
+        $modname:ident, $tname:literal, rows = $rows:expr,
+        { $($(#[doc = $cdoc:literal])* $c:ident : $k:ident),+ $(,)? }
+    ) => {
+        $(#[doc = $tdoc])*
         pub mod $modname {
             #[allow(unused_imports)]
-            use super::{Col, TableDef, F64, F64OrNull, U32, U64, Utf8};
-            $( $(#[$cm])* pub const $c: Col<$k> = Col::new($n); )*
+            use $crate::store::schema::{Col, Kind, Shape, TableDef, F64, F64OrNull, U32, U64, Utf8};
+
+            /// Typed handles of the columns (analysis reads through them).
+            #[derive(Clone, Copy)]
+            pub struct Cols {
+                pub run_id: Col<Utf8>,
+                $( pub $c: Col<$k>, )+
+            }
+
+            pub const COL: Cols = Cols {
+                run_id: Col::new("run_id"),
+                $( $c: Col::new(stringify!($c)), )+
+            };
+
             pub const TABLE: TableDef = TableDef {
                 name: $tname,
-                columns: &[$($c.def()),*],
+                doc: concat!($($tdoc, "\n"),*),
+                columns: &[COL.run_id.def(), $( COL.$c.def_doc(concat!("", $($cdoc, "\n"),*)) ),+],
+                rows: $rows,
             };
+
+            /// The values of one part file, one `Vec` per column (`run_id` is added by
+            /// [`Columns::batch`]).
+            pub struct Columns {
+                $( $(#[doc = $cdoc])* pub $c: Vec<<$k as Kind>::Item>, )+
+            }
+
+            impl Columns {
+                /// The part file's batch, with `run_id` repeated over the rows.
+                pub fn batch(
+                    self,
+                    run_id: &str,
+                ) -> Result<arrow_array::RecordBatch, arrow_schema::ArrowError> {
+                    let rows = [$(self.$c.len()),+][0];
+                    $crate::store::schema::Batch::new(&TABLE)
+                        .set_str(COL.run_id, run_id, rows)
+                        $( .set(COL.$c, self.$c) )+
+                        .finish()
+                }
+            }
         }
     };
 }
-
-table!(
-    /// One row per finished run: identity, configuration, packing and network summary, geometry
-    /// hygiene. Written last: a run is done when its `runs` part exists.
-    runs, "runs", {
-        RUN_ID: Utf8 = "run_id",
-        STUDY: Utf8 = "study",
-        CONFIG_ID: U32 = "config_id",
-        CONFIG_KEY: Utf8 = "config_key",
-        /// The configuration key without the sample size (the σ–N axis).
-        FAMILY: Utf8 = "family",
-        SEED_INDEX: U64 = "seed_index",
-        PACKING_SEED: U64 = "packing_seed",
-        PSD: Utf8 = "psd",
-        N_TARGET: Utf8 = "n_target",
-        ASPECT: F64 = "aspect",
-        POROSITY_TARGET: Utf8 = "porosity_target",
-        WALL_THROAT: Utf8 = "wall_throat",
-        WALLS: Utf8 = "walls",
-        GAMMA: F64 = "gamma",
-        TRAPPING: Utf8 = "trapping",
-        SIDE: Utf8 = "side",
-        CASCADE: Utf8 = "cascade",
-        N_SPHERES: U64 = "n_spheres",
-        N_PORES: U64 = "n_pores",
-        N_THROATS: U64 = "n_throats",
-        BOX_X: F64 = "box_x",
-        BOX_Y: F64 = "box_y",
-        BOX_Z: F64 = "box_z",
-        POROSITY: F64 = "porosity",
-        CORE_POROSITY: F64OrNull = "core_porosity",
-        D_MEAN: F64 = "d_mean",
-        D_MEAN_KIND: Utf8 = "d_mean_kind",
-        COORDINATION: F64 = "coordination",
-        MAX_OVERLAP: F64 = "max_overlap",
-        /// Spheres with an empty power cell (no pore's vertex).
-        N_HIDDEN: U64 = "n_hidden",
-        /// Spheres crossing a wall plane (by ≤ 5 % of r; more is an input error).
-        N_WALL_CROSSING: U64 = "n_wall_crossing",
-        /// Largest wall crossing, as a fraction of the sphere's radius.
-        MAX_WALL_CROSSING: F64 = "max_wall_crossing",
-        /// Smallest pore void volume (m³) before sliver clamping: negative when a sliver pore
-        /// was clamped to zero void (network::hygiene); other negative voids are an error.
-        MIN_VOID_VOLUME: F64OrNull = "min_void_volume",
-        VERSION: Utf8 = "version",
-        SPEC_HASH: Utf8 = "spec_hash",
-    }
-);
-
-table!(
-    /// Saturation curve, one row per schedule step.
-    curves, "curves", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        PC: F64 = "pc",
-        PC_NORM: F64 = "pc_norm",
-        SW: F64 = "sw",
-        SW_WITH_SIDE: F64OrNull = "sw_with_side",
-        DEPTH_NORM: F64 = "depth_norm",
-        N_INVADED: U32 = "n_invaded",
-        N_TRAPPED: U32 = "n_trapped",
-    }
-);
-
-table!(
-    /// Layer profiles along y, one row per (step, layer).
-    layers, "layers", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        PC_NORM: F64 = "pc_norm",
-        LAYER: U32 = "layer",
-        Y_LO: F64 = "y_lo",
-        Y_HI: F64 = "y_hi",
-        Y_LO_NORM: F64 = "y_lo_norm",
-        Y_HI_NORM: F64 = "y_hi_norm",
-        POROSITY: F64OrNull = "porosity",
-        SW: F64OrNull = "sw",
-        N_PORES: U32 = "n_pores",
-    }
-);
-
-table!(
-    /// Subdomain statistics, one row per (step, subdomain).
-    subdomains, "subdomains", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        PC_NORM: F64 = "pc_norm",
-        CENTER_ID: U32 = "center_id",
-        /// Size in D̄.
-        SIZE: F64 = "size",
-        SIZE_M: F64 = "size_m",
-        CX: F64 = "cx",
-        CY: F64 = "cy",
-        CZ: F64 = "cz",
-        /// Sphere centres inside (N_sub, thesis §5.3).
-        N_SPHERES: U32 = "n_spheres",
-        N_PORES: U32 = "n_pores",
-        POROSITY: F64OrNull = "porosity",
-        SW: F64OrNull = "sw",
-    }
-);
-
-table!(
-    /// Trapped W clusters, one row per cluster.
-    clusters, "clusters", {
-        RUN_ID: Utf8 = "run_id",
-        CLUSTER_ID: U32 = "cluster_id",
-        N_PORES: U32 = "n_pores",
-        VOLUME: F64 = "volume",
-        VOLUME_FRACTION: F64 = "volume_fraction",
-        TRAPPED_AT: F64 = "trapped_at",
-        TRAPPED_AT_NORM: F64 = "trapped_at_norm",
-        CX: F64 = "cx",
-        CY: F64 = "cy",
-        CZ: F64 = "cz",
-    }
-);
-
-table!(
-    /// Per-pore table (opt-in, `[observe] pores = true`).
-    pores, "pores", {
-        RUN_ID: Utf8 = "run_id",
-        PORE_ID: U32 = "pore_id",
-        X: F64 = "x",
-        Y: F64 = "y",
-        Z: F64 = "z",
-        VOLUME: F64 = "volume",
-        CLASS: Utf8 = "class",
-        LAYER: U32 = "layer",
-        INVADED_AT: F64OrNull = "invaded_at",
-        TRAPPED_AT: F64OrNull = "trapped_at",
-    }
-);
-
-table!(
-    /// Stage wall-clock times (s); the only table that differs between repeated runs.
-    timings, "timings", {
-        RUN_ID: Utf8 = "run_id",
-        PACKING_S: F64 = "packing_s",
-        NETWORK_S: F64 = "network_s",
-        DRAINAGE_S: F64 = "drainage_s",
-        /// Observables and, with `[mechanics]`, the coupled oedometer run.
-        OBSERVE_S: F64 = "observe_s",
-        THREADS: U32 = "threads",
-    }
-);
-
-table!(
-    /// Fluid force on every body (6 walls, then the spheres) at each `[observe] forces_at`
-    /// p̄c (issue 12; thesis §3.3, eqs. 3.11–3.19): F = F^c + F^t* in N, p_n = 0.
-    grain_forces, "grain_forces", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        PC_NORM: F64 = "pc_norm",
-        BODY_ID: U32 = "body_id",
-        /// "wall" or "sphere".
-        KIND: Utf8 = "kind",
-        X: F64 = "x",
-        Y: F64 = "y",
-        Z: F64 = "z",
-        /// Sphere radius (0 for walls, whose position is the face centre).
-        R: F64 = "r",
-        FX: F64 = "fx",
-        FY: F64 = "fy",
-        FZ: F64 = "fz",
-        /// Pressure part F^c (eq. 3.12).
-        FCX: F64 = "fcx",
-        FCY: F64 = "fcy",
-        FCZ: F64 = "fcz",
-        /// Interfacial part F^t* (eqs. 3.16–3.18).
-        FTX: F64 = "ftx",
-        FTY: F64 = "fty",
-        FTZ: F64 = "ftz",
-    }
-);
-
-table!(
-    /// Per-step sums of the fluid forces (written with `grain_forces`): net vertical force on
-    /// the bottom (y_min) and top (y_max) walls, Σ F_y and Σ |F| over the spheres (N).
-    force_sums, "force_sums", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        PC: F64 = "pc",
-        PC_NORM: F64 = "pc_norm",
-        F_BOTTOM_Y: F64 = "f_bottom_y",
-        F_TOP_Y: F64 = "f_top_y",
-        SPHERES_FY: F64 = "spheres_fy",
-        SPHERES_ABS_SUM: F64 = "spheres_abs_sum",
-    }
-);
-
-table!(
-    /// Coupled oedometer drainage (issue 14), one row per step: the mechanical curve.
-    mech_curves, "mech_curves", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        PC: F64 = "pc",
-        PC_NORM: F64 = "pc_norm",
-        SW: F64 = "sw",
-        /// ε11 = −Δh/h0, compression positive.
-        EPS11: F64 = "eps11",
-        /// Love–Weber contact stress over the reference box volume (Pa, tension positive).
-        SIGMA_C_XX: F64 = "sigma_c_xx",
-        SIGMA_C_YY: F64 = "sigma_c_yy",
-        SIGMA_C_ZZ: F64 = "sigma_c_zz",
-        SIGMA_C_XY: F64 = "sigma_c_xy",
-        SIGMA_C_XZ: F64 = "sigma_c_xz",
-        SIGMA_C_YZ: F64 = "sigma_c_yz",
-        TOP_STRESS: F64 = "top_stress",
-        CHI_MACRO: F64OrNull = "chi_macro",
-        CHI_MICRO: F64OrNull = "chi_micro",
-        CHI_MICRO_IDENTITY: F64OrNull = "chi_micro_identity",
-        UNBALANCED: F64 = "unbalanced",
-        ITERATIONS: U64 = "iterations",
-        SEATED: U32 = "seated",
-        UNSEATED: U32 = "unseated",
-        SOLVER: Utf8 = "solver",
-        /// Per run (repeated): oedometric modulus (Pa), reference top stress (Pa), porosity.
-        E_OED: F64 = "e_oed",
-        SIGMA0: F64 = "sigma0",
-        POROSITY: F64 = "porosity",
-    }
-);
-
-table!(
-    /// Coupled oedometer drainage, one row per (step, layer): local χ (eqs. 6.8–6.9).
-    mech_layers, "mech_layers", {
-        RUN_ID: Utf8 = "run_id",
-        STEP: U32 = "step",
-        LAYER: U32 = "layer",
-        Y_LO: F64 = "y_lo",
-        Y_HI: F64 = "y_hi",
-        SW: F64OrNull = "sw",
-        PC: F64 = "pc",
-        PC_LOCAL: F64OrNull = "pc_local",
-        DSIG_C_YY: F64 = "dsig_c_yy",
-        CHI_PC: F64OrNull = "chi_pc",
-        CHI_PC_LOCAL: F64OrNull = "chi_pc_local",
-    }
-);
-
-table!(
-    /// Coupled oedometer drainage, one row per run: the consolidated state and its response.
-    mech_runs, "mech_runs", {
-        RUN_ID: Utf8 = "run_id",
-        N_SPHERES: U64 = "n_spheres",
-        /// Oedometric modulus measured by a small top-stress increment before drainage (Pa).
-        E_OED: F64 = "e_oed",
-        /// Top-wall stress of the consolidated state (Pa, compression positive).
-        SIGMA0: F64 = "sigma0",
-        /// Sample height h0 (m) and box volume V (m³) between the walls.
-        H0: F64 = "h0",
-        VOLUME: F64 = "volume",
-        /// Box porosity of the DEM state (walls' box).
-        POROSITY: F64 = "porosity",
-        /// Coordination Z = 2C/N, mechanical Z_m, rattler fraction (YADE definitions,
-        /// mechanics::dem::consolidate::coordination).
-        Z: F64 = "z",
-        Z_MECHANICAL: F64 = "z_mechanical",
-        RATTLER_FRACTION: F64 = "rattler_fraction",
-        SPHERE_CONTACTS: U64 = "sphere_contacts",
-        WALL_CONTACTS: U64 = "wall_contacts",
-        /// Contact law of the state: E (Pa), ks/kn, friction (degrees).
-        YOUNG: F64 = "young",
-        KS_KN: F64 = "ks_kn",
-        FRICTION_DEG: F64 = "friction_deg",
-        SOLVER: Utf8 = "solver",
-        /// Steps whose equilibrium fell back or left loads unseated (quasi-static), or did not
-        /// reach the tolerance (explicit).
-        STEPS_UNSEATED: U32 = "steps_unseated",
-    }
-);
-
-table!(
-    /// Pendular bridges (issue 15; thesis ch. 7), one row per (model, step): the bridge life
-    /// cycle on the run's drainage (`pendular::cycle`).
-    bridges, "bridges", {
-        RUN_ID: Utf8 = "run_id",
-        /// "fun", "pen" or "fun+pen" (research/pendular.md §4).
-        MODEL: Utf8 = "model",
-        STEP: U32 = "step",
-        PC: F64 = "pc",
-        PC_NORM: F64 = "pc_norm",
-        N_BRIDGES: U32 = "n_bridges",
-        FORMED: U32 = "formed",
-        RUPTURED: U32 = "ruptured",
-        /// N̄_m = 2·N_bridges/N_spheres.
-        MENISCI_PER_PARTICLE: F64 = "menisci_per_particle",
-        /// Σ V_b (m³).
-        VOLUME: F64 = "volume",
-        /// s_fun with side pores unless closed (`curves.sw_with_side`; thesis Listing 7.1).
-        SW_FUNICULAR: F64 = "sw_funicular",
-        SW_PENDULAR: F64 = "sw_pendular",
-        /// s_w = s_fun + s_pen (Pen: s_pen).
-        SW_TOTAL: F64 = "sw_total",
-        MEAN_FORCE: F64 = "mean_force",
-        /// σ^pen (eq. 7.8) over the box volume, Pa, > 0 for attraction.
-        SIGMA_PEN_XX: F64 = "sigma_pen_xx",
-        SIGMA_PEN_YY: F64 = "sigma_pen_yy",
-        SIGMA_PEN_ZZ: F64 = "sigma_pen_zz",
-    }
-);
-
-table!(
-    /// Coupled oedometer drainage split by the source of the capillary forces (issue 14
-    /// Deliver 2's fluid-stress tensor; issue 15 Deliver 4), one row per (model, step): with
-    /// `[mechanics]` always model "fun" (the `mech_curves` run), and every `[pendular]` model.
-    capillary_stress, "capillary_stress", {
-        RUN_ID: Utf8 = "run_id",
-        MODEL: Utf8 = "model",
-        STEP: U32 = "step",
-        PC: F64 = "pc",
-        PC_NORM: F64 = "pc_norm",
-        /// Total W saturation of the model (s_fun + s_pen), side pores counted unless closed
-        /// (thesis Listing 7.1, as `bridges.sw_total`; `mech_curves.sw` counts interior pores).
-        SW: F64 = "sw",
-        EPS11: F64 = "eps11",
-        /// Δσ^c (Love–Weber contact stress change from the reference, Pa, tension positive).
-        DSIG_C_XX: F64 = "dsig_c_xx",
-        DSIG_C_YY: F64 = "dsig_c_yy",
-        DSIG_C_ZZ: F64 = "dsig_c_zz",
-        /// σ^fun = −(1/V)(Σ_p x_p ⊗ F_p + Σ_w x_w ⊗ F_w) of the funicular fluid forces
-        /// (research/dem.md §12.5, D13; Pa, = pc at saturation up to boundary effects).
-        SIGMA_FUN_XX: F64 = "sigma_fun_xx",
-        SIGMA_FUN_YY: F64 = "sigma_fun_yy",
-        SIGMA_FUN_ZZ: F64 = "sigma_fun_zz",
-        SIGMA_FUN_XY: F64 = "sigma_fun_xy",
-        SIGMA_FUN_XZ: F64 = "sigma_fun_xz",
-        SIGMA_FUN_YZ: F64 = "sigma_fun_yz",
-        /// σ^pen (eq. 7.8, Pa).
-        SIGMA_PEN_XX: F64 = "sigma_pen_xx",
-        SIGMA_PEN_YY: F64 = "sigma_pen_yy",
-        SIGMA_PEN_ZZ: F64 = "sigma_pen_zz",
-        CHI_MACRO: F64OrNull = "chi_macro",
-        CHI_MICRO: F64OrNull = "chi_micro",
-        UNBALANCED: F64 = "unbalanced",
-        N_BRIDGES: U32 = "n_bridges",
-    }
-);
-
-/// Tables of the coupled oedometer run (`[mechanics]` studies; `porestudy oedometer --parquet`
-/// writes the first two).
-pub const MECHANICS: [&TableDef; 3] = [&mech_curves::TABLE, &mech_layers::TABLE, &mech_runs::TABLE];
-
-/// Every table the runner writes.
-pub const ALL: [&TableDef; 14] = [
-    &bridges::TABLE,
-    &capillary_stress::TABLE,
-    &mech_curves::TABLE,
-    &mech_layers::TABLE,
-    &mech_runs::TABLE,
-    &runs::TABLE,
-    &curves::TABLE,
-    &layers::TABLE,
-    &subdomains::TABLE,
-    &clusters::TABLE,
-    &pores::TABLE,
-    &timings::TABLE,
-    &grain_forces::TABLE,
-    &force_sums::TABLE,
-];
-
-/// The definition of a table by folder name.
-pub fn table(name: &str) -> Option<&'static TableDef> {
-    ALL.iter().copied().find(|t| t.name == name)
-}
+pub(crate) use define_table;
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-
-    #[test]
-    fn names_are_unique_and_every_table_starts_with_run_id() {
-        for t in ALL {
-            assert_eq!(t.columns[0].name, "run_id", "{}", t.name);
-            for (i, c) in t.columns.iter().enumerate() {
-                assert!(
-                    t.columns[..i].iter().all(|d| d.name != c.name),
-                    "{}.{} twice",
-                    t.name,
-                    c.name
-                );
-            }
-            // Table names are unique, and `table` finds each definition by its name (compared
-            // by content: references to a `const` need not be the same address).
-            assert_eq!(
-                ALL.iter().filter(|u| u.name == t.name).count(),
-                1,
-                "{}",
-                t.name
-            );
-            let found = table(t.name).unwrap();
-            assert!(found.columns == t.columns, "{}", t.name);
+    define_table!(
+        /// A table of the tests.
+        demo, "demo", rows = |s: &Shape| s.steps,
+        {
+            /// A float.
+            a: F64,
+            b: U32,
+            c: F64OrNull,
         }
-    }
+    );
 
     #[test]
-    fn batch_checks_columns_types_and_lengths() {
-        let ok = Batch::new(&timings::TABLE)
-            .set(timings::THREADS, vec![2])
-            .set_str(timings::RUN_ID, "r", 1)
-            .set(timings::PACKING_S, vec![0.1])
-            .set(timings::NETWORK_S, vec![0.2])
-            .set(timings::DRAINAGE_S, vec![0.3])
-            .set(timings::OBSERVE_S, vec![0.4])
-            .finish()
-            .unwrap();
-        assert_eq!(ok.schema().as_ref(), &timings::TABLE.schema());
-        let missing = Batch::new(&timings::TABLE)
-            .set_str(timings::RUN_ID, "r", 1)
-            .finish()
-            .unwrap_err()
-            .to_string();
-        assert!(missing.contains("column packing_s not set"), "{missing}");
-        let foreign = Batch::new(&timings::TABLE)
-            .set(curves::SW, vec![0.5])
-            .finish()
-            .unwrap_err()
-            .to_string();
-        assert!(
-            foreign.contains("column sw is not part of the table"),
-            "{foreign}"
-        );
-        let rows = Batch::new(&timings::TABLE)
-            .set_str(timings::RUN_ID, "r", 1)
-            .set(timings::PACKING_S, vec![0.1, 0.2])
-            .finish()
-            .unwrap_err()
-            .to_string();
+    fn declaration_gives_schema_docs_and_batch() {
+        let t = &demo::TABLE;
+        let names: Vec<_> = t.columns.iter().map(|c| c.name).collect();
+        assert_eq!(names, ["run_id", "a", "b", "c"]);
+        assert_eq!(t.doc, " A table of the tests.\n");
+        assert_eq!(t.columns[1].doc, " A float.\n");
+        assert!(t.columns[3].nullable && !t.columns[1].nullable);
+        assert_eq!(t.row_bytes(), 8.0 + 8.0 + 4.0 + 8.0);
+        let b = demo::Columns {
+            a: vec![1.0, 2.0],
+            b: vec![3, 4],
+            c: vec![f64::NAN, 5.0],
+        }
+        .batch("r")
+        .unwrap();
+        assert_eq!(b.schema().as_ref(), &t.schema());
+        assert_eq!(b.num_rows(), 2);
+        assert_eq!(b.column(3).null_count(), 1);
+        let rows = demo::Columns {
+            a: vec![1.0],
+            b: vec![3, 4],
+            c: vec![5.0],
+        }
+        .batch("r")
+        .unwrap_err()
+        .to_string();
         assert!(rows.contains("2 rows, expected 1"), "{rows}");
-        let nan = Batch::new(&timings::TABLE)
-            .set(timings::PACKING_S, vec![f64::NAN])
-            .finish()
-            .unwrap_err()
-            .to_string();
+        let nan = demo::Columns {
+            a: vec![f64::INFINITY],
+            b: vec![3],
+            c: vec![5.0],
+        }
+        .batch("r")
+        .unwrap_err()
+        .to_string();
         assert!(nan.contains("not finite"), "{nan}");
     }
 }
