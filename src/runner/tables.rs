@@ -110,16 +110,29 @@ pub fn table(name: &str) -> Option<&'static TableDef> {
     all().into_iter().find(|t| t.name == name)
 }
 
-/// Compression of the Parquet parts (zstd, mostly smooth floats), measured on the quickstart
-/// dataset: file bytes / uncompressed row bytes ≈ 0.5 (a rough figure: `study check` says so).
-pub const COMPRESSION: f64 = 0.5;
+/// Compressed bytes per uncompressed row byte (zstd on mostly smooth floats and repeated
+/// keys), and the fixed bytes of a part file (footer, metadata) plus per column: fitted to the
+/// quickstart dataset (2.7 MB of parts; per-table ratios range from 0.03 for `layers` to 0.3
+/// for `curves`, so the estimate is rough — `study check` says so).
+pub const COMPRESSION: f64 = 0.15;
+pub const PART_BYTES: f64 = 1000.0;
+pub const COLUMN_BYTES: f64 = 250.0;
 
-/// Estimated Parquet bytes of one run of the given shape: Σ over tables of rows × row bytes ×
-/// [`COMPRESSION`].
+/// Estimated Parquet bytes of one run of the given shape: Σ over the tables it writes of
+/// the part overhead plus rows × row bytes × [`COMPRESSION`].
 pub fn estimate_bytes(shape: &Shape) -> f64 {
     all()
         .iter()
-        .map(|t| (t.rows)(shape) * t.row_bytes() * COMPRESSION)
+        .map(|t| {
+            let rows = (t.rows)(shape);
+            if rows > 0.0 {
+                PART_BYTES
+                    + COLUMN_BYTES * t.columns.len() as f64
+                    + rows * t.row_bytes() * COMPRESSION
+            } else {
+                0.0
+            }
+        })
         .sum()
 }
 
@@ -176,7 +189,7 @@ fn names(tables: &[&TableDef]) -> String {
 }
 
 /// The shape of a run of `study` for the size estimate (`n` spheres; networks have ≈ 6.5
-/// pores per sphere for the thesis packings, trapped clusters ≈ 1 per 20 spheres).
+/// pores per sphere for the thesis packings; trapped clusters ≈ 1 per 20 spheres, a guess).
 pub fn shape(study: &Study, n: f64) -> Shape {
     let f = &study.file;
     let obs = &f.observe;
