@@ -41,7 +41,9 @@
 //! the unbalanced force `fallback_unb` (tighter for small sphere loads, see `step`), also
 //! until every loaded sphere touches something; the report says so ([`SolverUsed::ExplicitFallback`]).
 
-use super::contact_law::{ip2_stiffness, sphere_sphere_geom, wall_sphere_geom};
+use super::contact_law::{
+    ip2_stiffness, sphere_sphere_geom, tangent_matrix, wall_sphere_geom, ContactLaw,
+};
 use super::detect::{candidate_keys, merge};
 use super::explicit::{Explicit, ExplicitParams};
 use super::state::{Contact, DemState, WallControl, N_WALLS};
@@ -299,6 +301,17 @@ impl ActiveSet {
     pub fn new(state: &DemState, wall: usize, params: ActiveSetParams) -> Result<Self, DemError> {
         state.validate()?;
         check(state, wall)?;
+        if state.law != ContactLaw::Linear {
+            // The links below are the linear law in its incremental form (Fn = Fn0 − kn·Δδ,
+            // constant kn, ks).
+            return Err(DemError::Invalid {
+                field: "contact_law".into(),
+                value: state.law.to_string(),
+                reason: "the active-set solver implements the linear law only; use the \
+                         quasi-static or explicit solver"
+                    .into(),
+            });
+        }
         if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0) {
             return Err(DemError::Invalid {
                 field: "active_set.tol / skin_factor / max_change_fraction".into(),
@@ -528,14 +541,10 @@ impl ActiveSet {
             .iter()
             .zip(laws)
             .zip(status.iter().zip(t))
-            .map(|((l, w), (s, t))| {
-                let nn = l.normal * l.normal.transpose();
-                let p = Matrix3::identity() - nn;
-                match s {
-                    Status::Open => Matrix3::zeros(),
-                    Status::Stick => nn * w.kn + p * w.ks,
-                    Status::Slip => nn * w.kn + (p - t * t.transpose()) * w.ks,
-                }
+            .map(|((l, w), (s, t))| match s {
+                Status::Open => Matrix3::zeros(),
+                Status::Stick => tangent_matrix(&l.normal, w.kn, w.ks, None),
+                Status::Slip => tangent_matrix(&l.normal, w.kn, w.ks, Some(t)),
             })
             .collect()
     }

@@ -8,11 +8,11 @@
 
 use super::contact_law::lanes::{self, LANES};
 use super::contact_law::{
-    cundall_strack, ip2_stiffness, sphere_sphere_geom, sphere_sphere_relvel, wall_sphere_geom,
-    wall_sphere_overlap, wall_sphere_relvel, Kin,
+    law2, sphere_sphere_geom, sphere_sphere_relvel, wall_sphere_geom, wall_sphere_overlap,
+    wall_sphere_relvel, Kin,
 };
 use super::detect::{adjacency, candidate_keys, merge, Pair};
-use super::state::{Contact, DemState, Material, Spheres, Wall, WallControl, N_WALLS};
+use super::state::{Contact, DemState, Spheres, Wall, WallControl, N_WALLS};
 use super::{DemError, V3};
 use rayon::prelude::*;
 
@@ -361,7 +361,9 @@ impl Explicit {
         s / N_WALLS as f64
     }
     /// Shop::growParticles (dem.md §8.4): r ← m·r, mass ← m³·mass, inertia ← m⁵·inertia for
-    /// every sphere, and kn, ks ← m·kn, m·ks on every real contact (kn ∝ R, thesis eq. 3.28);
+    /// every sphere, and the law's [`super::contact_law::ContactLaw::grow`] on every real
+    /// contact (linear: kn, ks ← m·kn, m·ks, kn ∝ R, thesis eq. 3.28; Hertz–Mindlin: kno, kso
+    /// kept);
     /// shear forces are kept.
     pub fn grow_particles(&mut self, m: f64) {
         let sp = &mut self.st.spheres;
@@ -371,9 +373,9 @@ impl Explicit {
             sp.mass[k] *= m3;
             sp.inertia[k] *= m5;
         }
+        let law = self.st.law;
         for p in self.pairs.iter_mut().filter(|p| p.real) {
-            p.c.kn *= m;
-            p.c.ks *= m;
+            law.grow(&mut p.c, m);
         }
         self.max_dr = max_growth(&self.st.spheres.radius, &self.ref_radius);
         self.rmin = min_radius(&self.st.spheres.radius);
@@ -510,7 +512,7 @@ impl Explicit {
             .par_iter_mut()
             .enumerate()
             .map(|(i, p)| {
-                pair_law(p, &st.walls, &st.spheres, &st.sphere_mat, &st.wall_mat, dt);
+                pair_law(p, st, dt);
                 if overlap_beyond(p, &st.spheres, lim) {
                     i
                 } else {
@@ -613,16 +615,7 @@ impl Explicit {
         // Stiffnesses of the new contacts first (as pair_law does before the geometry; they
         // depend on the radii only): keeps the call to tan out of the lanes.
         for &i in &self.touching {
-            let p = &mut pairs[i as usize];
-            let r2 = sp.radius[p.c.id2 as usize - N_WALLS];
-            let (kn, ks, t) = if (p.c.id1 as usize) < N_WALLS {
-                // Ip2 with refR1 = refR2 = r (dem.md §3).
-                ip2_stiffness(&st.wall_mat, r2, &st.sphere_mat, r2)
-            } else {
-                let r1 = sp.radius[p.c.id1 as usize - N_WALLS];
-                ip2_stiffness(&st.sphere_mat, r1, &st.sphere_mat, r2)
-            };
-            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
+            create(&mut pairs[i as usize], st);
         }
         // Only grown: the entries of pairs that are not real after the law are not read.
         if self.lane_out.len() < act.len() {
@@ -631,14 +624,21 @@ impl Explicit {
         let (out_w, out) = self.lane_out[..act.len()].split_at_mut(n_wall);
         let bodies = Bodies::new(sp);
         // Wall pairs: [f1, Fn + Fs, torque on the sphere].
-        let mut chunks = act[..n_wall].chunks_exact(LANES);
-        let mut outs = out_w.chunks_exact_mut(LANES);
+        // A law without lanes: every pair on the scalar path (one chunk longer than any list,
+        // so that all pairs are the remainder).
+        let lanes = if st.law.has_lanes() {
+            LANES
+        } else {
+            usize::MAX
+        };
+        let mut chunks = act[..n_wall].chunks_exact(lanes);
+        let mut outs = out_w.chunks_exact_mut(lanes);
         for (c, o) in (&mut chunks).zip(&mut outs) {
             lane_wall(c, o, pairs, &bodies, &st.walls, dt);
         }
         for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
             let p = &mut pairs[i as usize];
-            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            pair_law(p, st, dt);
             if p.real {
                 let fnfs = p.c.fn_ + p.c.fs;
                 let f1 = -fnfs;
@@ -649,14 +649,14 @@ impl Explicit {
         }
         // Sphere pairs: [f1, torque on body 1, torque on body 2].
         let ss = &act[n_wall..];
-        let mut chunks = ss.chunks_exact(LANES);
-        let mut outs = out.chunks_exact_mut(LANES);
+        let mut chunks = ss.chunks_exact(lanes);
+        let mut outs = out.chunks_exact_mut(lanes);
         for (c, o) in (&mut chunks).zip(&mut outs) {
             lane_law(c, o, pairs, &bodies, dt);
         }
         for (&i, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
             let p = &mut pairs[i as usize];
-            pair_law(p, &st.walls, sp, &st.sphere_mat, &st.wall_mat, dt);
+            pair_law(p, st, dt);
             if p.real {
                 let f1 = -(p.c.fn_ + p.c.fs);
                 let nf = p.c.normal.cross(&f1);
@@ -765,7 +765,8 @@ impl Explicit {
         }
     }
 
-    /// GlobalStiffnessTimeStepper (dem.md §6): per sphere over contacts with Fn ≠ 0,
+    /// GlobalStiffnessTimeStepper (dem.md §6): per sphere over contacts with Fn ≠ 0, with
+    /// the tangent stiffnesses kn, ks of the law (hertz-mindlin.md §4),
     /// K_t,i = Σ (kn − ks)·n_i² + ks, K_r,i = Σ ks·(n_j² + n_k²)·r², then
     /// dt = 1.41044·safety·sqrt(min(m / max_i K_t,i, min_i I / K_r,i)) over spheres.
     /// `None` when no sphere has a loaded contact.
@@ -774,6 +775,7 @@ impl Explicit {
         let (start, adj) = (&self.adj_start, &self.adj);
         let sp = &self.st.spheres;
         let safety = self.params.timestep_safety;
+        let law = self.st.law;
         let best = (0..sp.len())
             .into_par_iter()
             .map(|k| {
@@ -788,9 +790,11 @@ impl Explicit {
                         continue;
                     }
                     any = true;
+                    // The law's tangent stiffnesses (YADE stores them in kn, ks each step).
+                    let (kn, ks) = law.tangent(&p.c);
                     let n2 = p.c.normal.component_mul(&p.c.normal);
-                    kt += n2 * (p.c.kn - p.c.ks) + V3::repeat(p.c.ks);
-                    kr += V3::new(n2.y + n2.z, n2.x + n2.z, n2.x + n2.y) * (p.c.ks * r * r);
+                    kt += n2 * (kn - ks) + V3::repeat(ks);
+                    kr += V3::new(n2.y + n2.z, n2.x + n2.z, n2.x + n2.y) * (ks * r * r);
                 }
                 if !any {
                     return f64::INFINITY;
@@ -818,14 +822,16 @@ impl Explicit {
         }
     }
 
-    /// Wall stiffness K_w = Σ kn over the wall's contacts with Fn ≠ 0 (dem.md §8.2).
+    /// Wall stiffness K_w = Σ kn over the wall's contacts with Fn ≠ 0 (dem.md §8.2), kn the
+    /// law's tangent normal stiffness.
     fn update_wall_stiffness(&mut self) {
+        let law = self.st.law;
         for w in 0..N_WALLS {
             let mut k = 0.0;
             for &i in &self.adj[self.adj_start[w] as usize..self.adj_start[w + 1] as usize] {
                 let p = &self.pairs[i as usize];
                 if p.real && p.c.fn_.norm_squared() != 0.0 {
-                    k += p.c.kn;
+                    k += law.tangent(&p.c).0;
                 }
             }
             self.wall_stiff[w] = k;
@@ -1101,13 +1107,16 @@ impl Explicit {
         e
     }
 
-    /// Elastic energy of the contacts Σ ½kn·δ² + ½|Fs|²/ks at the last force evaluation.
+    /// Elastic energy of the contacts Σ ∫Fn dδ + ½|Fs|²/ks (linear: ½kn·δ² + ½|Fs|²/ks; ks
+    /// the law's tangent) at the last force evaluation.
     pub fn elastic_energy(&self) -> f64 {
+        let law = self.st.law;
         let mut e = 0.0;
         for c in self.contacts() {
-            e += 0.5 * c.kn * c.delta.max(0.0).powi(2);
-            if c.ks > 0.0 {
-                e += 0.5 * c.fs.norm_squared() / c.ks;
+            e += law.normal_energy(c);
+            let ks = law.tangent(c).1;
+            if ks > 0.0 {
+                e += 0.5 * c.fs.norm_squared() / ks;
             }
         }
         e
@@ -1206,16 +1215,25 @@ fn touches(p: &Pair, walls: &[Wall; N_WALLS], sp: &Spheres) -> bool {
     }
 }
 
-/// Geometry + creation/erasure + Cundall–Strack law of one candidate pair (dem.md §2–§4).
+/// The Ip2 of a new contact (dem.md §3): its coefficients and tan φ from the materials,
+/// a wall contact with refR1 = refR2 = r.
 #[inline(always)]
-fn pair_law(
-    p: &mut Pair,
-    walls: &[Wall; N_WALLS],
-    sp: &Spheres,
-    smat: &Material,
-    wmat: &Material,
-    dt: f64,
-) {
+fn create(p: &mut Pair, st: &DemState) {
+    let sp = &st.spheres;
+    let r2 = sp.radius[p.c.id2 as usize - N_WALLS];
+    let phys = if (p.c.id1 as usize) < N_WALLS {
+        st.law.ip2(&st.wall_mat, r2, &st.sphere_mat, r2)
+    } else {
+        let r1 = sp.radius[p.c.id1 as usize - N_WALLS];
+        st.law.ip2(&st.sphere_mat, r1, &st.sphere_mat, r2)
+    };
+    (p.c.kn, p.c.ks, p.c.tan_phi) = (phys.kn, phys.ks, phys.tan_phi);
+}
+
+/// Geometry + creation/erasure + Law2 of one candidate pair (dem.md §2–§4).
+#[inline(always)]
+fn pair_law(p: &mut Pair, st: &DemState, dt: f64) {
+    let (walls, sp) = (&st.walls, &st.spheres);
     let (i1, i2) = (p.c.id1 as usize, p.c.id2 as usize);
     let k2 = i2 - N_WALLS;
     let (x2, r2) = (&sp.pos[k2], sp.radius[k2]);
@@ -1227,26 +1245,19 @@ fn pair_law(
     if !p.real && !touches(p, walls, sp) {
         return;
     }
-    let (g, vrel, wsum, is_new);
+    let is_new = !p.real;
+    if is_new {
+        create(p, st);
+    }
+    let (g, vrel, wsum);
     if i1 < N_WALLS {
         let wall = &walls[i1];
-        if !p.real {
-            // Ip2 with refR1 = refR2 = r (dem.md §3).
-            let (kn, ks, t) = ip2_stiffness(wmat, r2, smat, r2);
-            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
-        }
-        is_new = !p.real;
         g = wall_sphere_geom(wall, x2, r2);
         vrel = wall_sphere_relvel(&g, wall, &kin2);
         wsum = kin2.angvel;
     } else {
         let k1 = i1 - N_WALLS;
         let (x1, r1) = (&sp.pos[k1], sp.radius[k1]);
-        if !p.real {
-            let (kn, ks, t) = ip2_stiffness(smat, r1, smat, r2);
-            (p.c.kn, p.c.ks, p.c.tan_phi) = (kn, ks, t);
-        }
-        is_new = !p.real;
         let kin1 = Kin {
             pos: *x1,
             vel: sp.vel[k1],
@@ -1265,7 +1276,7 @@ fn pair_law(
         return;
     }
     p.real = true;
-    cundall_strack(&mut p.c, &g, &vrel, &wsum, dt, is_new);
+    law2(st.law, &mut p.c, &g, &vrel, &wsum, dt, is_new);
 }
 
 /// The contact law of `LANES` sphere–sphere pairs `idx` (the fused pass; a new contact has

@@ -5,6 +5,7 @@
 //! form so a written state reads back bit for bit):
 //! ```text
 //! porestudy-dem-state 1
+//! law <linear | hertz-mindlin>                          (optional; absent = linear)
 //! material sphere <young> <ks_kn> <friction_deg> <density>
 //! material wall <young> <ks_kn> <friction_deg> <density>
 //! wall <id 0..5> <pos> <vel> <fixed | velocity V | stress S> <perm fx fy fz>     (6 lines)
@@ -13,9 +14,13 @@
 //! contacts <m>
 //! <id1 id2  kn ks tan_phi  nx ny nz  delta  cx cy cz  fn_x fn_y fn_z  fs_x fs_y fs_z>  (m lines)
 //! ```
-//! Ids are YADE body ids (walls 0–5, sphere k = 6 + k); forces act on body 2.
+//! Ids are YADE body ids (walls 0–5, sphere k = 6 + k); forces act on body 2. The `law` line
+//! names the contact law (`ContactLaw`); it is written only for a law other than the linear
+//! one, so files of the linear law are those written before the line existed. Under
+//! Hertz–Mindlin `ks_kn` is YADE's `poisson` (Poisson's ratio) and the contacts' `kn ks` are
+//! kno, kso (N·m^-3/2).
 
-use super::contact_law::{sphere_sphere_geom, wall_sphere_geom};
+use super::contact_law::{sphere_sphere_geom, wall_sphere_geom, ContactLaw};
 use super::state::{Contact, DemState, Material, WallControl, N_WALLS};
 use super::{DemError, V3};
 use crate::packing::io::{parse as parse_packing, Format};
@@ -213,6 +218,9 @@ fn v3(s: &mut String, v: &V3) {
 /// The state in the own format (module docs).
 pub fn to_string(st: &DemState) -> String {
     let mut s = String::from("porestudy-dem-state 1\n");
+    if st.law != ContactLaw::Linear {
+        let _ = writeln!(s, "law {}", st.law);
+    }
     for (name, m) in [("sphere", &st.sphere_mat), ("wall", &st.wall_mat)] {
         let _ = writeln!(
             s,
@@ -355,8 +363,24 @@ pub fn parse(text: &str, file: &str) -> Result<DemState, DemError> {
         )));
     }
     let mut mats = Vec::new();
+    let mut law = ContactLaw::Linear;
+    let mut first = Some(l.next("`law …` or `material sphere …`")?);
+    if first.as_ref().and_then(|t| t.first()) == Some(&"law") {
+        let t = first.take().unwrap_or_default();
+        l.expect(&t, 2, "law line")?;
+        law = ContactLaw::from_name(t[1]).ok_or_else(|| {
+            l.err(format!(
+                "law = `{}`: expected {}",
+                t[1],
+                ContactLaw::names()
+            ))
+        })?;
+    }
     for name in ["sphere", "wall"] {
-        let t = l.next(&format!("`material {name} …`"))?;
+        let t = match first.take() {
+            Some(t) => t,
+            None => l.next(&format!("`material {name} …`"))?,
+        };
         l.expect(&t, 6, "material line")?;
         if t[0] != "material" || t[1] != name {
             return Err(l.err(format!(
@@ -372,6 +396,7 @@ pub fn parse(text: &str, file: &str) -> Result<DemState, DemError> {
         });
     }
     let mut st = DemState::new_box([0.0; 3], [1.0; 3], mats[0], mats[1]);
+    st.law = law;
     for id in 0..N_WALLS {
         let t = l.next(&format!("`wall {id} …`"))?;
         if t.first() != Some(&"wall") || l.usize(&t, 1, "id")? != id {

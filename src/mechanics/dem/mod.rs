@@ -1,8 +1,10 @@
 //! Discrete element method for spheres between six axis-aligned rigid walls, with YADE's
 //! conventions (thesis §3.3.3, eqs. 3.20–3.30; the project research note dem.md §§2–8, §11).
 //!
-//! * [`contact_law`]: Ip2_FrictMat_FrictMat_FrictPhys stiffnesses, sphere–sphere and
-//!   wall–sphere geometry (ScGeom), Law2_ScGeom_FrictPhys_CundallStrack.
+//! * [`contact_law`]: the contact physics, once — sphere–sphere and wall–sphere geometry
+//!   (ScGeom), the laws (Ip2 + Law2 + tangent stiffness) behind one trait and enum: linear
+//!   (Ip2_FrictMat_FrictMat_FrictPhys + Law2_ScGeom_FrictPhys_CundallStrack, with its SSE2
+//!   kernel) and Hertz–Mindlin (MindlinPhys, no damping).
 //! * [`state`]: bodies (spheres, walls), materials, contacts — a [`DemState`].
 //! * [`detect`]: Verlet candidate list on a cell grid; contact history carried across rebuilds.
 //! * [`explicit`]: leap-frog with non-viscous local damping, time step from the global

@@ -22,15 +22,16 @@
 //! Status: the elastic solve only. The active-set loop (slip, opening, new contacts) and the
 //! explicit fallback of dem.md §15.3 are planned.
 
+use super::contact_law::{tangent_matrix, ContactLaw};
 use super::state::{Contact, DemState, N_WALLS};
-use super::stiffness::{nested_dissection_with, DofMap, Factor, FactorOrdering, Link, NdParams};
+pub use super::stiffness::SHIFT;
+use super::stiffness::{
+    link_g, nested_dissection_with, DofMap, Factor, FactorOrdering, Link, NdParams,
+};
 use super::{DemError, V3};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Par};
-use nalgebra::{Matrix3, SMatrix};
-
-/// Relative diagonal shift regularising zero modes.
-pub const SHIFT: f64 = 1e-10;
+use nalgebra::Matrix3;
 
 /// Ordering of the factor of [`QuasiStatic`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,8 +81,6 @@ pub struct Increment {
     pub dforce: Vec<V3>,
 }
 
-type G = SMatrix<f64, 3, 13>;
-
 impl QuasiStatic {
     /// Assembles and factorises K for the real contacts of `state` (its `contacts`), with the
     /// displacement of `wall` (if any) as an extra DOF — the stress-controlled wall of the
@@ -104,9 +103,18 @@ impl QuasiStatic {
         let mut dm = Vec::with_capacity(state.contacts.len());
         let mut kbar = 0.0;
         let mut rbar = 0.0;
+        // G of every contact: the natural numbering (sphere k owns DOFs 6k..6k+5, the wall
+        // DOF 6n), no DOF blocked (this solver does not block DOFs).
+        let gmap = DofMap {
+            block: (0..n as u32).collect(),
+            wall,
+            blocked: vec![0; n],
+        };
         for c in &state.contacts {
-            let (dofs, g, nd) = gmat(c, sp, wall, n, &mut arms);
-            let d = dmat(c);
+            let link = link_of(c, sp);
+            arms.push((link.arm1, link.arm2));
+            let (dofs, g, nd) = link_g(&link, &gmap);
+            let d = dmat(state.law, c);
             dm.push(d);
             let k = g.transpose() * d * g;
             for a in 0..nd {
@@ -117,7 +125,7 @@ impl QuasiStatic {
                     }
                 }
             }
-            kbar += c.kn;
+            kbar += state.law.tangent(c).0;
         }
         if !state.contacts.is_empty() {
             kbar /= state.contacts.len() as f64;
@@ -264,61 +272,27 @@ fn wall_axis(w: usize) -> usize {
     w / 2
 }
 
-/// D = kn·nnᵀ + ks·(I − nnᵀ), ks dropped where tan φ = 0 (frictionless, dem.md §4.3).
-fn dmat(c: &Contact) -> Matrix3<f64> {
-    let nn = c.normal * c.normal.transpose();
-    let ks = if c.tan_phi > 0.0 { c.ks } else { 0.0 };
-    nn * c.kn + (Matrix3::identity() - nn) * ks
+/// D = kn·nnᵀ + ks·(I − nnᵀ) with the law's tangent stiffnesses at the contact's overlap,
+/// ks dropped where tan φ = 0 (frictionless, dem.md §4.3).
+fn dmat(law: ContactLaw, c: &Contact) -> Matrix3<f64> {
+    let (kn, ks) = law.tangent(c);
+    let ks = if c.tan_phi > 0.0 { ks } else { 0.0 };
+    tangent_matrix(&c.normal, kn, ks, None)
 }
 
-/// Skew matrix [n]× with [n]×·θ = n × θ.
-fn skew(n: &V3) -> Matrix3<f64> {
-    Matrix3::new(0.0, -n.z, n.y, n.z, 0.0, -n.x, -n.y, n.x, 0.0)
-}
-
-/// G of one contact in a 3×13 frame (columns: u1, θ1, u2, θ2, wall) with the global DOF of
-/// each used column; returns (dofs, G, number of used columns).
-fn gmat(
-    c: &Contact,
-    sp: &super::state::Spheres,
-    wall: Option<usize>,
-    n: usize,
-    arms: &mut Vec<(f64, f64)>,
-) -> ([usize; 13], G, usize) {
-    let mut g = G::zeros();
-    let mut dofs = [0usize; 13];
-    let k2 = c.id2 as usize - N_WALLS;
-    let a2 = sp.radius[k2] - 0.5 * c.delta;
-    let sk = skew(&c.normal);
-    let mut col = 0;
-    let put = |g: &mut G, dofs: &mut [usize; 13], col: &mut usize, m: &Matrix3<f64>, d0: usize| {
-        for j in 0..3 {
-            for i in 0..3 {
-                g[(i, *col + j)] = m[(i, j)];
-            }
-            dofs[*col + j] = d0 + j;
-        }
-        *col += 3;
-    };
-    put(&mut g, &mut dofs, &mut col, &Matrix3::identity(), 6 * k2);
-    put(&mut g, &mut dofs, &mut col, &(sk * a2), 6 * k2 + 3);
-    let a1;
-    if (c.id1 as usize) < N_WALLS {
-        a1 = a2;
-        if Some(c.id1 as usize) == wall {
-            let ax = wall_axis(c.id1 as usize);
-            for i in 0..3 {
-                g[(i, col)] = if i == ax { -1.0 } else { 0.0 };
-            }
-            dofs[col] = 6 * n;
-            col += 1;
-        }
+/// The frozen link of a contact: torque arms a_i = r_i − δ/2 (a wall contact: a1 = a2).
+fn link_of(c: &Contact, sp: &super::state::Spheres) -> Link {
+    let a2 = sp.radius[c.id2 as usize - N_WALLS] - 0.5 * c.delta;
+    let a1 = if (c.id1 as usize) < N_WALLS {
+        a2
     } else {
-        let k1 = c.id1 as usize - N_WALLS;
-        a1 = sp.radius[k1] - 0.5 * c.delta;
-        put(&mut g, &mut dofs, &mut col, &(-Matrix3::identity()), 6 * k1);
-        put(&mut g, &mut dofs, &mut col, &(sk * a1), 6 * k1 + 3);
+        sp.radius[c.id1 as usize - N_WALLS] - 0.5 * c.delta
+    };
+    Link {
+        id1: c.id1,
+        id2: c.id2,
+        normal: c.normal,
+        arm1: a1,
+        arm2: a2,
     }
-    arms.push((a1, a2));
-    (dofs, g, col)
 }

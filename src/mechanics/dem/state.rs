@@ -1,18 +1,20 @@
 //! Bodies, materials and contacts of a DEM state (dem.md §1, §15.1).
 
+use super::contact_law::ContactLaw;
 use super::{DemError, V3};
 use std::f64::consts::PI;
 
 /// Number of walls (a box: x_min, x_max, y_min, y_max, z_min, z_max).
 pub const N_WALLS: usize = 6;
 
-/// YADE `FrictMat` (dem.md §1, §3). `ks_kn` is what YADE calls `poisson`: the ratio ks/kn
-/// (thesis eq. 3.29, a = 0.4), not Poisson's ratio.
+/// YADE `FrictMat` (dem.md §1, §3). `ks_kn` is what YADE calls `poisson`: under the linear
+/// law the ratio ks/kn (thesis eq. 3.29, a = 0.4), not Poisson's ratio; under Hertz–Mindlin
+/// (YADE's MindlinPhys Ip2) the same attribute is a true Poisson ratio ν (hertz-mindlin.md §1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
     /// Young's modulus E (Pa) of the contact law (thesis eq. 3.28).
     pub young: f64,
-    /// ks/kn ratio ("poisson" in YADE).
+    /// YADE's "poisson": ks/kn under the linear law, Poisson's ratio under Hertz–Mindlin.
     pub ks_kn: f64,
     /// Contact friction angle φ (degrees; thesis eq. 3.30).
     pub friction_deg: f64,
@@ -147,9 +149,11 @@ impl Spheres {
 pub struct Contact {
     pub id1: u32,
     pub id2: u32,
-    /// Normal stiffness (N/m), fixed at creation (dem.md §3).
+    /// Normal coefficient of the law, fixed at creation (Ip2, dem.md §3): the stiffness kn
+    /// (N/m) of the linear law, kno (N·m^-3/2) of Hertz–Mindlin (the tangent stiffness is
+    /// `ContactLaw::tangent`).
     pub kn: f64,
-    /// Shear stiffness (N/m).
+    /// Shear coefficient: ks (N/m) of the linear law, kso (N·m^-3/2) of Hertz–Mindlin.
     pub ks: f64,
     /// tan φ of the contact (dem.md §3).
     pub tan_phi: f64,
@@ -159,7 +163,7 @@ pub struct Contact {
     pub delta: f64,
     /// Contact point.
     pub point: V3,
-    /// Normal force on body 2, kn·δ·n (dem.md §4 item 2).
+    /// Normal force on body 2, Fn(δ)·n (linear: kn·δ·n, dem.md §4 item 2).
     pub fn_: V3,
     /// Shear force on body 2 (dem.md §4 items 3–5).
     pub fs: V3,
@@ -185,6 +189,8 @@ pub struct DemState {
     pub sphere_mat: Material,
     pub wall_mat: Material,
     pub contacts: Vec<Contact>,
+    /// The contact law of every contact (Ip2 + Law2; recorded in the state file).
+    pub law: ContactLaw,
 }
 
 impl DemState {
@@ -207,6 +213,7 @@ impl DemState {
             sphere_mat,
             wall_mat,
             contacts: Vec::new(),
+            law: ContactLaw::Linear,
         }
     }
 
@@ -237,6 +244,8 @@ impl DemState {
     pub fn validate(&self) -> Result<(), DemError> {
         self.sphere_mat.validate("sphere_mat")?;
         self.wall_mat.validate("wall_mat")?;
+        self.law.check_material(&self.sphere_mat, "sphere_mat")?;
+        self.law.check_material(&self.wall_mat, "wall_mat")?;
         let s = &self.spheres;
         let n = s.len();
         for (name, len) in [

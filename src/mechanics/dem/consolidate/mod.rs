@@ -49,6 +49,7 @@ pub mod coordination;
 pub use cloud::{box_for_count, make_cloud, yade_psd, CloudSpec};
 pub use coordination::{coordination, Coordination};
 
+use super::contact_law::ContactLaw;
 use super::explicit::{Explicit, ExplicitParams, InternalCompaction};
 use super::state::{DemState, Material, WallControl, N_WALLS};
 use super::{DemError, V3};
@@ -102,8 +103,13 @@ pub struct ConsolidateParams {
     pub stress: f64,
     /// Young's modulus of the contact law (Pa; thesis eq. 3.28).
     pub young: f64,
-    /// ks/kn (YADE "poisson"; thesis eq. 3.29).
+    /// ks/kn of the linear law (YADE "poisson" under FrictPhys; thesis eq. 3.29).
     pub ks_kn: f64,
+    /// The contact law (Ip2 + Law2) of the packing.
+    pub law: ContactLaw,
+    /// Poisson's ratio of the Hertz–Mindlin law (YADE "poisson" under MindlinPhys,
+    /// hertz-mindlin.md §1); unused by the linear law.
+    pub poisson: f64,
     /// Sphere density (kg/m³).
     pub density: f64,
     /// Wall friction (degrees; the thesis script's walls are frictionless).
@@ -140,6 +146,8 @@ impl Default for ConsolidateParams {
             stress: 1e5,
             young: 15e7,
             ks_kn: 0.4,
+            law: ContactLaw::Linear,
+            poisson: 0.4,
             density: 2600.0,
             wall_friction_deg: 0.0,
             friction_compaction_deg: 15.0,
@@ -241,9 +249,14 @@ pub fn to_packing(st: &DemState) -> Packing {
 }
 
 fn materials(p: &ConsolidateParams) -> (Material, Material) {
+    // One material attribute, YADE's `poisson`, read by each law's Ip2 as its own quantity.
+    let poisson = match p.law {
+        ContactLaw::Linear => p.ks_kn,
+        _ => p.poisson,
+    };
     let sphere = Material {
         young: p.young,
-        ks_kn: p.ks_kn,
+        ks_kn: poisson,
         friction_deg: p.friction_compaction_deg,
         density: p.density,
     };
@@ -259,6 +272,7 @@ fn materials(p: &ConsolidateParams) -> (Material, Material) {
 pub fn state_from_packing(p: &Packing, params: &ConsolidateParams) -> Result<DemState, DemError> {
     let (sm, wm) = materials(params);
     let mut st = DemState::new_box(p.bbox.min, p.bbox.max, sm, wm);
+    st.law = params.law;
     for (c, &r) in p.centers.iter().zip(&p.radii) {
         st.spheres.push(V3::new(c[0], c[1], c[2]), r, sm.density);
     }
@@ -300,6 +314,7 @@ pub fn validate(p: &ConsolidateParams) -> Result<(), DemError> {
     let (sm, wm) = materials(p);
     sm.validate("consolidate.sphere")?;
     wm.validate("consolidate.wall")?;
+    p.law.check_material(&sm, "consolidate")?;
     if !p.density.is_finite() || p.density <= 0.0 {
         return Err(bad("density", p.density, "must be finite and > 0"));
     }
@@ -366,6 +381,15 @@ pub fn consolidate(
     params: &ConsolidateParams,
 ) -> Result<Consolidated, DemError> {
     validate(params)?;
+    if !state.contacts.is_empty() && state.law != params.law {
+        // The contacts' coefficients are in the units of their own law.
+        return Err(DemError::Invalid {
+            field: "consolidate.contact_law".into(),
+            value: params.law.to_string(),
+            reason: format!("the state's contacts are of the {} law", state.law),
+        });
+    }
+    state.law = params.law;
     let (sm, wm) = materials(params);
     state.sphere_mat = sm;
     state.wall_mat = wm;
