@@ -4,6 +4,7 @@ use clap::Args;
 use porestudy::mechanics::dem::consolidate::{
     self, box_for_count, CloudSpec, ConsolidateParams, Consolidated, Protocol, Refd,
 };
+use porestudy::mechanics::dem::contact_law::ContactLaw;
 use porestudy::mechanics::dem::{io as dem_io, InternalCompaction};
 use porestudy::packing::{info, io, Aabb};
 use std::fmt::Write as _;
@@ -58,9 +59,17 @@ pub struct ConsolidateOpts {
     /// Young's modulus of the contact law (Pa; thesis eq. 3.28).
     #[arg(long, default_value_t = 15e7)]
     pub young: f64,
-    /// ks/kn ratio (YADE "poisson"; thesis eq. 3.29).
+    /// ks/kn ratio of the linear law (YADE "poisson" under FrictPhys; thesis eq. 3.29).
     #[arg(long, default_value_t = 0.4)]
     pub ks_kn: f64,
+    /// Contact law: linear (thesis eqs. 3.28–3.30, YADE Cundall–Strack) or hertz-mindlin
+    /// (YADE's MindlinPhys without damping); recorded in the state file.
+    #[arg(long, default_value = "linear")]
+    pub contact_law: ContactLaw,
+    /// Poisson's ratio of the hertz-mindlin law (YADE "poisson" under MindlinPhys; default
+    /// 0.4, the thesis card's value).
+    #[arg(long)]
+    pub poisson: Option<f64>,
     /// Sphere density (kg/m³).
     #[arg(long, default_value_t = 2600.0)]
     pub density: f64,
@@ -102,12 +111,17 @@ pub struct ConsolidateOpts {
     pub threads: usize,
 }
 
-fn params(a: &ConsolidateOpts) -> ConsolidateParams {
+fn params(a: &ConsolidateOpts) -> Result<ConsolidateParams> {
     let d = ConsolidateParams::default();
-    ConsolidateParams {
+    if a.poisson.is_some() && a.contact_law == ContactLaw::Linear {
+        bail!("--poisson is the hertz-mindlin law's; the linear law takes --ks-kn");
+    }
+    Ok(ConsolidateParams {
         stress: a.stress,
         young: a.young,
         ks_kn: a.ks_kn,
+        law: a.contact_law,
+        poisson: a.poisson.unwrap_or(d.poisson),
         density: a.density,
         wall_friction_deg: a.wall_friction,
         friction_compaction_deg: a.friction_compaction,
@@ -131,7 +145,7 @@ fn params(a: &ConsolidateOpts) -> ConsolidateParams {
         max_iter_growth: a.max_iter_growth,
         max_iter_final: a.max_iter_final,
         ..d
-    }
+    })
 }
 
 /// The packing path next to the state: the state path with extension `.txt`.
@@ -155,7 +169,7 @@ pub fn run(args: &ConsolidateArgs) -> Result<()> {
     super::check_output_folder(&a.output)?;
     let pack_out = packing_path(a)?;
     super::check_output_folder(&pack_out)?;
-    let prm = params(a);
+    let prm = params(a)?;
     consolidate::validate(&prm)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)

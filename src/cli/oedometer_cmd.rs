@@ -4,7 +4,8 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use porestudy::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping};
-use porestudy::mechanics::dem::io;
+use porestudy::mechanics::dem::contact_law::ContactLaw;
+use porestudy::mechanics::dem::{io, DemState};
 use porestudy::mechanics::oedometer::{self, MechSolver, OedometerOptions};
 use porestudy::mechanics::{FluidArea, ForceOptions};
 use porestudy::network::{self, NetworkOptions, WallPlacement, WallThroat};
@@ -43,6 +44,14 @@ pub struct OedometerArgs {
     /// Explicit solver: unbalanced-force tolerance of each step (YADE's 0.01).
     #[arg(long, default_value_t = 0.01)]
     pub unb_tol: f64,
+    /// Contact law expected of the state (linear | hertz-mindlin): the run uses the law
+    /// recorded in the state file, and a state of another law is refused (its contacts'
+    /// coefficients are that law's).
+    #[arg(long)]
+    pub contact_law: Option<ContactLaw>,
+    /// Poisson's ratio expected of a hertz-mindlin state's materials (refused if different).
+    #[arg(long)]
+    pub poisson: Option<f64>,
     /// Output CSV (default: stdout).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -58,6 +67,35 @@ pub struct OedometerArgs {
     pub parquet: Option<PathBuf>,
 }
 
+/// A state of one law is not run under another (`--contact-law`, `--poisson`).
+fn check_law(a: &OedometerArgs, st: &DemState) -> Result<()> {
+    if let Some(law) = a.contact_law {
+        anyhow::ensure!(
+            law == st.law,
+            "{} is a state of the {} contact law (its contacts' coefficients are that law's), \
+             not of --contact-law {law}: consolidate it again with --contact-law {law}",
+            a.state.display(),
+            st.law
+        );
+    }
+    if let Some(nu) = a.poisson {
+        anyhow::ensure!(
+            st.law == ContactLaw::HertzMindlin,
+            "--poisson is the hertz-mindlin law's; {} is a state of the {} law",
+            a.state.display(),
+            st.law
+        );
+        let have = st.sphere_mat.ks_kn;
+        anyhow::ensure!(
+            nu == have,
+            "{} has Poisson's ratio {have}, not --poisson {nu} (kno, kso of its contacts are \
+             frozen at creation: consolidate it again)",
+            a.state.display()
+        );
+    }
+    Ok(())
+}
+
 pub fn run(a: &OedometerArgs) -> Result<()> {
     anyhow::ensure!(
         a.gamma.is_finite() && a.gamma > 0.0,
@@ -71,6 +109,7 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
     );
     let t0 = Instant::now();
     let st = io::read(&a.state)?;
+    check_law(a, &st)?;
     let p = oedometer::packing_of(&st);
     let net = network::build(
         &p,

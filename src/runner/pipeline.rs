@@ -104,6 +104,9 @@ fn consolidated(
     let params = ConsolidateParams {
         young: material.young,
         ks_kn: material.ks_kn,
+        // The consolidation spec's law and ν, else [mechanics]'s.
+        law: c.contact_law.unwrap_or(material.contact_law),
+        poisson: c.poisson.unwrap_or(material.poisson),
         density: material.density,
         stress: c.stress,
         friction_compaction_deg: c.friction_compaction,

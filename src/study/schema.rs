@@ -4,6 +4,7 @@
 //! product of configurations (see [`super::expand`]). Values are validated while they are
 //! deserialised, so errors carry the file, line and column of the bad value.
 
+use crate::mechanics::dem::contact_law::ContactLaw;
 use serde::de::{DeserializeOwned, Error as _};
 use serde::{Deserialize, Deserializer};
 
@@ -272,25 +273,40 @@ pub enum PorositySpec {
 /// `porosity = { consolidate = "refd" | "fixed", stress = 1e5, friction_compaction = 15,
 /// friction = 30 }`: radius growth to the confining stress (Pa) in six rigid walls at the
 /// compaction friction (degrees) — kept fixed (the thesis script) or decreased ×0.9 per stage
-/// (REFD, thesis §4.2.3) — then the final friction with servoed walls.
+/// (REFD, thesis §4.2.3) — then the final friction with servoed walls. Optional
+/// `contact_law = "linear" | "hertz-mindlin"` and `poisson = ν` (Hertz–Mindlin) choose the
+/// contact law of the consolidation (default: `[mechanics]`'s, else linear).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConsolidateSpec {
     pub refd: bool,
     pub stress: f64,
     pub friction_compaction: f64,
     pub friction: f64,
+    /// The contact law, when the spec names one.
+    pub contact_law: Option<ContactLaw>,
+    /// Poisson's ratio of the Hertz–Mindlin law, when the spec gives one.
+    pub poisson: Option<f64>,
 }
 
 impl ConsolidateSpec {
-    /// Label in configuration keys, e.g. `consolidate:refd@100000,15,30`.
+    /// Label in configuration keys, e.g. `consolidate:refd@100000,15,30`; a law named in
+    /// the spec is appended (`…,30,hertz-mindlin`, and `,ν=0.3` with a poisson), so labels
+    /// of specs without one are unchanged.
     pub fn label(&self) -> String {
-        format!(
+        let mut s = format!(
             "consolidate:{}@{},{},{}",
             if self.refd { "refd" } else { "fixed" },
             self.stress,
             self.friction_compaction,
             self.friction
-        )
+        );
+        if let Some(l) = self.contact_law {
+            s.push_str(&format!(",{l}"));
+        }
+        if let Some(nu) = self.poisson {
+            s.push_str(&format!(",ν={nu}"));
+        }
+        s
     }
 }
 
@@ -307,6 +323,8 @@ impl<'de> Deserialize<'de> for PorositySpec {
             stress: Option<f64>,
             friction_compaction: Option<f64>,
             friction: Option<f64>,
+            contact_law: Option<String>,
+            poisson: Option<f64>,
         }
         let v = toml::Value::deserialize(d)?;
         let bad = || {
@@ -355,16 +373,36 @@ impl<'de> Deserialize<'de> for PorositySpec {
                             )));
                         }
                     }
+                    let contact_law = match &t.contact_law {
+                        None => None,
+                        Some(name) => Some(name.parse::<ContactLaw>().map_err(|e| {
+                            D::Error::custom(format!("porosity.contact_law: {e}"))
+                        })?),
+                    };
+                    if let Some(nu) = t.poisson {
+                        if !(0.0..=0.5).contains(&nu) {
+                            return Err(D::Error::custom(format!(
+                                "porosity.poisson = {nu}: Poisson's ratio of the Hertz–Mindlin law, 0 ≤ ν ≤ 0.5"
+                            )));
+                        }
+                    }
                     return Ok(PorositySpec::Consolidate(ConsolidateSpec {
                         refd,
                         stress,
                         friction_compaction: fc,
                         friction: f,
+                        contact_law,
+                        poisson: t.poisson,
                     }));
                 }
-                if t.stress.is_some() || t.friction_compaction.is_some() || t.friction.is_some() {
+                if t.stress.is_some()
+                    || t.friction_compaction.is_some()
+                    || t.friction.is_some()
+                    || t.contact_law.is_some()
+                    || t.poisson.is_some()
+                {
                     return Err(D::Error::custom(
-                        "porosity: `stress`, `friction_compaction` and `friction` belong to { consolidate = … }",
+                        "porosity: `stress`, `friction_compaction`, `friction`, `contact_law` and `poisson` belong to { consolidate = … }",
                     ));
                 }
                 match (t.bx, t.core, t.margin) {
@@ -632,8 +670,13 @@ pub enum SubdomainShape {
 pub struct MechanicsSection {
     /// Young's modulus of the contact law (Pa; thesis eq. 3.28: k_n = 2E·R1R2/(R1+R2)).
     pub young: f64,
-    /// ks/kn (YADE's "poisson"; thesis eq. 3.29).
+    /// ks/kn of the linear law (YADE's "poisson" under FrictPhys; thesis eq. 3.29).
     pub ks_kn: f64,
+    /// Contact law of the consolidations: "linear" (default; thesis eqs. 3.28–3.30) or
+    /// "hertz-mindlin" (YADE's MindlinPhys without damping, hertz-mindlin.md).
+    pub contact_law: ContactLaw,
+    /// Poisson's ratio of the Hertz–Mindlin law (YADE's "poisson" under MindlinPhys).
+    pub poisson: f64,
     /// Sphere density (kg/m³; explicit dynamics only).
     pub density: f64,
     /// Equilibrium solver of each step: "auto" (default: quasi-static unless more than 1 % of
@@ -658,6 +701,8 @@ impl Default for MechanicsSection {
         Self {
             young: c.young,
             ks_kn: c.ks_kn,
+            contact_law: c.law,
+            poisson: c.poisson,
             density: c.density,
             solver: o.solver,
             unb_tol: o.unb_tol,
@@ -684,6 +729,13 @@ impl MechanicsSection {
                 "ks_kn",
                 self.ks_kn.to_string(),
                 "the ks/kn ratio must be positive",
+            ));
+        }
+        if !(0.0..=0.5).contains(&self.poisson) {
+            return Some((
+                "poisson",
+                self.poisson.to_string(),
+                "Poisson's ratio of the Hertz–Mindlin law is in [0, 0.5]",
             ));
         }
         if !pos(self.density) {
