@@ -290,3 +290,89 @@ fn state_file_records_the_law() {
     st.law = ContactLaw::Linear;
     assert!(st.validate().is_ok());
 }
+
+/// Explicit and quasi-static solvers agree under Hertz–Mindlin, as for the linear law
+/// (tests/dem_qs.rs `explicit_and_quasi_static_agree`): a dense REFD state (200 spheres,
+/// consolidated under this law to 1e5 Pa), top wall servoed at its stress, the others fixed,
+/// relaxed; then a 1e-3 increase of the top stress. The explicit Δε (loaded − unloaded over
+/// the same iterations) and the frozen-network quasi-static Δε with the law's tangent
+/// stiffnesses (kn = (3/2)kno√δ, ks = kso√δ) within 1 %.
+#[test]
+fn explicit_and_quasi_static_agree_under_hertz_mindlin() {
+    use porestudy::mechanics::dem::consolidate::{
+        self, box_for_count, CloudSpec, ConsolidateParams, Protocol, Refd,
+    };
+    use porestudy::mechanics::dem::quasi_static::QuasiStatic;
+    use porestudy::mechanics::dem::WallControl;
+    use porestudy::packing::{Aabb, Psd};
+    let n = 200;
+    let spec = CloudSpec {
+        psd: consolidate::yade_psd(),
+        n,
+        bbox: Aabb::new([0.0; 3], box_for_count(&Psd::glass_beads(), n, 1.0, 0.39)),
+        porosity: 0.65,
+        max_try: 1000,
+    };
+    let p = ConsolidateParams {
+        law: HM,
+        protocol: Protocol::Refd(Refd::default()),
+        ..Default::default()
+    };
+    let r = consolidate::consolidate_cloud(&spec, 1, &p).unwrap();
+    assert_eq!(r.state.law, HM);
+    eprintln!(
+        "consolidated: porosity {:.4}, {} contacts, dt {:e}",
+        r.porosity,
+        r.state.contacts.len(),
+        r.dt
+    );
+    let mut st = r.state;
+    let goal = -1e5;
+    for w in 0..6 {
+        st.walls[w].control = WallControl::Fixed;
+        st.walls[w].vel = 0.0;
+    }
+    st.walls[3].control = WallControl::Stress(goal);
+    let ep = p.explicit;
+    let mut s = Explicit::new(st, ep).unwrap();
+    s.relax(1e-5, 1000, 200_000).unwrap();
+    let mut st0 = s.snapshot();
+    for v in st0
+        .spheres
+        .vel
+        .iter_mut()
+        .chain(st0.spheres.angvel.iter_mut())
+    {
+        *v = V3::zeros();
+    }
+    let h = |s: &Explicit| s.state().walls[3].pos - s.state().walls[2].pos;
+    let mut unl = Explicit::new(st0.clone(), ep).unwrap();
+    let mut lod = Explicit::new(st0.clone(), ep).unwrap();
+    lod.set_wall_control(3, WallControl::Stress(goal * 1.001));
+    let mut iters = 0;
+    loop {
+        lod.run(1000).unwrap();
+        unl.run(1000).unwrap();
+        iters += 1000;
+        if lod.unbalanced_force() < 1e-4 && iters >= 2000 || iters >= 100_000 {
+            break;
+        }
+    }
+    let de_expl = (h(&unl) / h(&lod)).ln();
+    let qs = QuasiStatic::new(&st0, Some(3)).unwrap();
+    let zero = vec![V3::zeros(); st0.spheres.len()];
+    let inc = qs.solve(&zero, goal * 1e-3 * st0.wall_area(3));
+    let h0 = st0.walls[3].pos - st0.walls[2].pos;
+    let de_qs = (h0 / (h0 + inc.du_wall)).ln();
+    eprintln!(
+        "{iters} explicit iterations (unb {:e}); Δε explicit {de_expl:.6e}, quasi-static \
+         {de_qs:.6e} (rel {:.2e})",
+        lod.unbalanced_force(),
+        rel(de_qs, de_expl)
+    );
+    assert!(de_expl > 0.0 && de_qs > 0.0);
+    assert!(
+        rel(de_qs, de_expl) < 0.01,
+        "Δε {de_qs} vs explicit {de_expl}"
+    );
+}
