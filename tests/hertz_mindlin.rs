@@ -376,3 +376,48 @@ fn explicit_and_quasi_static_agree_under_hertz_mindlin() {
         "Δε {de_qs} vs explicit {de_expl}"
     );
 }
+
+/// The study keys: `contact_law`/`poisson` in `[mechanics]` and in the consolidation spec
+/// (unknown law and ν out of range are errors naming the value); a spec without the keys keeps
+/// its label (so its configuration keys and datasets do not move).
+#[test]
+fn study_keys_select_the_law() {
+    use porestudy::study::{ConsolidateSpec, Study};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let head = "name = \"m\"\nseeds = 1\n[packing]\nn = 200\n";
+    let parse = |tail: &str| Study::parse(&format!("{head}{tail}"), "hm.toml", dir);
+    let s = parse(
+        "porosity = { consolidate = \"fixed\" }\n[mechanics]\ncontact_law = \"hertz-mindlin\"\npoisson = 0.3\n",
+    )
+    .unwrap();
+    let m = s.file.mechanics.unwrap();
+    assert_eq!((m.contact_law, m.poisson), (HM, 0.3));
+    let s = parse("porosity = { consolidate = \"fixed\" }\n[mechanics]\n").unwrap();
+    assert_eq!(s.file.mechanics.unwrap().contact_law, ContactLaw::Linear);
+    let e = parse("porosity = { consolidate = \"fixed\" }\n[mechanics]\ncontact_law = \"hertz\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("hertz") && e.contains("linear | hertz-mindlin"),
+        "{e}"
+    );
+    let e = parse(
+        "porosity = { consolidate = \"refd\", contact_law = \"hertz-mindlin\", poisson = 0.7 }\n[mechanics]\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("poisson") && e.contains("0.7"), "{e}");
+    parse("porosity = { consolidate = \"refd\", contact_law = \"hertz-mindlin\", poisson = 0.3 }\n[mechanics]\n")
+        .unwrap();
+    let mut c = ConsolidateSpec {
+        refd: true,
+        stress: 1e5,
+        friction_compaction: 15.0,
+        friction: 30.0,
+        contact_law: None,
+        poisson: None,
+    };
+    assert_eq!(c.label(), "consolidate:refd@100000,15,30");
+    c.contact_law = Some(HM);
+    assert_eq!(c.label(), "consolidate:refd@100000,15,30,hertz-mindlin");
+}

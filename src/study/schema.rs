@@ -663,8 +663,8 @@ pub enum SubdomainShape {
 /// one-way coupling on the frozen network (§4.1.2). Needs DEM states: generated packings with
 /// `porosity = { consolidate = … }` (whose `stress` and frictions are the confining stress and
 /// contact frictions) or DEM state files as packing `files` (`porestudy packing consolidate`,
-/// `porestudy dem import`; recognised by their first line). The material (E, ks/kn, density) is the consolidation's; with state files it is
-/// the file's. γ is `[network] gamma`.
+/// `porestudy dem import`; recognised by their first line). The material (E, ks/kn, density) and the contact law are the consolidation's; with
+/// state files they are the file's. γ is `[network] gamma`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MechanicsSection {
