@@ -59,10 +59,9 @@ pub(crate) fn mech_tables(
     .map_err(|e| at(&e))?;
     let r = &lr.run;
     let lc = local_chi(net, events, r).map_err(|e| at(&e))?;
-    let porosity = oedometer::packing_of(state).box_porosity();
     let (curves, layers) =
-        curve_and_layer_batches(rid, r, sw, &lc, porosity).map_err(|e| at(&e))?;
-    let runs = runs_batch(rid, state, r, porosity, m.unb_tol).map_err(|e| at(&e))?;
+        curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(|e| at(&e))?;
+    let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(|e| at(&e))?;
     Ok((
         vec![
             (&mc::TABLE, curves),
