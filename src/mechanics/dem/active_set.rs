@@ -912,9 +912,9 @@ impl ActiveSet {
             resid = self.fnorm(&e.resid) / fref;
             r.copy_from_slice(&e.resid);
             let changed = e.status != status;
-            if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+            if log::log_enabled!(log::Level::Debug) {
                 let nch = e.status.iter().zip(&status).filter(|(a, b)| a != b).count();
-                eprintln!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
+                log::debug!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
             }
             if let Some(f) =
                 self.check_step(state, &links, &laws, &e, &dq, load, &free, max_changes)
@@ -970,8 +970,8 @@ impl ActiveSet {
                 reason: "the quasi-static increment failed and the explicit fallback is off".into(),
             }),
             Some(reason) => {
-                if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
-                    eprintln!("qs fallback: {reason}");
+                if log::log_enabled!(log::Level::Debug) {
+                    log::debug!("qs fallback: {reason}");
                 }
                 let usable = !matches!(
                     reason,
@@ -1502,13 +1502,13 @@ fn settle(
             let mut x = x0;
             let g0 = resolve(&mut x);
             if g0 < -1e-9 * r {
-                if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                if log::log_enabled!(log::Level::Debug) {
                     let gaps: Vec<f64> = obs
                         .iter()
                         .map(|o| o.gap(&x0, r).0)
                         .filter(|g| *g < 0.0)
                         .collect();
-                    eprintln!("settle {k}: overlaps at the start {gaps:?}, after resolve {g0:e}");
+                    log::debug!("settle {k}: overlaps at the start {gaps:?}, after resolve {g0:e}");
                 }
                 return Err(k);
             }
@@ -1556,8 +1556,8 @@ fn settle(
                     continue;
                 }
                 if (x - x0).norm() > reach * r {
-                    if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
-                        eprintln!(
+                    if log::log_enabled!(log::Level::Debug) {
+                        log::debug!(
                             "settle {k}: beyond reach, at {:?} from {x0:?}, f {f:?}",
                             x - x0
                         );
@@ -1566,13 +1566,13 @@ fn settle(
                 }
             }
             if !done {
-                if std::env::var_os("PORESTUDY_QS_DEBUG").is_some() {
+                if log::log_enabled!(log::Level::Debug) {
                     let act: Vec<_> = obs
                         .iter()
                         .map(|o| o.gap(&x, r))
                         .filter(|(g, _)| *g < 1e-3 * r)
                         .collect();
-                    eprintln!(
+                    log::debug!(
                         "settle {k}: no pocket, moved {:?}, h {h:e}, near {act:?}",
                         x - x0
                     );
