@@ -284,3 +284,51 @@ fn step_bank(
     }
     Ok(bank)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::packing::Aabb;
+    use crate::pendular::cycle::LiveBridge;
+
+    /// A bridge is an internal pair force (thesis eq. 7.7's F^pen): equal and opposite on its
+    /// two spheres, attractive along the centre line, nothing on the walls; added on top of
+    /// what the bodies carry already.
+    #[test]
+    fn bridge_forces_add_an_attractive_pair_force_to_the_spheres_only() {
+        let packing = Packing {
+            bbox: Aabb {
+                min: [0.0; 3],
+                max: [10.0; 3],
+            },
+            centers: vec![[2.0, 5.0, 5.0], [2.0, 5.0, 7.0], [8.0, 5.0, 5.0]],
+            radii: vec![1.0; 3],
+        };
+        let bridge = LiveBridge {
+            i: 0,
+            j: 1,
+            gap: 0.0,
+            volume: 1e-3,
+            force: 0.5,
+        };
+        let b = StepBridges {
+            steps: vec![vec![], vec![bridge]],
+            tables: None,
+            constant_volume: false,
+            gamma: 0.07,
+        };
+        let field = BridgeForces::new(&packing, &b);
+        let mut bodies = vec![[1.0, 2.0, 3.0]; N_WALLS + 3];
+        field.add_to(0, &mut bodies);
+        assert!(
+            bodies.iter().all(|v| *v == [1.0, 2.0, 3.0]),
+            "no bridge at step 0"
+        );
+        field.add_to(1, &mut bodies);
+        assert!(bodies[..N_WALLS].iter().all(|v| *v == [1.0, 2.0, 3.0]));
+        // sphere 0 pulled toward sphere 1 (+z), sphere 1 toward sphere 0, sphere 2 untouched
+        assert_eq!(bodies[N_WALLS], [1.0, 2.0, 3.5]);
+        assert_eq!(bodies[N_WALLS + 1], [1.0, 2.0, 2.5]);
+        assert_eq!(bodies[N_WALLS + 2], [1.0, 2.0, 3.0]);
+    }
+}
