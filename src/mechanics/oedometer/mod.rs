@@ -250,8 +250,6 @@ pub struct OedometerRun {
     pub steps: Vec<MechStep>,
 }
 
-/// Equal layers along y over [y0, y0 + n·dy) (the network's box, as `observe::layers`).
-
 /// Errors of a coupled run.
 #[derive(Debug, thiserror::Error)]
 pub enum OedometerError {

@@ -51,7 +51,7 @@ impl Equilibrium for QuasiStaticSolver<'_> {
     }
 
     fn solve(&mut self, k: usize, loads: &StepLoads) -> Result<Solved<'_>, OedometerError> {
-        if k % BATCH == 0 {
+        if k.is_multiple_of(BATCH) {
             // The steps are solved BATCH at a time (one block solve per seating round).
             let batch = (k..(k + BATCH).min(loads.len()))
                 .map(|i| {
