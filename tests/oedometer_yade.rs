@@ -394,7 +394,7 @@ fn explicit_run_matches_yade_at_every_step() {
 /// session 10 with a temporary build that left out loads by contact count: without the loads
 /// on the 23 two-contact spheres the explicit ε11 at step 60 is +5.8e-7 against −3.2e-7 with
 /// them, the quasi-static +6.3e-7; without those on the 158 rattlers or the 76 three-contact
-/// spheres it still swells). Dense REFD states have 0–0.4 % (ARCHITECTURE.md §11) and run
+/// spheres it still swells). Dense REFD states have 0–0.4 % (BENCHMARKS.md design record §11) and run
 /// quasi-statically.
 #[test]
 fn default_solver_runs_the_loose_state_explicitly() {

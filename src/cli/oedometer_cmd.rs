@@ -282,7 +282,11 @@ fn write_tables(
     );
     let (curves, layers) =
         porestudy::runner::mech_tables::curve_and_layer_batches(run_id, r, sw, lc, porosity)?;
-    for (table, batch) in [("mech_curves", &curves), ("mech_layers", &layers)] {
+    use porestudy::runner::tables::{mech_curves, mech_layers};
+    for (table, batch) in [
+        (mech_curves::TABLE.name, &curves),
+        (mech_layers::TABLE.name, &layers),
+    ] {
         let path = dir.join(format!("{table}.parquet"));
         porestudy::store::write_parquet(&path, table, "oedometer", "-", batch)?;
     }

@@ -1,4 +1,4 @@
-//! Quasi-static primary drainage as **event pressures per pore** (ARCHITECTURE.md §5).
+//! Quasi-static primary drainage as **event pressures per pore** (BENCHMARKS.md design record §5).
 //!
 //! [`solve`] returns, per pore, the capillary pressure at which it turns non-wetting
 //! (`invaded_at`) and, for wetting pores cut off from the W reservoir, the pressure at which their

@@ -1,4 +1,4 @@
-//! Geometry hygiene of a run (ARCHITECTURE.md §4, "Hygiene"): cheap O(n) checks of a packing and
+//! Geometry hygiene of a run (BENCHMARKS.md design record §4, "Hygiene"): cheap O(n) checks of a packing and
 //! its network that the runner applies to every run and records in the `runs` table.
 //!
 //! * **Hidden spheres**: spheres with an empty power cell are not vertices of any pore (the

@@ -1,5 +1,5 @@
 //! The pore network of the 2PFV model: pores = finite tetrahedra of the regular triangulation of
-//! spheres + walls, throats = their shared facets (ARCHITECTURE.md §4).
+//! spheres + walls, throats = their shared facets (BENCHMARKS.md design record §4).
 //!
 //! * [`build`] / [`build_from_triangulation`]: the network of a packing (thesis §3.1–3.2).
 //! * [`msp`]: entry radii (MS-P force balance, inscribed circle; thesis eqs. 3.3–3.10,

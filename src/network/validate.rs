@@ -1,4 +1,4 @@
-//! Invariants of a [`PoreNetwork`] (ARCHITECTURE.md §4), for tests and `porestudy network --check`.
+//! Invariants of a [`PoreNetwork`] (BENCHMARKS.md design record §4), for tests and `porestudy network --check`.
 
 use super::build::{classify, FACET_VERTICES};
 use super::{NetworkError, PoreNetwork, NO_THROAT};

@@ -1,4 +1,4 @@
-//! Observables of a drainage run from (network, events, schedule) (ARCHITECTURE.md §6):
+//! Observables of a drainage run from (network, events, schedule) (BENCHMARKS.md design record §6):
 //! the saturation / penetration-depth curve ([`curve()`]), layer profiles ([`layers()`]),
 //! subdomain statistics ([`subdomains()`]), trapped clusters ([`trapped_clusters`]) and a
 //! legacy-VTK export of pore states ([`vtk::write_vtk`]). All tables are struct-of-arrays

@@ -1,4 +1,4 @@
-//! The machinery of the dataset tables (ARCHITECTURE.md §6). A table is declared once, by
+//! The machinery of the dataset tables (BENCHMARKS.md design record §6). A table is declared once, by
 //! [`define_table!`], beside the code that builds it from its domain result (`runner::*_tables`,
 //! registered in `runner::tables`). The declaration generates the table's module:
 //! * `TABLE`: its [`TableDef`] (folder name, documentation, columns with types, a row-count

@@ -141,7 +141,7 @@ pub struct OedometerOptions {
     pub layers: usize,
     /// `Auto`: the largest fraction of the spheres that may be loaded chain spheres for the
     /// quasi-static solver to be used (above it: explicit). 1 %, set after seeing the data
-    /// (session 10; ARCHITECTURE.md §11): loose states have 1.9–2.3 % (YADE's 1000-sphere
+    /// (session 10; BENCHMARKS.md design record §11): loose states have 1.9–2.3 % (YADE's 1000-sphere
     /// state 23, its quasi-static ε11 off the explicit one by 0.49 of max ε11 after
     /// breakthrough; two of ours 19 and 22, off by 0.057 and 0.097); dense REFD states 0–0.4 %
     /// at 1000–40,000 spheres, off by 0.009–0.036 where measured.
