@@ -13,21 +13,8 @@ fn bin() -> Command {
 #[test]
 fn oedometer_writes_csv_layers_and_parquet() {
     let t = tempfile::tempdir().unwrap();
+    imported_state(t.path());
     let state = t.path().join("oed.state");
-    let out = bin()
-        .args(["dem", "import", "--packing"])
-        .arg(Path::new(DIR).join("oed_N1000_s1_trap_packing.txt"))
-        .arg("--contacts")
-        .arg(Path::new(DIR).join("oed_N1000_s1_trap_contacts.csv"))
-        .arg("-o")
-        .arg(&state)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let pq = t.path().join("pq");
     std::fs::create_dir(&pq).unwrap();
     let out = bin()
