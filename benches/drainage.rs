@@ -147,7 +147,8 @@ fn main() {
             Some(n) => {
                 let base = common::fixture();
                 let p = tiled(&base, n.parse().expect("sphere count"));
-                let (net, _) = network::build_checked(&p, &NetworkOptions::default()).expect("network build");
+                let (net, _) =
+                    network::build_checked(&p, &NetworkOptions::default()).expect("network build");
                 (net, d_mean(&p))
             }
             None => (synthetic(arg.parse().expect("pore count"), 1), D_MEAN),
@@ -213,7 +214,8 @@ fn main() {
             ("64k spheres (real)", 64_000),
         ] {
             let p = tiled(&base, n);
-            let (net, _) = network::build_checked(&p, &NetworkOptions::default()).expect("network build");
+            let (net, _) =
+                network::build_checked(&p, &NetworkOptions::default()).expect("network build");
             nets.push((format!("{label}, {} spheres", p.len()), net, d_mean(&p)));
         }
     }
@@ -334,7 +336,9 @@ fn digest() {
     let nets = [
         (
             "real 10k".to_string(),
-            network::build_checked(&p, &NetworkOptions::default()).expect("build").0,
+            network::build_checked(&p, &NetworkOptions::default())
+                .expect("build")
+                .0,
             d_mean(&p),
         ),
         ("synthetic 20k".to_string(), synthetic(20_000, 7), D_MEAN),

@@ -149,7 +149,11 @@ fn dem_state_input_errors_exit_3_and_name_the_input() {
     assert!(!err.contains("blow-up"), "{err}");
     // A malformed sphere line: file and line named, exit 3.
     let mut lines: Vec<&str> = text.lines().collect();
-    let k = lines.iter().position(|l| l.starts_with("spheres ")).unwrap() + 3;
+    let k = lines
+        .iter()
+        .position(|l| l.starts_with("spheres "))
+        .unwrap()
+        + 3;
     lines[k] = "1.0 2.0 not-a-number";
     let f = t.path().join("bad.state");
     std::fs::write(&f, lines.join("\n")).unwrap();
@@ -159,7 +163,8 @@ fn dem_state_input_errors_exit_3_and_name_the_input() {
     assert!(err.contains(&format!("bad.state:{}", k + 1)), "{err}");
     // A contacts CSV that does not parse, in a YADE import: exit 3, file and line named.
     let bad_csv = t.path().join("bad_contacts.csv");
-    let csv = std::fs::read_to_string(Path::new(DIR).join("oed_N1000_s1_trap_contacts.csv")).unwrap();
+    let csv =
+        std::fs::read_to_string(Path::new(DIR).join("oed_N1000_s1_trap_contacts.csv")).unwrap();
     let mut rows: Vec<&str> = csv.lines().collect();
     rows[2] = "x,y,z";
     std::fs::write(&bad_csv, rows.join("\n")).unwrap();

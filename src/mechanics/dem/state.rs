@@ -346,7 +346,13 @@ impl DemState {
                 Side::Min => p[axis] < wall.pos,
                 Side::Max => p[axis] > wall.pos,
             };
-            if let Some((k, p)) = self.spheres.pos.iter().enumerate().find(|(_, p)| outside(p)) {
+            if let Some((k, p)) = self
+                .spheres
+                .pos
+                .iter()
+                .enumerate()
+                .find(|(_, p)| outside(p))
+            {
                 let count = self.spheres.pos.iter().filter(|p| outside(p)).count();
                 return Err(DemError::Invalid {
                     field: format!("wall {w} ({})", crate::network::hygiene::wall_name(w)),
