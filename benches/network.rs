@@ -61,7 +61,7 @@ fn main() {
                     network::build_from_triangulation(&p.centers, &p.radii, &p.bbox, &tri, &opts)
                         .expect("network")
                 });
-                let (t_all, c_all, _) = time(reps, || network::build_checked(&p, &opts).expect("build").0);
+                let (t_all, c_all, _) = time(reps, || network::build(&p, &opts).expect("build"));
                 if threads == 1 {
                     // phases, serial
                     use porestudy::network::walls::{vertex, Walls};
@@ -91,11 +91,11 @@ fn main() {
                         "  phases (1 thread): pores {tp:.3} s, throats {tt:.3} s, rest {:.3} s",
                         t_net - tp - tt
                     );
-                    // the runner's per-network checks (invariants + hygiene), serial
+                    // the checks of network::build_checked (invariants + hygiene), serial
                     // (on a copy: the checks clamp sliver pores in place)
                     let mut checked_net = net.clone();
                     let (tc, _, _) = time(reps, || {
-                        porestudy::runner::pipeline::checked(&p, &mut checked_net).expect("checks")
+                        network::check_built(&p, &mut checked_net).expect("checks")
                     });
                     eprintln!(
                         "  runner checks (validate + hygiene, 1 thread): {tc:.4} s = {:.1} % of the build",
