@@ -5,8 +5,9 @@
 #                                         so that the revision fields do not differ) and write
 #                                         every golden output under OUT
 #   scripts/golden.sh compare A B         compare two recordings: every file byte for byte, except
-#                                         the per-run stage timings (the `timings` table) and the
-#                                         logs of the commands (stderr, which holds wall times)
+#                                         the per-run stage timings (the `timings` table), the
+#                                         commands' stderr (wall times) and, in their stdout, the
+#                                         recording folder and the numbers of timing lines
 #
 # PART (default all): quick (CLI outputs: oedometer in every solver mode except active-set,
 # forces, drain, bridge, consolidate, quickstart), slow (active-set oedometers), studies
@@ -90,8 +91,30 @@ record)
 compare)
   a=${2:?usage: golden.sh compare A B}
   b=${3:?usage: golden.sh compare A B}
-  # Stage timings are wall times (not science); the logs hold wall times too.
-  if diff -rq -x timings -x log "$a" "$b"; then
+  a=$(cd "$a" && pwd)
+  b=$(cd "$b" && pwd)
+  # Stage timings are wall times (not science); the logs hold wall times too. The commands'
+  # standard output is compared after naming the recording folder DIR and masking the
+  # numbers of its timing lines (wall times, ms per iteration, factor/solve seconds).
+  status=0
+  diff -rq -x timings -x log -x '*.out' "$a" "$b" || status=1
+  norm() { # recording root, file
+    sed -E -e "s|$1|DIR|g" \
+      -e 's/(wall_time_s +)[0-9.]+/\1T/' \
+      -e 's/(_ms_per_iter,|_s,)[0-9.e-]+/\1T/' \
+      -e 's/ in [0-9.]+ s / in T s /' "$2"
+  }
+  for f in "$a"/cli/*.out; do
+    g="$b/cli/$(basename "$f")"
+    if [[ ! -e $g ]]; then
+      echo "only in $a: cli/$(basename "$f")"
+      status=1
+    elif ! diff <(norm "$a" "$f") <(norm "$b" "$g") >/dev/null; then
+      echo "stdout differs: cli/$(basename "$f")"
+      status=1
+    fi
+  done
+  if [[ $status == 0 ]]; then
     echo "golden: identical ($(find "$a" -type f -not -path '*/timings/*' -not -path '*/log/*' | wc -l) files)"
   else
     echo "golden: DIFFERENT" >&2
