@@ -149,7 +149,7 @@ pub fn markdown() -> String {
     let mut s = String::from(
         "# Dataset tables\n\n\
          Generated from the table registry (`runner::tables`) by `porestudy::runner::tables::markdown`;\n\
-         `cargo test --release --lib tables_doc_is_current` fails when this file is out of date\n\
+         `cargo test --release --test tables_doc` fails when this file is out of date\n\
          (`PORESTUDY_BLESS=1` rewrites it). Every table is `data/<study>/<table>/part-<run_id>.parquet`;\n\
          nullable columns (`?`) hold nulls for \"never\" or \"undefined\", never NaN.\n",
     );
@@ -233,21 +233,5 @@ mod tests {
             assert_eq!(all.iter().filter(|u| u.name == t.name).count(), 1);
             assert!(table(t.name).unwrap().columns == t.columns, "{}", t.name);
         }
-    }
-
-    /// docs/tables.md is the registry's [`markdown`]; `PORESTUDY_BLESS=1` rewrites it.
-    #[test]
-    fn tables_doc_is_current() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/tables.md");
-        let want = markdown();
-        if std::env::var_os("PORESTUDY_BLESS").is_some() {
-            std::fs::write(&path, &want).unwrap();
-        }
-        let have = std::fs::read_to_string(&path).unwrap_or_default();
-        assert!(
-            have == want,
-            "{} is out of date: rerun this test with PORESTUDY_BLESS=1",
-            path.display()
-        );
     }
 }
