@@ -6,6 +6,15 @@ use std::process::Command;
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/yade-mech");
 
+/// Fails with the command's stderr unless it succeeded.
+fn assert_ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_porestudy"))
 }
@@ -28,11 +37,7 @@ fn oedometer_writes_csv_layers_and_parquet() {
         .arg(&pq)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     // The default solver (auto) runs this loose state explicitly: 23 of its 1000 spheres are
     // loaded chain spheres (one or two contacts), above the 1 % limit (oedometer docs).
     let err = String::from_utf8_lossy(&out.stderr);
@@ -119,11 +124,7 @@ fn imported_state(dir: &Path) -> String {
         .arg(&state)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     std::fs::read_to_string(&state).unwrap()
 }
 
@@ -212,11 +213,7 @@ fn oedometer_cli_equals_a_one_run_study_of_the_same_state() {
         .arg(&pq)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let sdir = t.path().join("study");
     std::fs::create_dir(&sdir).unwrap();
     std::fs::rename(t.path().join("oed.state"), sdir.join("oed.state")).unwrap();
@@ -230,11 +227,7 @@ fn oedometer_cli_equals_a_one_run_study_of_the_same_state() {
         .args(["--progress", "quiet"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let part = std::fs::read_dir(t.path().join("data/one/mech_curves"))
         .unwrap()
         .flatten()

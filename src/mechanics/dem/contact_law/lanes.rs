@@ -375,6 +375,16 @@ mod tests {
     use crate::mechanics::dem::state::{Contact, Side, Wall, WallControl};
     use crate::mechanics::dem::V3;
 
+    /// A deterministic scatter in [−0.5, 0.5) (no rand: a 64-bit LCG, Knuth's MMIX constants).
+    fn lcg(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// The lane law gives, on every lane, the bits of the scalar geometry, relative velocity
     /// and Cundall–Strack step (sliding, sticking, new and erased contacts mixed in lanes).
     #[test]
@@ -382,13 +392,7 @@ mod tests {
         use super::super::lanes::{In, L, LANES, V};
         let dt = 1.3e-6;
         // A deterministic scatter of cases (no rand: a small LCG).
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut u = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut u = lcg(0x2545_f491_4f6c_dd1du64);
         let mut cases = Vec::new();
         for c in 0..64 {
             let r1 = 3e-4 * (1.0 + u());
@@ -499,13 +503,7 @@ mod tests {
     fn wall_lanes_are_bit_identical_to_scalar() {
         use super::super::lanes::{InWall, L, LANES, V};
         let dt = 1.1e-6;
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut u = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut u = lcg(0x9e37_79b9_7f4a_7c15u64);
         let mut erased = 0;
         let mut slid = 0;
         for c in 0..48 {
