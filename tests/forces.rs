@@ -149,7 +149,10 @@ fn uniform_pressure_gives_zero_on_spheres_and_p_area_on_walls() {
             &net,
             &p.centers,
             &p.radii,
-            ForceOptions { fluid_area: mode },
+            ForceOptions {
+                fluid_area: mode,
+                ..Default::default()
+            },
         )
         .unwrap();
         let p0 = -1000.0;
@@ -457,6 +460,7 @@ fn force_vectors_match_yades_per_cell() {
         &p.radii,
         ForceOptions {
             fluid_area: FluidArea::Yade,
+            ..Default::default()
         },
     )
     .unwrap();
@@ -543,6 +547,7 @@ fn forces_match_yade_2023_at_five_pressures() {
         &p.radii,
         ForceOptions {
             fluid_area: FluidArea::Yade,
+            ..Default::default()
         },
     )
     .unwrap();

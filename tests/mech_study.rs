@@ -263,8 +263,23 @@ fn bishop_stage_and_report_of_a_mechanics_dataset() {
         // One run: no interval.
         assert!(b.chi_micro.ci95.is_nan());
     }
-    // Saturated χ^m of this state: 0.908 (tests/oedometer_yade.rs); in (0.8, 1).
-    assert!((0.8..1.0).contains(&c.sat_chi_micro.mean));
+    // Saturated χ^m falls short of Terzaghi's 1 by the fluid-load budget (issue 25; the
+    // `load_*` columns of mech_curves): the lever of the suction entering at the top, the
+    // lateral walls' vertical fluid force and the rattlers' loads, to 0.005 at every saturated
+    // step (tests/chi_windows.rs derives the split).
+    let (lever, lateral, rattlers) = (
+        col(&part, "load_lever"),
+        col(&part, "load_lateral"),
+        col(&part, "load_rattlers"),
+    );
+    for &k in &sat {
+        let parts = lever[k] + lateral[k] + rattlers[k];
+        assert!(
+            (1.0 - chi_mu[k] - parts).abs() < 0.005,
+            "step {k}: 1 − χ^m {} vs budget {parts}",
+            1.0 - chi_mu[k]
+        );
+    }
     assert!(!c.local.is_empty());
     // The report: mechanics section, claim verdicts, figures on disk.
     let reports = tempfile::tempdir().unwrap();

@@ -127,6 +127,7 @@ fn run_state(
         solver,
         forces: ForceOptions {
             fluid_area: FluidArea::Network,
+            ..Default::default()
         },
         ..Default::default()
     };
@@ -231,8 +232,11 @@ fn quasi_static_run_matches_yade_and_the_identities() {
     // fixed force pattern) and χ^M = χ^m. The issue asks for 2 %; measured 0.8892 / 0.9083,
     // 2.1 % — a miss on this loose (porosity 0.433) 1000-sphere state, where the explicit
     // solver gives 3–5 % (0.855–0.874 / 0.90) — so the bound here is 2.5 %, set after seeing
-    // the data. Both are below Terzaghi's 1 because part of the suction is carried by the
-    // walls and the reservoir layers (the bottom wall takes −p_w·A directly).
+    // the data. Both are below Terzaghi's 1 by the fluid-load budget (issue 25,
+    // `mechanics::oedometer::windows`): the suction enters through the spheres at the top
+    // reservoir, ≈ 0.55 D̄ below the top wall (the lever term), and the model gives the fixed
+    // lateral walls a vertical share of it; the bottom wall is fixed and its own fluid force
+    // does not load the grains.
     let saturated: Vec<_> = r
         .steps
         .iter()
@@ -252,7 +256,17 @@ fn quasi_static_run_matches_yade_and_the_identities() {
             m.chi_macro,
             m.chi_micro
         );
-        assert!(m.chi_micro > 0.5 && m.chi_micro < 1.0, "χ {}", m.chi_micro);
+        let b = &m.budget;
+        let parts = b.lever + b.lateral + b.rattlers;
+        assert!(
+            (1.0 - m.chi_micro - parts).abs() < 0.005,
+            "step {}: 1 − χ^m {} vs lever {} + lateral {} + rattlers {}",
+            m.step,
+            1.0 - m.chi_micro,
+            b.lever,
+            b.lateral,
+            b.rattlers
+        );
     }
 
     // While YADE's s_w ≥ 0.6 (to step 46, two steps after the front reached 0.9·H) ε_yy within

@@ -101,6 +101,7 @@ pub fn forces_cmd(a: &ForcesArgs) -> Result<()> {
     );
     let opts = ForceOptions {
         fluid_area: a.fluid_area,
+        ..Default::default()
     };
     let fv = ForceVectors::new(&net, &p.centers, &p.radii, opts)?;
     let pr = mechanics::pore_pressures(&net, &ev, step, a.p_n)?;

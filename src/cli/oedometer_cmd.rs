@@ -7,7 +7,7 @@ use porestudy::drainage::{self, Cascade, DrainageSpec, Schedule, Side, Trapping}
 use porestudy::mechanics::dem::contact_law::ContactLaw;
 use porestudy::mechanics::dem::{io, DemState};
 use porestudy::mechanics::oedometer::{self, MechSolver, OedometerOptions};
-use porestudy::mechanics::{FluidArea, ForceOptions};
+use porestudy::mechanics::{FluidArea, ForceOptions, WallForces};
 use porestudy::network::{self, NetworkOptions, WallPlacement, WallThroat};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -44,6 +44,10 @@ pub struct OedometerArgs {
     /// Explicit solver: unbalanced-force tolerance of each step (YADE's 0.01).
     #[arg(long, default_value_t = 0.01)]
     pub unb_tol: f64,
+    /// How the walls take the interfacial fluid forces: yade (YADE's facet shares) or normal
+    /// (flat frictionless walls take normal forces only; the rest goes to the grains).
+    #[arg(long, value_enum, default_value_t = WallForces::Yade)]
+    pub wall_forces: WallForces,
     /// Contact law expected of the state (linear | hertz-mindlin): the run uses the law
     /// recorded in the state file, and a state of another law is refused (its contacts'
     /// coefficients are that law's).
@@ -144,6 +148,7 @@ pub fn run(a: &OedometerArgs) -> Result<()> {
         solver: a.solver,
         forces: ForceOptions {
             fluid_area: FluidArea::Network,
+            wall_forces: a.wall_forces,
         },
         unb_tol: a.unb_tol,
         layers: a.n_layers,

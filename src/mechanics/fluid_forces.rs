@@ -62,10 +62,28 @@ pub enum FluidArea {
     Yade,
 }
 
+/// How a wall takes its share of a facet's interfacial force (issue 25, Deliver 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallForces {
+    /// YADE's `computeFacetPoreForcesWithCache`: a wall vertex of a facet takes its contour
+    /// share ℓ_w/Σℓ of the interfacial force along the facet normal, so a lateral wall of a
+    /// facet at the top NW boundary takes a vertical force (≈ 2–3 % of s·A on 1000–4000
+    /// spheres, issue 25) that never reaches the grains.
+    #[default]
+    Yade,
+    /// A flat frictionless wall takes normal forces only: the wall keeps the normal part of its
+    /// share and the tangential part goes to the facet's spheres in proportion to their
+    /// contour lengths (to them equally where those are 0), so each facet still transmits
+    /// the same total force (Σ_v u(c, v) unchanged).
+    Normal,
+}
+
 /// Options of [`ForceVectors::new`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
 pub struct ForceOptions {
     pub fluid_area: FluidArea,
+    pub wall_forces: WallForces,
 }
 
 /// The cached linear map pressures → forces: u^c and u^t per (pore, local vertex), and the
@@ -102,6 +120,28 @@ impl BodyForces {
     }
     pub fn n_bodies(&self) -> usize {
         self.pressure.len()
+    }
+}
+
+#[inline]
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Gives the force `handed` to the sphere vertices of a facet (local indices `locs`, vertex ids
+/// `tv`, contour lengths `l`) in proportion to their contour lengths, equally where those are
+/// all 0 ([`WallForces::Normal`]).
+fn hand_to_spheres(ut: &mut [V3; 4], locs: &[usize; 3], tv: &[u32; 3], l: &[f64; 3], handed: V3) {
+    let spheres = (0..3).filter(|&k| tv[k] >= WALLS);
+    let lsum: f64 = spheres.clone().map(|k| l[k]).sum();
+    let count = spheres.clone().count();
+    for k in spheres {
+        let w = if lsum > 0.0 {
+            l[k] / lsum
+        } else {
+            1.0 / count as f64
+        };
+        axpy(&mut ut[locs[k]], w, handed);
     }
 }
 
@@ -199,18 +239,34 @@ impl ForceVectors {
                     let lsum = l[0] + l[1] + l[2];
                     let sig = network.throat_sector_area[t];
                     let tv = network.throat_vertices[t];
+                    // the tangential parts the walls hand to the spheres (WallForces::Normal)
+                    let mut handed = [0.0; 3];
+                    let mut locs = [0usize; 3];
                     for k in 0..3 {
                         // local index of the facet vertex in c (facet j's vertices)
                         let loc = FACET_VERTICES[j]
                             .into_iter()
                             .find(|&i| cell[i] == tv[k])
                             .unwrap_or(j);
+                        locs[k] = loc;
                         if lsum > 0.0 {
-                            axpy(&mut ut[loc], -(af * (l[k] / lsum)), nrm);
+                            let share = -(af * (l[k] / lsum));
+                            if tv[k] < WALLS && opts.wall_forces == WallForces::Normal {
+                                let n_w = inward(tv[k] as usize);
+                                let normal = share * dot(nrm, n_w);
+                                axpy(&mut ut[loc], normal, n_w);
+                                axpy(&mut handed, share, nrm);
+                                axpy(&mut handed, -normal, n_w);
+                            } else {
+                                axpy(&mut ut[loc], share, nrm);
+                            }
                         }
                         if tv[k] >= WALLS {
                             axpy(&mut uc[loc], -sig[k], nrm);
                         }
+                    }
+                    if handed != [0.0; 3] {
+                        hand_to_spheres(ut, &locs, &tv, &l, handed);
                     }
                 }
             });

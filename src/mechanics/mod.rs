@@ -21,7 +21,7 @@ pub mod oedometer;
 pub mod pressure;
 pub mod vtk;
 
-pub use fluid_forces::{BodyForces, FluidArea, ForceOptions, ForceVectors};
+pub use fluid_forces::{BodyForces, FluidArea, ForceOptions, ForceVectors, WallForces};
 pub use force_steps::{for_each_step, step_summaries, StepSummary};
 pub use pressure::pore_pressures;
 

@@ -23,6 +23,7 @@ use arrow_schema::ArrowError;
 use mech_curves as mc;
 use mech_layers as ml;
 use mech_runs as mr;
+use mech_windows as mw;
 
 pub(crate) use super::tables::Parts;
 
@@ -51,11 +52,72 @@ define_table!(
         iterations: U64,
         seated: U32,
         unseated: U32,
+        /// Quasi-static: contacts of the elastic solution beyond the Coulomb limit (thesis eq.
+        /// 3.30) and in tension; 0 for the path-following solvers (issue 25, Deliver 4).
+        over_coulomb: U32,
+        in_tension: U32,
         solver: Utf8,
         /// Per run (repeated): oedometric modulus (Pa), reference top stress (Pa), porosity.
         e_oed: F64,
         sigma0: F64,
         porosity: F64,
+        /// χ^M (eq. 6.4) with the unloading-probe and the saturated-branch moduli, and those
+        /// moduli per run (issue 25, Deliver 2; with the latter χ^M = 1 on the saturated
+        /// branch by construction).
+        chi_macro_unload: F64OrNull,
+        chi_macro_sat: F64OrNull,
+        e_oed_unload: F64,
+        e_oed_sat: F64OrNull,
+        /// Shares of s·A (s = pc, A the section) of the step's vertical fluid forces, downward
+        /// positive (mechanics::oedometer::windows): spheres carried by the contact network,
+        /// rattlers, lateral walls, top and bottom wall; the depth of the sphere loads'
+        /// centroid below the top wall (mean diameters); the box's carried share φ_0 and lever
+        /// term φ_0·(1 − ℓ_0).
+        load_spheres: F64OrNull,
+        load_rattlers: F64OrNull,
+        load_lateral: F64OrNull,
+        load_top: F64OrNull,
+        load_bottom: F64OrNull,
+        load_depth: F64OrNull,
+        load_phi: F64OrNull,
+        load_lever: F64OrNull,
+    }
+);
+
+define_table!(
+    /// Boundary-free estimators (issue 25, Deliver 1), one row per (step, window): window k
+    /// leaves out k mean diameters at the top and at the bottom (k = 0: the box, its values
+    /// those of `mech_curves`); mechanics::oedometer::windows.
+    mech_windows, "mech_windows", rows = |s| s.mechanics * s.steps * 4.0,
+    {
+        step: U32,
+        k: U32,
+        /// Bounds of the window's sphere centres (m) and Σ of their power-cell volumes (m³).
+        y_lo: F64,
+        y_hi: F64,
+        volume: F64,
+        pc: F64,
+        pc_norm: F64,
+        sw: F64,
+        /// Δσ^c_11 of the window (Pa, tension positive; eqs. 6.5–6.6) and the same from the
+        /// first-moment identity on the window.
+        dsig_c_yy: F64OrNull,
+        dsig_c_yy_identity: F64OrNull,
+        /// ε11 of the window (compression positive): minus the slope of u_y against y.
+        eps11: F64OrNull,
+        /// The window's moduli (loading probe, saturated branch; Pa).
+        e_oed: F64OrNull,
+        e_oed_sat: F64OrNull,
+        /// χ^M_k = E_k·ε_k/pc (eq. 6.4), with E_sat,k, and χ^m_k = −Δσ^c_k/pc (eq. 6.7).
+        chi_macro: F64OrNull,
+        chi_macro_sat: F64OrNull,
+        chi_micro: F64OrNull,
+        chi_micro_identity: F64OrNull,
+        /// φ_k (downward load entering the window over s·A), the lever term φ_k·(1 − ℓ_k) and
+        /// the share of s·A on spheres below the window.
+        phi: F64OrNull,
+        lever: F64OrNull,
+        below: F64OrNull,
     }
 );
 
@@ -110,7 +172,8 @@ define_table!(
 
 /// Tables of the coupled oedometer run (`[mechanics]` studies; `porestudy oedometer --parquet`
 /// writes the first two).
-pub const MECHANICS: [&crate::store::schema::TableDef; 3] = [&mc::TABLE, &ml::TABLE, &mr::TABLE];
+pub const MECHANICS: [&crate::store::schema::TableDef; 4] =
+    [&mc::TABLE, &ml::TABLE, &mr::TABLE, &mw::TABLE];
 
 /// Oedometer options of a `[mechanics]` section.
 pub fn oedometer_options(m: &MechanicsSection) -> OedometerOptions {
@@ -122,6 +185,7 @@ pub fn oedometer_options(m: &MechanicsSection) -> OedometerOptions {
         ..Default::default()
     };
     o.explicit.damping = m.damping;
+    o.forces.wall_forces = m.wall_forces;
     o
 }
 
@@ -148,11 +212,13 @@ pub(crate) fn mech_tables(
     let (curves, layers) =
         curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(|e| at(&e))?;
     let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(|e| at(&e))?;
+    let windows = windows_batch(rid, r, sw).map_err(|e| at(&e))?;
     Ok((
         vec![
             (&mc::TABLE, curves),
             (&ml::TABLE, layers),
             (&mr::TABLE, runs),
+            (&mw::TABLE, windows),
         ],
         lr,
     ))
@@ -201,9 +267,23 @@ pub fn curve_and_layer_batches(
             .iter()
             .map(|m| m.solver_name(r.solver).to_string())
             .collect(),
+        over_coulomb: r.steps.iter().map(|m| m.over_coulomb as u32).collect(),
+        in_tension: r.steps.iter().map(|m| m.in_tension as u32).collect(),
         e_oed: vec![r.e_oed; n],
         sigma0: vec![r.sigma0; n],
         porosity: vec![porosity; n],
+        chi_macro_unload: f(&|m| r.e_oed_unload * m.eps11 / m.pc),
+        chi_macro_sat: f(&|m| r.e_oed_sat * m.eps11 / m.pc),
+        e_oed_unload: vec![r.e_oed_unload; n],
+        e_oed_sat: vec![r.e_oed_sat; n],
+        load_spheres: f(&|m| m.budget.spheres),
+        load_rattlers: f(&|m| m.budget.rattlers),
+        load_lateral: f(&|m| m.budget.lateral),
+        load_top: f(&|m| m.budget.top),
+        load_bottom: f(&|m| m.budget.bottom),
+        load_depth: f(&|m| m.budget.depth),
+        load_phi: f(&|m| m.budget.phi),
+        load_lever: f(&|m| m.budget.lever),
     }
     .batch(rid)?;
     let layers = ml::Columns {
@@ -220,6 +300,79 @@ pub fn curve_and_layer_batches(
     }
     .batch(rid)?;
     Ok((curves, layers))
+}
+
+/// `mech_windows`: per step the box (k = 0, the `mech_curves` values) and the interior
+/// windows of the run.
+pub fn windows_batch(rid: &str, r: &OedometerRun, sw: &[f64]) -> Result<RecordBatch, ArrowError> {
+    let mut c = mw::Columns::default();
+    for (i, m) in r.steps.iter().enumerate() {
+        let sw_i = sw.get(i).copied().unwrap_or(f64::NAN);
+        let mut row = |k: u32, bounds: (f64, f64, f64), vals: [f64; 12]| {
+            c.step.push(m.step as u32);
+            c.k.push(k);
+            c.y_lo.push(bounds.0);
+            c.y_hi.push(bounds.1);
+            c.volume.push(bounds.2);
+            c.pc.push(m.pc);
+            c.pc_norm.push(m.pc_norm);
+            c.sw.push(sw_i);
+            let [ds, dsi, eps, e, es, cm, cms, cmi, cmid, phi, lever, below] = vals;
+            c.dsig_c_yy.push(ds);
+            c.dsig_c_yy_identity.push(dsi);
+            c.eps11.push(eps);
+            c.e_oed.push(e);
+            c.e_oed_sat.push(es);
+            c.chi_macro.push(cm);
+            c.chi_macro_sat.push(cms);
+            c.chi_micro.push(cmi);
+            c.chi_micro_identity.push(cmid);
+            c.phi.push(phi);
+            c.lever.push(lever);
+            c.below.push(below);
+        };
+        // k = 0: the box, as `mech_curves` records it.
+        let b = &m.budget;
+        row(
+            0,
+            (f64::NAN, f64::NAN, r.volume),
+            [
+                -m.chi_micro * m.pc,
+                -m.chi_micro_identity * m.pc,
+                m.eps11,
+                r.e_oed,
+                r.e_oed_sat,
+                m.chi_macro,
+                r.e_oed_sat * m.eps11 / m.pc,
+                m.chi_micro,
+                m.chi_micro_identity,
+                b.phi,
+                b.lever,
+                0.0,
+            ],
+        );
+        for (w, ws) in r.windows.iter().zip(&m.windows) {
+            row(
+                w.k,
+                (w.y_lo, w.y_hi, w.volume),
+                [
+                    ws.dsig_yy,
+                    ws.dsig_yy_identity,
+                    ws.eps,
+                    w.e_oed,
+                    w.e_oed_sat,
+                    w.e_oed * ws.eps / m.pc,
+                    w.e_oed_sat * ws.eps / m.pc,
+                    -ws.dsig_yy / m.pc,
+                    -ws.dsig_yy_identity / m.pc,
+                    ws.phi,
+                    ws.lever,
+                    ws.below,
+                ],
+            );
+        }
+    }
+    c.batch(rid)
 }
 
 /// `mech_runs`: one row describing the state and its response.

@@ -20,7 +20,7 @@ use crate::study::{RunSpec, Study};
 use arrow_array::RecordBatch;
 
 pub use super::force_tables::{force_sums, grain_forces};
-pub use super::mech_tables::{mech_curves, mech_layers, mech_runs};
+pub use super::mech_tables::{mech_curves, mech_layers, mech_runs, mech_windows};
 pub use super::observe_tables::{clusters, curves, layers, pores, subdomains};
 pub use super::pendular_tables::{bridges, capillary_stress};
 pub use super::run_tables::{runs, timings};
@@ -89,6 +89,7 @@ pub const PRODUCERS: [Producer; 3] = [
             &mech_curves::TABLE,
             &mech_layers::TABLE,
             &mech_runs::TABLE,
+            &mech_windows::TABLE,
             &bridges::TABLE,
             &capillary_stress::TABLE,
         ],

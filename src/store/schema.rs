@@ -314,6 +314,7 @@ macro_rules! define_table {
 
             /// The values of one part file, one `Vec` per column (`run_id` is added by
             /// [`Columns::batch`]).
+            #[derive(Default)]
             pub struct Columns {
                 $( $(#[doc = $cdoc])* pub $c: Vec<<$k as Kind>::Item>, )+
             }

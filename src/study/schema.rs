@@ -692,6 +692,10 @@ pub struct MechanicsSection {
     pub modulus_increment: f64,
     /// Layers along y for the local χ (thesis §6.4: 10).
     pub layers: u32,
+    /// How the walls take the interfacial fluid forces: "yade" (default; YADE's facet shares,
+    /// which give the lateral walls a vertical force) or "normal" (flat frictionless walls:
+    /// normal forces only, the rest to the facet's grains); `mechanics::WallForces`.
+    pub wall_forces: crate::mechanics::WallForces,
 }
 
 impl Default for MechanicsSection {
@@ -709,6 +713,7 @@ impl Default for MechanicsSection {
             damping: o.explicit.damping,
             modulus_increment: o.modulus_increment,
             layers: o.layers as u32,
+            wall_forces: o.forces.wall_forces,
         }
     }
 }

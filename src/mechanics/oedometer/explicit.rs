@@ -8,6 +8,7 @@ use super::loads::StepLoads;
 use super::records::v3;
 use super::reference::Reference;
 use super::solver::{Equilibrium, Solved};
+use super::windows::Response;
 use super::{OedometerError, OedometerOptions, TOP, Y};
 use crate::drainage::Events;
 use crate::mechanics::dem::{DemState, Explicit, WallControl, N_WALLS, V3};
@@ -60,6 +61,14 @@ impl Equilibrium for ExplicitSolver<'_> {
     }
 
     fn modulus(&mut self, r: &Reference, increment: f64) -> Result<f64, OedometerError> {
+        self.probe(r, increment).map(|p| p.0)
+    }
+
+    fn probe(
+        &mut self,
+        r: &Reference,
+        increment: f64,
+    ) -> Result<(f64, Option<Response>), OedometerError> {
         // On a copy: top goal × (1 + increment), relaxed as one step.
         let o = self.o;
         let mut m = Explicit::new(r.state.as_ref().clone(), o.explicit)?;
@@ -69,7 +78,8 @@ impl Equilibrium for ExplicitSolver<'_> {
         m.set_wall_control(TOP, WallControl::Stress(self.goal * (1.0 + increment)));
         m.relax(o.unb_tol, o.chunk, o.max_iter)?;
         let h1 = m.state().box_size()[Y];
-        Ok(-(m.wall_stress(TOP) - r.sigma0) / (r.h0 / h1).ln())
+        let e = -(m.wall_stress(TOP) - r.sigma0) / (r.h0 / h1).ln();
+        Ok((e, Some(Response::path(&r.state, m.state()))))
     }
 
     fn solve(&mut self, k: usize, loads: &StepLoads) -> Result<Solved<'_>, OedometerError> {

@@ -55,7 +55,8 @@
 //! Layout: [`protocol`] is the one loop (loads → equilibrium → records) and its checks;
 //! [`reference`] the reference state computed once; [`loads`] the load fields of every step,
 //! evaluated once; [`solver`] the equilibrium-solver seam, implemented by [`quasi_static`],
-//! [`explicit`] and [`active_set`]; [`records`] the measurements of a step.
+//! [`explicit`] and [`active_set`]; [`records`] the measurements of a step; [`windows`] the
+//! boundary-free estimators and the fluid-load budget (issue 25).
 
 mod active_set;
 mod explicit;
@@ -65,10 +66,12 @@ mod quasi_static;
 mod records;
 mod reference;
 mod solver;
+pub mod windows;
 
 pub use loads::{loaded_chain_spheres, BridgeForces, ExtraLoads, LoadField, StepBridges};
 pub use protocol::{run, run_loaded, LoadedRun};
 pub use reference::LayerGrid;
+pub use windows::{LoadBudget, WindowStep};
 
 use super::dem::{DemError, DemState, ExplicitParams, V3};
 use super::{ForceError, ForceOptions};
@@ -208,6 +211,10 @@ pub struct MechStep {
     pub in_tension: usize,
     /// Total fluid force on the spheres (N).
     pub fluid_sum: V3,
+    /// The interior windows' records ([`windows`]; k = 1, 2, 3 mean diameters left out).
+    pub windows: Vec<WindowStep>,
+    /// The shares of s·A of the step's vertical fluid forces ([`LoadBudget`]).
+    pub budget: LoadBudget,
     /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / Σ_{p in layer} V_p (Pa,
     /// tension positive; S_p = Σ_c f ⊗ (x_c − x_p), eq. 6.5, V_p the power-cell volume).
     pub layer_dsig_yy: Vec<f64>,
@@ -237,6 +244,11 @@ pub struct OedometerRun {
     /// Oedometric modulus measured on the reference state (Pa), as `modulus_increment`
     /// describes: E = Δσ_11/Δε_11 for a small increase of the top compression.
     pub e_oed: f64,
+    /// The same from a decrease of the top compression by the same fraction (unloading), and
+    /// from the saturated branch (issue 25, Deliver 2: E_sat = Σ pc²/Σ pc·ε11 over the steps
+    /// before the first entry; χ^M with it is 1 on that branch by construction).
+    pub e_oed_unload: f64,
+    pub e_oed_sat: f64,
     /// Reference top stress (Pa, tension positive), height and box volume.
     pub sigma0: f64,
     pub h0: f64,
@@ -247,7 +259,22 @@ pub struct OedometerRun {
     pub porosity: f64,
     /// The layers of `MechStep::layer_dsig_yy`: lower bound y0, thickness dy, cell volumes.
     pub layers: LayerGrid,
+    /// The interior windows ([`windows`]) and their moduli.
+    pub windows: Vec<WindowRun>,
     pub steps: Vec<MechStep>,
+}
+
+/// An interior window of a run: its bounds, volume and moduli (issue 25, Deliver 1–2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowRun {
+    pub k: u32,
+    pub y_lo: f64,
+    pub y_hi: f64,
+    /// Σ of its spheres' power-cell volumes (m³).
+    pub volume: f64,
+    /// E_k from the loading probe (−Δσ^c_k/ε_k) and from the saturated branch (Pa).
+    pub e_oed: f64,
+    pub e_oed_sat: f64,
 }
 
 /// Errors of a coupled run.

@@ -7,9 +7,12 @@ use super::explicit::ExplicitSolver;
 use super::loads::{loaded_chain_spheres, ExtraLoads, StepLoads};
 use super::quasi_static::QuasiStaticSolver;
 use super::records::record;
-use super::reference::{LayerGrid, Reference};
+use super::reference::{power_cells, LayerGrid, Reference};
 use super::solver::Equilibrium;
-use super::{packing_of, MechSolver, OedometerError, OedometerOptions, OedometerRun};
+use super::windows;
+use super::{
+    packing_of, MechSolver, MechStep, OedometerError, OedometerOptions, OedometerRun, WindowRun,
+};
 use crate::drainage::Events;
 use crate::mechanics::dem::DemState;
 use crate::network::PoreNetwork;
@@ -60,7 +63,8 @@ pub fn run_loaded(
     };
     // The explicit solver evaluates the bridges itself when it has their curves.
     loads.hand_bridges(solver == MechSolver::Explicit);
-    let grid = LayerGrid::new(network, state, &packing, opts.layers);
+    let cells = power_cells(network, &packing);
+    let grid = LayerGrid::new(network, state, &cells, opts.layers);
     let (mut eq, reference): (Box<dyn Equilibrium + '_>, Cow<DemState>) = match solver {
         MechSolver::QuasiStatic | MechSolver::Auto => (
             Box::new(QuasiStaticSolver::new(state)?),
@@ -75,29 +79,89 @@ pub fn run_loaded(
             (Box::new(s), Cow::Owned(reference))
         }
     };
-    let r = Reference::new(reference, grid, eq.top_stress0());
-    let e_oed = eq.modulus(&r, opts.modulus_increment)?;
+    let r = Reference::new(reference, grid, eq.top_stress0(), &cells);
+    // The modulus three ways (issue 25, Deliver 2): the loading probe (the χ^M of eq. 6.4
+    // since issue 14), an unloading probe, and the saturated branch (after the steps).
+    let (e_oed, probe) = eq.probe(&r, opts.modulus_increment)?;
+    let (e_oed_unload, _) = eq.probe(&r, -opts.modulus_increment)?;
+    let window_moduli = match &probe {
+        Some(p) => windows::moduli(&r, p),
+        None => vec![f64::NAN; r.windows.list.len()],
+    };
     let mut steps = Vec::with_capacity(loads.len());
     for k in 0..loads.len() {
         let solved = eq.solve(k, &loads)?;
         steps.push(record(events, &r, e_oed, k, loads.step(k), solved));
     }
+    let saturated = saturated_steps(events);
+    let e_oed_sat = saturated_modulus(&steps, &saturated, |m| m.eps11);
+    let windows = r
+        .windows
+        .list
+        .iter()
+        .enumerate()
+        .map(|(i, w)| WindowRun {
+            k: w.k,
+            y_lo: w.y_lo,
+            y_hi: w.y_hi,
+            volume: w.volume,
+            e_oed: window_moduli[i],
+            e_oed_sat: saturated_modulus(&steps, &saturated, |m| m.windows[i].eps),
+        })
+        .collect();
     Ok(LoadedRun {
         run: OedometerRun {
             solver,
             requested: opts.solver,
             loaded_chains,
             e_oed,
+            e_oed_unload,
+            e_oed_sat,
             sigma0: r.sigma0,
             h0: r.h0,
             volume: r.volume,
             sigma_c0: r.sigma_c0,
             porosity: packing.box_porosity(),
             layers: r.grid,
+            windows,
             steps,
         },
         sigma_fun: loads.sigma_fun,
     })
+}
+
+/// Whether each schedule step is saturated: no pore has been invaded yet (the NW reservoir's
+/// own pores, invaded at −∞, do not count).
+fn saturated_steps(events: &Events) -> Vec<bool> {
+    let first = events
+        .invaded_at
+        .iter()
+        .copied()
+        .filter(|a| a.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    events
+        .schedule
+        .pc
+        .iter()
+        .map(|&pc| !events.happened(first, pc))
+        .collect()
+}
+
+/// The saturated-branch modulus (issue 25, Deliver 2): E_sat = Σ pc² / Σ pc·ε over the
+/// saturated steps with pc > 0 — the least-squares fit ε = pc/E through the origin, which
+/// makes χ^M = E_sat·ε/pc equal to 1 on average over the saturated branch by construction.
+/// NaN without a saturated step.
+fn saturated_modulus(steps: &[MechStep], sat: &[bool], eps: impl Fn(&MechStep) -> f64) -> f64 {
+    let (mut pp, mut pe) = (0.0, 0.0);
+    for (m, _) in steps.iter().zip(sat).filter(|(m, s)| **s && m.pc > 0.0) {
+        pp += m.pc * m.pc;
+        pe += m.pc * eps(m);
+    }
+    if pe != 0.0 {
+        pp / pe
+    } else {
+        f64::NAN
+    }
 }
 
 /// The options and loads of a run against its state and network.

@@ -9,6 +9,7 @@ use super::loads::StepLoads;
 use super::records::top_stress_of;
 use super::reference::Reference;
 use super::solver::{Equilibrium, Solved};
+use super::windows::Response;
 use super::{OedometerError, TOP, Y};
 use crate::mechanics::dem::quasi_static::{Increment, QuasiStatic};
 use crate::mechanics::dem::seat::{residuals, Seat, Seats};
@@ -40,6 +41,14 @@ impl Equilibrium for QuasiStaticSolver<'_> {
     }
 
     fn modulus(&mut self, r: &Reference, increment: f64) -> Result<f64, OedometerError> {
+        self.probe(r, increment).map(|p| p.0)
+    }
+
+    fn probe(
+        &mut self,
+        r: &Reference,
+        increment: f64,
+    ) -> Result<(f64, Option<Response>), OedometerError> {
         // E from a small increase of the top compression: the load on the wall DOF (along +y)
         // is Δσ·A for a goal change Δσ (tension positive; dem.md §8.3).
         let n = self.state.spheres.len();
@@ -47,7 +56,9 @@ impl Equilibrium for QuasiStaticSolver<'_> {
         let probe = self
             .qs
             .solve(&vec![V3::zeros(); n], dsig * self.state.wall_area(TOP));
-        Ok(-dsig / (-probe.du_wall / r.h0))
+        let e = -dsig / (-probe.du_wall / r.h0);
+        let resp = Response::elastic(self.state, &probe.dforce, &probe.du, &[]);
+        Ok((e, Some(resp)))
     }
 
     fn solve(&mut self, k: usize, loads: &StepLoads) -> Result<Solved<'_>, OedometerError> {

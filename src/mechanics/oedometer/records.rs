@@ -6,6 +6,7 @@
 use super::quasi_static::Seated;
 use super::reference::{LayerGrid, Reference};
 use super::solver::Solved;
+use super::windows::{Response, StepLoad};
 use super::{MechStep, TOP, Y};
 use crate::drainage::Events;
 use crate::mechanics::dem::stress::contact_moment;
@@ -34,6 +35,8 @@ pub(super) fn record(
             let eps = -(state.box_size()[Y] - r.h0) / r.h0;
             let change = state_change(r, state, f);
             let pc = events.schedule.pc[k];
+            let resp = Response::path(&r.state, state);
+            let (windows, budget) = r.windows.step(&r.state, &resp, &step_load(r, f, pc));
             let (chi_macro, chi_micro, chi_micro_identity) = chi(
                 pc,
                 e_oed,
@@ -60,6 +63,8 @@ pub(super) fn record(
                 in_tension: 0,
                 fluid_sum: sum_spheres(f),
                 layer_dsig_yy: change.layer_dsig_yy,
+                windows,
+                budget,
             }
         }
         Solved::Elastic(seated) => elastic_step(events, r, e_oed, k, f, &seated),
@@ -122,6 +127,8 @@ fn elastic_step(
     let pc = events.schedule.pc[k];
     let (chi_macro, chi_micro, chi_micro_identity) =
         chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
+    let resp = Response::elastic(state, &sol.dforce, &sol.du, &seated.seats);
+    let (windows, budget) = r.windows.step(state, &resp, &step_load(r, f, pc));
     MechStep {
         step: k,
         pc,
@@ -141,6 +148,17 @@ fn elastic_step(
         in_tension,
         fluid_sum: sum_spheres(f),
         layer_dsig_yy,
+        windows,
+        budget,
+    }
+}
+
+/// The load of a step as the windows read it.
+fn step_load<'a>(r: &Reference, f: &'a [[f64; 3]], pc: f64) -> StepLoad<'a> {
+    StepLoad {
+        f,
+        pc,
+        area: r.windows.area,
     }
 }
 

@@ -3,6 +3,7 @@
 //! particles) and its layers. Every solver's records are measured against it.
 
 use super::records::contact_layers;
+use super::windows::Windows;
 use super::Y;
 use crate::mechanics::dem::stress::contact_moment;
 use crate::mechanics::dem::{DemState, V3};
@@ -24,10 +25,19 @@ pub(super) struct Reference<'a> {
     /// Top-wall stress σ0 of the reference (Pa, tension positive): the servo's goal.
     pub(super) sigma0: f64,
     pub(super) grid: LayerGrid,
+    /// The interior windows of the boundary-free estimators ([`super::windows`]).
+    pub(super) windows: Windows,
 }
 
 impl<'a> Reference<'a> {
-    pub(super) fn new(state: Cow<'a, DemState>, grid: LayerGrid, sigma0: f64) -> Self {
+    /// `cells`: the power-cell volumes of the spheres ([`power_cells`]).
+    pub(super) fn new(
+        state: Cow<'a, DemState>,
+        grid: LayerGrid,
+        sigma0: f64,
+        cells: &[f64],
+    ) -> Self {
+        let windows = Windows::new(&state, cells);
         let h0 = state.box_size()[Y];
         let volume = state.box_volume();
         let sigma_c0 = contact_moment(state.contacts.iter(), &state.spheres) / volume;
@@ -40,8 +50,15 @@ impl<'a> Reference<'a> {
             layers,
             sigma0,
             grid,
+            windows,
         }
     }
+}
+
+/// The power-cell volume of every sphere of `packing` (V_p of eq. 6.5; they tile the
+/// network's box).
+pub(super) fn power_cells(network: &PoreNetwork, packing: &crate::packing::Packing) -> Vec<f64> {
+    crate::network::power_cells::power_cell_volumes(network, packing)
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -55,13 +72,8 @@ pub struct LayerGrid {
 }
 
 impl LayerGrid {
-    /// `packing`: the packing of `state` ([`super::packing_of`]), computed once per run.
-    pub(super) fn new(
-        network: &PoreNetwork,
-        state: &DemState,
-        packing: &crate::packing::Packing,
-        n: usize,
-    ) -> Self {
+    /// `cells`: the power-cell volumes of `state`'s spheres ([`power_cells`]).
+    pub(super) fn new(network: &PoreNetwork, state: &DemState, cells: &[f64], n: usize) -> Self {
         let y0 = network.bbox.min[Y];
         let dy = (network.bbox.max[Y] - y0) / n as f64;
         let mut g = LayerGrid {
@@ -70,7 +82,6 @@ impl LayerGrid {
             dy,
             volumes: vec![0.0; n],
         };
-        let cells = crate::network::power_cells::power_cell_volumes(network, packing);
         for (v, x) in cells.iter().zip(&state.spheres.pos) {
             let k = g.of(x.y);
             g.volumes[k] += v;

@@ -7,6 +7,7 @@
 use super::loads::StepLoads;
 use super::quasi_static::Seated;
 use super::reference::Reference;
+use super::windows::Response;
 use super::OedometerError;
 use crate::mechanics::dem::DemState;
 
@@ -34,6 +35,16 @@ pub(super) trait Equilibrium {
     /// The oedometric modulus E = Δσ_11/Δε_11 for a small increase `increment`·σ0 of the top
     /// compression (Pa), measured on the reference.
     fn modulus(&mut self, reference: &Reference, increment: f64) -> Result<f64, OedometerError>;
+    /// [`Self::modulus`] with what the probe reached, for the windows' moduli
+    /// ([`super::windows::moduli`]); `increment` may be negative (an unloading probe). A
+    /// solver that cannot say gives `None` (its windows' moduli are then NaN).
+    fn probe(
+        &mut self,
+        reference: &Reference,
+        increment: f64,
+    ) -> Result<(f64, Option<Response>), OedometerError> {
+        Ok((self.modulus(reference, increment)?, None))
+    }
     /// Brings the skeleton to equilibrium under the loads of step `k`.
     fn solve(&mut self, k: usize, loads: &StepLoads) -> Result<Solved<'_>, OedometerError>;
 }
