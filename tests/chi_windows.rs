@@ -209,3 +209,46 @@ fn normal_only_walls_hand_the_lateral_load_to_the_grains() {
         }
     }
 }
+
+/// Reciprocity (Betti) on the frozen network: the strain of every step is the dot product of
+/// its loads with the probe's displacement field, so χ^M from it equals the solver's to the
+/// solve's precision; its parts add up, and its non-affine part is set beside χ^M − χ^m.
+#[test]
+fn reciprocity_gives_chi_macro_and_splits_it_into_affine_and_non_affine_parts() {
+    let r = dense_run(yade_forces());
+    let scale = r
+        .steps
+        .iter()
+        .map(|m| m.chi_macro.abs())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for m in r.steps.iter().filter(|m| m.pc > 1.0) {
+        let q = &m.reciprocal;
+        assert!(
+            (q.chi_macro - m.chi_macro).abs() <= 1e-6 * scale,
+            "step {}: χ^M {} vs reciprocity {}",
+            m.step,
+            m.chi_macro,
+            q.chi_macro
+        );
+        assert!((q.chi_affine + q.chi_nonaffine - q.chi_macro).abs() < 1e-12 * scale);
+        let layers: f64 = q.layers.iter().sum();
+        assert!((layers - q.chi_nonaffine).abs() < 1e-9 * scale);
+        // The hypothesis of issue 25: χ^M − χ^m is the non-affine part (what is left is
+        // the affine part's difference from χ^m: the wall contact points' offsets).
+        worst = worst.max((m.chi_macro - m.chi_micro - q.chi_nonaffine).abs());
+        if m.step % 15 == 0 {
+            eprintln!(
+                "step {}: χM {:.4} χm {:.4} aff {:.4} na {:.4} gap-na {:.2e}",
+                m.step,
+                m.chi_macro,
+                m.chi_micro,
+                q.chi_affine,
+                q.chi_nonaffine,
+                m.chi_macro - m.chi_micro - q.chi_nonaffine
+            );
+        }
+    }
+    eprintln!("largest |χ^M − χ^m − χ_na| = {worst:.3e}");
+}

@@ -81,6 +81,12 @@ define_table!(
         load_depth: F64OrNull,
         load_phi: F64OrNull,
         load_lever: F64OrNull,
+        /// Quasi-static (issue 25, Deliver 3; mechanics::oedometer::reciprocity): χ^M by
+        /// reciprocity (the step's loads · the probe's displacement field), its affine part
+        /// (the loads' first moment) and the non-affine rest.
+        chi_macro_reciprocal: F64OrNull,
+        chi_affine: F64OrNull,
+        chi_nonaffine: F64OrNull,
     }
 );
 
@@ -135,6 +141,8 @@ define_table!(
         dsig_c_yy: F64,
         chi_pc: F64OrNull,
         chi_pc_local: F64OrNull,
+        /// The layer's share of the non-affine part of χ^M (quasi-static; reciprocity).
+        chi_nonaffine: F64OrNull,
     }
 );
 
@@ -284,6 +292,9 @@ pub fn curve_and_layer_batches(
         load_depth: f(&|m| m.budget.depth),
         load_phi: f(&|m| m.budget.phi),
         load_lever: f(&|m| m.budget.lever),
+        chi_macro_reciprocal: f(&|m| m.reciprocal.chi_macro),
+        chi_affine: f(&|m| m.reciprocal.chi_affine),
+        chi_nonaffine: f(&|m| m.reciprocal.chi_nonaffine),
     }
     .batch(rid)?;
     let layers = ml::Columns {
@@ -297,6 +308,11 @@ pub fn curve_and_layer_batches(
         dsig_c_yy: lc.dsig_c_yy.clone(),
         chi_pc: lc.chi_pc.clone(),
         chi_pc_local: lc.chi_pc_local.clone(),
+        chi_nonaffine: r
+            .steps
+            .iter()
+            .flat_map(|m| m.reciprocal.layers.iter().copied())
+            .collect(),
     }
     .batch(rid)?;
     Ok((curves, layers))

@@ -63,6 +63,7 @@ mod explicit;
 mod loads;
 mod protocol;
 mod quasi_static;
+mod reciprocity;
 mod records;
 mod reference;
 mod solver;
@@ -70,6 +71,7 @@ pub mod windows;
 
 pub use loads::{loaded_chain_spheres, BridgeForces, ExtraLoads, LoadField, StepBridges};
 pub use protocol::{run, run_loaded, LoadedRun};
+pub use reciprocity::Reciprocal;
 pub use reference::LayerGrid;
 pub use windows::{LoadBudget, WindowStep};
 
@@ -215,6 +217,8 @@ pub struct MechStep {
     pub windows: Vec<WindowStep>,
     /// The shares of s·A of the step's vertical fluid forces ([`LoadBudget`]).
     pub budget: LoadBudget,
+    /// χ^M by reciprocity, its affine and non-affine parts (quasi-static; NaN otherwise).
+    pub reciprocal: Reciprocal,
     /// Per layer (0 = bottom): Δσ^c_11 = Σ_{p in layer} ΔS_p,yy / Σ_{p in layer} V_p (Pa,
     /// tension positive; S_p = Σ_c f ⊗ (x_c − x_p), eq. 6.5, V_p the power-cell volume).
     pub layer_dsig_yy: Vec<f64>,

@@ -6,6 +6,7 @@ use super::active_set::ActiveSetSolver;
 use super::explicit::ExplicitSolver;
 use super::loads::{loaded_chain_spheres, ExtraLoads, StepLoads};
 use super::quasi_static::QuasiStaticSolver;
+use super::reciprocity::Reciprocity;
 use super::records::record;
 use super::reference::{power_cells, LayerGrid, Reference};
 use super::solver::Equilibrium;
@@ -88,10 +89,27 @@ pub fn run_loaded(
         Some(p) => windows::moduli(&r, p),
         None => vec![f64::NAN; r.windows.list.len()],
     };
+    // Reciprocity needs a linear response on the frozen network (Deliver 3).
+    let recip = match (&probe, solver) {
+        (Some(p), MechSolver::QuasiStatic | MechSolver::Auto) => Some(Reciprocity {
+            u: p.du.clone(),
+            u_wall: p.du_wall,
+            load: r.sigma0 * opts.modulus_increment * r.state.wall_area(super::TOP),
+        }),
+        _ => None,
+    };
     let mut steps = Vec::with_capacity(loads.len());
     for k in 0..loads.len() {
         let solved = eq.solve(k, &loads)?;
-        steps.push(record(events, &r, e_oed, k, loads.step(k), solved));
+        steps.push(record(
+            events,
+            &r,
+            e_oed,
+            k,
+            loads.step(k),
+            solved,
+            recip.as_ref(),
+        ));
     }
     let saturated = saturated_steps(events);
     let e_oed_sat = saturated_modulus(&steps, &saturated, |m| m.eps11);

@@ -57,7 +57,7 @@ impl Equilibrium for QuasiStaticSolver<'_> {
             .qs
             .solve(&vec![V3::zeros(); n], dsig * self.state.wall_area(TOP));
         let e = -dsig / (-probe.du_wall / r.h0);
-        let resp = Response::elastic(self.state, &probe.dforce, &probe.du, &[]);
+        let resp = Response::elastic(self.state, &probe.dforce, &probe.du, probe.du_wall, &[]);
         Ok((e, Some(resp)))
     }
 

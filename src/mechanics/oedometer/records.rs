@@ -4,6 +4,7 @@
 //! path-following solver reached, or on the elastic increment of the reference network.
 
 use super::quasi_static::Seated;
+use super::reciprocity::{Reciprocal, Reciprocity};
 use super::reference::{LayerGrid, Reference};
 use super::solver::Solved;
 use super::windows::{Response, StepLoad};
@@ -22,6 +23,7 @@ pub(super) fn record(
     k: usize,
     f: &[[f64; 3]],
     solved: Solved,
+    recip: Option<&Reciprocity>,
 ) -> MechStep {
     match solved {
         Solved::Path {
@@ -65,9 +67,10 @@ pub(super) fn record(
                 layer_dsig_yy: change.layer_dsig_yy,
                 windows,
                 budget,
+                reciprocal: Reciprocal::nan(r.grid.n),
             }
         }
-        Solved::Elastic(seated) => elastic_step(events, r, e_oed, k, f, &seated),
+        Solved::Elastic(seated) => elastic_step(events, r, e_oed, k, f, &seated, recip),
     }
 }
 
@@ -80,6 +83,7 @@ fn elastic_step(
     k: usize,
     f: &[[f64; 3]],
     seated: &Seated,
+    recip: Option<&Reciprocity>,
 ) -> MechStep {
     let state: &DemState = &r.state;
     let sol = &seated.sol;
@@ -127,7 +131,10 @@ fn elastic_step(
     let pc = events.schedule.pc[k];
     let (chi_macro, chi_micro, chi_micro_identity) =
         chi(pc, e_oed, eps, dsig_c[(Y, Y)], dsig_id[(Y, Y)]);
-    let resp = Response::elastic(state, &sol.dforce, &sol.du, &seated.seats);
+    let resp = Response::elastic(state, &sol.dforce, &sol.du, sol.du_wall, &seated.seats);
+    let recip = recip
+        .map(|x| x.step(r, e_oed, pc, f, &seated.seats))
+        .unwrap_or_else(|| Reciprocal::nan(r.grid.n));
     let (windows, budget) = r.windows.step(state, &resp, &step_load(r, f, pc));
     MechStep {
         step: k,
@@ -150,6 +157,7 @@ fn elastic_step(
         layer_dsig_yy,
         windows,
         budget,
+        reciprocal: recip,
     }
 }
 

@@ -90,8 +90,9 @@ impl Window {
 pub(super) struct Response {
     /// ΔS_p,yy = Δ Σ_c f_y (x_c,y − x_p,y) (branches at the positions of each configuration).
     pub dm_yy: Vec<f64>,
-    /// Δu_y of each sphere (m).
-    pub du_y: Vec<f64>,
+    /// Δu of each sphere (m) and of the top wall along y.
+    pub du: Vec<V3>,
+    pub du_wall: f64,
     /// Spheres with a contact (or a seat) in the solved configuration: their loads are carried.
     pub carried: Vec<bool>,
     /// Spheres with a contact: those the strain fit uses.
@@ -139,6 +140,7 @@ impl Response {
         reference: &DemState,
         dforce: &[V3],
         du: &[V3],
+        du_wall: f64,
         seats: &[crate::mechanics::dem::seat::Seat],
     ) -> Self {
         let pos = &reference.spheres.pos;
@@ -165,7 +167,8 @@ impl Response {
         }
         Response {
             dm_yy,
-            du_y: du.iter().map(|u| u.y).collect(),
+            du: du.to_vec(),
+            du_wall,
             carried,
             contacted,
             links,
@@ -188,13 +191,14 @@ impl Response {
         let contacted = contact_flags(now);
         Response {
             dm_yy,
-            du_y: now
+            du: now
                 .spheres
                 .pos
                 .iter()
                 .zip(&r0.spheres.pos)
-                .map(|(a, b)| a.y - b.y)
+                .map(|(a, b)| a - b)
                 .collect(),
+            du_wall: now.walls[TOP].pos - r0.walls[TOP].pos,
             carried: contacted.clone(),
             contacted,
             links: links_now.into_iter().chain(links_ref).collect(),
@@ -215,9 +219,9 @@ impl Response {
     /// ε11 of the window: minus the least-squares slope of u_y against the reference y over
     /// its spheres with contacts (module docs); NaN with fewer than two.
     fn strain(&self, w: &Window, y_ref: &[V3]) -> f64 {
-        let pts: Vec<(f64, f64)> = (0..self.du_y.len())
+        let pts: Vec<(f64, f64)> = (0..self.du.len())
             .filter(|&p| w.contains(p) && self.contacted[p])
-            .map(|p| (y_ref[p].y, self.du_y[p]))
+            .map(|p| (y_ref[p].y, self.du[p].y))
             .collect();
         let n = pts.len() as f64;
         if pts.len() < 2 {
