@@ -240,28 +240,33 @@ note = "test references"
 quantity = "alpha"
 target = 0.4
 value = 2.4
+condition = "test"
 source = "eq. 5.2"
 [[reference]]
 quantity = "residual_sw"
 n = 4000
 value = 0.18
+condition = "test"
 source = "§4.2.2"
 [[reference]]
 quantity = "residual_sw"
 n = 1234
 value = 0.18
+condition = "test"
 source = "§4.2.2"
 [[reference]]
 quantity = "residual_sw"
 n = 4000
 side = "closed"
 value = 0.18
+condition = "test"
 source = "§4.2.2"
 [[reference]]
 quantity = "representative_n"
 target = "residual"
 threshold = 0.05
 value = 20000
+condition = "test"
 source = "§5.2"
 "#,
         "test",

@@ -222,7 +222,7 @@ fn bishop_stage_and_report_of_a_mechanics_dataset() {
     std::fs::create_dir_all(input.path().join("references")).unwrap();
     std::fs::write(
         input.path().join("references/msa.toml"),
-        "[[mechanics]]\nquantity = \"saturated_gap\"\nvalue = 0.5\ntext = \"within 50 %\"\nsource = \"test\"\n\n[[mechanics]]\nquantity = \"saturated_chi\"\nvalue = 1.0\ndirection = \"above\"\ntext = \"≥ 1\"\nsource = \"test\"\n",
+        "[[mechanics]]\nquantity = \"saturated_gap\"\nvalue = 0.5\norigin = \"ours-before-data\"\ntext = \"within 50 %\"\ncondition = \"test\"\nsource = \"issue 14\"\n\n[[mechanics]]\nquantity = \"saturated_chi\"\nvalue = 1.0\ndirection = \"above\"\norigin = \"thesis\"\ntext = \"≥ 1\"\ncondition = \"test\"\nsource = \"§6.2\"\n",
     )
     .unwrap();
     let text = "name = \"msa\"\n[packing]\nfiles = [\"*.dem\"]\n[network]\nwalls = \"sphere-bounds\"\ngamma = 10.0\n[drainage]\nschedule = { pc_norm_max = 16, steps = 40 }\n[mechanics]\nlayers = 4\nsolver = \"quasi-static\"\n";

@@ -2,19 +2,28 @@
 //! study's reference file `studies/references/<study>.toml` holds `[[reference]]` rows
 //! (hydraulic numbers, compared in `report::compare`), `[[mechanics]]` rows (chapter 6,
 //! `report::mech`) and `[[pendular]]` rows (chapter 7, `report::pendular`); each parses into
-//! one [`Claim`] with a typed quantity, protocol, expectation and direction. An unknown
-//! quantity, direction or protocol value, a key that does not apply to its section and a
-//! missing key are errors naming the file, the line and the value.
+//! one [`Claim`] with a typed quantity, protocol, expectation and direction. Every row names
+//! where the thesis states it (`source`, typed citations: [`Source`]), under which condition
+//! (`condition`: trapping, s_w range, model, N, in our words) and, for the rows that give a
+//! verdict, where its threshold comes from (`origin`: [`Origin`]). An unknown quantity,
+//! direction or protocol value, a key that does not apply to its section and a missing key are
+//! errors naming the file, the line and the value.
 
 use super::compare::HydQuantity;
 use super::mech::MechQuantity;
 use super::pendular::PenQuantity;
 use crate::drainage::{Cascade, Side, Trapping};
+use crate::pendular::cycle::Model;
 use crate::study::StableKey;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer};
 use std::fmt::Write as _;
 use toml::Spanned;
+
+mod gap;
+mod source;
+pub use gap::{worst as worst_gap, GapMeasure, CHI_RELATIVE_MIN};
+pub use source::{Citation, Number, Source, SourceError};
 
 /// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
 /// embedded quickstart and installed binaries carry them).
@@ -73,13 +82,97 @@ pub enum ReferenceError {
         file: String,
         source: std::io::Error,
     },
-    /// `line` is 1-based; `None` when the TOML error carries no position.
+    /// Not valid TOML for a reference file. `line` is 1-based; `None` when the TOML error
+    /// carries no position.
     #[error("{file}{}: {message}", .line.map(|l| format!(", line {l}")).unwrap_or_default())]
     Invalid {
         file: String,
         line: Option<usize>,
         message: String,
     },
+    /// A row whose keys do not make a claim (`line`: its `quantity`, 1-based).
+    #[error("{file}, line {line}: {source}")]
+    Claim {
+        file: String,
+        line: usize,
+        source: ClaimError,
+    },
+}
+
+/// Why a reference-file row is not a valid claim.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ClaimError {
+    #[error("`{key}` does not apply to a [[{section}]] claim ({quantity})")]
+    KeyNotApplicable {
+        key: &'static str,
+        section: &'static str,
+        quantity: String,
+    },
+    #[error("{quantity} needs `{key}`")]
+    Missing { quantity: String, key: &'static str },
+    #[error("{quantity} needs `value` (or `range`)")]
+    MissingValue { quantity: String },
+    #[error("{quantity}: `direction` applies to a `value`, not to a `range`")]
+    DirectionWithRange { quantity: String },
+    #[error("{quantity}: give `value` or `range`, not both")]
+    ValueAndRange { quantity: String },
+    #[error("{quantity}: `condition` is empty (say trapping, s_w range, model and N in words)")]
+    EmptyCondition { quantity: String },
+    #[error(transparent)]
+    Source(#[from] SourceError),
+}
+
+/// Where the threshold of a claim comes from (a verdict is only as good as that; issue 25:
+/// every threshold is written before the data it judges, and one set afterwards says so).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Origin {
+    /// The thesis's own number (or its words, e.g. "above the χ = s_w line": all bins).
+    Thesis,
+    /// Ours, written before the data it judges were run.
+    OursBeforeData,
+    /// Ours, written (or changed) after the data it judges had been seen.
+    OursAfterData,
+}
+
+impl Origin {
+    /// The note the verdict tables print beside the thesis's statement (none for the thesis).
+    pub fn note(self) -> &'static str {
+        match self {
+            Origin::Thesis => "",
+            Origin::OursBeforeData => " [threshold ours, set before the data]",
+            Origin::OursAfterData => " [threshold ours, set after the data were seen]",
+        }
+    }
+}
+
+/// The consolidation protocol of a mechanics configuration (`porosity = { consolidate = … }`
+/// of the study file): dense REFD or the thesis script's loose fixed-friction packing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Consolidation {
+    Refd,
+    Fixed,
+}
+
+impl Consolidation {
+    /// The study file's name of the protocol.
+    pub fn key(self) -> &'static str {
+        match self {
+            Consolidation::Refd => "refd",
+            Consolidation::Fixed => "fixed",
+        }
+    }
+    /// Does a family key carry this protocol? Its porosity label is
+    /// `consolidate:<refd|fixed>@…` (`study::schema::ConsolidateSpec::label`).
+    pub fn matches_family(self, family: &str) -> bool {
+        family
+            .split(';')
+            .find_map(|kv| kv.strip_prefix("porosity="))
+            .and_then(|p| p.strip_prefix("consolidate:"))
+            .and_then(|p| p.split('@').next())
+            == Some(self.key())
+    }
 }
 
 /// How our value is judged against the thesis's `value` (mechanics and pendular claims).
@@ -294,14 +387,24 @@ pub struct Claim {
     pub what: Option<SubWhat>,
     /// Hydraulic sub_alpha: global mean s_w; mechanics/pendular: lower s_w bound of the bins.
     pub at: Option<f64>,
-    /// Upper s_w bound of the bins (mechanics; default 1).
+    /// Upper s_w bound of the bins (mechanics, pendular; default 1).
     pub sw_max: Option<f64>,
+    /// Which χ difference a `chi_gap_max` claim takes (required there, nowhere else).
+    pub gap: Option<GapMeasure>,
+    /// Pendular claims: the model they judge (default Fun+Pen).
+    pub model: Option<Model>,
+    /// Mechanics claims: only configurations of this consolidation protocol (default all).
+    pub consolidate: Option<Consolidation>,
     pub expected: Expected,
     pub direction: Direction,
+    /// Where the threshold comes from (hydraulic rows, which give no verdict: the thesis).
+    pub origin: Origin,
     /// How the thesis states it (hydraulic default: the value).
     pub text: Option<String>,
-    /// Thesis equation, section or figure.
-    pub source: String,
+    /// The condition the thesis states it under, in our words (trapping, s_w range, model, N).
+    pub condition: String,
+    /// Thesis section, figure, table or equation.
+    pub source: Source,
 }
 
 impl Claim {
@@ -357,6 +460,12 @@ struct Row<Q> {
     #[serde(default)]
     sw_max: Option<f64>,
     #[serde(default)]
+    gap: Option<GapMeasure>,
+    #[serde(default)]
+    model: Option<Model>,
+    #[serde(default)]
+    consolidate: Option<Consolidation>,
+    #[serde(default)]
     value: Option<f64>,
     #[serde(default)]
     value_hi: Option<f64>,
@@ -365,7 +474,10 @@ struct Row<Q> {
     #[serde(default)]
     direction: Option<Direction>,
     #[serde(default)]
+    origin: Option<Origin>,
+    #[serde(default)]
     text: Option<String>,
+    condition: String,
     source: String,
 }
 
@@ -391,9 +503,56 @@ fn line_of(text: &str, at: usize) -> usize {
         + 1
 }
 
+/// The keys a section's claims may carry (besides quantity, condition and source).
+fn allowed_keys(domain: Domain) -> &'static [&'static str] {
+    match domain {
+        Domain::Hydraulic => &[
+            "target",
+            "n",
+            "n_ref",
+            "side",
+            "trapping",
+            "cascade",
+            "aspect",
+            "threshold",
+            "what",
+            "at",
+            "value",
+            "value_hi",
+            "origin",
+            "text",
+        ],
+        Domain::Mechanics => &[
+            "trapping",
+            "n",
+            "at",
+            "sw_max",
+            "gap",
+            "consolidate",
+            "value",
+            "direction",
+            "origin",
+            "text",
+        ],
+        Domain::Pendular => &[
+            "trapping",
+            "n",
+            "model",
+            "at",
+            "sw_max",
+            "gap",
+            "range",
+            "value",
+            "direction",
+            "origin",
+            "text",
+        ],
+    }
+}
+
 impl<Q: Copy> Row<Q> {
-    /// Checks the keys against the claim's quantity and builds it; `Err` is the message.
-    fn into_claim(self, quantity: Quantity, line: usize) -> Result<Claim, String> {
+    /// Checks the keys against the claim's quantity and builds it.
+    fn into_claim(self, quantity: Quantity, line: usize) -> Result<Claim, ClaimError> {
         let domain = quantity.domain();
         let present = [
             ("target", self.target.is_some()),
@@ -407,55 +566,55 @@ impl<Q: Copy> Row<Q> {
             ("what", self.what.is_some()),
             ("at", self.at.is_some()),
             ("sw_max", self.sw_max.is_some()),
+            ("gap", self.gap.is_some()),
+            ("model", self.model.is_some()),
+            ("consolidate", self.consolidate.is_some()),
             ("value", self.value.is_some()),
             ("value_hi", self.value_hi.is_some()),
             ("range", self.range.is_some()),
             ("direction", self.direction.is_some()),
+            ("origin", self.origin.is_some()),
             ("text", self.text.is_some()),
         ];
-        let allowed: &[&str] = match domain {
-            Domain::Hydraulic => &[
-                "target",
-                "n",
-                "n_ref",
-                "side",
-                "trapping",
-                "cascade",
-                "aspect",
-                "threshold",
-                "what",
-                "at",
-                "value",
-                "value_hi",
-                "text",
-            ],
-            Domain::Mechanics => &[
-                "trapping",
-                "n",
-                "at",
-                "sw_max",
-                "value",
-                "direction",
-                "text",
-            ],
-            Domain::Pendular => &["trapping", "at", "range", "value", "direction", "text"],
-        };
         let name = quantity.name();
-        if let Some((key, _)) = present.iter().find(|(k, is)| *is && !allowed.contains(k)) {
-            return Err(format!(
-                "`{key}` does not apply to a [[{}]] claim ({name})",
-                domain.section()
-            ));
+        let chi_gap = matches!(
+            quantity,
+            Quantity::Mechanics(MechQuantity::ChiGapMax)
+                | Quantity::Pendular(PenQuantity::ChiGapMax)
+        );
+        // The gap measure and the model choose among χ bins: chi_gap_max claims only.
+        let not_here = |key: &str| (key == "gap" || key == "model") && !chi_gap;
+        if let Some(&(key, _)) = present
+            .iter()
+            .find(|(k, is)| *is && (!allowed_keys(domain).contains(k) || not_here(k)))
+        {
+            return Err(ClaimError::KeyNotApplicable {
+                key,
+                section: domain.section(),
+                quantity: name,
+            });
         }
-        let need = |ok: bool, key: &str| {
+        let need = |ok: bool, key: &'static str| {
             if ok {
                 Ok(())
             } else {
-                Err(format!("{name} needs `{key}`"))
+                Err(ClaimError::Missing {
+                    quantity: name.clone(),
+                    key,
+                })
             }
         };
         if domain != Domain::Hydraulic {
             need(self.text.is_some(), "text")?;
+            need(self.origin.is_some(), "origin")?;
+        }
+        if chi_gap {
+            need(self.gap.is_some(), "gap")?;
+        }
+        if self.condition.trim().is_empty() {
+            return Err(ClaimError::EmptyCondition {
+                quantity: name.clone(),
+            });
         }
         if let Quantity::Hydraulic(q) = quantity {
             need(self.value.is_some(), "value")?;
@@ -488,15 +647,16 @@ impl<Q: Copy> Row<Q> {
             (Some(v), Some(hi), None) => Expected::Interval(v, hi),
             (None, None, Some([lo, hi])) => {
                 if self.direction.is_some() {
-                    return Err(format!(
-                        "{name}: `direction` applies to a `value`, not to a `range`"
-                    ));
+                    return Err(ClaimError::DirectionWithRange {
+                        quantity: name.clone(),
+                    });
                 }
                 Expected::Interval(lo, hi)
             }
-            (None, _, None) => return Err(format!("{name} needs `value` (or `range`)")),
-            _ => return Err(format!("{name}: give `value` or `range`, not both")),
+            (None, _, None) => return Err(ClaimError::MissingValue { quantity: name }),
+            _ => return Err(ClaimError::ValueAndRange { quantity: name }),
         };
+        let source = Source::parse(&self.source)?;
         Ok(Claim {
             quantity,
             line,
@@ -513,13 +673,18 @@ impl<Q: Copy> Row<Q> {
             what: self.what,
             at: self.at,
             sw_max: self.sw_max,
+            gap: self.gap,
+            model: self.model,
+            consolidate: self.consolidate,
             expected,
             direction: self.direction.unwrap_or(match domain {
                 Domain::Hydraulic => Direction::Near,
                 _ => Direction::Below,
             }),
+            origin: self.origin.unwrap_or(Origin::Thesis),
             text: self.text,
-            source: self.source,
+            condition: self.condition,
+            source,
         })
     }
 }
@@ -568,7 +733,14 @@ pub fn parse(text: &str, file: &str) -> Result<References, ReferenceError> {
             for r in $rows {
                 let line = line_of(text, r.quantity.span().start);
                 let q = $wrap(*r.quantity.get_ref());
-                claims.push(r.into_claim(q, line).map_err(|m| invalid(Some(line), m))?);
+                claims.push(
+                    r.into_claim(q, line)
+                        .map_err(|source| ReferenceError::Claim {
+                            file: file.to_string(),
+                            line,
+                            source,
+                        })?,
+                );
             }
         };
     }
@@ -615,22 +787,35 @@ pub(crate) struct Measured {
 /// that `measure` returns, or a "not measured (no {what} {trapping}-trap configuration)" row.
 pub(crate) fn verdict_table(
     claims: &[&Claim],
-    what: &str,
+    what: impl Fn(&Claim) -> String,
     measure: impl Fn(&Claim) -> Vec<Measured>,
 ) -> String {
     let mut t = super::md::Table::new(&[
-        "claim", "thesis", "source", "config", "N", "trapping", "ours", "verdict",
+        "claim",
+        "thesis",
+        "condition",
+        "source",
+        "config",
+        "N",
+        "trapping",
+        "ours",
+        "verdict",
     ]);
     for cl in claims {
-        let text = cl.text.clone().unwrap_or_default();
+        let thesis = format!(
+            "{}{}",
+            cl.text.as_deref().unwrap_or_default(),
+            cl.origin.note()
+        );
         let trap = cl.protocol.trapping.key();
         let rows = measure(cl);
         if rows.is_empty() {
-            let none = format!("not measured (no {what}{trap}-trap configuration)");
+            let none = format!("not measured (no {}{trap}-trap configuration)", what(cl));
             t.row([
                 cl.quantity.name(),
-                text.clone(),
-                cl.source.clone(),
+                thesis.clone(),
+                cl.condition.clone(),
+                cl.source.text.clone(),
                 "–".into(),
                 "–".into(),
                 trap.into(),
@@ -639,11 +824,11 @@ pub(crate) fn verdict_table(
             ]);
         }
         for r in rows {
-            let at_n = cl.n.map(|n| format!(" (N = {n:.0})")).unwrap_or_default();
             t.row([
                 cl.quantity.name(),
-                format!("{text}{at_n}"),
-                cl.source.clone(),
+                thesis.clone(),
+                cl.condition.clone(),
+                cl.source.text.clone(),
                 format!("c{:03}", r.config_id),
                 format!("{:.0}", r.n),
                 r.trapping,

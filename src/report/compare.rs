@@ -95,7 +95,7 @@ fn row(r: &Claim, quantity: String, ours: String, value: Option<f64>) -> Row {
     Row {
         quantity,
         thesis: r.thesis_text(),
-        source: r.source.clone(),
+        source: r.source.text.clone(),
         difference: value
             .filter(|v| v.is_finite())
             .map(|v| v - r.expected.value()),

@@ -3,7 +3,7 @@
 //! the thesis claims of `studies/references/<study>.toml` (`[[mechanics]]` rows) evaluated at
 //! every sample size of the dataset.
 
-use super::claim::{self, Domain, Measured, Quantity};
+use super::claim::{self, Claim, Domain, GapMeasure, Measured, Quantity};
 use super::md::{figure_list, Table};
 use super::{Context, Figure, ReportError};
 use crate::analysis::mech::{MechConfig, Stat};
@@ -18,7 +18,8 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MechQuantity {
-    /// Largest |(χ^M − χ^m)/χ^M| over the s_w bins with s_w ≥ `at` (default 0.2).
+    /// Largest χ gap (`claim::worst_gap`: relative or absolute by the claim's `gap`) over the
+    /// s_w bins in `at` (default 0.2) ≤ s_w ≤ `sw_max` (default 1).
     ChiGapMax,
     /// Saturated-loading χ^m (thesis §6.2: Terzaghi, χ = 1).
     SaturatedChi,
@@ -48,37 +49,16 @@ pub(crate) fn pm(s: &Stat) -> String {
 }
 
 /// Our value of a claim for one configuration, and its text.
-fn measure(c: &MechConfig, q: MechQuantity, at: Option<f64>, sw_max: Option<f64>) -> (f64, String) {
-    let hi = sw_max.unwrap_or(1.0);
+fn measure(c: &MechConfig, cl: &Claim, q: MechQuantity) -> (f64, String) {
+    let (at, hi) = (cl.at, cl.sw_max.unwrap_or(1.0));
     match q {
-        MechQuantity::ChiGapMax => {
-            let lo = at.unwrap_or(0.2);
-            // Only bins reached by at least half of the runs (a rule set after seeing the first
-            // bishop data, where 3 of 19 runs made the worst bin; the report says so).
-            let worst = c
-                .bins
-                .iter()
-                .filter(|b| {
-                    b.sw_lo >= lo - 1e-12
-                        && b.sw_hi <= hi + 1e-12
-                        && b.gap.mean.is_finite()
-                        && 2 * b.sw.n >= c.n_runs
-                })
-                .max_by(|a, b| a.gap.mean.abs().total_cmp(&b.gap.mean.abs()));
-            match worst {
-                Some(b) => (
-                    b.gap.mean.abs(),
-                    format!(
-                        "{:.3} (bin s_w {:.2}–{:.2}: {})",
-                        b.gap.mean.abs(),
-                        b.sw_lo,
-                        b.sw_hi,
-                        pm(&b.gap)
-                    ),
-                ),
-                None => (f64::NAN, "no bin".into()),
-            }
-        }
+        MechQuantity::ChiGapMax => claim::worst_gap(
+            &c.bins,
+            c.n_runs,
+            at.unwrap_or(0.2),
+            hi,
+            cl.gap.unwrap_or(GapMeasure::Relative),
+        ),
         MechQuantity::SaturatedChi => (
             c.sat_chi_micro.mean,
             format!(
@@ -176,15 +156,23 @@ pub fn section(ctx: &Context, figs: &[Figure]) -> String {
     let claims = ctx.refs.of(Domain::Mechanics);
     if !claims.is_empty() {
         let _ = writeln!(m, "### Thesis claims, evaluated at every N of this study\n");
-        m += &claim::verdict_table(&claims, "", |cl| {
+        let what = |cl: &Claim| {
+            cl.consolidate
+                .map(|k| format!("{} ", k.key()))
+                .unwrap_or_default()
+        };
+        m += &claim::verdict_table(&claims, what, |cl| {
             let Quantity::Mechanics(q) = cl.quantity else {
                 return Vec::new();
             };
             s.mech
                 .iter()
-                .filter(|c| c.trapping == cl.protocol.trapping.key())
+                .filter(|c| {
+                    c.trapping == cl.protocol.trapping.key()
+                        && cl.consolidate.is_none_or(|k| k.matches_family(&c.family))
+                })
                 .map(|c| {
-                    let (value, text) = measure(c, q, cl.at, cl.sw_max);
+                    let (value, text) = measure(c, cl, q);
                     Measured {
                         config_id: c.config_id,
                         n: c.n,

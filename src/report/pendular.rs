@@ -3,13 +3,14 @@
 //! claims of `studies/references/<study>.toml` (`[[pendular]]` rows) evaluated per
 //! configuration.
 
-use super::claim::{self, Domain, Measured, Quantity};
+use super::claim::{self, Claim, Domain, GapMeasure, Measured, Quantity};
 use super::md::{figure_list, Table};
 use super::{Context, Figure, ReportError};
 use crate::analysis::mech::Stat;
 use crate::analysis::pendular::PenConfig;
 use crate::analysis::stages::Summary;
 use crate::figures::{self, Series};
+use crate::pendular::cycle::Model;
 use crate::study::StableKey;
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -27,8 +28,10 @@ pub enum PenQuantity {
     /// Share of the final ε11 due to the bridges: (ε(Fun+Pen) − ε(Fun))/ε(Fun+Pen) at the
     /// last step (thesis: ≈ 30 % with trapping, dominant without).
     BridgeStrainShare,
-    /// Largest |(χ^M − χ^m)/χ^M| of Fun+Pen over the bins with s_w ≥ `at` reached by half
-    /// of the runs (thesis: < 10 %).
+    /// Largest χ gap of the claim's `model` (default Fun+Pen; `claim::worst_gap`: relative or
+    /// absolute by the claim's `gap`) over the bins in `at` ≤ s_w ≤ `sw_max` reached by half
+    /// of the runs (thesis §7.4.2: < 1 % above s_w = 0.3; below, Fun+Pen < 1 % with trapping,
+    /// < 5 % without).
     ChiGapMax,
     /// σ̄^pen_11/σ̄^fun_11 of Fun+Pen at the last step (thesis figs. 7.11–7.12: with trapping
     /// fun > pen, without trapping pen dominates).
@@ -63,8 +66,9 @@ fn last(v: &[Stat]) -> f64 {
     v.last().map_or(f64::NAN, |s| s.mean)
 }
 
-/// Our value of a claim for one configuration (its Fun+Pen entry), and its text.
-fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64, String) {
+/// Our value of a claim for one configuration (its entry of the claim's model), and its text.
+fn measure(s: &Summary, c: &PenConfig, cl: &Claim, q: PenQuantity) -> (f64, String) {
+    let at = cl.at;
     let fun = find(s, c, "fun");
     match q {
         PenQuantity::PendularShare => {
@@ -95,28 +99,13 @@ fn measure(s: &Summary, c: &PenConfig, q: PenQuantity, at: Option<f64>) -> (f64,
             let v = (e - ef) / e;
             (v, format!("{v:.3} (ε11 Fun+Pen {e:.3e}, Fun {ef:.3e})"))
         }
-        PenQuantity::ChiGapMax => {
-            let lo = at.unwrap_or(0.0);
-            let worst = c
-                .bins
-                .iter()
-                .filter(|b| {
-                    b.sw_lo >= lo - 1e-12 && b.gap.mean.is_finite() && 2 * b.sw.n >= c.n_runs
-                })
-                .max_by(|a, b| a.gap.mean.abs().total_cmp(&b.gap.mean.abs()));
-            match worst {
-                Some(b) => (
-                    b.gap.mean.abs(),
-                    format!(
-                        "{:.3} (bin s_w {:.2}–{:.2})",
-                        b.gap.mean.abs(),
-                        b.sw_lo,
-                        b.sw_hi
-                    ),
-                ),
-                None => (f64::NAN, "no bin".into()),
-            }
-        }
+        PenQuantity::ChiGapMax => claim::worst_gap(
+            &c.bins,
+            c.n_runs,
+            at.unwrap_or(0.0),
+            cl.sw_max.unwrap_or(1.0),
+            cl.gap.unwrap_or(GapMeasure::Relative),
+        ),
         PenQuantity::PenOverFun => {
             let (p, f) = (last(&c.sigma_pen), last(&c.sigma_fun));
             (p / f, format!("{:.3} (σ̄^pen {p:.3}, σ̄^fun {f:.3})", p / f))
@@ -215,15 +204,17 @@ pub fn section(ctx: &Context, figs: &[Figure]) -> String {
     let claims = ctx.refs.of(Domain::Pendular);
     if !claims.is_empty() {
         let _ = writeln!(m, "### Thesis claims (chapter 7), per configuration\n");
-        m += &claim::verdict_table(&claims, "Fun+Pen ", |cl| {
+        let model = |cl: &Claim| cl.model.unwrap_or(Model::FunPen).name();
+        let what = |cl: &Claim| format!("{} ", model(cl));
+        m += &claim::verdict_table(&claims, what, |cl| {
             let Quantity::Pendular(q) = cl.quantity else {
                 return Vec::new();
             };
             s.pendular
                 .iter()
-                .filter(|c| c.model == "fun+pen" && c.trapping == cl.protocol.trapping.key())
+                .filter(|c| c.model == model(cl) && c.trapping == cl.protocol.trapping.key())
                 .map(|c| {
-                    let (value, text) = measure(s, c, q, cl.at);
+                    let (value, text) = measure(s, c, cl, q);
                     Measured {
                         config_id: c.config_id,
                         n: c.n,

@@ -69,15 +69,20 @@ const MECH_CLAIMS: &str = r#"
 quantity = "saturated_chi"
 value = 1.0
 direction = "above"
+origin = "thesis"
 text = "Terzaghi: χ = 1"
+condition = "saturated"
 source = "§6.2"
 
 [[mechanics]]
 quantity = "chi_gap_max"
 n = 40000
 at = 0.0
+gap = "relative"
 value = 0.1
+origin = "thesis"
 text = "|χ^M − χ^m|/χ^M < 10 %"
+condition = "with trapping, N = 40,000"
 source = "§6.3"
 
 [[mechanics]]
@@ -85,7 +90,9 @@ quantity = "swelling"
 trapping = "without"
 value = 0.0
 direction = "above"
+origin = "thesis"
 text = "swells"
+condition = "without trapping"
 source = "fig. 4.8"
 "#;
 
@@ -155,10 +162,10 @@ fn a_mechanics_only_study_points_to_its_claims() {
     assert!(row("SaturatedChi").ends_with("| **miss** |"), "{md}");
     let gap = row("ChiGapMax");
     assert!(gap.ends_with("| hit |"), "{gap}");
-    // The thesis text's `|` are escaped, and the thesis's N is shown.
+    // The thesis text's `|` are escaped, and the thesis's condition is shown.
     assert!(
         gap.starts_with(
-            "| ChiGapMax | \\|χ^M − χ^m\\|/χ^M < 10 % (N = 40000) | §6.3 | c000 | 1000 | with |"
+            "| ChiGapMax | \\|χ^M − χ^m\\|/χ^M < 10 % | with trapping, N = 40,000 | §6.3 | c000 | 1000 | with |"
         ),
         "{gap}"
     );
@@ -170,7 +177,7 @@ fn a_mechanics_only_study_points_to_its_claims() {
     // Every table row has as many cells as its header.
     // (An escaped `\|` has a backslash before it, so " | " counts only the separators.)
     for q in ["SaturatedChi", "ChiGapMax", "Swelling"] {
-        assert_eq!(row(q).matches(" | ").count(), 7, "{}", row(q));
+        assert_eq!(row(q).matches(" | ").count(), 8, "{}", row(q));
     }
 }
 
@@ -191,7 +198,7 @@ fn a_study_without_claims_says_so_once() {
     assert!(!md.contains("### Thesis claims"), "{md}");
     // Claims whose data this dataset lacks (pendular claims, no pendular runs).
     let refs = claim::parse(
-        "[[pendular]]\nquantity = \"pendular_share\"\nrange = [0.03, 0.05]\ntext = \"t\"\nsource = \"s\"\n",
+        "[[pendular]]\nquantity = \"pendular_share\"\nrange = [0.03, 0.05]\ntext = \"t\"\norigin = \"thesis\"\ncondition = \"c\"\nsource = \"§7.4.1\"\n",
         "test",
     )
     .unwrap();
