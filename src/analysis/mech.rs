@@ -121,7 +121,8 @@ pub struct MechConfig {
     pub seconds: [f64; 3],
 }
 
-fn bin_of(sw: f64) -> usize {
+/// The s_w bin of a saturation (bins of width [`SW_BIN`]).
+pub(crate) fn bin_of(sw: f64) -> usize {
     ((sw / SW_BIN).floor().max(0.0) as usize).min((1.0 / SW_BIN).round() as usize - 1)
 }
 

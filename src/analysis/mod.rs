@@ -4,7 +4,8 @@
 //! Stages (registered in [`registry::STAGES`]): `curves`, `mean-curves` (also `depth`),
 //! `sigma-vs-n`, `bias-vs-n`, `layers`, `subsampling`, `clusters` (see the functions' docs),
 //! `bishop` for `[mechanics]` datasets ([`mech`]: χ^M, χ^m, strain, local χ), `pendular`
-//! ([`pendular`]) and `runs`.
+//! ([`pendular`]), `chi-verdict` ([`verdict`]: boundary-free estimators, load budget, N → ∞) and
+//! `runs`.
 
 pub mod load;
 pub mod mech;
@@ -12,6 +13,7 @@ pub mod pendular;
 pub mod registry;
 pub mod stages;
 pub mod stats;
+pub mod verdict;
 
 use std::path::{Path, PathBuf};
 

@@ -13,7 +13,7 @@ use super::stages::{
 use super::{analysis_dir, AnalysisError, AnalysisOptions};
 use crate::runner::tables::{
     bridges, capillary_stress, clusters as clusters_t, curves, layers as layers_t, mech_curves,
-    mech_layers, mech_runs, runs, subdomains, timings,
+    mech_layers, mech_runs, mech_windows, runs, subdomains, timings,
 };
 use crate::store::schema::TableDef;
 use polars::prelude::*;
@@ -41,7 +41,7 @@ pub struct StageInput<'a> {
 }
 
 /// Every analysis stage, in order (a stage may use the results of those before it).
-pub const STAGES: [Stage; 10] = [
+pub const STAGES: [Stage; 11] = [
     Stage {
         name: "curves",
         inputs: &[&curves::TABLE, &runs::TABLE],
@@ -89,6 +89,16 @@ pub const STAGES: [Stage; 10] = [
         run: stage_bishop,
     },
     Stage {
+        name: "chi-verdict",
+        inputs: &[
+            &mech_windows::TABLE,
+            &mech_curves::TABLE,
+            &mech_runs::TABLE,
+            &runs::TABLE,
+        ],
+        run: stage_verdict,
+    },
+    Stage {
         name: "pendular",
         inputs: &[&bridges::TABLE, &capillary_stress::TABLE, &runs::TABLE],
         run: stage_pendular,
@@ -112,6 +122,73 @@ pub fn run_all(dataset: &Path, opts: &AnalysisOptions) -> Result<Summary, Analys
         (stage.run)(&input, &mut summary)?;
     }
     Ok(summary)
+}
+
+/// Stage `chi-verdict` (`analysis::verdict`): the window estimators per configuration and the
+/// gap's N → ∞ fits, written as `chi_windows.parquet` and `chi_gap_fits.parquet`.
+fn stage_verdict(i: &StageInput, s: &mut Summary) -> Result<(), AnalysisError> {
+    let v = super::verdict::verdict(i.dataset)?;
+    if !v.windows.is_empty() {
+        let w = &v.windows;
+        let stat = |name: &str, f: &dyn Fn(&super::verdict::WindowVerdict) -> f64| {
+            Column::new(name.into(), w.iter().map(f).collect::<Vec<_>>())
+        };
+        let mut df = frame(vec![
+            Column::new(
+                "config_id".into(),
+                w.iter().map(|x| x.config_id).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "walls".into(),
+                w.iter().map(|x| x.walls.clone()).collect::<Vec<_>>(),
+            ),
+            Column::new("k".into(), w.iter().map(|x| x.k).collect::<Vec<_>>()),
+            stat("n", &|x| x.n),
+            stat("d_over_h", &|x| x.d_over_h),
+            stat("sat_chi_macro", &|x| x.sat_chi_macro.mean),
+            stat("sat_chi_micro", &|x| x.sat_chi_micro.mean),
+            stat("sat_chi_micro_ci95", &|x| x.sat_chi_micro.ci95),
+            stat("sat_lever", &|x| x.sat_lever.mean),
+            stat("sat_residual", &|x| x.sat_residual.mean),
+        ])?;
+        load::write(&mut df, &i.out_dir.join("chi_windows.parquet"))?;
+        let f = &v.fits;
+        let mut df = frame(vec![
+            Column::new(
+                "walls".into(),
+                f.iter().map(|x| x.walls.clone()).collect::<Vec<_>>(),
+            ),
+            Column::new("k".into(), f.iter().map(|x| x.k).collect::<Vec<_>>()),
+            Column::new(
+                "relative".into(),
+                f.iter().map(|x| x.relative).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "sw_lo".into(),
+                f.iter().map(|x| x.sw_lo).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "sizes".into(),
+                f.iter().map(|x| x.sizes as u64).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "intercept".into(),
+                f.iter().map(|x| x.intercept).collect::<Vec<_>>(),
+            ),
+            Column::new("ci95".into(), f.iter().map(|x| x.ci95).collect::<Vec<_>>()),
+            Column::new(
+                "slope".into(),
+                f.iter().map(|x| x.slope).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "chi2_dof".into(),
+                f.iter().map(|x| x.chi2_dof).collect::<Vec<_>>(),
+            ),
+        ])?;
+        load::write(&mut df, &i.out_dir.join("chi_gap_fits.parquet"))?;
+    }
+    s.verdict = v;
+    Ok(())
 }
 
 /// Stage `curves`: the per-run curves of every configuration.

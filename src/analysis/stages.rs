@@ -150,6 +150,8 @@ pub struct Summary {
     pub clusters: Vec<ClusterStats>,
     /// Stage `bishop` (`[mechanics]` datasets; empty otherwise).
     pub mech: Vec<super::mech::MechConfig>,
+    /// Stage `chi-verdict` (`mech_windows` datasets; empty otherwise).
+    pub verdict: super::verdict::Verdict,
     /// Stage `pendular` (`[pendular]` datasets; empty otherwise).
     pub pendular: Vec<super::pendular::PenConfig>,
     pub n_runs: usize,

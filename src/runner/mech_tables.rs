@@ -15,6 +15,7 @@ use crate::mechanics::local_chi::{local_chi, LocalChi};
 use crate::mechanics::oedometer::{
     self, LoadedRun, MechSolver, MechStep, OedometerOptions, OedometerRun,
 };
+use crate::mechanics::WallForces;
 use crate::network::PoreNetwork;
 use crate::store::schema::define_table;
 use crate::study::schema::MechanicsSection;
@@ -97,6 +98,9 @@ define_table!(
     mech_windows, "mech_windows", rows = |s| s.mechanics * s.steps * 4.0,
     {
         step: U32,
+        /// How the walls took the interfacial forces ("yade" or "normal"; `[mechanics]
+        /// wall_forces`).
+        walls: Utf8,
         k: U32,
         /// Bounds of the window's sphere centres (m) and Σ of their power-cell volumes (m³).
         y_lo: F64,
@@ -124,6 +128,10 @@ define_table!(
         phi: F64OrNull,
         lever: F64OrNull,
         below: F64OrNull,
+        /// The run's shares of s·A on the lateral walls and on rattlers (`mech_curves`
+        /// load_lateral, load_rattlers of this wall-force mode).
+        lateral: F64OrNull,
+        rattlers: F64OrNull,
     }
 );
 
@@ -193,7 +201,7 @@ pub fn oedometer_options(m: &MechanicsSection) -> OedometerOptions {
         ..Default::default()
     };
     o.explicit.damping = m.damping;
-    o.forces.wall_forces = m.wall_forces;
+    o.forces.wall_forces = m.wall_forces.0.first().copied().unwrap_or_default();
     o
 }
 
@@ -207,20 +215,23 @@ pub(crate) fn mech_tables(
     m: &MechanicsSection,
 ) -> Result<(Parts, LoadedRun), String> {
     let at = |e: &dyn std::fmt::Display| format!("mechanics: {e}");
-    let lr = oedometer::run_loaded(
-        state,
-        net,
-        events,
-        &oedometer_options(m),
-        &Default::default(),
-    )
-    .map_err(|e| at(&e))?;
+    let o = oedometer_options(m);
+    let lr =
+        oedometer::run_loaded(state, net, events, &o, &Default::default()).map_err(|e| at(&e))?;
     let r = &lr.run;
     let lc = local_chi(net, events, r).map_err(|e| at(&e))?;
     let (curves, layers) =
         curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(|e| at(&e))?;
     let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(|e| at(&e))?;
-    let windows = windows_batch(rid, r, sw).map_err(|e| at(&e))?;
+    let mut rows = mw::Columns::default();
+    window_rows(&mut rows, r, sw, o.forces.wall_forces);
+    for &walls in m.wall_forces.0.iter().skip(1) {
+        let mut ow = o.clone();
+        ow.forces.wall_forces = walls;
+        let rw = oedometer::run(state, net, events, &ow).map_err(|e| at(&e))?;
+        window_rows(&mut rows, &rw, sw, walls);
+    }
+    let windows = rows.batch(rid).map_err(|e| at(&e))?;
     Ok((
         vec![
             (&mc::TABLE, curves),
@@ -318,14 +329,18 @@ pub fn curve_and_layer_batches(
     Ok((curves, layers))
 }
 
-/// `mech_windows`: per step the box (k = 0, the `mech_curves` values) and the interior
-/// windows of the run.
-pub fn windows_batch(rid: &str, r: &OedometerRun, sw: &[f64]) -> Result<RecordBatch, ArrowError> {
-    let mut c = mw::Columns::default();
+/// The `mech_windows` rows of a run (walls taking the fluid forces as `walls`): per step the
+/// box (k = 0, the `mech_curves` values) and the interior windows.
+pub fn window_rows(c: &mut mw::Columns, r: &OedometerRun, sw: &[f64], walls: WallForces) {
+    let walls = match walls {
+        WallForces::Yade => "yade",
+        WallForces::Normal => "normal",
+    };
     for (i, m) in r.steps.iter().enumerate() {
         let sw_i = sw.get(i).copied().unwrap_or(f64::NAN);
         let mut row = |k: u32, bounds: (f64, f64, f64), vals: [f64; 12]| {
             c.step.push(m.step as u32);
+            c.walls.push(walls.to_string());
             c.k.push(k);
             c.y_lo.push(bounds.0);
             c.y_hi.push(bounds.1);
@@ -346,6 +361,8 @@ pub fn windows_batch(rid: &str, r: &OedometerRun, sw: &[f64]) -> Result<RecordBa
             c.phi.push(phi);
             c.lever.push(lever);
             c.below.push(below);
+            c.lateral.push(m.budget.lateral);
+            c.rattlers.push(m.budget.rattlers);
         };
         // k = 0: the box, as `mech_curves` records it.
         let b = &m.budget;
@@ -388,7 +405,6 @@ pub fn windows_batch(rid: &str, r: &OedometerRun, sw: &[f64]) -> Result<RecordBa
             );
         }
     }
-    c.batch(rid)
 }
 
 /// `mech_runs`: one row describing the state and its response.

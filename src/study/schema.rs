@@ -694,8 +694,10 @@ pub struct MechanicsSection {
     pub layers: u32,
     /// How the walls take the interfacial fluid forces: "yade" (default; YADE's facet shares,
     /// which give the lateral walls a vertical force) or "normal" (flat frictionless walls:
-    /// normal forces only, the rest to the facet's grains); `mechanics::WallForces`.
-    pub wall_forces: crate::mechanics::WallForces,
+    /// normal forces only, the rest to the facet's grains); `mechanics::WallForces`. A list
+    /// runs the oedometer once per entry: the first gives every mechanics table, each adds its
+    /// rows to `mech_windows` (column `walls`), so χ is reported both ways on one packing.
+    pub wall_forces: OneOrMany<crate::mechanics::WallForces>,
 }
 
 impl Default for MechanicsSection {
@@ -713,7 +715,7 @@ impl Default for MechanicsSection {
             damping: o.explicit.damping,
             modulus_increment: o.modulus_increment,
             layers: o.layers as u32,
-            wall_forces: o.forces.wall_forces,
+            wall_forces: OneOrMany::one(o.forces.wall_forces),
         }
     }
 }
