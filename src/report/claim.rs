@@ -396,6 +396,10 @@ pub struct Claim {
     pub model: Option<Model>,
     /// Mechanics claims: only configurations of this consolidation protocol (default all).
     pub consolidate: Option<Consolidation>,
+    /// χ-verdict claims: the window k (mean diameters left out; 0 = the box) and the wall-force
+    /// mode of the estimator (`mech_windows`; defaults 0 and YADE's).
+    pub window: Option<u32>,
+    pub walls: Option<crate::mechanics::WallForces>,
     pub expected: Expected,
     pub direction: Direction,
     /// Where the threshold comes from (hydraulic rows, which give no verdict: the thesis).
@@ -576,13 +580,19 @@ pub(crate) fn verdict_table(
             ]);
         }
         for r in rows {
+            // A limit at N → ∞ (a fit over the configurations) has no one configuration.
+            let (config, n) = if r.n.is_infinite() {
+                ("fit".to_string(), "→ ∞".to_string())
+            } else {
+                (format!("c{:03}", r.config_id), format!("{:.0}", r.n))
+            };
             t.row([
                 cl.quantity.name(),
                 thesis.clone(),
                 cl.condition.clone(),
                 cl.source.text.clone(),
-                format!("c{:03}", r.config_id),
-                format!("{:.0}", r.n),
+                config,
+                n,
                 r.trapping,
                 r.text,
                 cl.verdict(r.value),

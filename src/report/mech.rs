@@ -8,6 +8,7 @@ use super::md::{figure_list, Table};
 use super::{Context, Figure, ReportError};
 use crate::analysis::mech::{MechConfig, Stat};
 use crate::analysis::stages::Summary;
+use crate::analysis::verdict::Verdict;
 use crate::figures::{self, Series};
 use crate::study::StableKey;
 use serde::Deserialize;
@@ -36,6 +37,134 @@ pub enum MechQuantity {
     /// Swelling after the peak of the mean ε11: (max ε11 − final ε11)/max ε11 (figs. 4.8, 6.1:
     /// "the sample first shrinks, then swells").
     Swelling,
+    /// Saturated χ^m of window `window` (k mean diameters left out; 0 = the box) under the
+    /// claim's `walls` (`analysis::verdict`, issue 25).
+    WindowSaturatedChi,
+    /// Largest |1 − χ^m_k − (lever + lateral + rattlers + below)| over the windows k = 0–3 at
+    /// saturation: the fluid-load budget's closure.
+    BudgetResidual,
+    /// The lever term φ_k·(1 − ℓ_k) of window `window` at saturation.
+    WindowLever,
+    /// The gap at N → ∞: over the s_w bins in [`at`, `sw_max`], the largest |intercept| +
+    /// 95 % half-interval of the weighted fit of the bin's gap (`gap`: relative or absolute)
+    /// against D̄/H, for window `window` and `walls`.
+    GapLimitMax,
+    /// Largest |χ^M − χ^m − χ^M_na| over the s_w bins from `at` (box; χ^M_na the non-affine
+    /// part of χ^M by reciprocity).
+    NonaffineResidualMax,
+    /// Largest share of the contacts beyond the Coulomb limit or in tension at any step.
+    ElasticViolations,
+}
+
+/// The wall-force mode a claim selects (default YADE's).
+fn walls_of(cl: &Claim) -> &'static str {
+    match cl.walls.unwrap_or_default() {
+        crate::mechanics::WallForces::Yade => "yade",
+        crate::mechanics::WallForces::Normal => "normal",
+    }
+}
+
+/// Our value of a χ-verdict claim on configuration `c` (`analysis::verdict`).
+fn measure_verdict(v: &Verdict, c: &MechConfig, cl: &Claim, q: MechQuantity) -> (f64, String) {
+    let walls = walls_of(cl);
+    let k = cl.window.unwrap_or(0);
+    let window = |k: u32| {
+        v.windows
+            .iter()
+            .find(|w| w.config_id == c.config_id && w.walls == walls && w.k == k)
+    };
+    let bx = v.boxes.iter().find(|b| b.config_id == c.config_id);
+    let none = || (f64::NAN, "no window data".to_string());
+    match q {
+        MechQuantity::WindowSaturatedChi => window(k).map_or_else(none, |w| {
+            (
+                w.sat_chi_micro.mean,
+                format!(
+                    "χ^m_{k} {} (χ^M_{k} {})",
+                    pm(&w.sat_chi_micro),
+                    pm(&w.sat_chi_macro)
+                ),
+            )
+        }),
+        MechQuantity::WindowLever => window(k).map_or_else(none, |w| {
+            (w.sat_lever.mean, format!("lever_{k} {}", pm(&w.sat_lever)))
+        }),
+        MechQuantity::BudgetResidual => {
+            let r: Vec<(u32, f64)> = (0..4)
+                .filter_map(|k| window(k).map(|w| (k, w.sat_residual.mean)))
+                .collect();
+            if r.is_empty() {
+                return none();
+            }
+            let worst = r.iter().map(|x| x.1.abs()).fold(0.0, f64::max);
+            let text = r
+                .iter()
+                .map(|(k, x)| format!("k{k} {x:+.4}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            (worst, text)
+        }
+        MechQuantity::NonaffineResidualMax => bx.map_or_else(none, |b| {
+            let lo = cl.at.unwrap_or(0.0);
+            let bins: Vec<_> = b
+                .nonaffine
+                .iter()
+                .filter(|x| x.sw_lo >= lo - 1e-12)
+                .collect();
+            let worst = bins
+                .iter()
+                .map(|x| x.residual.mean.abs())
+                .fold(f64::NAN, f64::max);
+            (
+                worst,
+                format!("largest {worst:.4} over {} bins", bins.len()),
+            )
+        }),
+        MechQuantity::ElasticViolations => bx.map_or_else(none, |b| {
+            (
+                b.elastic_violations,
+                format!("{:.2} % of the contacts", 100.0 * b.elastic_violations),
+            )
+        }),
+        _ => none(),
+    }
+}
+
+/// The N → ∞ value of a `gap_limit_max` claim (one per study: the fit over its sizes).
+fn gap_limit(v: &Verdict, cl: &Claim) -> Option<Measured> {
+    let (walls, k) = (walls_of(cl), cl.window.unwrap_or(0));
+    let relative = cl.gap.unwrap_or(GapMeasure::Relative) == GapMeasure::Relative;
+    let (lo, hi) = (cl.at.unwrap_or(0.2), cl.sw_max.unwrap_or(1.0));
+    let trap = cl.protocol.trapping.key();
+    let fits: Vec<_> = v
+        .fits
+        .iter()
+        .filter(|f| {
+            f.walls == walls
+                && f.k == k
+                && f.relative == relative
+                && f.trapping == trap
+                && f.sw_lo >= lo - 1e-12
+                && f.sw_hi <= hi + 1e-12
+                && f.intercept.is_finite()
+        })
+        .collect();
+    if v.windows.is_empty() {
+        return None;
+    }
+    let worst = fits
+        .iter()
+        .max_by(|a, b| (a.intercept.abs() + a.ci95).total_cmp(&(b.intercept.abs() + b.ci95)))?;
+    Some(Measured {
+        config_id: 0,
+        n: f64::INFINITY,
+        trapping: trap.into(),
+        value: worst.intercept.abs() + worst.ci95,
+        text: format!(
+            "worst bin s_w {:.2}–{:.2}: {:+.4} ± {:.4} ({} sizes, χ²/dof {:.2})",
+            worst.sw_lo, worst.sw_hi, worst.intercept, worst.ci95, worst.sizes, worst.chi2_dof
+        ),
+    })
 }
 
 pub(crate) fn pm(s: &Stat) -> String {
@@ -49,9 +178,15 @@ pub(crate) fn pm(s: &Stat) -> String {
 }
 
 /// Our value of a claim for one configuration, and its text.
-fn measure(c: &MechConfig, cl: &Claim, q: MechQuantity) -> (f64, String) {
+fn measure(v: &Verdict, c: &MechConfig, cl: &Claim, q: MechQuantity) -> (f64, String) {
     let (at, hi) = (cl.at, cl.sw_max.unwrap_or(1.0));
     match q {
+        MechQuantity::WindowSaturatedChi
+        | MechQuantity::BudgetResidual
+        | MechQuantity::WindowLever
+        | MechQuantity::GapLimitMax
+        | MechQuantity::NonaffineResidualMax
+        | MechQuantity::ElasticViolations => measure_verdict(v, c, cl, q),
         MechQuantity::ChiGapMax => claim::worst_gap(
             &c.bins,
             c.n_runs,
@@ -165,6 +300,9 @@ pub fn section(ctx: &Context, figs: &[Figure]) -> String {
             let Quantity::Mechanics(q) = cl.quantity else {
                 return Vec::new();
             };
+            if q == MechQuantity::GapLimitMax {
+                return gap_limit(&s.verdict, cl).into_iter().collect();
+            }
             s.mech
                 .iter()
                 .filter(|c| {
@@ -172,7 +310,7 @@ pub fn section(ctx: &Context, figs: &[Figure]) -> String {
                         && cl.consolidate.is_none_or(|k| k.matches_family(&c.family))
                 })
                 .map(|c| {
-                    let (value, text) = measure(c, cl, q);
+                    let (value, text) = measure(&s.verdict, c, cl, q);
                     Measured {
                         config_id: c.config_id,
                         n: c.n,

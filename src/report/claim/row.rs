@@ -40,6 +40,10 @@ pub(super) struct Row<Q> {
     #[serde(default)]
     consolidate: Option<Consolidation>,
     #[serde(default)]
+    window: Option<u32>,
+    #[serde(default)]
+    walls: Option<crate::mechanics::WallForces>,
+    #[serde(default)]
     value: Option<f64>,
     #[serde(default)]
     value_hi: Option<f64>,
@@ -94,7 +98,10 @@ fn allowed_keys(domain: Domain) -> &'static [&'static str] {
             "sw_max",
             "gap",
             "consolidate",
+            "window",
+            "walls",
             "value",
+            "range",
             "direction",
             "origin",
             "text",
@@ -134,6 +141,8 @@ impl<Q: Copy> Row<Q> {
             ("gap", self.gap.is_some()),
             ("model", self.model.is_some()),
             ("consolidate", self.consolidate.is_some()),
+            ("window", self.window.is_some()),
+            ("walls", self.walls.is_some()),
             ("value", self.value.is_some()),
             ("value_hi", self.value_hi.is_some()),
             ("range", self.range.is_some()),
@@ -144,7 +153,7 @@ impl<Q: Copy> Row<Q> {
         let name = quantity.name();
         let chi_gap = matches!(
             quantity,
-            Quantity::Mechanics(MechQuantity::ChiGapMax)
+            Quantity::Mechanics(MechQuantity::ChiGapMax | MechQuantity::GapLimitMax)
                 | Quantity::Pendular(PenQuantity::ChiGapMax)
         );
         // The gap measure and the model choose among χ bins: chi_gap_max claims only.
@@ -241,6 +250,8 @@ impl<Q: Copy> Row<Q> {
             gap: self.gap,
             model: self.model,
             consolidate: self.consolidate,
+            window: self.window,
+            walls: self.walls,
             expected,
             direction: self.direction.unwrap_or(match domain {
                 Domain::Hydraulic => Direction::Near,
