@@ -496,3 +496,42 @@ fn active_set_run_matches_yade_before_breakthrough() {
     check_layers_add_up(&r);
     compare(&y, &sw, &r, 0.8, true);
 }
+
+/// The funicular forces are a function of (state, network, events, force options): a run
+/// handed the forces of an earlier run on the same inputs ([`oedometer::ExtraLoads::funicular`],
+/// how a study's "fun+pen" and "pen" runs share the "fun" run's) is that run bit for bit; "Pen"
+/// on them has σ^fun = 0; forces of other options are refused before any solve.
+#[test]
+fn shared_funicular_forces_give_the_same_run_bit_for_bit() {
+    use oedometer::ExtraLoads;
+    let st = load();
+    let (net, ev) = drained(&st, Trapping::With);
+    let opts = OedometerOptions {
+        solver: MechSolver::QuasiStatic,
+        ..Default::default()
+    };
+    let own = oedometer::run_loaded(&st, &net, &ev, &opts, &ExtraLoads::default()).unwrap();
+    assert_eq!(own.funicular.len(), ev.schedule.pc.len());
+    let shared = ExtraLoads {
+        funicular: Some(own.funicular.clone()),
+        ..Default::default()
+    };
+    let again = oedometer::run_loaded(&st, &net, &ev, &opts, &shared).unwrap();
+    assert_eq!(format!("{:?}", own.run), format!("{:?}", again.run));
+    assert_eq!(
+        format!("{:?}", own.sigma_fun),
+        format!("{:?}", again.sigma_fun)
+    );
+    let pen = ExtraLoads {
+        no_funicular: true,
+        ..shared.clone()
+    };
+    let pen = oedometer::run_loaded(&st, &net, &ev, &opts, &pen).unwrap();
+    assert!(pen.sigma_fun.iter().all(|s| s.iter().all(|&x| x == 0.0)));
+    let other = OedometerOptions {
+        p_n: 1.0,
+        ..opts.clone()
+    };
+    let e = oedometer::run_loaded(&st, &net, &ev, &other, &shared).unwrap_err();
+    assert!(e.to_string().contains("funicular"), "{e}");
+}

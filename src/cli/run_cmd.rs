@@ -220,7 +220,7 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     porestudy::store::write_atomic(&path, text.as_bytes())?;
     println!("wrote {}", path.display());
     if a.submit {
-        let id = slurm::submit(&path).map_err(anyhow::Error::msg)?;
+        let id = slurm::submit(&path)?;
         println!("submitted job array {id} ({} tasks)", a.tasks);
     }
     Ok(())

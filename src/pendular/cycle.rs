@@ -104,7 +104,8 @@ pub enum PendularError {
         i: usize,
         j: usize,
         pc: f64,
-        why: String,
+        #[source]
+        why: super::BridgeError,
     },
 }
 
@@ -204,7 +205,7 @@ fn bridge_at(
     tables: Option<&BridgeTables>,
     pair: &Pair,
     pc: f64,
-) -> Result<Option<(f64, f64)>, String> {
+) -> Result<Option<(f64, f64)>, super::BridgeError> {
     if let Some(t) = tables {
         match t.pc(pair.r1, pair.r2, pair.gap, pc, pair.gamma) {
             Ok(b) => return Ok(Some((b.volume, b.force))),
@@ -215,7 +216,7 @@ fn bridge_at(
     match solve_pc(pair, pc) {
         Ok(b) => Ok(Some((b.volume, b.force))),
         Err(super::BridgeError::BeyondRupture { .. }) => Ok(None),
-        Err(e) => Err(e.to_string()),
+        Err(e) => Err(e),
     }
 }
 

@@ -8,6 +8,7 @@
 //!
 //! Forces use p_n = 0 (YADE's driver) and the default fluid area (`FluidArea::Network`).
 
+use super::RunError;
 use crate::drainage::Events;
 use crate::geometry::WALLS;
 use crate::mechanics::{pore_pressures, step_summaries, ForceOptions, ForceVectors};
@@ -60,21 +61,18 @@ define_table!(
 );
 
 /// Schedule step of each requested p̄c (must be a schedule value to 1e-9 relative).
-pub(crate) fn force_steps(events: &Events, forces_at: &[f64]) -> Result<Vec<usize>, String> {
+pub(crate) fn force_steps(events: &Events, forces_at: &[f64]) -> Result<Vec<usize>, RunError> {
     forces_at
         .iter()
-        .map(|&x| {
-            crate::study::schema::schedule_step_of(&events.schedule.pc_norm, x).map_err(|near| {
-                format!(
-                    "[observe] forces_at: p̄c {x} is not a value of the schedule (nearest {near})"
-                )
-            })
+        .map(|&value| {
+            crate::study::schema::schedule_step_of(&events.schedule.pc_norm, value)
+                .map_err(|nearest| RunError::ForcesAt { value, nearest })
         })
         .collect()
 }
 
 /// Producer of the `grain_forces` and `force_sums` batches of a run (`[observe] forces_at`).
-pub(crate) fn force_parts(d: &super::tables::RunData) -> Result<super::tables::Parts, String> {
+pub(crate) fn force_parts(d: &super::tables::RunData) -> Result<super::tables::Parts, RunError> {
     let forces_at = &d.study.file.observe.forces_at;
     if forces_at.is_empty() {
         return Ok(Vec::new());
@@ -89,10 +87,10 @@ fn force_tables(
     net: &PoreNetwork,
     events: &Events,
     forces_at: &[f64],
-) -> Result<super::tables::Parts, String> {
+) -> Result<super::tables::Parts, RunError> {
     let steps = force_steps(events, forces_at)?;
     let fv = ForceVectors::new(net, &p.centers, &p.radii, ForceOptions::default())
-        .map_err(|e| format!("forces: {e}"))?;
+        .map_err(RunError::Forces)?;
     let nb = fv.n_bodies();
     let b = &net.bbox;
     let mid = [0, 1, 2].map(|i| 0.5 * (b.min[i] + b.max[i]));
@@ -100,8 +98,8 @@ fn force_tables(
     let (mut step_c, mut body, mut kind) = (Vec::new(), Vec::new(), Vec::new());
     let mut pcn = Vec::new();
     for &k in &steps {
-        let pr = pore_pressures(net, events, k, 0.0).map_err(|e| format!("forces: {e}"))?;
-        let f = fv.evaluate(&pr).map_err(|e| format!("forces: {e}"))?;
+        let pr = pore_pressures(net, events, k, 0.0).map_err(RunError::Forces)?;
+        let f = fv.evaluate(&pr).map_err(RunError::Forces)?;
         for v in 0..nb {
             let (pos, r) = if v < WALLS as usize {
                 let mut c = mid;
@@ -149,8 +147,8 @@ fn force_tables(
         ftz,
     }
     .batch(rid)
-    .map_err(|e| format!("grain_forces table: {e}"))?;
-    let sums = step_summaries(&fv, net, events, 0.0).map_err(|e| format!("forces: {e}"))?;
+    .map_err(RunError::table(grain_forces::TABLE.name))?;
+    let sums = step_summaries(&fv, net, events, 0.0).map_err(RunError::Forces)?;
     let sums = force_sums::Columns {
         step: sums.iter().map(|s| s.step as u32).collect(),
         pc: sums.iter().map(|s| s.pc).collect(),
@@ -161,7 +159,7 @@ fn force_tables(
         spheres_abs_sum: sums.iter().map(|s| s.spheres_abs_sum).collect(),
     }
     .batch(rid)
-    .map_err(|e| format!("force_sums table: {e}"))?;
+    .map_err(RunError::table(force_sums::TABLE.name))?;
     Ok(vec![
         (&grain_forces::TABLE, grain),
         (&force_sums::TABLE, sums),

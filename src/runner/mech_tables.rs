@@ -133,8 +133,8 @@ pub(crate) fn mech_tables(
     events: &Events,
     sw: &[f64],
     m: &MechanicsSection,
-) -> Result<(Parts, LoadedRun), String> {
-    let at = |e: &dyn std::fmt::Display| format!("mechanics: {e}");
+) -> Result<(Parts, LoadedRun), super::RunError> {
+    use super::RunError::{Mechanics, MechanicsTable};
     let lr = oedometer::run_loaded(
         state,
         net,
@@ -142,12 +142,12 @@ pub(crate) fn mech_tables(
         &oedometer_options(m),
         &Default::default(),
     )
-    .map_err(|e| at(&e))?;
+    .map_err(Mechanics)?;
     let r = &lr.run;
-    let lc = local_chi(net, events, r).map_err(|e| at(&e))?;
+    let lc = local_chi(net, events, r).map_err(Mechanics)?;
     let (curves, layers) =
-        curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(|e| at(&e))?;
-    let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(|e| at(&e))?;
+        curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(MechanicsTable)?;
+    let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(MechanicsTable)?;
     Ok((
         vec![
             (&mc::TABLE, curves),

@@ -5,6 +5,7 @@
 //! one network per network configuration. Groups run in parallel; every output depends only on
 //! the run's spec, never on the order, the shard or the thread count.
 
+mod error;
 pub mod force_tables;
 pub mod mech_tables;
 pub mod observe_tables;
@@ -22,6 +23,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
+pub use error::{PackingStageError, RunError};
 pub use progress::ProgressMode;
 
 #[derive(Debug, thiserror::Error)]
@@ -34,12 +36,14 @@ pub enum RunnerError {
     Pool(String),
     #[error("invalid shard {0}: use i/n with 0 ≤ i < n, e.g. --shard 0/4")]
     Shard(String),
-    #[error("{failed} of {total} runs failed; first: run {run_id}: {message}")]
+    /// Runs failed (the first by run id is named). Its error is not this error's source: a
+    /// failed run is a runtime failure (exit code 1) whatever its cause.
+    #[error("{failed} of {total} runs failed; first: run {run_id}: {first}")]
     RunsFailed {
         failed: usize,
         total: usize,
         run_id: String,
-        message: String,
+        first: Box<RunError>,
     },
 }
 
@@ -138,7 +142,7 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerEr
     }
     let executed: usize = groups.iter().map(Vec::len).sum();
     let progress = progress::Progress::new(opts.progress, executed, skipped);
-    let failures: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+    let failures: Mutex<Vec<(String, RunError)>> = Mutex::new(Vec::new());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs)
         .build()
@@ -150,7 +154,7 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerEr
                 match res {
                     Ok(()) => progress.inc(&run.run_id),
                     Err(e) => {
-                        progress.fail(&run.run_id, &e);
+                        progress.fail(&run.run_id, &e.to_string());
                         if let Ok(mut f) = failures.lock() {
                             f.push((run.run_id.clone(), e));
                         }
@@ -161,14 +165,15 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<RunReport, RunnerEr
     });
     progress.finish();
     let mut failures = failures.into_inner().unwrap_or_default();
-    if !failures.is_empty() {
-        failures.sort();
-        let (run_id, message) = failures[0].clone();
+    // Run ids are unique: the first by id.
+    failures.sort_by(|a, b| a.0.cmp(&b.0));
+    let failed = failures.len();
+    if let Some((run_id, first)) = failures.into_iter().next() {
         return Err(RunnerError::RunsFailed {
-            failed: failures.len(),
+            failed,
             total: executed,
             run_id,
-            message,
+            first: Box::new(first),
         });
     }
     Ok(RunReport {

@@ -3,6 +3,7 @@
 //! builds it from its domain result (`observe::*`, `drainage::Events`).
 
 use super::tables::{Parts, RunData};
+use super::RunError;
 use crate::drainage;
 use crate::network::{PoreClass, PoreNetwork};
 use crate::observe::{self, layers::LayerOptions, subdomains::Shape, subdomains::Subdomain};
@@ -95,16 +96,14 @@ define_table!(
     }
 );
 
-fn err(what: &'static str) -> impl Fn(String) -> String {
-    move |e| format!("{what}: {e}")
-}
-fn s(e: &dyn std::fmt::Display) -> String {
-    e.to_string()
+/// An observable's error, naming it.
+fn err(stage: &'static str) -> impl FnOnce(crate::drainage::DrainageError) -> RunError {
+    move |source| RunError::Observe { stage, source }
 }
 
 /// Producer of `curves`, `layers` (`[observe] layers > 0`), `subdomains` (`[observe]
 /// subdomains`), `clusters` and `pores` (`[observe] pores`).
-pub(crate) fn observe_parts(d: &RunData) -> Result<Parts, String> {
+pub(crate) fn observe_parts(d: &RunData) -> Result<Parts, RunError> {
     let obs = &d.study.file.observe;
     let keep = |step: u32| d.keep(step);
     let mut parts = vec![(&curves::TABLE, curves_table(d.rid, d.curve)?)];
@@ -129,7 +128,7 @@ pub(crate) fn observe_parts(d: &RunData) -> Result<Parts, String> {
     Ok(parts)
 }
 
-fn curves_table(rid: &str, cv: &observe::curve::Curve) -> Result<RecordBatch, String> {
+fn curves_table(rid: &str, cv: &observe::curve::Curve) -> Result<RecordBatch, RunError> {
     curves::Columns {
         step: cv.step.clone(),
         pc: cv.pc.clone(),
@@ -141,7 +140,7 @@ fn curves_table(rid: &str, cv: &observe::curve::Curve) -> Result<RecordBatch, St
         n_trapped: cv.n_trapped.clone(),
     }
     .batch(rid)
-    .map_err(|e| format!("curves table: {e}"))
+    .map_err(RunError::table(curves::TABLE.name))
 }
 
 fn layers_table(
@@ -151,7 +150,7 @@ fn layers_table(
     n_layers: u32,
     pc_norm: &[f64],
     keep: &dyn Fn(u32) -> bool,
-) -> Result<RecordBatch, String> {
+) -> Result<RecordBatch, RunError> {
     let box_y = (net.bbox.min[1], net.bbox.max[1] - net.bbox.min[1]);
     let ly = observe::layers::layers(
         net,
@@ -161,7 +160,6 @@ fn layers_table(
             include_side: false,
         },
     )
-    .map_err(|e| s(&e))
     .map_err(err("layers"))?;
     let idx: Vec<usize> = (0..ly.step.len()).filter(|&i| keep(ly.step[i])).collect();
     let pick = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
@@ -184,14 +182,14 @@ fn layers_table(
         n_pores: idx.iter().map(|&i| ly.n_pores[i]).collect(),
     }
     .batch(rid)
-    .map_err(|e| format!("layers table: {e}"))
+    .map_err(RunError::table(layers::TABLE.name))
 }
 
 fn subdomains_table(
     d: &RunData,
     sd: &crate::study::schema::SubdomainSpec,
     keep: &dyn Fn(u32) -> bool,
-) -> Result<RecordBatch, String> {
+) -> Result<RecordBatch, RunError> {
     let (p, net) = (d.packing, d.net);
     let b = net.bbox;
     let mut doms = Vec::new();
@@ -223,9 +221,8 @@ fn subdomains_table(
             }
         }
     }
-    let st = observe::subdomains::subdomains(net, d.events, &doms, true)
-        .map_err(|e| s(&e))
-        .map_err(err("subdomains"))?;
+    let st =
+        observe::subdomains::subdomains(net, d.events, &doms, true).map_err(err("subdomains"))?;
     // Spheres whose centre lies inside each subdomain (N_sub of thesis §5.3).
     let n_sph: Vec<u32> = doms
         .iter()
@@ -259,7 +256,7 @@ fn subdomains_table(
         sw: idx.iter().map(|&i| st.sw[i]).collect(),
     }
     .batch(d.rid)
-    .map_err(|e| format!("subdomains table: {e}"))
+    .map_err(RunError::table(subdomains::TABLE.name))
 }
 
 fn clusters_table(
@@ -268,10 +265,8 @@ fn clusters_table(
     events: &drainage::Events,
     d_mean: f64,
     gamma: f64,
-) -> Result<RecordBatch, String> {
-    let cl = observe::clusters::trapped_clusters(net, events)
-        .map_err(|e| s(&e))
-        .map_err(err("clusters"))?;
+) -> Result<RecordBatch, RunError> {
+    let cl = observe::clusters::trapped_clusters(net, events).map_err(err("clusters"))?;
     let counted: f64 = (0..net.n_pores())
         .filter(|&q| matches!(net.pore_class[q], PoreClass::Interior | PoreClass::Side))
         .map(|q| net.pore_volume[q])
@@ -293,7 +288,7 @@ fn clusters_table(
         cz: cl.centroid_z.clone(),
     }
     .batch(rid)
-    .map_err(|e| format!("clusters table: {e}"))
+    .map_err(RunError::table(clusters::TABLE.name))
 }
 
 /// Stable text of a pore class in the `pores` table.
@@ -311,7 +306,7 @@ fn pores_table(
     net: &PoreNetwork,
     events: &drainage::Events,
     n_layers: u32,
-) -> Result<RecordBatch, String> {
+) -> Result<RecordBatch, RunError> {
     let np = net.n_pores();
     let nl = n_layers.max(1) as f64;
     let box_y = (net.bbox.min[1], net.bbox.max[1] - net.bbox.min[1]);
@@ -339,5 +334,5 @@ fn pores_table(
         trapped_at: events.trapped_at.clone(),
     }
     .batch(rid)
-    .map_err(|e| format!("pores table: {e}"))
+    .map_err(RunError::table(pores::TABLE.name))
 }

@@ -11,7 +11,10 @@
 //!   (`mechanics::oedometer::StepBridges`).
 //!
 //! Bridge tables (`pendular::table`) are built once per process and contact angle (≈ 25 s CPU).
+//! The funicular fluid forces are computed once per run, by the "fun" run, and shared with
+//! the other models' runs ([`ExtraLoads::funicular`]).
 
+use super::RunError;
 use crate::drainage::Events;
 use crate::drainage::Trapping;
 use crate::mechanics::dem::DemState;
@@ -95,11 +98,9 @@ define_table!(
 use std::sync::{Arc, Mutex};
 
 /// Bridge tables of a contact angle, built once per process.
-fn tables(theta: f64) -> Result<Arc<BridgeTables>, String> {
+fn tables(theta: f64) -> Result<Arc<BridgeTables>, RunError> {
     static CACHE: Mutex<Vec<(u64, Arc<BridgeTables>)>> = Mutex::new(Vec::new());
-    let mut cache = CACHE
-        .lock()
-        .map_err(|_| "bridge tables: a thread panicked while building them".to_string())?;
+    let mut cache = CACHE.lock().map_err(|_| RunError::BridgeTablesPoisoned)?;
     if let Some((_, t)) = cache.iter().find(|(k, _)| *k == theta.to_bits()) {
         return Ok(t.clone());
     }
@@ -108,7 +109,7 @@ fn tables(theta: f64) -> Result<Arc<BridgeTables>, String> {
             theta,
             ..TableSpec::default()
         })
-        .map_err(|e| format!("bridge tables: {e}"))?,
+        .map_err(RunError::BridgeTables)?,
     );
     cache.push((theta.to_bits(), t.clone()));
     Ok(t)
@@ -122,7 +123,7 @@ fn model_steps(
     pen: &PendularSection,
     model: Model,
     with_forces: bool,
-) -> Result<(BridgeSteps, StepBridges), String> {
+) -> Result<(BridgeSteps, StepBridges), RunError> {
     let spec = pen.spec(model);
     let t = if model == Model::Fun {
         None
@@ -135,7 +136,10 @@ fn model_steps(
             live.push(v.bridges.to_vec());
         }
     })
-    .map_err(|e| format!("pendular ({}): {e}", model.name()))?;
+    .map_err(|source| RunError::Pendular {
+        model: model.name(),
+        source,
+    })?;
     let bridges = StepBridges {
         steps: live,
         tables: t,
@@ -151,7 +155,7 @@ fn bridges_batch(
     rid: &str,
     all: &[(Model, BridgeSteps)],
     pc_norm: &[f64],
-) -> Result<RecordBatch, String> {
+) -> Result<RecordBatch, RunError> {
     let cat = |g: &dyn Fn(&BridgeSteps) -> Vec<f64>| -> Vec<f64> {
         all.iter().flat_map(|(_, b)| g(b)).collect()
     };
@@ -182,7 +186,7 @@ fn bridges_batch(
         sigma_pen_zz: comp(2),
     }
     .batch(rid)
-    .map_err(|e| format!("bridges: {e}"))
+    .map_err(RunError::table(br::TABLE.name))
 }
 
 /// Rows of `capillary_stress`, filled model by model.
@@ -233,7 +237,7 @@ impl CapRows {
         }
     }
 
-    fn finish(self, rid: &str) -> Result<RecordBatch, String> {
+    fn finish(self, rid: &str) -> Result<RecordBatch, RunError> {
         let [fxx, fyy, fzz, fxy, fxz, fyz] = self.sig_fun;
         let [dxx, dyy, dzz] = self.dsig_c;
         let [pxx, pyy, pzz] = self.sig_pen;
@@ -262,29 +266,30 @@ impl CapRows {
             n_bridges: self.n_bridges,
         }
         .batch(rid)
-        .map_err(|e| format!("capillary_stress: {e}"))
+        .map_err(RunError::table(cs::TABLE.name))
     }
 }
 
 /// Producer of the coupled tables: with `[mechanics]` the oedometer run on the drainage
 /// (`mech_curves`, `mech_layers`, `mech_runs`), then with `[mechanics]` and/or `[pendular]`
 /// `bridges` and `capillary_stress` ([`pendular_tables`]).
-pub(crate) fn coupled_parts(d: &super::tables::RunData) -> Result<super::tables::Parts, String> {
+pub(crate) fn coupled_parts(d: &super::tables::RunData) -> Result<super::tables::Parts, RunError> {
     let f = &d.study.file;
     let mut parts = Vec::new();
     let mut fun_run = None;
     if let Some(m) = &f.mechanics {
         // study::expand::validate guarantees a state; a missing one is a runner bug.
-        let st = d.state.ok_or_else(|| {
-            format!(
-                "mechanics: {} has no DEM state",
-                super::pipeline::source_name(d.run)
-            )
+        let st = d.state.ok_or_else(|| RunError::NoState {
+            packing: super::pipeline::source_name(d.run),
         })?;
         let (tables, lr) =
             super::mech_tables::mech_tables(d.rid, st, d.net, d.events, &d.curve.sw, m)?;
         parts.extend(tables);
-        fun_run = Some((m, lr));
+        fun_run = Some(FunRun {
+            mech: m,
+            state: st,
+            run: lr,
+        });
     }
     if fun_run.is_some() || f.pendular.is_some() {
         // The pendular saturations count side pores unless they are closed (thesis Listing
@@ -297,50 +302,60 @@ pub(crate) fn coupled_parts(d: &super::tables::RunData) -> Result<super::tables:
         parts.extend(pendular_tables(
             d.rid,
             d.packing,
-            d.state,
             d.net,
             d.events,
             sw_fun,
             f.pendular.as_ref(),
-            fun_run.as_ref().map(|(m, lr)| (*m, lr)),
+            fun_run.as_ref(),
         )?);
     }
     Ok(parts)
 }
 
+/// The `mech_curves` run of a `[mechanics]` study run (model "fun"): its section, DEM state
+/// and result (with the funicular forces that the other models' runs share).
+struct FunRun<'a> {
+    mech: &'a MechanicsSection,
+    state: &'a DemState,
+    run: LoadedRun,
+}
+
 /// What a run with `[mechanics]` and/or `[pendular]` adds: `bridges` (every pendular model)
 /// and `capillary_stress` ("fun" from `fun_run`, the `mech_curves` run, then every other
-/// model). `sw`: the drainage curve's s_w per step.
-#[allow(clippy::too_many_arguments)]
+/// model, on the funicular forces of `fun_run`). `sw`: the drainage curve's s_w per step.
 fn pendular_tables(
     rid: &str,
     p: &Packing,
-    state: Option<&DemState>,
     net: &PoreNetwork,
     events: &Events,
     sw: &[f64],
     pen: Option<&PendularSection>,
-    mech: Option<(&MechanicsSection, &LoadedRun)>,
-) -> Result<super::tables::Parts, String> {
+    fun_run: Option<&FunRun>,
+) -> Result<super::tables::Parts, RunError> {
     let mut out = Vec::new();
     let mut cap = CapRows::default();
-    if let Some((_, fun)) = mech {
-        cap.push(Model::Fun, fun, sw, None);
+    if let Some(fun) = fun_run {
+        cap.push(Model::Fun, &fun.run, sw, None);
     }
     if let Some(pen) = pen {
         let mut all = Vec::new();
         for &model in &pen.models.0 {
-            let with_forces = mech.is_some() && model != Model::Fun;
+            let with_forces = fun_run.is_some() && model != Model::Fun;
             let (b, forces) = model_steps(p, net, events, pen, model, with_forces)?;
-            if let (Some((m, _)), true) = (mech, with_forces) {
-                let st = state.ok_or_else(|| "pendular mechanics: no DEM state".to_string())?;
+            if let (Some(fun), true) = (fun_run, with_forces) {
                 let extra = ExtraLoads {
                     no_funicular: !model.funicular(),
                     bridges: Some(forces),
+                    // Same state, network, events and options as the "fun" run.
+                    funicular: Some(fun.run.funicular.clone()),
                 };
-                let opts = super::mech_tables::oedometer_options(m);
-                let lr = oedometer::run_loaded(st, net, events, &opts, &extra)
-                    .map_err(|e| format!("mechanics ({}): {e}", model.name()))?;
+                let opts = super::mech_tables::oedometer_options(fun.mech);
+                let lr = oedometer::run_loaded(fun.state, net, events, &opts, &extra).map_err(
+                    |source| RunError::ModelMechanics {
+                        model: model.name(),
+                        source,
+                    },
+                )?;
                 cap.push(model, &lr, &b.sw_total, Some(&b));
             }
             all.push((model, b));
@@ -350,7 +365,7 @@ fn pendular_tables(
             bridges_batch(rid, &all, &events.schedule.pc_norm)?,
         ));
     }
-    if mech.is_some() {
+    if fun_run.is_some() {
         out.push((&cs::TABLE, cap.finish(rid)?));
     }
     Ok(out)

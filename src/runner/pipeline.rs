@@ -22,6 +22,7 @@ use std::time::Instant;
 
 use super::run_tables::{runs, runs_row, timings, timings_row};
 use super::tables::RunData;
+use super::{PackingStageError, RunError};
 
 /// Stage timings of one run (seconds). Written to the `timings` table, not `runs`, so that
 /// every other table is bit-identical between repeated runs.
@@ -35,28 +36,27 @@ pub struct Timings {
 
 /// Produces the packing of a run and, when it has one, its DEM state (consolidated packings and
 /// DEM state files: walls and contacts with their forces, for `[mechanics]`).
-pub fn packing_of(run: &RunSpec, study: &Study) -> Result<(Packing, Option<DemState>), String> {
+pub fn packing_of(
+    run: &RunSpec,
+    study: &Study,
+) -> Result<(Packing, Option<DemState>), PackingStageError> {
     match &run.config.packing {
         PackingSource::Generate(spec) => match &run.config.consolidate {
             Some(c) => {
                 let st = consolidated(spec, c, study.file.mechanics.as_ref(), run.packing_seed)?;
                 Ok((crate::mechanics::oedometer::packing_of(&st), Some(st)))
             }
-            None => packing::generate(spec, run.packing_seed)
-                .map(|p| (p, None))
-                .map_err(|e| e.to_string()),
+            None => Ok((packing::generate(spec, run.packing_seed)?, None)),
         },
         PackingSource::Files(_) => {
             let f = run
                 .packing_file()
-                .ok_or_else(|| format!("no packing file for sample {}", run.seed_index))?;
+                .ok_or(PackingStageError::NoFile(run.seed_index))?;
             if crate::study::expand::is_state_file(f) {
-                let st = crate::mechanics::dem::io::read(f).map_err(|e| e.to_string())?;
+                let st = crate::mechanics::dem::io::read(f)?;
                 Ok((crate::mechanics::oedometer::packing_of(&st), Some(st)))
             } else {
-                packing::io::read(f)
-                    .map(|p| (p, None))
-                    .map_err(|e| e.to_string())
+                Ok((packing::io::read(f)?, None))
             }
         }
     }
@@ -76,7 +76,7 @@ fn consolidated(
     c: &crate::study::ConsolidateSpec,
     mech: Option<&MechanicsSection>,
     seed: u64,
-) -> Result<DemState, String> {
+) -> Result<DemState, PackingStageError> {
     use crate::mechanics::dem::consolidate::{
         self as cons, CloudSpec, ConsolidateParams, Protocol,
     };
@@ -117,8 +117,8 @@ fn consolidated(
         },
         ..Default::default()
     };
-    let r = cons::consolidate_cloud(&cloud, seed, &params)
-        .map_err(|e| format!("consolidation: {e}"))?;
+    let r =
+        cons::consolidate_cloud(&cloud, seed, &params).map_err(PackingStageError::Consolidation)?;
     Ok(r.state)
 }
 
@@ -171,14 +171,20 @@ pub struct RunTables {
 
 /// Runs a group of runs sharing one packing; one result per run. Networks are shared between
 /// runs of the group with equal network options (e.g. open/closed side of one seed).
-pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(), String>> {
+pub fn run_group(study: &Study, ds: &Dataset, group: &[RunSpec]) -> Vec<Result<(), RunError>> {
     let Some(first) = group.first() else {
         return Vec::new();
     };
     let t = Instant::now();
     let (packing, state) = match packing_of(first, study) {
         Ok(p) => p,
-        Err(e) => return group.iter().map(|_| Err(format!("packing: {e}"))).collect(),
+        Err(e) => {
+            let e = Arc::new(e);
+            return group
+                .iter()
+                .map(|_| Err(RunError::Packing(e.clone())))
+                .collect();
+        }
     };
     let t_packing = t.elapsed().as_secs_f64();
     let mut nets: Vec<(NetKey, Arc<PoreNetwork>, Hygiene)> = Vec::new();
@@ -231,9 +237,13 @@ pub(crate) fn source_name(run: &RunSpec) -> String {
 /// Network stage: the network of the run's configuration, its invariants (O(n),
 /// `network::validate`) and its geometry hygiene (`network::hygiene`: hidden spheres, wall
 /// crossings, void volumes). Errors name the packing file (or generator seed).
-pub fn network_stage(packing: &Packing, run: &RunSpec) -> Result<(PoreNetwork, Hygiene), String> {
-    let at = |e: network::NetworkError| format!("network of {}: {e}", source_name(run));
-    network::build_checked(packing, &network_options(&run.config)).map_err(at)
+pub fn network_stage(packing: &Packing, run: &RunSpec) -> Result<(PoreNetwork, Hygiene), RunError> {
+    network::build_checked(packing, &network_options(&run.config)).map_err(|source| {
+        RunError::Network {
+            packing: source_name(run),
+            source,
+        }
+    })
 }
 
 /// Family key: the configuration key without the sample size (configurations of one family
@@ -257,17 +267,20 @@ pub fn compute(
     net: &PoreNetwork,
     hyg: &Hygiene,
     mut timings: Timings,
-) -> Result<RunTables, String> {
+) -> Result<RunTables, RunError> {
     let c = &run.config;
     let obs = &study.file.observe;
     let rid = &run.run_id;
     let d_mean = p.mean_diameter();
     let spec = drainage_spec(c, &study.file.drainage.schedule, d_mean);
     let t = Instant::now();
-    let events = drainage::solve(net, &spec).map_err(|e| format!("drainage: {e}"))?;
+    let events = drainage::solve(net, &spec).map_err(RunError::Drainage)?;
     timings.drainage = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let curve = observe::curve::curve(net, &events).map_err(|e| format!("curve: {e}"))?;
+    let curve = observe::curve::curve(net, &events).map_err(|source| RunError::Observe {
+        stage: "curve",
+        source,
+    })?;
     let data = RunData {
         study,
         run,
@@ -288,7 +301,7 @@ pub fn compute(
     for pcn in &obs.vtk_at {
         let mut buf = Vec::new();
         observe::vtk::write_vtk(&mut buf, net, &events, pcn * c.gamma / d_mean)
-            .map_err(|e| format!("vtk: {e}"))?;
+            .map_err(RunError::Vtk)?;
         files.push((PathBuf::from("vtk").join(format!("{rid}_pc{pcn}.vtk")), buf));
     }
     let runs = runs_row(study, run, p, net, hyg, d_mean)?;
@@ -303,21 +316,21 @@ pub fn compute(
 
 /// The one place that writes a run: extra files, observable tables, timings, and the `runs`
 /// part last (a run is done when its `runs` part exists).
-pub fn write_run(ds: &Dataset, rid: &str, t: &RunTables) -> Result<(), String> {
+pub fn write_run(ds: &Dataset, rid: &str, t: &RunTables) -> Result<(), RunError> {
     for (rel, bytes) in &t.files {
         let path = ds.dir.join(rel);
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
+                path: dir.display().to_string(),
+                source,
+            })?;
         }
-        crate::store::write_atomic(&path, bytes).map_err(|e| e.to_string())?;
+        crate::store::write_atomic(&path, bytes)?;
     }
     for (table, batch) in &t.parts {
-        ds.write_part(table.name, rid, batch)
-            .map_err(|e| e.to_string())?;
+        ds.write_part(table.name, rid, batch)?;
     }
-    ds.write_part(timings::TABLE.name, rid, &t.timings)
-        .map_err(|e| e.to_string())?;
-    ds.write_part(runs::TABLE.name, rid, &t.runs)
-        .map_err(|e| e.to_string())?;
+    ds.write_part(timings::TABLE.name, rid, &t.timings)?;
+    ds.write_part(runs::TABLE.name, rid, &t.runs)?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! summary, geometry hygiene; written last, it marks the run as done) and `timings`.
 
 use super::pipeline::{family, Timings};
+use super::RunError;
 use crate::network::hygiene::Hygiene;
 use crate::network::PoreNetwork;
 use crate::packing::{info, Packing};
@@ -71,7 +72,7 @@ define_table!(
     }
 );
 
-pub(crate) fn timings_row(rid: &str, tm: &Timings) -> Result<RecordBatch, String> {
+pub(crate) fn timings_row(rid: &str, tm: &Timings) -> Result<RecordBatch, RunError> {
     timings::Columns {
         packing_s: vec![tm.packing],
         network_s: vec![tm.network],
@@ -80,7 +81,7 @@ pub(crate) fn timings_row(rid: &str, tm: &Timings) -> Result<RecordBatch, String
         threads: vec![rayon::current_num_threads() as u32],
     }
     .batch(rid)
-    .map_err(|e| e.to_string())
+    .map_err(RunError::table(timings::TABLE.name))
 }
 
 pub(crate) fn runs_row(
@@ -90,7 +91,7 @@ pub(crate) fn runs_row(
     net: &PoreNetwork,
     hyg: &Hygiene,
     d_mean: f64,
-) -> Result<RecordBatch, String> {
+) -> Result<RecordBatch, RunError> {
     let c = &run.config;
     let inf = info::describe(p, 2.0);
     let size = p.bbox.size();
@@ -136,5 +137,5 @@ pub(crate) fn runs_row(
         spec_hash: one(&study.spec_hash),
     }
     .batch(&run.run_id)
-    .map_err(|e| e.to_string())
+    .map_err(RunError::table(runs::TABLE.name))
 }

@@ -67,27 +67,42 @@ fn shell_quote(s: &str) -> String {
     }
 }
 
+/// Why `sbatch` did not submit a script.
+#[derive(Debug, thiserror::Error)]
+pub enum SlurmError {
+    #[error("cannot run sbatch: {0} (is Slurm installed and on PATH?)")]
+    Spawn(#[source] std::io::Error),
+    /// `output`: its standard output then standard error.
+    #[error("sbatch failed ({status}): {output}")]
+    Failed {
+        status: std::process::ExitStatus,
+        output: String,
+    },
+    #[error("unexpected sbatch output: {stdout}")]
+    Unexpected { stdout: String },
+}
+
 /// Submits a script with sbatch; returns the job id.
-pub fn submit(script_path: &Path) -> Result<String, String> {
+pub fn submit(script_path: &Path) -> Result<String, SlurmError> {
     let out = Command::new("sbatch")
         .arg(script_path)
         .output()
-        .map_err(|e| format!("cannot run sbatch: {e} (is Slurm installed and on PATH?)"))?;
+        .map_err(SlurmError::Spawn)?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
-        return Err(format!(
-            "sbatch failed ({}): {}{}",
-            out.status,
-            stdout,
-            String::from_utf8_lossy(&out.stderr)
-        ));
+        return Err(SlurmError::Failed {
+            status: out.status,
+            output: format!("{stdout}{}", String::from_utf8_lossy(&out.stderr)),
+        });
     }
     stdout
         .split_whitespace()
         .last()
         .filter(|id| id.chars().all(|c| c.is_ascii_digit()))
         .map(str::to_string)
-        .ok_or_else(|| format!("unexpected sbatch output: {stdout}"))
+        .ok_or_else(|| SlurmError::Unexpected {
+            stdout: stdout.to_string(),
+        })
 }
 
 /// Absolute form of a path (relative to the current directory).

@@ -61,7 +61,7 @@ impl RunData<'_> {
 pub struct Producer {
     pub name: &'static str,
     pub tables: &'static [&'static TableDef],
-    pub build: fn(&RunData) -> Result<Parts, String>,
+    pub build: fn(&RunData) -> Result<Parts, super::RunError>,
 }
 
 /// Every producer, in write order. `runs` and `timings` are written by the runner itself

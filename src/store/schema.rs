@@ -109,13 +109,25 @@ impl TableDef {
     }
 }
 
+/// Values a column kind does not allow.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ColumnError {
+    /// A NaN or ±∞ in an `F64` column (`F64OrNull` stores them as nulls).
+    #[error("column {column} row {row} is {value} (not finite)")]
+    NotFinite {
+        column: &'static str,
+        row: usize,
+        value: f64,
+    },
+}
+
 /// Value kinds of typed columns.
 pub trait Kind {
     type Item;
     const TY: Ty;
     const NULLABLE: bool;
-    /// The Arrow array, or the reason the values are not allowed.
-    fn array(name: &str, v: Vec<Self::Item>) -> Result<ArrayRef, String>;
+    /// The Arrow array, or why the values are not allowed.
+    fn array(name: &'static str, v: Vec<Self::Item>) -> Result<ArrayRef, ColumnError>;
 }
 
 pub struct F64;
@@ -128,9 +140,13 @@ impl Kind for F64 {
     type Item = f64;
     const TY: Ty = Ty::Float64;
     const NULLABLE: bool = false;
-    fn array(name: &str, v: Vec<f64>) -> Result<ArrayRef, String> {
-        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(format!("column {name} row {i} is {} (not finite)", v[i]));
+    fn array(name: &'static str, v: Vec<f64>) -> Result<ArrayRef, ColumnError> {
+        if let Some(row) = v.iter().position(|x| !x.is_finite()) {
+            return Err(ColumnError::NotFinite {
+                column: name,
+                row,
+                value: v[row],
+            });
         }
         Ok(Arc::new(Float64Array::from(v)))
     }
@@ -139,7 +155,7 @@ impl Kind for F64OrNull {
     type Item = f64;
     const TY: Ty = Ty::Float64;
     const NULLABLE: bool = true;
-    fn array(_: &str, v: Vec<f64>) -> Result<ArrayRef, String> {
+    fn array(_: &'static str, v: Vec<f64>) -> Result<ArrayRef, ColumnError> {
         let a: Float64Array = v.into_iter().map(|x| x.is_finite().then_some(x)).collect();
         Ok(Arc::new(a))
     }
@@ -148,7 +164,7 @@ impl Kind for U32 {
     type Item = u32;
     const TY: Ty = Ty::UInt32;
     const NULLABLE: bool = false;
-    fn array(_: &str, v: Vec<u32>) -> Result<ArrayRef, String> {
+    fn array(_: &'static str, v: Vec<u32>) -> Result<ArrayRef, ColumnError> {
         Ok(Arc::new(UInt32Array::from(v)))
     }
 }
@@ -156,7 +172,7 @@ impl Kind for U64 {
     type Item = u64;
     const TY: Ty = Ty::UInt64;
     const NULLABLE: bool = false;
-    fn array(_: &str, v: Vec<u64>) -> Result<ArrayRef, String> {
+    fn array(_: &'static str, v: Vec<u64>) -> Result<ArrayRef, ColumnError> {
         Ok(Arc::new(UInt64Array::from(v)))
     }
 }
@@ -164,7 +180,7 @@ impl Kind for Utf8 {
     type Item = String;
     const TY: Ty = Ty::Utf8;
     const NULLABLE: bool = false;
-    fn array(_: &str, v: Vec<String>) -> Result<ArrayRef, String> {
+    fn array(_: &'static str, v: Vec<String>) -> Result<ArrayRef, ColumnError> {
         Ok(Arc::new(StringArray::from(v)))
     }
 }
@@ -251,7 +267,7 @@ impl Batch {
         }
         match K::array(col.name, values) {
             Ok(a) => self.arrays[i] = Some(a),
-            Err(e) => self.fail(e),
+            Err(e) => self.fail(e.to_string()),
         }
         self
     }

@@ -84,18 +84,32 @@ pub struct StudyFile {
 #[serde(try_from = "String")]
 pub struct Name(pub String);
 
+/// A value that a study-file type does not allow (the `try_from` of [`Name`], [`Count`],
+/// [`Positive`], [`BoxMm`] and [`Porosity`]; serde adds the file and line).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ValueError {
+    #[error("invalid name `{0}`: use 1–64 letters, digits, `-` or `_` (it names folders)")]
+    Name(String),
+    #[error("n = {0}: the number of spheres must be between 1 and 10000000")]
+    Count(i64),
+    #[error("{0}: must be a positive finite number")]
+    Positive(f64),
+    #[error("box_mm = {0:?}: expected three positive edge lengths [x, y, z] in mm")]
+    BoxMm(Vec<f64>),
+    #[error("porosity {0} is impossible: it must lie strictly between 0 and 1")]
+    Porosity(f64),
+}
+
 impl TryFrom<String> for Name {
-    type Error = String;
-    fn try_from(s: String) -> Result<Self, String> {
+    type Error = ValueError;
+    fn try_from(s: String) -> Result<Self, ValueError> {
         if s.is_empty()
             || s.len() > 64
             || !s
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         {
-            return Err(format!(
-                "invalid name `{s}`: use 1–64 letters, digits, `-` or `_` (it names folders)"
-            ));
+            return Err(ValueError::Name(s));
         }
         Ok(Name(s))
     }
@@ -196,12 +210,10 @@ pub struct InlinePsd {
 pub struct Count(pub usize);
 
 impl TryFrom<i64> for Count {
-    type Error = String;
-    fn try_from(n: i64) -> Result<Self, String> {
+    type Error = ValueError;
+    fn try_from(n: i64) -> Result<Self, ValueError> {
         if !(1..=10_000_000).contains(&n) {
-            return Err(format!(
-                "n = {n}: the number of spheres must be between 1 and 10000000"
-            ));
+            return Err(ValueError::Count(n));
         }
         Ok(Count(n as usize))
     }
@@ -213,10 +225,10 @@ impl TryFrom<i64> for Count {
 pub struct Positive(pub f64);
 
 impl TryFrom<f64> for Positive {
-    type Error = String;
-    fn try_from(x: f64) -> Result<Self, String> {
+    type Error = ValueError;
+    fn try_from(x: f64) -> Result<Self, ValueError> {
         if !(x.is_finite() && x > 0.0) {
-            return Err(format!("{x}: must be a positive finite number"));
+            return Err(ValueError::Positive(x));
         }
         Ok(Positive(x))
     }
@@ -228,12 +240,10 @@ impl TryFrom<f64> for Positive {
 pub struct BoxMm(pub [f64; 3]);
 
 impl TryFrom<Vec<f64>> for BoxMm {
-    type Error = String;
-    fn try_from(v: Vec<f64>) -> Result<Self, String> {
+    type Error = ValueError;
+    fn try_from(v: Vec<f64>) -> Result<Self, ValueError> {
         if v.len() != 3 || !v.iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err(format!(
-                "box_mm = {v:?}: expected three positive edge lengths [x, y, z] in mm"
-            ));
+            return Err(ValueError::BoxMm(v));
         }
         Ok(BoxMm([v[0], v[1], v[2]]))
     }
@@ -245,12 +255,10 @@ impl TryFrom<Vec<f64>> for BoxMm {
 pub struct Porosity(pub f64);
 
 impl TryFrom<f64> for Porosity {
-    type Error = String;
-    fn try_from(x: f64) -> Result<Self, String> {
+    type Error = ValueError;
+    fn try_from(x: f64) -> Result<Self, ValueError> {
         if !(x.is_finite() && x > 0.0 && x < 1.0) {
-            return Err(format!(
-                "porosity {x} is impossible: it must lie strictly between 0 and 1"
-            ));
+            return Err(ValueError::Porosity(x));
         }
         Ok(Porosity(x))
     }

@@ -17,6 +17,7 @@ use crate::mechanics::{for_each_step, ForceVectors};
 use crate::network::PoreNetwork;
 use crate::packing::Packing;
 use nalgebra::Matrix3;
+use std::sync::Arc;
 
 /// Loads beside the funicular fluid forces (issue 15, thesis eq. 7.7: F = F^fun + F^pen).
 #[derive(Debug, Clone, Default)]
@@ -25,6 +26,75 @@ pub struct ExtraLoads {
     pub no_funicular: bool,
     /// Pendular bridges of every step.
     pub bridges: Option<StepBridges>,
+    /// The funicular forces of the run, when already computed for the same state, network,
+    /// events and force options (e.g. by the "fun" run of a study, shared with its "pen" and
+    /// "fun+pen" runs: [`LoadedRun::funicular`](super::LoadedRun)); computed when `None`.
+    pub funicular: Option<Arc<FunicularForces>>,
+}
+
+/// The funicular (2PFV) fluid forces of every step of a schedule (thesis eqs. 3.11–3.19) on
+/// the bodies of a state, in vertex order (walls 0–5, then sphere j at 6 + j); computed
+/// incrementally over the schedule ([`crate::mechanics::for_each_step`]).
+pub struct FunicularForces {
+    steps: Vec<Vec<[f64; 3]>>,
+    /// The options they were computed with (fluid areas; non-wetting pressure p_n, bits).
+    forces: crate::mechanics::ForceOptions,
+    p_n: u64,
+}
+
+impl std::fmt::Debug for FunicularForces {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FunicularForces")
+            .field("steps", &self.steps.len())
+            .field("bodies", &self.steps.first().map_or(0, Vec::len))
+            .finish()
+    }
+}
+
+impl FunicularForces {
+    /// The pore forces of `network` (with `events`' invasion) on the bodies of `state` at every
+    /// step, with the fluid-force options of `opts` (`forces`, `p_n`).
+    pub fn new(
+        state: &DemState,
+        network: &PoreNetwork,
+        events: &Events,
+        opts: &OedometerOptions,
+    ) -> Result<Self, OedometerError> {
+        let centers: Vec<[f64; 3]> = state.spheres.pos.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let fv = ForceVectors::new(network, &centers, &state.spheres.radius, opts.forces)?;
+        let mut steps: Vec<Vec<[f64; 3]>> = Vec::with_capacity(events.schedule.pc.len());
+        for_each_step(&fv, network, events, opts.p_n, |_, f| {
+            steps.push(f.to_vec())
+        })?;
+        Ok(FunicularForces {
+            steps,
+            forces: opts.forces,
+            p_n: opts.p_n.to_bits(),
+        })
+    }
+
+    /// Number of steps.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// The forces of step `k` on every body (vertex order).
+    pub fn step(&self, k: usize) -> &[[f64; 3]] {
+        &self.steps[k]
+    }
+
+    /// Whether these are the forces of a run with `opts` on a state of `n` spheres and a
+    /// schedule of `n_steps` steps.
+    pub(super) fn fits(&self, opts: &OedometerOptions, n: usize, n_steps: usize) -> bool {
+        self.forces == opts.forces
+            && self.p_n == opts.p_n.to_bits()
+            && self.steps.len() == n_steps
+            && self.steps.iter().all(|s| s.len() == N_WALLS + n)
+    }
 }
 
 /// The live bridges of every step and how the solvers evaluate their forces: the quasi-static
@@ -97,14 +167,17 @@ pub(super) struct StepLoads<'a> {
     given: Option<&'a StepBridges>,
     /// σ^fun of each step ([`LoadedRun::sigma_fun`](super::LoadedRun)).
     pub(super) sigma_fun: Vec<Matrix3<f64>>,
+    /// The funicular forces of every step, as computed (or given), before any leaving out.
+    pub(super) funicular: Arc<FunicularForces>,
     /// Largest load on each sphere over the steps: the funicular forces (unless left out)
     /// plus the bridge forces at the reference gaps — what either solver applies.
     pub(super) load_max: Vec<f64>,
 }
 
 impl<'a> StepLoads<'a> {
-    /// The funicular forces of every step (pore forces of `network` on the bodies of `state`)
-    /// and the bridges of `extra`, each evaluated once per step; `packing`: `state`'s.
+    /// The funicular forces of every step (pore forces of `network` on the bodies of `state`;
+    /// `extra.funicular` when given, checked by the caller against the run) and the bridges
+    /// of `extra`, each evaluated once per step; `packing`: `state`'s.
     pub(super) fn new(
         state: &DemState,
         network: &PoreNetwork,
@@ -113,18 +186,20 @@ impl<'a> StepLoads<'a> {
         extra: &'a ExtraLoads,
         packing: &Packing,
     ) -> Result<Self, OedometerError> {
-        let centers: Vec<[f64; 3]> = state.spheres.pos.iter().map(|p| [p.x, p.y, p.z]).collect();
-        let fv = ForceVectors::new(network, &centers, &state.spheres.radius, opts.forces)?;
-        let mut bodies: Vec<Vec<[f64; 3]>> = Vec::with_capacity(events.schedule.pc.len());
-        let mut sigma_fun = Vec::with_capacity(events.schedule.pc.len());
-        for_each_step(&fv, network, events, opts.p_n, |_, f| {
-            let mut f = f.to_vec();
+        let funicular = match &extra.funicular {
+            Some(f) => f.clone(),
+            None => Arc::new(FunicularForces::new(state, network, events, opts)?),
+        };
+        let mut bodies: Vec<Vec<[f64; 3]>> = Vec::with_capacity(funicular.len());
+        let mut sigma_fun = Vec::with_capacity(funicular.len());
+        for f in &funicular.steps {
+            let mut f = f.clone();
             if extra.no_funicular {
                 f.iter_mut().for_each(|v| *v = [0.0; 3]);
             }
             sigma_fun.push(fluid_stress(state, &f));
             bodies.push(f);
-        })?;
+        }
         let bridges = extra
             .bridges
             .as_ref()
@@ -145,6 +220,7 @@ impl<'a> StepLoads<'a> {
             live: None,
             given: extra.bridges.as_ref(),
             sigma_fun,
+            funicular,
             load_max,
         })
     }

@@ -66,7 +66,9 @@ mod records;
 mod reference;
 mod solver;
 
-pub use loads::{loaded_chain_spheres, BridgeForces, ExtraLoads, LoadField, StepBridges};
+pub use loads::{
+    loaded_chain_spheres, BridgeForces, ExtraLoads, FunicularForces, LoadField, StepBridges,
+};
 pub use protocol::{run, run_loaded, LoadedRun};
 pub use reference::LayerGrid;
 

@@ -4,7 +4,7 @@
 
 use super::active_set::ActiveSetSolver;
 use super::explicit::ExplicitSolver;
-use super::loads::{loaded_chain_spheres, ExtraLoads, StepLoads};
+use super::loads::{loaded_chain_spheres, ExtraLoads, FunicularForces, StepLoads};
 use super::quasi_static::QuasiStaticSolver;
 use super::records::record;
 use super::reference::{LayerGrid, Reference};
@@ -36,6 +36,10 @@ pub struct LoadedRun {
     /// face of the box, V the box volume; pc·I for a uniform suction in a box (divergence
     /// theorem with centre-applied sphere forces). Zero without funicular forces.
     pub sigma_fun: Vec<Matrix3<f64>>,
+    /// The funicular forces of every step (computed, or [`ExtraLoads::funicular`] as given;
+    /// also when the run left them out), for further runs on the same state, network, events
+    /// and force options.
+    pub funicular: std::sync::Arc<FunicularForces>,
 }
 
 /// [`run`] with extra loads (module docs; issue 15).
@@ -97,6 +101,7 @@ pub fn run_loaded(
             steps,
         },
         sigma_fun: loads.sigma_fun,
+        funicular: loads.funicular,
     })
 }
 
@@ -129,6 +134,15 @@ fn validate(
             value: "0".into(),
             reason: "at least one layer",
         });
+    }
+    if let Some(f) = &extra.funicular {
+        if !f.fits(opts, n, events.schedule.pc.len()) {
+            return Err(OedometerError::Invalid {
+                field: "funicular",
+                value: format!("{f:?}"),
+                reason: "the funicular forces of this state and schedule, with these force options",
+            });
+        }
     }
     if let Some(b) = &extra.bridges {
         let n_steps = events.schedule.pc.len();

@@ -143,11 +143,19 @@ impl std::fmt::Display for ContactLaw {
     }
 }
 
+/// A name that is not a contact law's ([`ContactLaw`]'s `FromStr`: study files, `--contact-law`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown contact law `{name}`: expected {}", ContactLaw::names())]
+pub struct UnknownLaw {
+    pub name: String,
+}
+
 impl std::str::FromStr for ContactLaw {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::from_name(s)
-            .ok_or_else(|| format!("unknown contact law `{s}`: expected {}", Self::names()))
+    type Err = UnknownLaw;
+    fn from_str(s: &str) -> Result<Self, UnknownLaw> {
+        Self::from_name(s).ok_or_else(|| UnknownLaw {
+            name: s.to_string(),
+        })
     }
 }
 
@@ -333,6 +341,19 @@ mod tests {
             friction_deg: phi,
             density: 2600.0,
         }
+    }
+
+    /// Every law parses from its name; another name is refused, naming it and the laws.
+    #[test]
+    fn laws_parse_by_name() {
+        for l in ContactLaw::ALL {
+            assert_eq!(l.name().parse::<ContactLaw>(), Ok(l));
+        }
+        let e = "hertz".parse::<ContactLaw>().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "unknown contact law `hertz`: expected linear | hertz-mindlin"
+        );
     }
 
     #[test]
