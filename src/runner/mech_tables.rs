@@ -213,25 +213,25 @@ pub(crate) fn mech_tables(
     events: &Events,
     sw: &[f64],
     m: &MechanicsSection,
-) -> Result<(Parts, LoadedRun), String> {
-    let at = |e: &dyn std::fmt::Display| format!("mechanics: {e}");
+) -> Result<(Parts, LoadedRun), super::RunError> {
+    use super::RunError::{Mechanics, MechanicsTable};
     let o = oedometer_options(m);
     let lr =
-        oedometer::run_loaded(state, net, events, &o, &Default::default()).map_err(|e| at(&e))?;
+        oedometer::run_loaded(state, net, events, &o, &Default::default()).map_err(Mechanics)?;
     let r = &lr.run;
-    let lc = local_chi(net, events, r).map_err(|e| at(&e))?;
+    let lc = local_chi(net, events, r).map_err(Mechanics)?;
     let (curves, layers) =
-        curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(|e| at(&e))?;
-    let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(|e| at(&e))?;
+        curve_and_layer_batches(rid, r, sw, &lc, r.porosity).map_err(MechanicsTable)?;
+    let runs = runs_batch(rid, state, r, r.porosity, m.unb_tol).map_err(MechanicsTable)?;
     let mut rows = mw::Columns::default();
     window_rows(&mut rows, r, sw, o.forces.wall_forces);
     for &walls in m.wall_forces.0.iter().skip(1) {
         let mut ow = o.clone();
         ow.forces.wall_forces = walls;
-        let rw = oedometer::run(state, net, events, &ow).map_err(|e| at(&e))?;
+        let rw = oedometer::run(state, net, events, &ow).map_err(Mechanics)?;
         window_rows(&mut rows, &rw, sw, walls);
     }
-    let windows = rows.batch(rid).map_err(|e| at(&e))?;
+    let windows = rows.batch(rid).map_err(MechanicsTable)?;
     Ok((
         vec![
             (&mc::TABLE, curves),

@@ -69,7 +69,9 @@ mod reference;
 mod solver;
 pub mod windows;
 
-pub use loads::{loaded_chain_spheres, BridgeForces, ExtraLoads, LoadField, StepBridges};
+pub use loads::{
+    loaded_chain_spheres, BridgeForces, ExtraLoads, FunicularForces, LoadField, StepBridges,
+};
 pub use protocol::{run, run_loaded, LoadedRun};
 pub use reciprocity::Reciprocal;
 pub use reference::LayerGrid;
