@@ -102,9 +102,10 @@ define_table!(
         /// wall_forces`).
         walls: Utf8,
         k: U32,
-        /// Bounds of the window's sphere centres (m) and Σ of their power-cell volumes (m³).
-        y_lo: F64,
-        y_hi: F64,
+        /// Bounds of the window's sphere centres (m; null for the box) and Σ of their
+        /// power-cell volumes (m³; the box volume for k = 0).
+        y_lo: F64OrNull,
+        y_hi: F64OrNull,
         volume: F64,
         pc: F64,
         pc_norm: F64,
