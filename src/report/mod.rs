@@ -117,6 +117,7 @@ pub mod compare;
 pub mod md;
 pub mod mech;
 pub mod pendular;
+pub mod verdict;
 
 /// The sharp drop of a mean curve starts where the mean s_w falls below this…
 pub const DROP_START: f64 = 0.95;
@@ -387,6 +388,11 @@ pub const SECTIONS: &[Section] = &[
         name: mech::SECTION,
         figures: Some(mech::render),
         text: mech::section,
+    },
+    Section {
+        name: verdict::SECTION,
+        figures: Some(verdict::render),
+        text: verdict::section,
     },
     Section {
         name: pendular::SECTION,
