@@ -3,13 +3,17 @@
 //!
 //! **Model of one increment.** Every link (real contact or candidate pair within the skin) is
 //! linearised in its *fixed* frame at the start of the step (normal n, torque arms a_i), with
-//! Δ = G·Δq the relative displacement of its contact point (see [`stiffness`]):
-//! * normal force (scalar, on body 2 along n): Fn = Fn0 − kn·n·Δ, Fn0 = kn·δ0 (δ0 < 0 for a
-//!   candidate: the gap); Fn ≤ 0 → the link is *open* (contact lost or not made, dem.md §2.3);
-//! * shear: trial Fs = Fs0 − ks·PΔ (P = I − nnᵀ; thesis eq. 3.27, incremental, fixed frame);
-//!   for a contact made during the step, Fs0 = 0 and only the displacement after closure counts,
-//!   assuming a straight (proportional) path in Δq: Fs = −ks·PΔ·(1 − λ) with λ = Fn0/(Fn0 − Fn)
-//!   the fraction of the path at which Fn crossed 0;
+//! Δ = G·Δq the relative displacement of its contact point (see [`stiffness`]). Its forces are
+//! the state's contact law for that displacement, [`ContactLaw::fixed_frame`] (the finite-
+//! increment form of the law the explicit pass steps with; linear or Hertz–Mindlin):
+//! * normal force (scalar, on body 2 along n): Fn = law(δ0 − n·Δ), δ0 the overlap at the
+//!   start (a real contact's from its stored force, so that F(0) is the state's force; a
+//!   candidate's gap < 0); Fn ≤ 0 → the link is *open* (contact lost or not made, dem.md §2.3);
+//! * shear: trial Fs = Fs0 − k̄s·PΔ (P = I − nnᵀ; thesis eq. 3.27, incremental, fixed frame;
+//!   k̄s the law's shear stiffness averaged along the path, ks itself for the linear law);
+//!   for a contact made during the step, Fs0 = 0 and only the displacement after closure
+//!   counts, assuming a straight (proportional) path in Δq: Fs = −k̄s·PΔ·(1 − λ) with
+//!   λ = δ0/(δ0 − δ) the fraction of the path at which δ crossed 0;
 //! * Coulomb (thesis eq. 3.30): |Fs| > tan φ·Fn → *slip*, radial return Fs ← tan φ·Fn·Fs/|Fs|.
 //!
 //! **Iteration** (modified Newton). R = ΔF_ext + Σ_l G_lᵀ·(F2_l(Δq) − F2_l(0)) is the force
@@ -17,7 +21,9 @@
 //! out, stick links have D = kn·nnᵀ + ks·P, slip links D = kn·nnᵀ + ks·(P − ttᵀ) with t the
 //! slip direction when the status was set (ks removed along the slip direction; the coupling
 //! tan φ·kn·t·nᵀ is not symmetric and is left out, so slip converges linearly, not
-//! quadratically). Stop when the status is unchanged and |R| < tol·|ΔF_ext| (torques divided
+//! quadratically); kn, ks are the law's tangent stiffnesses ([`ContactLaw::tangent_at`]):
+//! constant for the linear law, at the current overlap for Hertz–Mindlin (refreshed every
+//! iteration). Stop when the status is unchanged and |R| < tol·|ΔF_ext| (torques divided
 //! by the mean radius). Linear solves are PCG on K_s preconditioned by the stored Cholesky
 //! factor (exact when the status and geometry are those of the factor: one or two
 //! applications); when PCG needs more than `pcg_max` iterations, K_s is refactorised
@@ -42,7 +48,7 @@
 //! until every loaded sphere touches something; the report says so ([`SolverUsed::ExplicitFallback`]).
 
 use super::contact_law::{
-    ip2_stiffness, sphere_sphere_geom, tangent_matrix, wall_sphere_geom, ContactLaw,
+    sphere_sphere_geom, tangent_matrix, wall_sphere_geom, ContactLaw, FixedFrame,
 };
 use super::detect::{candidate_keys, merge};
 use super::explicit::{Explicit, ExplicitParams};
@@ -243,18 +249,16 @@ enum Status {
     Slip,
 }
 
-/// Per-step constitutive data of a link.
+/// A link at the step's start: its state for the contact law
+/// ([`ContactLaw::fixed_frame`]) and the solver's marks.
 #[derive(Debug, Clone, Copy)]
-struct LinkLaw {
-    kn: f64,
-    /// Shear stiffness (0 for frictionless links, dem.md §4.3).
-    ks: f64,
-    mu: f64,
-    fn0: f64,
+struct LinkRef {
+    /// Coefficients (ks = 0 for frictionless links, dem.md §4.3), overlap (a real
+    /// contact's from its stored force, [`ContactLaw::overlap`]; a candidate's gap < 0) and
+    /// shear force at the start.
+    frame: FixedFrame,
     /// Force on body 2 at the start (0 for candidates).
     f0: V3,
-    fs0: V3,
-    real: bool,
     /// Link of an unloaded rattler: kept open (see [`ActiveSet::step`]).
     excluded: bool,
     /// Link of a rattler settled in this step: its closing is planned, not a status change
@@ -268,6 +272,8 @@ struct Eval {
     status: Vec<Status>,
     /// Slip direction (unit, along the trial shear force) where slipping.
     tdir: Vec<V3>,
+    /// Overlap where not open (the start's elsewhere), |Fn| and Fs.
+    delta: Vec<f64>,
     fn_: Vec<f64>,
     fs: Vec<V3>,
     resid: Vec<f64>,
@@ -301,17 +307,6 @@ impl ActiveSet {
     pub fn new(state: &DemState, wall: usize, params: ActiveSetParams) -> Result<Self, DemError> {
         state.validate()?;
         check(state, wall)?;
-        if state.law != ContactLaw::Linear {
-            // The links below are the linear law in its incremental form (Fn = Fn0 − kn·Δδ,
-            // constant kn, ks).
-            return Err(DemError::Invalid {
-                field: "contact_law".into(),
-                value: state.law.to_string(),
-                reason: "the active-set solver implements the linear law only; use the \
-                         quasi-static or explicit solver"
-                    .into(),
-            });
-        }
         if !(params.tol > 0.0 && params.skin_factor > 0.0 && params.max_change_fraction >= 0.0) {
             return Err(DemError::Invalid {
                 field: "active_set.tol / skin_factor / max_change_fraction".into(),
@@ -395,7 +390,13 @@ impl ActiveSet {
         let kbar = if state.contacts.is_empty() {
             state.sphere_mat.young * sp.radius.iter().sum::<f64>() / n.max(1) as f64
         } else {
-            state.contacts.iter().map(|c| c.kn).sum::<f64>() / state.contacts.len() as f64
+            // The law's normal tangent stiffness (kn itself for the linear law).
+            state
+                .contacts
+                .iter()
+                .map(|c| state.law.tangent(c).0)
+                .sum::<f64>()
+                / state.contacts.len() as f64
         };
         let r2 = if n > 0 {
             sp.radius.iter().map(|r| r * r).sum::<f64>() / n as f64
@@ -447,11 +448,12 @@ impl ActiveSet {
         false
     }
 
-    /// Links (geometry frozen at the step's start) and their laws, in key order.
-    fn links(&self, state: &DemState) -> (Vec<Link>, Vec<LinkLaw>) {
+    /// Links (geometry frozen at the step's start) and their states for the law
+    /// ([`LinkRef`]), in key order.
+    fn links(&self, state: &DemState) -> (Vec<Link>, Vec<LinkRef>) {
         let sp = &state.spheres;
         let mut links = Vec::with_capacity(self.keys.len());
-        let mut laws = Vec::with_capacity(self.keys.len());
+        let mut refs = Vec::with_capacity(self.keys.len());
         let mut ci = state.contacts.iter().peekable();
         for &(a, b) in &self.keys {
             let real = match ci.peek() {
@@ -461,17 +463,22 @@ impl ActiveSet {
             let k2 = b as usize - N_WALLS;
             let (x2, r2) = (sp.pos[k2], sp.radius[k2]);
             let wall = (a as usize) < N_WALLS;
-            let (r1, kn, ks, mu) = if wall {
-                let (kn, ks, mu) = ip2_stiffness(&state.wall_mat, r2, &state.sphere_mat, r2);
-                (r2, kn, ks, mu)
+            let r1 = if wall {
+                r2
             } else {
-                let r1 = sp.radius[a as usize - N_WALLS];
-                let (kn, ks, mu) = ip2_stiffness(&state.sphere_mat, r1, &state.sphere_mat, r2);
-                (r1, kn, ks, mu)
+                sp.radius[a as usize - N_WALLS]
             };
-            let (link, law) = match real {
+            let (link, lref) = match real {
                 Some(c) => {
                     let fn0 = c.normal.dot(&c.fn_);
+                    let frame = FixedFrame {
+                        kn: c.kn,
+                        ks: if c.tan_phi > 0.0 { c.ks } else { 0.0 },
+                        tan_phi: c.tan_phi,
+                        delta0: state.law.overlap(c.kn, fn0),
+                        fs0: c.fs,
+                        real: true,
+                    };
                     (
                         Link {
                             id1: a,
@@ -480,14 +487,9 @@ impl ActiveSet {
                             arm1: r1 - 0.5 * c.delta,
                             arm2: r2 - 0.5 * c.delta,
                         },
-                        LinkLaw {
-                            kn: c.kn,
-                            ks: if c.tan_phi > 0.0 { c.ks } else { 0.0 },
-                            mu: c.tan_phi,
-                            fn0,
+                        LinkRef {
+                            frame,
                             f0: c.fn_ + c.fs,
-                            fs0: c.fs,
-                            real: true,
                             excluded: false,
                             settled: false,
                             src: Some(c),
@@ -501,6 +503,25 @@ impl ActiveSet {
                         let k1 = a as usize - N_WALLS;
                         sphere_sphere_geom(&sp.pos[k1], r1, &x2, r2)
                     };
+                    // Ip2 of the pair (a wall–sphere pair has Ra = Rb = r, dem.md §3).
+                    let p = state.law.ip2(
+                        if wall {
+                            &state.wall_mat
+                        } else {
+                            &state.sphere_mat
+                        },
+                        r1,
+                        &state.sphere_mat,
+                        r2,
+                    );
+                    let frame = FixedFrame {
+                        kn: p.kn,
+                        ks: if p.tan_phi > 0.0 { p.ks } else { 0.0 },
+                        tan_phi: p.tan_phi,
+                        delta0: g.delta,
+                        fs0: V3::zeros(),
+                        real: false,
+                    };
                     (
                         Link {
                             id1: a,
@@ -509,14 +530,9 @@ impl ActiveSet {
                             arm1: r1 - 0.5 * g.delta.max(0.0),
                             arm2: r2 - 0.5 * g.delta.max(0.0),
                         },
-                        LinkLaw {
-                            kn,
-                            ks: if mu > 0.0 { ks } else { 0.0 },
-                            mu,
-                            fn0: kn * g.delta,
+                        LinkRef {
+                            frame,
                             f0: V3::zeros(),
-                            fs0: V3::zeros(),
-                            real: false,
                             excluded: false,
                             settled: false,
                             src: None,
@@ -525,28 +541,44 @@ impl ActiveSet {
                 }
             };
             links.push(link);
-            laws.push(law);
+            refs.push(lref);
         }
-        (links, laws)
+        (links, refs)
     }
 
-    /// Tangent D of every link for a status (slip direction t where slipping).
+    /// Tangent D of every link for a status (slip direction t where slipping) with the
+    /// law's tangent stiffnesses at the overlaps `delta`, floored at `floor` (a contact
+    /// closing under a law stiffening with δ, e.g. Hertz–Mindlin, keeps some stiffness;
+    /// the linear law's are constant). The tangent only steers the modified Newton: the
+    /// residual is the law's.
     fn tangents(
+        law: ContactLaw,
         links: &[Link],
-        laws: &[LinkLaw],
+        refs: &[LinkRef],
         status: &[Status],
         t: &[V3],
+        delta: &[f64],
+        floor: f64,
     ) -> Vec<Matrix3<f64>> {
         links
             .iter()
-            .zip(laws)
-            .zip(status.iter().zip(t))
-            .map(|((l, w), (s, t))| match s {
-                Status::Open => Matrix3::zeros(),
-                Status::Stick => tangent_matrix(&l.normal, w.kn, w.ks, None),
-                Status::Slip => tangent_matrix(&l.normal, w.kn, w.ks, Some(t)),
+            .zip(refs)
+            .zip(status.iter().zip(t).zip(delta))
+            .map(|((l, w), ((s, t), &d))| {
+                let (kn, ks) = law.tangent_at(w.frame.kn, w.frame.ks, d.max(floor));
+                match s {
+                    Status::Open => Matrix3::zeros(),
+                    Status::Stick => tangent_matrix(&l.normal, kn, ks, None),
+                    Status::Slip => tangent_matrix(&l.normal, kn, ks, Some(t)),
+                }
             })
             .collect()
+    }
+
+    /// Overlap below which a candidate counts as touching (closed in the initial tangent)
+    /// and the floor of the tangent's overlap.
+    fn touch(&self) -> f64 {
+        1e-3 * self.skin
     }
 
     /// y = (Σ GᵀDG + diag(shift))·x, links in order (deterministic).
@@ -646,47 +678,46 @@ impl ActiveSet {
     }
 
     /// Link forces, status and residual R = ΔF_ext + Σ Gᵀ(F2 − F2_0) at Δq (blocked rows 0).
-    fn evaluate(&self, links: &[Link], laws: &[LinkLaw], dq: &[f64], fext: &[f64]) -> Eval {
+    fn evaluate(
+        &self,
+        law: ContactLaw,
+        links: &[Link],
+        refs: &[LinkRef],
+        dq: &[f64],
+        fext: &[f64],
+    ) -> Eval {
         let m = links.len();
         let mut e = Eval {
             status: Vec::with_capacity(m),
             tdir: Vec::with_capacity(m),
+            delta: Vec::with_capacity(m),
             fn_: Vec::with_capacity(m),
             fs: Vec::with_capacity(m),
             resid: fext.to_vec(),
         };
-        for (l, w) in links.iter().zip(laws) {
+        for (l, w) in links.iter().zip(refs) {
             let (dofs, g, nd) = link_g(l, &self.map);
             let mut rel = V3::zeros();
             for a in 0..nd {
                 rel += g.column(a) * dq[dofs[a]];
             }
             let n = l.normal;
-            let fnew = w.fn0 - w.kn * n.dot(&rel);
-            let (st, t, fs, f2) = if w.excluded || fnew <= 0.0 {
-                (Status::Open, V3::zeros(), V3::zeros(), V3::zeros())
+            let inc = if w.excluded {
+                None
             } else {
-                let prel = rel - n * n.dot(&rel);
-                let trial = if w.real {
-                    w.fs0 - prel * w.ks
-                } else {
-                    // Proportional path: shear only after the gap closed (λ = Fn0/(Fn0 − Fn));
-                    // λ = 0 for a candidate overlapping from the start (Fn0 ≥ 0; avoids 0/0).
-                    let lam = if w.fn0 >= 0.0 {
-                        0.0
-                    } else {
-                        w.fn0 / (w.fn0 - fnew)
-                    };
-                    -prel * (w.ks * (1.0 - lam))
-                };
-                let lim = w.mu * fnew;
-                let tn = trial.norm();
-                if w.ks > 0.0 && tn > lim {
-                    let t = trial / tn;
-                    (Status::Slip, t, t * lim, n * fnew + t * lim)
-                } else {
-                    (Status::Stick, V3::zeros(), trial, n * fnew + trial)
-                }
+                law.fixed_frame(&w.frame, &n, &rel)
+            };
+            let (st, t, delta, fnew, fs) = match inc {
+                None => (Status::Open, V3::zeros(), w.frame.delta0, 0.0, V3::zeros()),
+                Some(i) => match i.slip {
+                    Some(t) => (Status::Slip, t, i.delta, i.fn_, i.fs),
+                    None => (Status::Stick, V3::zeros(), i.delta, i.fn_, i.fs),
+                },
+            };
+            let f2 = if st == Status::Open {
+                V3::zeros()
+            } else {
+                n * fnew + fs
             };
             let df = f2 - w.f0;
             if df != V3::zeros() {
@@ -696,7 +727,8 @@ impl ActiveSet {
             }
             e.status.push(st);
             e.tdir.push(t);
-            e.fn_.push(fnew.max(0.0));
+            e.delta.push(delta);
+            e.fn_.push(fnew);
             e.fs.push(fs);
         }
         for k in 0..self.map.n_spheres() {
@@ -734,13 +766,20 @@ impl ActiveSet {
         if self.needs_rebuild(state) {
             self.rebuild(state)?;
         }
-        let (links, laws) = self.links(state);
-        let status: Vec<Status> = laws
+        let (links, refs) = self.links(state);
+        let status: Vec<Status> = refs
             .iter()
-            .map(|w| if w.real { Status::Stick } else { Status::Open })
+            .map(|w| {
+                if w.frame.real {
+                    Status::Stick
+                } else {
+                    Status::Open
+                }
+            })
             .collect();
         let t = vec![V3::zeros(); links.len()];
-        let d = Self::tangents(&links, &laws, &status, &t);
+        let delta: Vec<f64> = refs.iter().map(|w| w.frame.delta0).collect();
+        let d = Self::tangents(state.law, &links, &refs, &status, &t, &delta, self.touch());
         self.refactor(&links, &d)
     }
 
@@ -854,12 +893,12 @@ impl ActiveSet {
         if self.needs_rebuild(state) {
             self.rebuild(state)?;
         }
-        let (links, mut laws) = self.links(state);
+        let (links, mut refs) = self.links(state);
         let is_free = |id: u32| (id as usize) >= N_WALLS && free[id as usize - N_WALLS];
         let is_settled = |id: u32| (id as usize) >= N_WALLS && was_rattler[id as usize - N_WALLS];
-        for (l, w) in links.iter().zip(laws.iter_mut()) {
-            w.excluded = !w.real && (is_free(l.id1) || is_free(l.id2));
-            w.settled = !w.real && (is_settled(l.id1) || is_settled(l.id2));
+        for (l, w) in links.iter().zip(refs.iter_mut()) {
+            w.excluded = !w.frame.real && (is_free(l.id1) || is_free(l.id2));
+            w.settled = !w.frame.real && (is_settled(l.id1) || is_settled(l.id2));
         }
         let m = links.len();
         let mut fext = self.load_vector(state, load);
@@ -869,14 +908,15 @@ impl ActiveSet {
             fext[d..d + 3].fill(0.0);
         }
         let fref = self.fnorm(&fext);
-        let n_real = laws.iter().filter(|w| w.real).count();
+        let n_real = refs.iter().filter(|w| w.frame.real).count();
         // Initial tangent: real contacts stick; candidates touching within 1e-3 of the skin
         // (e.g. settled rattlers) are taken as closed, else their sphere has no stiffness.
-        let touch = 1e-3 * self.skin;
-        let mut status: Vec<Status> = laws
+        let law = state.law;
+        let touch = self.touch();
+        let mut status: Vec<Status> = refs
             .iter()
             .map(|w| {
-                if w.real || (!w.excluded && w.fn0 >= -w.kn * touch) {
+                if w.frame.real || (!w.excluded && w.frame.delta0 >= -touch) {
                     Status::Stick
                 } else {
                     Status::Open
@@ -884,7 +924,8 @@ impl ActiveSet {
             })
             .collect();
         let mut tdir = vec![V3::zeros(); m];
-        let mut d = Self::tangents(&links, &laws, &status, &tdir);
+        let delta0: Vec<f64> = refs.iter().map(|w| w.frame.delta0).collect();
+        let mut d = Self::tangents(law, &links, &refs, &status, &tdir, &delta0, touch);
         self.current = false;
         let mut dq = vec![0.0; self.map.ndof()];
         let mut r = fext.clone();
@@ -917,7 +958,7 @@ impl ActiveSet {
             for (a, b) in dq.iter_mut().zip(&dx) {
                 *a += scale * b;
             }
-            let e = self.evaluate(&links, &laws, &dq, &fext);
+            let e = self.evaluate(law, &links, &refs, &dq, &fext);
             resid = self.fnorm(&e.resid) / fref;
             r.copy_from_slice(&e.resid);
             let changed = e.status != status;
@@ -926,7 +967,7 @@ impl ActiveSet {
                 log::debug!("qs it {iters}: resid {resid:.3e}, PCG {it}, refactor {refac}, step scale {scale:.3e}, {nch} status changes");
             }
             if let Some(f) =
-                self.check_step(state, &links, &laws, &e, &dq, load, &free, max_changes)
+                self.check_step(state, &links, &refs, &e, &dq, load, &free, max_changes)
             {
                 failure = Some(f);
                 last = Some(e);
@@ -936,7 +977,15 @@ impl ActiveSet {
                 self.current = false;
                 status.clone_from(&e.status);
                 tdir.clone_from(&e.tdir);
-                d = Self::tangents(&links, &laws, &status, &tdir);
+                d = Self::tangents(law, &links, &refs, &status, &tdir, &e.delta, touch);
+            } else {
+                // Same status: a law whose tangent moves with the overlap (Hertz–Mindlin)
+                // gets it at the new overlaps; the linear law's stays (constant).
+                let d_new = Self::tangents(law, &links, &refs, &status, &tdir, &e.delta, touch);
+                if d_new != d {
+                    self.current = false;
+                    d = d_new;
+                }
             }
             last = Some(e);
             if !changed && resid < self.params.tol {
@@ -949,13 +998,13 @@ impl ActiveSet {
         }
         let e = match last {
             Some(e) => e,
-            None => self.evaluate(&links, &laws, &dq, &fext),
+            None => self.evaluate(law, &links, &refs, &dq, &fext),
         };
-        let (opened, slipping, added, _) = counts(&laws, &e.status);
+        let (opened, slipping, added, _) = counts(&refs, &e.status);
         let h0 = state.box_size()[state.walls[self.wall].axis];
         match failure {
             None => {
-                self.update_state(state, &links, &laws, &e, &dq, load, &free);
+                self.update_state(state, &links, &refs, &e, &dq, load, &free);
                 let du_wall = dq[self.map.wall_dof()];
                 let h1 = state.box_size()[state.walls[self.wall].axis];
                 Ok(StepReport {
@@ -1000,7 +1049,7 @@ impl ActiveSet {
                 };
                 let wall0 = state.walls[self.wall].pos;
                 if usable {
-                    self.update_state(state, &links, &laws, &e, &dq, load, &free);
+                    self.update_state(state, &links, &refs, &e, &dq, load, &free);
                 } else {
                     state.spheres.pos.clone_from(&pos_start);
                     apply_load(state, self.wall, load);
@@ -1036,18 +1085,18 @@ impl ActiveSet {
         &self,
         state: &DemState,
         links: &[Link],
-        laws: &[LinkLaw],
+        refs: &[LinkRef],
         e: &Eval,
         dq: &[f64],
         load: &Load,
         free: &[bool],
         max_changes: usize,
     ) -> Option<FallbackReason> {
-        let (_, _, _, changed) = counts(laws, &e.status);
+        let (_, _, _, changed) = counts(refs, &e.status);
         if changed > max_changes {
             return Some(FallbackReason::TooManyChanges {
                 changed,
-                contacts: laws.iter().filter(|w| w.real).count(),
+                contacts: refs.iter().filter(|w| w.frame.real).count(),
             });
         }
         let n = state.spheres.len();
@@ -1093,7 +1142,7 @@ impl ActiveSet {
         &self,
         state: &mut DemState,
         links: &[Link],
-        laws: &[LinkLaw],
+        refs: &[LinkRef],
         e: &Eval,
         dq: &[f64],
         load: &Load,
@@ -1109,12 +1158,12 @@ impl ActiveSet {
         apply_load(state, self.wall, load);
         let sp = &state.spheres;
         let mut contacts = Vec::with_capacity(state.contacts.len());
-        for (i, (l, w)) in links.iter().zip(laws).enumerate() {
+        for (i, (l, w)) in links.iter().zip(refs).enumerate() {
             if e.status[i] == Status::Open {
                 continue;
             }
             let k2 = l.id2 as usize - N_WALLS;
-            let delta = e.fn_[i] / w.kn;
+            let delta = state.law.overlap(w.frame.kn, e.fn_[i]);
             // Contact point on the fixed normal (Ig2 conventions, dem.md §2.1–2.2).
             let point = if (l.id1 as usize) < N_WALLS {
                 sp.pos[k2] - l.normal * (sp.radius[k2] - 0.5 * delta)
@@ -1122,33 +1171,32 @@ impl ActiveSet {
                 let k1 = l.id1 as usize - N_WALLS;
                 sp.pos[k1] + l.normal * (sp.radius[k1] - 0.5 * delta)
             };
+            let f = &w.frame;
             let (ks, tan_phi) = match w.src {
                 Some(c) => (c.ks, c.tan_phi),
                 None => (
-                    if w.mu > 0.0 {
-                        w.ks
+                    if f.tan_phi > 0.0 {
+                        f.ks
                     } else {
                         // Frictionless: keep the Ip2 value for the state (unused by the law).
-                        let (_, ks, _) = if (l.id1 as usize) < N_WALLS {
-                            ip2_stiffness(
-                                &state.wall_mat,
-                                sp.radius[k2],
-                                &state.sphere_mat,
-                                sp.radius[k2],
-                            )
+                        let r2 = sp.radius[k2];
+                        if (l.id1 as usize) < N_WALLS {
+                            state.law.ip2(&state.wall_mat, r2, &state.sphere_mat, r2).ks
                         } else {
                             let r1 = sp.radius[l.id1 as usize - N_WALLS];
-                            ip2_stiffness(&state.sphere_mat, r1, &state.sphere_mat, sp.radius[k2])
-                        };
-                        ks
+                            state
+                                .law
+                                .ip2(&state.sphere_mat, r1, &state.sphere_mat, r2)
+                                .ks
+                        }
                     },
-                    w.mu,
+                    f.tan_phi,
                 ),
             };
             contacts.push(Contact {
                 id1: l.id1,
                 id2: l.id2,
-                kn: w.kn,
+                kn: f.kn,
                 ks,
                 tan_phi,
                 normal: l.normal,
@@ -1237,15 +1285,15 @@ fn apply_load(state: &mut DemState, wall: usize, load: &Load) {
 }
 
 /// (opened, slipping, added, changed): `changed` counts each link once.
-fn counts(laws: &[LinkLaw], status: &[Status]) -> (usize, usize, usize, usize) {
+fn counts(refs: &[LinkRef], status: &[Status]) -> (usize, usize, usize, usize) {
     let (mut opened, mut slipping, mut added) = (0, 0, 0);
     let mut both = 0;
     let mut planned = 0;
-    for (w, s) in laws.iter().zip(status) {
+    for (w, s) in refs.iter().zip(status) {
         if w.settled && *s != Status::Open {
             planned += 1;
         }
-        match (w.real, s) {
+        match (w.frame.real, s) {
             (true, Status::Open) => opened += 1,
             (false, Status::Stick) => added += 1,
             (false, Status::Slip) => {

@@ -51,6 +51,23 @@ impl Law for HertzMindlin {
         0.4 * kno * delta.max(0.0).powf(2.5)
     }
 
+    /// δ = (Fn/kno)^{2/3}.
+    fn overlap(kno: f64, fn_: f64) -> f64 {
+        (fn_.max(0.0) / kno).powf(2.0 / 3.0)
+    }
+
+    /// Mean of kso·√δ along δ from d0 to d1: (2/3)·kso·(d1^{3/2} − d0^{3/2})/(d1 − d0)
+    /// = (2/3)·kso·(a² + ab + b²)/(a + b) with a = √d0, b = √d1 (no cancellation when
+    /// d1 ≈ d0, where it tends to kso·√d0).
+    fn shear_secant(_kno: f64, kso: f64, d0: f64, d1: f64) -> f64 {
+        let (a, b) = (d0.max(0.0).sqrt(), d1.max(0.0).sqrt());
+        if a + b > 0.0 {
+            2.0 / 3.0 * kso * (a * a + a * b + b * b) / (a + b)
+        } else {
+            0.0
+        }
+    }
+
     /// kno, kso frozen at creation: growParticles rescales only FrictPhys's kn, ks, which
     /// this law recomputes from kno, kso every step (hertz-mindlin.md §1).
     fn grow(kno: f64, kso: f64, _m: f64) -> (f64, f64) {

@@ -51,6 +51,17 @@ impl Law for Linear {
         0.5 * kn * delta.max(0.0).powi(2)
     }
 
+    /// δ = Fn/kn.
+    fn overlap(kn: f64, fn_: f64) -> f64 {
+        fn_ / kn
+    }
+
+    /// The constant ks.
+    #[inline(always)]
+    fn shear_secant(_kn: f64, ks: f64, _d0: f64, _d1: f64) -> f64 {
+        ks
+    }
+
     /// kn, ks ∝ R (eq. 3.28): Shop::growParticles multiplies both by m (dem.md §8.4).
     fn grow(kn: f64, ks: f64, m: f64) -> (f64, f64) {
         (kn * m, ks * m)

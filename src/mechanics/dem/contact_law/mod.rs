@@ -7,7 +7,9 @@
 //! A law is a type implementing [`Law`] in its own file ([`linear`], [`hertz_mindlin`]) and
 //! one arm of [`ContactLaw`] (and of its `dispatch!`). The explicit pass runs [`law2`] per
 //! contact; a law with [`Law::LANES`] also runs in the SSE2 kernel [`lanes`], bit-equal to
-//! its scalar form (tested there); the others take the scalar path.
+//! its scalar form (tested there); the others take the scalar path. The quasi-static
+//! stiffness uses [`Law::tangent`] and [`tangent_matrix`]; the active set takes finite
+//! increments with [`ContactLaw::fixed_frame`].
 
 use super::state::{Contact, Material, Wall};
 use super::{DemError, V3};
@@ -50,6 +52,14 @@ pub trait Law {
     fn tangent(kn: f64, ks: f64, delta: f64) -> (f64, f64);
     /// Normal elastic energy ∫Fn dδ at overlap δ.
     fn normal_energy(kn: f64, delta: f64) -> f64;
+    /// The overlap δ ≥ 0 at which the law carries |Fn| = `fn_` ≥ 0 (the inverse of
+    /// [`Law::normal_force`]): the active set takes a contact's stored force as its state.
+    fn overlap(kn: f64, fn_: f64) -> f64;
+    /// The shear force change per unit shear displacement over a finite increment along a
+    /// straight path from overlap `d0` to `d1` (both ≥ 0): the mean of the tangent shear
+    /// stiffness ks(δ) over the path, which the explicit law2 integrates step by step
+    /// (eq. 3.27 summed). The active set's finite increments use it.
+    fn shear_secant(kn: f64, ks: f64, d0: f64, d1: f64) -> f64;
     /// The stored coefficients after all radii are multiplied by m (Shop::growParticles).
     fn grow(kn: f64, ks: f64, m: f64) -> (f64, f64);
     /// Checks what the law needs of a material (`name` prefixes the field in the error).
@@ -122,6 +132,16 @@ impl ContactLaw {
     #[inline(always)]
     pub fn tangent(self, c: &Contact) -> (f64, f64) {
         self.tangent_at(c.kn, c.ks, c.delta)
+    }
+    /// [`Law::overlap`].
+    #[inline]
+    pub fn overlap(self, kn: f64, fn_: f64) -> f64 {
+        dispatch!(self, L => L::overlap(kn, fn_))
+    }
+    /// [`Law::shear_secant`].
+    #[inline]
+    pub fn shear_secant(self, kn: f64, ks: f64, d0: f64, d1: f64) -> f64 {
+        dispatch!(self, L => L::shear_secant(kn, ks, d0, d1))
     }
     /// [`Law::normal_energy`] of a contact at its stored overlap.
     pub fn normal_energy(self, c: &Contact) -> f64 {
@@ -314,6 +334,86 @@ pub fn law2(
         fs *= max_fs2.sqrt() / fs2.sqrt();
     }
     c.fs = fs;
+}
+
+/// A link at the start of a finite quasi-static increment in a frame fixed at that start
+/// (dem.md §15.3; the active set's link): the stored coefficients, the overlap and the shear
+/// force at the start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedFrame {
+    pub kn: f64,
+    /// Shear coefficient (the active set passes 0 for a frictionless link, dem.md §4.3).
+    pub ks: f64,
+    pub tan_phi: f64,
+    /// Overlap at the start (< 0: the gap of a candidate pair).
+    pub delta0: f64,
+    /// Shear force on body 2 at the start (0 for a candidate).
+    pub fs0: V3,
+    /// A real contact; else a candidate, whose shear starts when its gap closes.
+    pub real: bool,
+}
+
+/// The forces of a link after a finite increment ([`ContactLaw::fixed_frame`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Increment {
+    /// Overlap at the end (> 0).
+    pub delta: f64,
+    /// |Fn| (> 0) along the fixed normal, and the shear force (on body 2).
+    pub fn_: f64,
+    pub fs: V3,
+    /// Unit slip direction (along the trial shear force) when the Coulomb cap holds.
+    pub slip: Option<V3>,
+}
+
+impl ContactLaw {
+    /// Law2 for a finite relative displacement `rel` of the contact point (body 2 w.r.t.
+    /// body 1) in the frame fixed at the increment's start, normal `n` (dem.md §15.3):
+    /// * δ = δ0 − n·rel, |Fn| = [`Law::normal_force`](δ); `None` when δ ≤ 0 (the link is
+    ///   open: contact lost or not made, dem.md §2.3);
+    /// * trial shear Fs = Fs0 − k̄s·P·rel (eq. 3.27, P = I − nnᵀ), k̄s the law's
+    ///   [`Law::shear_secant`] from max(δ0, 0) to δ; a candidate (δ0 < 0) shears only after
+    ///   its gap closed, assuming a straight path: Fs = −k̄s·P·rel·(1 − λ), λ = δ0/(δ0 − δ)
+    ///   the fraction of the path at which δ crossed 0, k̄s from 0 to δ;
+    /// * Coulomb (eq. 3.30, radial return as in [`law2`]): |Fs| > tan φ·|Fn| → slip,
+    ///   Fs ← tan φ·|Fn|·t with t = Fs/|Fs| (a link with ks = 0 does not slip).
+    #[inline]
+    pub fn fixed_frame(self, s: &FixedFrame, n: &V3, rel: &V3) -> Option<Increment> {
+        let delta = s.delta0 - n.dot(rel);
+        let fn_ = self.normal_force(s.kn, delta);
+        if fn_ <= 0.0 {
+            return None;
+        }
+        let prel = rel - n * n.dot(rel);
+        let trial = if s.real {
+            s.fs0 - prel * self.shear_secant(s.kn, s.ks, s.delta0.max(0.0), delta)
+        } else {
+            // λ = 0 for a candidate overlapping from the start (δ0 ≥ 0; avoids 0/0).
+            let (lam, d0) = if s.delta0 >= 0.0 {
+                (0.0, s.delta0)
+            } else {
+                (s.delta0 / (s.delta0 - delta), 0.0)
+            };
+            -prel * (self.shear_secant(s.kn, s.ks, d0, delta) * (1.0 - lam))
+        };
+        let lim = s.tan_phi * fn_;
+        let tn = trial.norm();
+        Some(if s.ks > 0.0 && tn > lim {
+            let t = trial / tn;
+            Increment {
+                delta,
+                fn_,
+                fs: t * lim,
+                slip: Some(t),
+            }
+        } else {
+            Increment {
+                delta,
+                fn_,
+                fs: trial,
+                slip: None,
+            }
+        })
+    }
 }
 
 /// [`law2`] with the linear law (Law2_ScGeom_FrictPhys_CundallStrack).
