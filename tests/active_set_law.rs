@@ -28,7 +28,7 @@ fn rel(a: f64, b: f64) -> f64 {
 
 /// A finite increment of a link (normal y, overlap δ0 → δ0 + dδ, shear displacement `ut` along
 /// x) against N explicit law2 steps along the same straight path with the normal fixed
-/// (no rotation term): the normal force exactly the law's at the end, the shear force within
+/// (no rotation term): the normal force the law's at the end (to rounding), the shear force within
 /// O(1/N) of the stepped one, for a real contact and for a candidate closing on the way.
 #[test]
 fn fixed_frame_is_the_limit_of_law2_steps() {
@@ -52,6 +52,7 @@ fn fixed_frame_is_the_limit_of_law2_steps() {
                 ks,
                 tan_phi: 10.0, // no cap: compare the elastic paths
                 delta0,
+                fn0: law.normal_force(kn, delta0),
                 fs0,
                 real,
             };
@@ -62,7 +63,8 @@ fn fixed_frame_is_the_limit_of_law2_steps() {
                 .expect("closed at the end");
             let d1 = delta0 + ddelta;
             assert!(rel(inc.delta, d1) < 1e-12, "{law}: δ {} vs {d1}", inc.delta);
-            assert_eq!(inc.fn_, law.normal_force(kn, inc.delta));
+            // The law at δ (the linear law steps from the stored force: equal up to rounding).
+            assert!(rel(inc.fn_, law.normal_force(kn, inc.delta)) < 1e-12);
             assert!(inc.slip.is_none());
             // The explicit law: dt = 1, vrel = the increment / N, δ along the path.
             let mut c = Contact {
@@ -94,7 +96,7 @@ fn fixed_frame_is_the_limit_of_law2_steps() {
                 law2(law, &mut c, &g, &v, &V3::zeros(), 1.0, !touching);
                 touching = true;
             }
-            assert_eq!(c.fn_.y, inc.fn_, "{law}: normal force");
+            assert!(rel(c.fn_.y, inc.fn_) < 1e-12, "{law}: normal force");
             let dfs = inc.fs - fs0;
             let err = (inc.fs - c.fs).norm() / dfs.norm();
             eprintln!(

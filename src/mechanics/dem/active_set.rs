@@ -476,6 +476,7 @@ impl ActiveSet {
                         ks: if c.tan_phi > 0.0 { c.ks } else { 0.0 },
                         tan_phi: c.tan_phi,
                         delta0: state.law.overlap(c.kn, fn0),
+                        fn0,
                         fs0: c.fs,
                         real: true,
                     };
@@ -519,6 +520,7 @@ impl ActiveSet {
                         ks: if p.tan_phi > 0.0 { p.ks } else { 0.0 },
                         tan_phi: p.tan_phi,
                         delta0: g.delta,
+                        fn0: 0.0,
                         fs0: V3::zeros(),
                         real: false,
                     };
@@ -916,7 +918,9 @@ impl ActiveSet {
         let mut status: Vec<Status> = refs
             .iter()
             .map(|w| {
-                if w.frame.real || (!w.excluded && w.frame.delta0 >= -touch) {
+                // δ0 ≥ −touch, compared on kn·δ (kn > 0) as the active set always has.
+                let f = &w.frame;
+                if f.real || (!w.excluded && f.kn * f.delta0 >= -f.kn * touch) {
                     Status::Stick
                 } else {
                     Status::Open

@@ -62,6 +62,21 @@ impl Law for Linear {
         ks
     }
 
+    /// Fn0 − kn·u from the stored force of a real contact, kn·δ0 − kn·u from a gap (the
+    /// affine law extended below contact, as the active set has always stepped it).
+    #[inline(always)]
+    fn normal_after(kn: f64, delta0: f64, fn0: Option<f64>, u: f64) -> f64 {
+        fn0.unwrap_or(kn * delta0) - kn * u
+    }
+
+    /// From forces: λ = Fn0/(Fn0 − Fn1) with Fn0 = kn·δ0 (the same as δ0/(δ0 − δ1) up to
+    /// rounding).
+    #[inline(always)]
+    fn closing_fraction(kn: f64, delta0: f64, _delta1: f64, fn1: f64) -> f64 {
+        let f0 = kn * delta0;
+        f0 / (f0 - fn1)
+    }
+
     /// kn, ks ∝ R (eq. 3.28): Shop::growParticles multiplies both by m (dem.md §8.4).
     fn grow(kn: f64, ks: f64, m: f64) -> (f64, f64) {
         (kn * m, ks * m)

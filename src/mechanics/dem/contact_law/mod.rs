@@ -60,6 +60,19 @@ pub trait Law {
     /// stiffness ks(δ) over the path, which the explicit law2 integrates step by step
     /// (eq. 3.27 summed). The active set's finite increments use it.
     fn shear_secant(kn: f64, ks: f64, d0: f64, d1: f64) -> f64;
+    /// |Fn| after a finite increment that opens the contact by `u` (the relative normal
+    /// displacement, > 0 apart) from overlap δ0, i.e. at δ0 − u; ≤ 0 means open. `fn0` is a
+    /// real contact's stored |Fn| (δ0 = [`Law::overlap`] of it), `None` for a candidate
+    /// pair (δ0 < 0 its gap). The default is [`Law::normal_force`] at δ0 − u; an affine law
+    /// may step from the stored force instead (the same number up to rounding).
+    fn normal_after(kn: f64, delta0: f64, _fn0: Option<f64>, u: f64) -> f64 {
+        Self::normal_force(kn, delta0 - u)
+    }
+    /// The fraction λ of a straight path from overlap δ0 < 0 (a gap) to δ1 > 0 at which the
+    /// contact closes, δ0/(δ0 − δ1); `fn1` = |Fn| at δ1 (an affine law may use forces).
+    fn closing_fraction(_kn: f64, delta0: f64, delta1: f64, _fn1: f64) -> f64 {
+        delta0 / (delta0 - delta1)
+    }
     /// The stored coefficients after all radii are multiplied by m (Shop::growParticles).
     fn grow(kn: f64, ks: f64, m: f64) -> (f64, f64);
     /// Checks what the law needs of a material (`name` prefixes the field in the error).
@@ -142,6 +155,16 @@ impl ContactLaw {
     #[inline]
     pub fn shear_secant(self, kn: f64, ks: f64, d0: f64, d1: f64) -> f64 {
         dispatch!(self, L => L::shear_secant(kn, ks, d0, d1))
+    }
+    /// [`Law::normal_after`].
+    #[inline]
+    pub fn normal_after(self, kn: f64, delta0: f64, fn0: Option<f64>, u: f64) -> f64 {
+        dispatch!(self, L => L::normal_after(kn, delta0, fn0, u))
+    }
+    /// [`Law::closing_fraction`].
+    #[inline]
+    pub fn closing_fraction(self, kn: f64, delta0: f64, delta1: f64, fn1: f64) -> f64 {
+        dispatch!(self, L => L::closing_fraction(kn, delta0, delta1, fn1))
     }
     /// [`Law::normal_energy`] of a contact at its stored overlap.
     pub fn normal_energy(self, c: &Contact) -> f64 {
@@ -347,6 +370,8 @@ pub struct FixedFrame {
     pub tan_phi: f64,
     /// Overlap at the start (< 0: the gap of a candidate pair).
     pub delta0: f64,
+    /// |Fn| stored in a real contact (its state; δ0 is [`ContactLaw::overlap`] of it).
+    pub fn0: f64,
     /// Shear force on body 2 at the start (0 for a candidate).
     pub fs0: V3,
     /// A real contact; else a candidate, whose shear starts when its gap closes.
@@ -368,18 +393,20 @@ pub struct Increment {
 impl ContactLaw {
     /// Law2 for a finite relative displacement `rel` of the contact point (body 2 w.r.t.
     /// body 1) in the frame fixed at the increment's start, normal `n` (dem.md §15.3):
-    /// * δ = δ0 − n·rel, |Fn| = [`Law::normal_force`](δ); `None` when δ ≤ 0 (the link is
-    ///   open: contact lost or not made, dem.md §2.3);
+    /// * δ = δ0 − n·rel, |Fn| = [`Law::normal_after`] (the law at δ); `None` when |Fn| ≤ 0
+    ///   (the link is open: contact lost or not made, dem.md §2.3);
     /// * trial shear Fs = Fs0 − k̄s·P·rel (eq. 3.27, P = I − nnᵀ), k̄s the law's
     ///   [`Law::shear_secant`] from max(δ0, 0) to δ; a candidate (δ0 < 0) shears only after
     ///   its gap closed, assuming a straight path: Fs = −k̄s·P·rel·(1 − λ), λ = δ0/(δ0 − δ)
-    ///   the fraction of the path at which δ crossed 0, k̄s from 0 to δ;
+    ///   the fraction of the path at which δ crossed 0 ([`Law::closing_fraction`]), k̄s from
+    ///   0 to δ;
     /// * Coulomb (eq. 3.30, radial return as in [`law2`]): |Fs| > tan φ·|Fn| → slip,
     ///   Fs ← tan φ·|Fn|·t with t = Fs/|Fs| (a link with ks = 0 does not slip).
     #[inline]
     pub fn fixed_frame(self, s: &FixedFrame, n: &V3, rel: &V3) -> Option<Increment> {
-        let delta = s.delta0 - n.dot(rel);
-        let fn_ = self.normal_force(s.kn, delta);
+        let u = n.dot(rel);
+        let delta = s.delta0 - u;
+        let fn_ = self.normal_after(s.kn, s.delta0, s.real.then_some(s.fn0), u);
         if fn_ <= 0.0 {
             return None;
         }
@@ -391,7 +418,7 @@ impl ContactLaw {
             let (lam, d0) = if s.delta0 >= 0.0 {
                 (0.0, s.delta0)
             } else {
-                (s.delta0 / (s.delta0 - delta), 0.0)
+                (self.closing_fraction(s.kn, s.delta0, delta, fn_), 0.0)
             };
             -prel * (self.shear_secant(s.kn, s.ks, d0, delta) * (1.0 - lam))
         };
