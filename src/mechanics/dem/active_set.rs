@@ -1,14 +1,18 @@
 //! Quasi-static load increments with an active set for contact opening, Coulomb slip and new
-//! contacts (dem.md §15.3 steps 1–5), on top of the fixed-pattern stiffness of [`stiffness`].
+//! contacts (dem.md §15.3 steps 1–5), on top of the fixed-pattern stiffness of
+//! [`stiffness`](super::stiffness).
 //!
 //! **Model of one increment.** Every link (real contact or candidate pair within the skin) is
 //! linearised in its *fixed* frame at the start of the step (normal n, torque arms a_i), with
-//! Δ = G·Δq the relative displacement of its contact point (see [`stiffness`]). Its forces are
-//! the state's contact law for that displacement, [`ContactLaw::fixed_frame`] (the finite-
-//! increment form of the law the explicit pass steps with; linear or Hertz–Mindlin):
+//! Δ = G·Δq the relative displacement of its contact point (see
+//! [`stiffness`](super::stiffness)). Its forces are the state's contact law for that
+//! displacement, [`ContactLaw::fixed_frame`] (the finite-increment form of the law the
+//! explicit pass steps with; linear or Hertz–Mindlin):
 //! * normal force (scalar, on body 2 along n): Fn = law(δ0 − n·Δ), δ0 the overlap at the
 //!   start (a real contact's from its stored force, so that F(0) is the state's force; a
-//!   candidate's gap < 0); Fn ≤ 0 → the link is *open* (contact lost or not made, dem.md §2.3);
+//!   candidate's gap < 0); the linear law steps from the stored force, Fn = Fn0 − kn·n·Δ
+//!   ([`super::contact_law::Law::normal_after`]); Fn ≤ 0 → the link is *open* (contact lost
+//!   or not made, dem.md §2.3);
 //! * shear: trial Fs = Fs0 − k̄s·PΔ (P = I − nnᵀ; thesis eq. 3.27, incremental, fixed frame;
 //!   k̄s the law's shear stiffness averaged along the path, ks itself for the linear law);
 //!   for a contact made during the step, Fs0 = 0 and only the displacement after closure
@@ -799,7 +803,7 @@ impl ActiveSet {
     }
 
     /// The generalized load vector of an increment: sphere forces on translation DOFs, and on
-    /// the wall DOF ΔF_perm[axis] − Δσ·A·n_w[axis] (the servo keeps n·(F − σ·A·n) = 0,
+    /// the wall DOF ΔF_perm\[axis\] − Δσ·A·n_w\[axis\] (the servo keeps n·(F − σ·A·n) = 0,
     /// dem.md §8.3).
     pub fn load_vector(&self, state: &DemState, load: &Load) -> Vec<f64> {
         let mut f = vec![0.0; self.map.ndof()];
