@@ -51,6 +51,32 @@ impl Law for Linear {
         0.5 * kn * delta.max(0.0).powi(2)
     }
 
+    /// δ = Fn/kn.
+    fn overlap(kn: f64, fn_: f64) -> f64 {
+        fn_ / kn
+    }
+
+    /// The constant ks.
+    #[inline(always)]
+    fn shear_secant(_kn: f64, ks: f64, _d0: f64, _d1: f64) -> f64 {
+        ks
+    }
+
+    /// Fn0 − kn·u from the stored force of a real contact, kn·δ0 − kn·u from a gap (the
+    /// affine law extended below contact, as the active set has always stepped it).
+    #[inline(always)]
+    fn normal_after(kn: f64, delta0: f64, fn0: Option<f64>, u: f64) -> f64 {
+        fn0.unwrap_or(kn * delta0) - kn * u
+    }
+
+    /// From forces: λ = Fn0/(Fn0 − Fn1) with Fn0 = kn·δ0 (the same as δ0/(δ0 − δ1) up to
+    /// rounding).
+    #[inline(always)]
+    fn closing_fraction(kn: f64, delta0: f64, _delta1: f64, fn1: f64) -> f64 {
+        let f0 = kn * delta0;
+        f0 / (f0 - fn1)
+    }
+
     /// kn, ks ∝ R (eq. 3.28): Shop::growParticles multiplies both by m (dem.md §8.4).
     fn grow(kn: f64, ks: f64, m: f64) -> (f64, f64) {
         (kn * m, ks * m)
