@@ -30,7 +30,31 @@ fn git(dir: &Path, args: &[&str]) -> Option<String> {
     Some(String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
+/// Link flags of the release binary (issue 24 Deliver 7; measured in BENCHMARKS.md, "Release
+/// binary size"). On Linux the linker compresses the debug sections (zlib, 27 → 9 MB; std's
+/// backtrace symbolizer reads them compressed) and discards the local symbols (`--discard-all`:
+/// 17.4 → 10.5 MB of symbol table; the global symbols stay). Backtraces still name porestudy's
+/// frames, with file:line, from its own debug info (`debug = "limited"` in Cargo.toml), std's
+/// from std's and the dependencies' from their global symbols; a dependency function private to
+/// its crate prints as `<unknown>`.
+/// `PORESTUDY_KEEP_SYMBOLS=1 cargo build --release` keeps the symbol table (`perf` names functions
+/// from it). The binaries only: test and bench executables link as before.
+fn release_link_args() {
+    println!("cargo:rerun-if-env-changed=PORESTUDY_KEEP_SYMBOLS");
+    let linux = std::env::var("CARGO_CFG_TARGET_OS").is_ok_and(|os| os == "linux");
+    let release = std::env::var("PROFILE").is_ok_and(|p| p == "release");
+    if !(linux && release) {
+        return;
+    }
+    println!("cargo:rustc-link-arg-bins=-Wl,--compress-debug-sections=zlib");
+    let keep = std::env::var("PORESTUDY_KEEP_SYMBOLS").is_ok_and(|v| !v.is_empty() && v != "0");
+    if !keep {
+        println!("cargo:rustc-link-arg-bins=-Wl,--discard-all");
+    }
+}
+
 fn main() {
+    release_link_args();
     let dir = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into()));
     println!("cargo:rerun-if-env-changed=PORESTUDY_REVISION");
     for p in CODE_PATHS {
