@@ -561,7 +561,7 @@ mod tests {
         assert!((ci2 / ci - 0.5).abs() < 1e-12);
         // Two points, equal σ: Var(a) = σ²(x1² + x2²)/(x2 − x1)².
         let (_, ci, _, chi2) = wls_intercept(&[0.1, 0.2], &[1.0, 2.0], &[0.1, 0.1]);
-        let var = 0.01 * (0.01 + 0.04) / 0.01;
+        let var: f64 = 0.01 * (0.01 + 0.04) / 0.01;
         assert!((ci - 1.96 * var.sqrt()).abs() < 1e-12);
         assert!(chi2.is_nan());
         // Fewer than two usable points: NaN.

@@ -28,7 +28,15 @@ pub use source::{Citation, Number, Source, SourceError};
 
 /// Reference numbers of the shipped studies, keyed by study name (compiled in, so that the
 /// embedded quickstart and installed binaries carry them).
-pub const BUILTIN: [(&str, &str); 11] = [
+pub const BUILTIN: [(&str, &str); 13] = [
+    (
+        "chi-verdict",
+        include_str!("../../studies/references/chi-verdict.toml"),
+    ),
+    (
+        "culligan-refd",
+        include_str!("../../studies/references/culligan-refd.toml"),
+    ),
     (
         "bishop-40k",
         include_str!("../../studies/references/bishop-40k.toml"),

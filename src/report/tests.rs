@@ -107,6 +107,7 @@ fn sections_compose_in_registered_order() {
             "configurations",
             FIGURES,
             mech::SECTION,
+            super::verdict::SECTION,
             pendular::SECTION,
             "specification"
         ]

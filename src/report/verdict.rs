@@ -119,7 +119,12 @@ pub fn section(ctx: &Context, figs: &[Figure]) -> String {
     let _ = writeln!(
         m,
         "\nχ^M_k (E_sat) uses the saturated-branch modulus and is 1 on that branch by \
-         construction (a check of the fit, not a result).\n"
+         construction (a check of the fit, not a result). The budget residual is an equilibrium \
+         identity of the decomposition (exact to the solve's precision in quasi-static mode): a \
+         check of the split, not a finding; the findings are the parts — the lever (the load \
+         enters through the spheres at the top reservoir, its centroid at the load depth below \
+         the top wall, so the box loses ≈ depth·D̄/H), the lateral walls' share (YADE's walls \
+         only) and the rattlers' (0 here: the quasi-static solver seats their loads).\n"
     );
     let mut t = Table::new(&[
         "config",

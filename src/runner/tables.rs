@@ -218,7 +218,7 @@ mod tests {
     #[test]
     fn names_are_unique_and_every_table_starts_with_run_id() {
         let all = all();
-        assert_eq!(all.len(), 14);
+        assert_eq!(all.len(), 15);
         // `store::Dataset::done_runs` (below the registry) reads the `runs` folder by name.
         assert_eq!(runs::TABLE.name, "runs");
         for t in &all {
