@@ -169,6 +169,13 @@ fn bins_of(rs: &[RunRows], f: impl Fn(&RunRows, &[usize]) -> f64) -> Vec<(usize,
         .collect()
 }
 
+/// (config, walls, k) of a window's rows.
+type WindowKey = (u64, String, u64);
+/// A window's runs with (family, trapping, N per run, D̄/H per run).
+type WindowGroup = (Vec<RunRows>, String, String, Vec<f64>, Vec<f64>);
+/// A configuration's runs with (trapping, N per run, contacts per run).
+type BoxGroup = (Vec<RunRows>, String, Vec<f64>, Vec<f64>);
+
 /// Stage `chi-verdict` of a dataset (empty without `mech_windows`).
 pub fn verdict(dataset: &Path) -> Result<Verdict, AnalysisError> {
     let Some(df) = load::table(dataset, &mech_windows::TABLE)? else {
@@ -211,9 +218,7 @@ pub fn verdict(dataset: &Path) -> Result<Verdict, AnalysisError> {
     ];
     let h0 = run_h0(dataset)?;
     // Group rows by (config, walls, k), then by run.
-    type Key = (u64, String, u64);
-    let mut groups: BTreeMap<Key, (Vec<RunRows>, String, String, Vec<f64>, Vec<f64>)> =
-        BTreeMap::new();
+    let mut groups: BTreeMap<WindowKey, WindowGroup> = BTreeMap::new();
     for i in 0..cfg.len() {
         let key = (cfg[i], walls[i].clone(), k[i]);
         let g = groups.entry(key).or_insert_with(|| {
@@ -360,7 +365,7 @@ fn boxes(dataset: &Path) -> Result<Vec<BoxVerdict>, AnalysisError> {
         ("in_tension", f64s(&df, m.in_tension)?),
     ];
     let contacts = run_contacts(dataset)?;
-    let mut groups: BTreeMap<u64, (Vec<RunRows>, String, Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let mut groups: BTreeMap<u64, BoxGroup> = BTreeMap::new();
     for i in 0..cfg.len() {
         let g = groups
             .entry(cfg[i])

@@ -301,10 +301,7 @@ pub(super) fn measure(
     let fy = |p: usize| load.f[N_WALLS + p][Y];
     // Loads on the window's carried spheres (downward positive) and their moment.
     let (mut down, mut down_y, mut id_m, mut below) = (0.0, 0.0, 0.0, 0.0);
-    for p in 0..resp.pos.len() {
-        if !resp.carried[p] {
-            continue;
-        }
+    for (p, _) in resp.carried.iter().enumerate().filter(|(_, c)| **c) {
         if w.contains(p) {
             down -= fy(p);
             down_y -= fy(p) * resp.pos[p].y;
