@@ -2,6 +2,7 @@
 //! Deliver 6): its sections, figures, tables and equations against the thesis's own numbers in
 //! tests/fixtures/thesis/numbers.toml (made once by scripts/thesis_numbers.py from the thesis's
 //! plain text; numbers only). The test reads the fixture, never the thesis.
+#![cfg(feature = "analysis")]
 
 use porestudy::report::claim::{self, Citation, Origin, References};
 use std::collections::BTreeSet;
