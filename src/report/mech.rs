@@ -250,6 +250,15 @@ fn measure(v: &Verdict, c: &MechConfig, cl: &Claim, q: MechQuantity) -> (f64, St
                 (f64::NAN, "no compression".into())
             }
         }
+        // Under the quasi-static solver ε11 and Δσ^c are two linear responses of one frozen
+        // network to one load, so linearity and reversibility hold by construction (issue 25,
+        // Deliver 4): not evaluated there, only on runs of a solver that can fail them.
+        MechQuantity::LinearR2 | MechQuantity::Reversibility if c.solver == "quasi-static" => (
+            f64::NAN,
+            "true by construction under the quasi-static solver (linear elastic on frozen \
+             contacts): not evaluated"
+                .into(),
+        ),
         MechQuantity::LinearR2 => (c.r2_min, format!("min {:.4}, mean {}", c.r2_min, pm(&c.r2))),
         MechQuantity::Reversibility => (
             c.hysteresis.mean,
