@@ -17,7 +17,7 @@ use super::load::{self, f64s, strs, u64s};
 use super::mech::{bin_of, Stat, SATURATED, SW_BIN};
 use super::stats::t975;
 use super::AnalysisError;
-use crate::runner::tables::{mech_curves, mech_runs, mech_windows, runs};
+use crate::runner::tables::{mech_curves, mech_layers, mech_runs, mech_windows, runs};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -79,6 +79,11 @@ pub struct BoxVerdict {
     /// Largest share of the contacts beyond the Coulomb limit or in tension at any step, over
     /// runs (quasi-static; 0 for path-following solvers).
     pub elastic_violations: f64,
+    /// The non-affine part of χ^M per layer (0 = bottom; `mech_layers.chi_nonaffine`, which
+    /// adds up to χ^M_na): mean over the saturated steps and over the steps with
+    /// 0.4 ≤ s_w < 0.6 (per run, then over runs).
+    pub layers_saturated: Vec<Stat>,
+    pub layers_mid: Vec<Stat>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -365,6 +370,15 @@ fn boxes(dataset: &Path) -> Result<Vec<BoxVerdict>, AnalysisError> {
         ("in_tension", f64s(&df, m.in_tension)?),
     ];
     let contacts = run_contacts(dataset)?;
+    // The step saturations of every run, for the layer table.
+    let mut step_sw: BTreeMap<(String, u64), f64> = BTreeMap::new();
+    {
+        let steps = u64s(&df, m.step)?;
+        for i in 0..run.len() {
+            step_sw.insert((run[i].clone(), steps[i]), names[0].1[i]);
+        }
+    }
+    let layer_stats = layer_nonaffine(dataset, &step_sw)?;
     let mut groups: BTreeMap<u64, BoxGroup> = BTreeMap::new();
     for i in 0..cfg.len() {
         let g = groups
@@ -437,7 +451,64 @@ fn boxes(dataset: &Path) -> Result<Vec<BoxVerdict>, AnalysisError> {
             e_sat_ratio: ratio("e_oed_sat"),
             nonaffine,
             elastic_violations,
+            layers_saturated: layer_stats.get(&(*id, 0)).cloned().unwrap_or_default(),
+            layers_mid: layer_stats.get(&(*id, 1)).cloned().unwrap_or_default(),
         });
+    }
+    Ok(out)
+}
+
+/// Per (configuration, class): the non-affine part of χ^M per layer, class 0 the saturated
+/// steps (s_w ≥ SATURATED, pc > 0), class 1 the steps with 0.4 ≤ s_w < 0.6 (`step_sw`: the
+/// run's s_w per step).
+fn layer_nonaffine(
+    dataset: &Path,
+    step_sw: &BTreeMap<(String, u64), f64>,
+) -> Result<BTreeMap<(u64, usize), Vec<Stat>>, AnalysisError> {
+    let mut out = BTreeMap::new();
+    let Some(df) = load::table(dataset, &mech_layers::TABLE)? else {
+        return Ok(out);
+    };
+    let l = mech_layers::COL;
+    let (cfg, run, step, layer, pc, na) = (
+        u64s(&df, runs::COL.config_id)?,
+        strs(&df, runs::COL.run_id)?,
+        u64s(&df, l.step)?,
+        u64s(&df, l.layer)?,
+        f64s(&df, l.pc)?,
+        f64s(&df, l.chi_nonaffine)?,
+    );
+    // (config, class, layer) → run → (sum, count)
+    let mut acc: BTreeMap<(u64, usize, usize), BTreeMap<String, (f64, usize)>> = BTreeMap::new();
+    for i in 0..cfg.len() {
+        let Some(&sw) = step_sw.get(&(run[i].clone(), step[i])) else {
+            continue;
+        };
+        let class = if sw >= SATURATED && pc[i] > 0.0 {
+            0
+        } else if (0.4..0.6).contains(&sw) {
+            1
+        } else {
+            continue;
+        };
+        if !na[i].is_finite() {
+            continue;
+        }
+        let e = acc
+            .entry((cfg[i], class, layer[i] as usize))
+            .or_default()
+            .entry(run[i].clone())
+            .or_insert((0.0, 0));
+        e.0 += na[i];
+        e.1 += 1;
+    }
+    for ((c, class, layer), runs) in acc {
+        let v: Vec<f64> = runs.values().map(|(s, n)| s / *n as f64).collect();
+        let stats: &mut Vec<Stat> = out.entry((c, class)).or_default();
+        if stats.len() <= layer {
+            stats.resize(layer + 1, Stat::default());
+        }
+        stats[layer] = Stat::of(&v);
     }
     Ok(out)
 }

@@ -222,6 +222,32 @@ pub fn section(ctx: &Context, figs: &[Figure]) -> String {
         }
     }
     m += &t.finish();
+    // Where the non-affine part sits: per layer, every N.
+    let nl = v
+        .boxes
+        .iter()
+        .map(|b| b.layers_saturated.len())
+        .max()
+        .unwrap_or(0);
+    if nl > 0 {
+        let _ = writeln!(m, "\nThe non-affine part of χ^M by layer (0 = bottom; the layers add up to χ^M_na), at saturation and for 0.4 ≤ s_w < 0.6:\n");
+        let mut head = vec!["layer".to_string()];
+        for b in &v.boxes {
+            head.push(format!("N = {:.0}, saturated", b.n));
+            head.push(format!("N = {:.0}, s_w 0.4–0.6", b.n));
+        }
+        let hr: Vec<&str> = head.iter().map(|h| h.as_str()).collect();
+        let mut t = Table::new(&hr);
+        for i in (0..nl).rev() {
+            let mut row = vec![i.to_string()];
+            for b in &v.boxes {
+                row.push(b.layers_saturated.get(i).map_or("–".into(), stat4));
+                row.push(b.layers_mid.get(i).map_or("–".into(), stat4));
+            }
+            t.row(row);
+        }
+        m += &t.finish();
+    }
     let _ = writeln!(
         m,
         "\nχ^M by reciprocity (Betti on the frozen network: the step's loads · the probe's \
