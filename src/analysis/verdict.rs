@@ -458,6 +458,9 @@ fn boxes(dataset: &Path) -> Result<Vec<BoxVerdict>, AnalysisError> {
     Ok(out)
 }
 
+/// Per run: (sum, count) of one layer's non-affine terms.
+type LayerSums = BTreeMap<String, (f64, usize)>;
+
 /// Per (configuration, class): the non-affine part of χ^M per layer, class 0 the saturated
 /// steps (s_w ≥ SATURATED, pc > 0), class 1 the steps with 0.4 ≤ s_w < 0.6 (`step_sw`: the
 /// run's s_w per step).
@@ -479,7 +482,7 @@ fn layer_nonaffine(
         f64s(&df, l.chi_nonaffine)?,
     );
     // (config, class, layer) → run → (sum, count)
-    let mut acc: BTreeMap<(u64, usize, usize), BTreeMap<String, (f64, usize)>> = BTreeMap::new();
+    let mut acc: BTreeMap<(u64, usize, usize), LayerSums> = BTreeMap::new();
     for i in 0..cfg.len() {
         let Some(&sw) = step_sw.get(&(run[i].clone(), step[i])) else {
             continue;
