@@ -8,6 +8,7 @@ use super::loads::StepLoads;
 use super::records::{top_stress_of, v3};
 use super::reference::Reference;
 use super::solver::{Equilibrium, Solved};
+use super::windows::Response;
 use super::{OedometerError, OedometerOptions, TOP, Y};
 use crate::mechanics::dem::active_set::{ActiveSet, ActiveSetParams, Load, SolverUsed};
 use crate::mechanics::dem::stiffness::FactorOrdering;
@@ -63,13 +64,17 @@ impl Equilibrium for ActiveSetSolver<'_> {
         self.sig0
     }
 
-    fn modulus(&mut self, _r: &Reference, increment: f64) -> Result<f64, OedometerError> {
+    fn probe(
+        &mut self,
+        _r: &Reference,
+        increment: f64,
+    ) -> Result<(f64, Option<Response>), OedometerError> {
         // On a copy: the top goal × (1 + increment) (compression > 0 in the strain).
         let mut probe = self.s.clone();
         let mut load = Load::zeros(self.given.spheres.len());
         load.wall_goal = self.sig0 * increment;
         let rep = self.qs.step(&mut probe, &load)?;
-        Ok(-load.wall_goal / rep.strain)
+        Ok((-load.wall_goal / rep.strain, None))
     }
 
     fn solve(&mut self, k: usize, loads: &StepLoads) -> Result<Solved<'_>, OedometerError> {

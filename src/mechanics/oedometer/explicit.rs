@@ -60,10 +60,6 @@ impl Equilibrium for ExplicitSolver<'_> {
         self.s.wall_stress(TOP)
     }
 
-    fn modulus(&mut self, r: &Reference, increment: f64) -> Result<f64, OedometerError> {
-        self.probe(r, increment).map(|p| p.0)
-    }
-
     fn probe(
         &mut self,
         r: &Reference,

@@ -40,10 +40,6 @@ impl Equilibrium for QuasiStaticSolver<'_> {
         top_stress_of(self.state)
     }
 
-    fn modulus(&mut self, r: &Reference, increment: f64) -> Result<f64, OedometerError> {
-        self.probe(r, increment).map(|p| p.0)
-    }
-
     fn probe(
         &mut self,
         r: &Reference,

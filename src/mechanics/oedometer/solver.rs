@@ -32,19 +32,15 @@ pub(super) trait Equilibrium {
     /// The top-wall stress σ0 of the reference state (Pa, tension positive): the goal the top
     /// wall is held at.
     fn top_stress0(&self) -> f64;
-    /// The oedometric modulus E = Δσ_11/Δε_11 for a small increase `increment`·σ0 of the top
-    /// compression (Pa), measured on the reference.
-    fn modulus(&mut self, reference: &Reference, increment: f64) -> Result<f64, OedometerError>;
-    /// [`Self::modulus`] with what the probe reached, for the windows' moduli
-    /// ([`super::windows::moduli`]); `increment` may be negative (an unloading probe). A
-    /// solver that cannot say gives `None` (its windows' moduli are then NaN).
+    /// The oedometric modulus E = Δσ_11/Δε_11 for a small change `increment`·σ0 of the top
+    /// compression (Pa; `increment` < 0 is an unloading probe), measured on the reference, and
+    /// what the probe reached, for the windows' moduli ([`super::windows::moduli`]) and
+    /// reciprocity; a solver that cannot say gives `None` (its windows' moduli are then NaN).
     fn probe(
         &mut self,
         reference: &Reference,
         increment: f64,
-    ) -> Result<(f64, Option<Response>), OedometerError> {
-        Ok((self.modulus(reference, increment)?, None))
-    }
+    ) -> Result<(f64, Option<Response>), OedometerError>;
     /// Brings the skeleton to equilibrium under the loads of step `k`.
     fn solve(&mut self, k: usize, loads: &StepLoads) -> Result<Solved<'_>, OedometerError>;
 }
